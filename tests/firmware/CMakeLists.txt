@@ -1,0 +1,1 @@
+# owned by the firmware work; see tests/CMakeLists.txt

@@ -1,0 +1,1 @@
+# owned by the offline work; see tests/CMakeLists.txt
