@@ -1,0 +1,205 @@
+// The model blob (DESIGN §5): the only thing that crosses from offline/ to firmware/. Defined once
+// here; offline/ writes it with firmware/host/blob_writer.h, the runtime reads it in place.
+//
+// Layout, little-endian, every section 64-byte aligned, no byte unchecked:
+//   [0, header_size)         BlobHeader (fixed size, CRC-32 over it with header_crc32 zeroed)
+//   [header_size, total)     sections in the order of the section table, each starting at a
+//                            multiple of 64; the gaps between them (and after the last, up to
+//                            total_size, itself a multiple of 64) are zero bytes.
+//   payload_crc32 covers [header_size, total_size); each section's crc32 covers its own bytes.
+//
+// Sections (all required, each id once):
+//   packed_images      uint64[n][words_per_image]  preprocessed training images (preprocess.h);
+//                                                  bits past m·S·S in the last word are zero
+//   kernel_weights     float32[n][d]               rows K_j of the out-of-sample projection
+//   training_embedding float32[n][d]               the aligned manifold coordinates Y^tr
+//   training_poses     float32[n][pose_dim]        pose vectors in the header's pose encoding
+//   rig                BlobCamera[m]               the cameras it was trained for, in tile order
+//   skeleton           BlobJoint[j]                joints (parents first); `active` ones, in order,
+//                                                  make up the pose vector
+//   eigenvalues        float64[d]                  of the aligned M, ascending, constant one excluded
+//   metadata           BlobMetadata                protocol, seed, tool version, mu, chosen k_out
+//
+// Versioning: fields are only appended. A reader rejects a format_version above its own.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "mocap/capacity.h"
+#include "mocap/status.h"
+
+namespace mocap {
+
+inline constexpr char kBlobMagic[8] = {'L', 'L', 'E', 'M', 'O', 'C', 'A', 'P'};
+inline constexpr uint32_t kBlobFormatVersion = 1;
+inline constexpr size_t kBlobAlignment = 64;
+inline constexpr int32_t kBlobMaxSections = 16;
+inline constexpr int32_t kBlobMaxSkeletonJoints = 256;  ///< the skeleton is read in place: no memory cost
+
+/// Pose encodings (header field pose_encoding).
+enum class PoseEncoding : uint32_t {
+  /// 6 floats per active joint: the first two columns of its rotation relative to its parent,
+  /// column-major (r00 r10 r20 r01 r11 r21). Projected back by Gram–Schmidt (pose.h).
+  kRot6d = 1,
+  /// 3 floats per active joint: a unit bone direction (the prototype's left-arm protocol).
+  /// Projected back by normalisation.
+  kUnitDirection = 2,
+};
+inline constexpr uint32_t kPoseEncodingRot6d = static_cast<uint32_t>(PoseEncoding::kRot6d);
+inline constexpr uint32_t kPoseEncodingUnitDirection = static_cast<uint32_t>(PoseEncoding::kUnitDirection);
+/// Floats per active joint of an encoding, 0 for an unknown id.
+constexpr int32_t pose_encoding_floats_per_joint(uint32_t encoding) {
+  return encoding == kPoseEncodingRot6d ? 6 : encoding == kPoseEncodingUnitDirection ? 3 : 0;
+}
+
+enum class BlobSectionId : uint32_t {
+  kPackedImages = 1,
+  kKernelWeights = 2,
+  kTrainingEmbedding = 3,
+  kTrainingPoses = 4,
+  kRig = 5,
+  kSkeleton = 6,
+  kEigenvalues = 7,
+  kMetadata = 8,
+};
+inline constexpr int32_t kBlobSectionCount = 8;  ///< sections of format version 1, all required
+/// "packed_images" etc.; "unknown" for an id outside 1..8.
+const char* blob_section_name(uint32_t id);
+
+struct BlobSectionEntry {
+  uint32_t id;        ///< BlobSectionId
+  uint32_t reserved;  ///< zero
+  uint64_t offset;    ///< bytes from the start of the blob, multiple of 64
+  uint64_t size;      ///< bytes, exact (no padding included)
+  uint32_t crc32;     ///< of the section's `size` bytes
+  uint32_t reserved2; ///< zero
+};
+static_assert(sizeof(BlobSectionEntry) == 32, "section entry is 32 bytes on disk");
+
+struct BlobHeader {
+  char magic[8];            ///< "LLEMOCAP"
+  uint32_t format_version;  ///< kBlobFormatVersion
+  uint32_t header_size;     ///< sizeof(BlobHeader)
+  uint64_t total_size;      ///< bytes of the whole blob, multiple of 64
+  uint32_t header_crc32;    ///< CRC-32 of the header with this field zeroed
+  uint32_t payload_crc32;   ///< CRC-32 of [header_size, total_size)
+  uint32_t n;               ///< training samples
+  uint32_t m;               ///< cameras
+  uint32_t tile_side;       ///< S (kTileSide)
+  uint32_t words_per_image; ///< ceil(m·S·S / 64)
+  uint32_t d;               ///< embedding dimension
+  uint32_t pose_dim;        ///< P, floats per pose vector
+  uint32_t k;               ///< image neighbours
+  uint32_t k_out;           ///< manifold neighbours
+  double reg;               ///< Gram regulariser (times trace), DESIGN §4.3
+  uint32_t pose_encoding;   ///< PoseEncoding
+  uint32_t section_count;   ///< kBlobSectionCount
+  uint8_t reserved[48];     ///< zero
+  BlobSectionEntry sections[kBlobMaxSections];  ///< first section_count used, the rest zero
+};
+static_assert(sizeof(BlobHeader) == 640, "blob header is 640 bytes on disk");
+static_assert(sizeof(BlobHeader) % kBlobAlignment == 0, "sections after the header stay aligned");
+
+/// One camera of the rig section (DESIGN §3 conventions: OpenCV pinhole, metres).
+struct BlobCamera {
+  char name[32];                 ///< NUL-terminated, zero-padded
+  uint32_t width_px;
+  uint32_t height_px;
+  double matrix[9];              ///< K, row-major
+  double distortions[5];         ///< k1 k2 p1 p2 k3
+  double camera_from_world[12];  ///< [R | t], row-major 3×4, t in metres
+  uint8_t reserved[8];           ///< zero
+};
+static_assert(sizeof(BlobCamera) == 256, "camera record is 256 bytes on disk");
+
+/// One joint of the skeleton section.
+struct BlobJoint {
+  char name[48];                       ///< NUL-terminated, zero-padded
+  int32_t parent;                      ///< index of the parent in this section, -1 for a root
+  uint32_t active;                     ///< 1 if the joint is in the pose vector, else 0
+  float offset_from_parent_m[3];       ///< rest-pose offset in the parent's frame (metres)
+  float rest_bone_direction[3];        ///< unit direction of the bone leaving the joint, joint frame
+                                       ///< (the arm protocol measures R·rest_bone_direction)
+  uint8_t reserved[8];                 ///< zero
+};
+static_assert(sizeof(BlobJoint) == 88, "joint record is 88 bytes on disk");
+
+/// The metadata section.
+struct BlobMetadata {
+  char protocol[32];       ///< e.g. "left-arm", NUL-terminated, zero-padded
+  char tool_version[32];   ///< the trainer's version string
+  uint64_t seed;           ///< of the training pose sampler
+  double mu;               ///< alignment weight chosen by validation
+  uint32_t k_out_chosen;   ///< k_out chosen by validation (equals header k_out)
+  uint32_t reserved0;      ///< zero
+  uint8_t reserved[40];    ///< zero
+};
+static_assert(sizeof(BlobMetadata) == 128, "metadata record is 128 bytes on disk");
+
+/// What the estimator needs, as plain pointers: filled by open_blob from a blob, or by the trainer
+/// from its own matrices (so it can evaluate without writing a blob). The pointed-to memory is
+/// owned by the caller and must outlive every user of the view.
+struct ModelView {
+  int32_t n = 0;
+  int32_t m = 0;
+  int32_t words_per_image = 0;
+  int32_t d = 0;
+  int32_t pose_dim = 0;
+  int32_t k = 0;
+  int32_t k_out = 0;
+  float reg = 1e-3f;
+  uint32_t pose_encoding = kPoseEncodingRot6d;
+  const uint64_t* packed_images = nullptr;     ///< n × words_per_image
+  const float* kernel_weights = nullptr;       ///< n × d
+  const float* training_embedding = nullptr;   ///< n × d
+  const float* training_poses = nullptr;       ///< n × pose_dim
+};
+
+/// Checks a ModelView's dimensions against each other and the compiled capacities (not the data).
+[[nodiscard]] Status validate_model(const ModelView& model);
+
+/// A validated blob, read in place. Pointers point into the caller's buffer (or MappedFile), which
+/// must outlive the view.
+struct BlobView {
+  const BlobHeader* header = nullptr;
+  ModelView model;
+  const BlobCamera* cameras = nullptr;   ///< m
+  const BlobJoint* joints = nullptr;     ///< joint_count
+  int32_t joint_count = 0;
+  const double* eigenvalues = nullptr;   ///< d
+  const BlobMetadata* metadata = nullptr;
+};
+
+/// Validates `size` bytes at `data` as a blob and fills `out` (left untouched on failure).
+/// Checks, in order: alignment of `data` (8 bytes), magic, version, header size, total size vs
+/// `size`, header CRC, reserved bytes, dimensions vs capacities, the section table (ids, order,
+/// alignment, bounds, exact sizes), payload and section CRCs, zero padding, and the content
+/// (finite floats, zero pad bits in images, NUL-terminated names, joint parents, active joints
+/// matching pose_dim). Never reads outside [data, data + size), whatever the bytes. Never allocates.
+[[nodiscard]] Status open_blob(const uint8_t* data, size_t size, BlobView& out);
+
+/// A read-only, private memory mapping of a whole file (POSIX open/fstat/mmap). No heap; the
+/// mapping lives until close() or destruction. Not copyable; movable.
+class MappedFile {
+ public:
+  MappedFile() = default;
+  ~MappedFile();
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+  MappedFile(MappedFile&& other) noexcept;
+  MappedFile& operator=(MappedFile&& other) noexcept;
+
+  /// Maps `path` (which must outlive the returned Status, whose field may point to it).
+  /// An empty file is kTruncated. Closes any previous mapping first.
+  [[nodiscard]] Status open(const char* path);
+  void close();
+  const uint8_t* data() const { return data_; }
+  size_t size() const { return size_; }
+
+ private:
+  const uint8_t* data_ = nullptr;
+  size_t size_ = 0;
+};
+
+}  // namespace mocap

@@ -1,0 +1,116 @@
+// The estimator (DESIGN §4.1–4.8): m silhouettes → pose, with a status and a confidence. It owns
+// all of its working memory (members sized by the capacities in capacity.h) and allocates nothing;
+// the model (a BlobView or ModelView) is read in place and must outlive the Estimator.
+//
+// Size: sizeof(Estimator) is a few tens of kB (the blob is not copied). Keep it static or allocate
+// it once at start-up; do not put it, or an Estimate, on a small embedded stack.
+//
+// One Estimator is not thread-safe; use one per thread (they may share a model).
+#pragma once
+
+#include <cstdint>
+
+#include "mocap/blob.h"
+#include "mocap/capacity.h"
+#include "mocap/kalman.h"
+#include "mocap/pose.h"
+#include "mocap/preprocess.h"
+#include "mocap/status.h"
+
+namespace mocap {
+
+enum class EstimateMethod : uint8_t {
+  /// The product: image k-NN → weights → y = Σ w K → k_out nearest on the manifold → pose.
+  kOutOfSample = 0,
+  /// The baseline: combine the poses of the k nearest images with the image weights.
+  kImageKnn = 1,
+};
+
+struct EstimatorConfig {
+  EstimateMethod method = EstimateMethod::kOutOfSample;
+  uint8_t threshold = 1;   ///< mask pixel >= threshold is person (masks are 0 / nonzero)
+  int32_t k = 0;           ///< image neighbours; 0 = the model's k
+  int32_t k_out = 0;       ///< manifold neighbours; 0 = the model's k_out
+  bool filter = true;      ///< run the Kalman filter in estimate() (never in estimate_from_packed)
+  KalmanConfig kalman;
+};
+
+struct Estimate {
+  Status status;                      ///< everything below is valid only when status.ok()
+  uint64_t sequence = 0;
+  uint64_t timestamp_ns = 0;
+  EstimateMethod method = EstimateMethod::kOutOfSample;
+  int32_t pose_dim = 0;
+  float pose[kMaxPoseDim] = {};       ///< filtered (if enabled), projected onto valid rotations
+  float unfiltered_pose[kMaxPoseDim] = {};  ///< before the filter, projected
+  int32_t joint_count = 0;            ///< active joints (pose_dim / floats per joint)
+  float joint_rotations[kMaxActiveJoints][4] = {};   ///< quaternions (w, x, y, z); rot6d only
+  float joint_directions[kMaxActiveJoints][3] = {};  ///< unit bone directions: R·rest_bone_direction
+                                                     ///< (rot6d, when rest directions are known)
+                                                     ///< or the pose itself (unit-direction)
+  int32_t d = 0;
+  float manifold_coords[kMaxDim] = {};  ///< y (out-of-sample only)
+  int32_t k = 0;
+  int32_t neighbours[kMaxK] = {};            ///< training indices, nearest first
+  uint32_t neighbour_hamming[kMaxK] = {};    ///< H(x, a_j), bits
+  float neighbour_weights[kMaxK] = {};       ///< reconstruction weights w_j(x), sum 1
+  int32_t k_out = 0;                          ///< 0 for the image-knn baseline
+  int32_t manifold_neighbours[kMaxKOut] = {}; ///< training indices, nearest to y first
+  float manifold_weights[kMaxKOut] = {};
+  float image_residual_bits = 0;  ///< |x − Σ w_j a_j|² = wᵀGw (unregularised G), bits
+  float manifold_distance = 0;    ///< |y − nearest Y^tr_j|, embedding units (out-of-sample only)
+  float confidence = 0;           ///< 1 − image_residual_bits / D, in [0, 1]
+  bool filter_reset = false;      ///< the filter (re)started at this estimate
+};
+
+class Estimator {
+ public:
+  /// Binds a validated blob (open_blob) and a configuration. Checks the configuration against the
+  /// model (k <= model k capacity and <= n, ...). On failure the Estimator is left uninitialised.
+  [[nodiscard]] Status init(const BlobView& blob, const EstimatorConfig& config);
+  /// The same from plain pointers (the trainer's matrices). `rest_bone_directions` (optional,
+  /// joint_count × 3) enables Estimate::joint_directions for rot6d.
+  [[nodiscard]] Status init(const ModelView& model, const EstimatorConfig& config,
+                            const float* rest_bone_directions = nullptr);
+
+  /// The run-time path: preprocess m frames (camera order as in the rig), estimate with the
+  /// configured method, filter. Returns out.status. On failure (e.g. kEmptySilhouette) the filter
+  /// keeps its state; the next success after a sequence gap restarts it. Never allocates.
+  [[nodiscard]] Status estimate(const FrameView* frames, int32_t m, uint64_t sequence,
+                                uint64_t timestamp_ns, Estimate& out);
+
+  /// From an already packed image (words = model words_per_image), without filtering and without
+  /// touching the filter state, for the trainer and evaluator. `exclude_index` >= 0 leaves that
+  /// training sample out of the image k-NN and the manifold k-NN (leave-one-out validation).
+  /// Returns out.status.
+  [[nodiscard]] Status estimate_from_packed(const uint64_t* packed, int32_t words,
+                                            EstimateMethod method, int32_t exclude_index,
+                                            Estimate& out);
+
+  /// Forgets the filter's track.
+  void reset_filter() { filter_.reset(); }
+
+  bool initialised() const { return initialised_; }
+  const ModelView& model() const { return model_; }
+  const EstimatorConfig& config() const { return config_; }
+  /// The packed image of the last estimate() that got past preprocessing.
+  const uint64_t* packed() const { return packed_; }
+
+ private:
+  [[nodiscard]] Status run(const uint64_t* packed, EstimateMethod method, int32_t exclude_index,
+                           Estimate& out);
+
+  ModelView model_;
+  EstimatorConfig config_;
+  bool initialised_ = false;
+  int32_t k_ = 0;
+  int32_t k_out_ = 0;
+  int32_t joint_count_ = 0;
+  bool has_rest_directions_ = false;
+  float rest_bone_directions_[kMaxActiveJoints][3] = {};
+  ConstantVelocityFilter filter_;
+  alignas(64) uint64_t packed_[kMaxWordsPerImage] = {};
+  alignas(64) uint8_t tiles_[kMaxCameras][kTileBits] = {};
+};
+
+}  // namespace mocap

@@ -1,0 +1,44 @@
+// A constant-velocity Kalman filter over the output pose vector, one independent [value, rate]
+// state per component. All components share the same noise model, so they share one 2×2
+// covariance and one gain: the cost is O(P) per update, the memory fixed by kMaxPoseDim.
+// The caller re-projects onto rotations afterwards (a filtered 6-D vector is not a rotation).
+#pragma once
+
+#include <cstdint>
+
+#include "mocap/capacity.h"
+
+namespace mocap {
+
+struct KalmanConfig {
+  float measurement_std = 0.05f;        ///< per component, pose units
+  float acceleration_psd = 50.0f;       ///< white-acceleration spectral density, pose units² / s³
+  uint64_t max_gap_ns = 100'000'000;    ///< a longer time gap (or a sequence jump) resets the filter
+};
+
+class ConstantVelocityFilter {
+ public:
+  /// Sets the configuration and the dimension (1..kMaxPoseDim), and resets. False (nothing
+  /// changed) for a bad dimension or non-positive/non-finite noise.
+  [[nodiscard]] bool configure(const KalmanConfig& config, int32_t dim);
+  /// Forgets the track: the next update starts a new one from its measurement.
+  void reset() { has_state_ = false; }
+  /// Feeds a measurement taken at `timestamp_ns` for trigger `sequence` and writes the filtered
+  /// value to `out` (may alias `measurement`). Resets first when there is no track, when the
+  /// sequence is not the previous one + 1, or when the time step is <= 0 or > max_gap_ns.
+  /// Returns true when it reset.
+  bool update(const float* measurement, uint64_t sequence, uint64_t timestamp_ns, float* out);
+  int32_t dim() const { return dim_; }
+
+ private:
+  KalmanConfig config_;
+  int32_t dim_ = 0;
+  bool has_state_ = false;
+  uint64_t last_sequence_ = 0;
+  uint64_t last_timestamp_ns_ = 0;
+  float p00_ = 0, p01_ = 0, p11_ = 0;  ///< shared covariance of [value, rate]
+  float value_[kMaxPoseDim] = {};
+  float rate_[kMaxPoseDim] = {};      ///< pose units per second
+};
+
+}  // namespace mocap

@@ -1,0 +1,50 @@
+// Preprocessing (DESIGN §4.1), identical for training and run time: the trainer calls these very
+// functions on simulator frames.
+//
+// Per camera: threshold (pixel >= threshold is person), crop to the bounding box of the person
+// pixels, area-resize the box to S×S (each output cell averages the exact fractional area it
+// covers; computed in integers so x86 and ARM agree bit for bit), and set the cell when the
+// covered person fraction is >= 1/2. The m tiles are placed side by side in camera order, making
+// an S-row × (m·S)-column strip, vectorised row-major: bit i = row·(m·S) + camera·S + column,
+// stored in word i / 64 at bit position i % 64 (LSB first). Bits past m·S·S are zero.
+#pragma once
+
+#include <cstdint>
+
+#include "mocap/capacity.h"
+#include "mocap/status.h"
+
+namespace mocap {
+
+/// One camera's mask, not owned. Row r starts at pixels + r·stride (stride >= width, in bytes).
+struct FrameView {
+  const uint8_t* pixels = nullptr;
+  int32_t width = 0;   ///< pixels
+  int32_t height = 0;  ///< pixels
+  int32_t stride = 0;  ///< bytes between rows
+};
+
+/// Words of one packed image of m cameras: ceil(m·S·S / 64).
+constexpr int32_t words_per_image(int32_t m) { return (m * kTileBits + 63) / 64; }
+
+/// Bounding box of the person pixels, inclusive, in pixels.
+struct PixelBox {
+  int32_t x0 = 0, y0 = 0, x1 = -1, y1 = -1;
+};
+
+/// The S×S tile of one frame: `tile_out[r·S + c]` is 0 or 1. `box_out` (optional) gets the crop.
+/// kEmptySilhouette when no pixel reaches the threshold, kFullSilhouette when the box touches all
+/// four borders (the camera is covered or segmentation failed), kInvalidArgument / kFrameTooLarge
+/// for a bad FrameView (field "frame.width" etc.). `threshold` must be >= 1. Never allocates.
+[[nodiscard]] Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_out,
+                                     PixelBox* box_out = nullptr);
+
+/// Packs m tiles (each S·S bytes of 0/1, camera order) into `words_per_image(m)` words.
+void pack_tiles(const uint8_t* const* tiles, int32_t m, uint64_t* packed_out);
+
+/// The whole of §4.1: m frames → `words_per_image(m)` packed words. On a failing camera the status
+/// names it (value = camera index) and `packed_out` is unspecified. 1 <= m <= kMaxCameras.
+[[nodiscard]] Status preprocess_frames(const FrameView* frames, int32_t m, uint8_t threshold,
+                                       uint64_t* packed_out);
+
+}  // namespace mocap
