@@ -1,0 +1,33 @@
+// Named, seeded, reproducible sets of body poses that the trainer, evaluator and simulator share.
+#pragma once
+#include <mocap/sim/body.h>
+
+#include <string>
+#include <vector>
+
+namespace mocap::sim {
+
+struct PoseSet {
+  std::string spec;
+  std::vector<Pose> poses;
+  std::vector<std::string> active_joints;  ///< joints whose rotation varies over the set
+  double frame_time_s = 0;                 ///< > 0 only for clips
+};
+
+/// Builds a pose set from a spec:
+///  - "left-arm:N[:seed]": the paper's §6. Left upper-arm directions uniform on the sphere, minus
+///    those whose arm axis (0.12–0.64 m from the shoulder) passes within 4.5 cm of a non-arm vertex;
+///    the shoulder swings from its rest direction (no twist), the elbow is straightened, the rest of
+///    the body stays at rest. Active joint: upperarm01.L.
+///  - "upper-body:N[:seed]": both shoulders 3-DOF (swing within a reachable cone, twist ±60°) and
+///    both elbows flexed 0–145° about their hinge axes, with the same collision rejection against
+///    the non-arm body. Active joints: upperarm01.L/R, lowerarm01.L/R.
+///  - "bvh:FILE[:stride]": every stride-th frame of a clip retargeted onto the body, root pinned.
+/// The seed defaults to 1. The same spec gives the same poses. Throws Error "spec 'S': what" on a
+/// bad spec, or the file error for a bad clip.
+PoseSet make_pose_set(const std::string& spec, const Body& body);
+
+/// Unit direction of the left upper arm (upperarm01.L head -> lowerarm01.L head) in a posed body.
+Eigen::Vector3d left_upper_arm_direction(const Body& body, const Pose& pose);
+
+}  // namespace mocap::sim

@@ -1,0 +1,300 @@
+#include <mocap/sim/pose_set.h>
+
+#include <mocap/sim/error.h>
+#include <mocap/sim/retarget.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+namespace mocap::sim {
+namespace {
+
+constexpr double k_pi = 3.14159265358979323846;
+constexpr double k_arm_axis_start_m = 0.12;   // from the shoulder: closer in, the arm meets the torso anyway
+constexpr double k_arm_axis_end_m = 0.64;     // shoulder to fingertips, elbow straight
+constexpr double k_arm_clearance_m = 0.045;
+constexpr double k_axis_step_m = 0.01;
+constexpr double k_twist_limit_rad = 60.0 * k_pi / 180.0;
+constexpr double k_elbow_flexion_max_rad = 145.0 * k_pi / 180.0;
+// Shoulder swing cone for upper-body: around the horizontal lateral-forward axis, wide enough for
+// arms up, down, forward and across the chest, excluding directions straight behind the back.
+constexpr double k_swing_cone_half_angle_rad = 120.0 * k_pi / 180.0;
+constexpr int32_t k_max_set_size = 10'000'000;
+
+// Uniform doubles from the raw 64-bit engine output (not std::uniform_real_distribution, whose
+// algorithm the standard leaves open), so a seed gives the same set with any standard library.
+class Random {
+ public:
+  explicit Random(uint64_t seed) : engine_(seed) {}
+  double uniform() { return static_cast<double>(engine_() >> 11) * (1.0 / 9007199254740992.0); }
+  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  Eigen::Vector3d direction() {
+    const double z = uniform(-1.0, 1.0);
+    const double phi = uniform(0.0, 2.0 * k_pi);
+    const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    return {r * std::cos(phi), r * std::sin(phi), z};
+  }
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+// Non-arm vertices at rest in a uniform grid with cells of the clearance size, so a point's
+// clearance test looks at 27 cells.
+class ClearanceGrid {
+ public:
+  ClearanceGrid(const std::vector<Eigen::Vector3d>& points, double clearance_m) : cell_m_(clearance_m), clearance_m_(clearance_m) {
+    lo_ = Eigen::Vector3d::Constant(std::numeric_limits<double>::max());
+    Eigen::Vector3d hi = -lo_;
+    for (const auto& p : points) {
+      lo_ = lo_.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    for (int a = 0; a < 3; ++a) size_[a] = std::max(1, static_cast<int>(std::ceil((hi[a] - lo_[a]) / cell_m_)) + 1);
+    cells_.resize(static_cast<size_t>(size_[0]) * static_cast<size_t>(size_[1]) * static_cast<size_t>(size_[2]));
+    for (const auto& p : points) cells_[cell_index(cell_of(p))].push_back(p);
+  }
+  bool clear(const Eigen::Vector3d& q) const {
+    const Eigen::Vector3i c = cell_of(q);
+    for (int dz = -1; dz <= 1; ++dz) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const Eigen::Vector3i n = c + Eigen::Vector3i(dx, dy, dz);
+          if ((n.array() < 0).any() || n[0] >= size_[0] || n[1] >= size_[1] || n[2] >= size_[2]) continue;
+          for (const auto& p : cells_[cell_index(n)]) {
+            if ((p - q).squaredNorm() < clearance_m_ * clearance_m_) return false;
+          }
+        }
+      }
+    }
+    return true;
+  }
+  // Whether the segment a -> b (sampled every k_axis_step_m) keeps its clearance.
+  bool clear_segment(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+    const double length = (b - a).norm();
+    const int steps = std::max(1, static_cast<int>(std::ceil(length / k_axis_step_m)));
+    for (int i = 0; i <= steps; ++i) {
+      if (!clear(a + (b - a) * (static_cast<double>(i) / steps))) return false;
+    }
+    return true;
+  }
+
+ private:
+  Eigen::Vector3i cell_of(const Eigen::Vector3d& p) const {
+    return ((p - lo_) / cell_m_).array().floor().cast<int>();
+  }
+  size_t cell_index(const Eigen::Vector3i& c) const {
+    return (static_cast<size_t>(c[2]) * static_cast<size_t>(size_[1]) + static_cast<size_t>(c[1])) * static_cast<size_t>(size_[0]) +
+           static_cast<size_t>(c[0]);
+  }
+  double cell_m_;
+  double clearance_m_;
+  Eigen::Vector3d lo_;
+  int size_[3] = {1, 1, 1};
+  std::vector<std::vector<Eigen::Vector3d>> cells_;
+};
+
+// One arm's rest geometry.
+struct Arm {
+  int32_t shoulder = -1;   // upperarm01.X
+  int32_t elbow = -1;      // lowerarm01.X
+  Eigen::Vector3d shoulder_m, elbow_m;
+  Eigen::Vector3d upper_direction;   // rest, unit
+  Eigen::Vector3d hinge_axis;        // unit, upper × forearm at rest: +angle flexes the elbow
+  double rest_flexion_rad = 0;
+  double upper_length_m = 0;
+};
+
+Arm rest_arm(const Body& body, const std::vector<Eigen::Vector3d>& heads, const std::string& side, const std::string& context) {
+  Arm arm;
+  arm.shoulder = body.skeleton.require("upperarm01." + side, context);
+  arm.elbow = body.skeleton.require("lowerarm01." + side, context);
+  const int32_t wrist = body.skeleton.require("wrist." + side, context);
+  arm.shoulder_m = heads[static_cast<size_t>(arm.shoulder)];
+  arm.elbow_m = heads[static_cast<size_t>(arm.elbow)];
+  const Eigen::Vector3d upper = arm.elbow_m - arm.shoulder_m;
+  const Eigen::Vector3d fore = heads[static_cast<size_t>(wrist)] - arm.elbow_m;
+  arm.upper_length_m = upper.norm();
+  arm.upper_direction = upper.normalized();
+  arm.hinge_axis = upper.cross(fore).normalized();
+  arm.rest_flexion_rad = std::atan2(upper.cross(fore).norm(), upper.dot(fore));
+  return arm;
+}
+
+// Elbow local rotation for a flexion angle (0 = straight). The rest pose is flexed by
+// rest_flexion_rad, and at rest the joint frames are world-aligned, so the hinge axis is the same
+// in the upper arm's frame.
+Eigen::Quaterniond elbow_rotation(const Arm& arm, double flexion_rad) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(flexion_rad - arm.rest_flexion_rad, arm.hinge_axis));
+}
+
+std::vector<Eigen::Vector3d> non_arm_vertices(const Body& body) {
+  const char* arm_parts[] = {"upper_arm.L", "forearm.L", "hand.L", "upper_arm.R", "forearm.R", "hand.R"};
+  std::vector<bool> is_arm(body.part_names.size(), false);
+  for (const char* name : arm_parts) {
+    if (const uint8_t id = find_part(body, name)) is_arm[id] = true;
+  }
+  const std::vector<uint8_t> parts = body.vertex_part();
+  std::vector<Eigen::Vector3d> points;
+  for (size_t v = 0; v < parts.size(); ++v) {
+    if (!is_arm[parts[v]]) points.push_back(body.rest_positions_m[v].cast<double>());
+  }
+  return points;
+}
+
+struct SizeAndSeed {
+  int32_t count = 0;
+  uint64_t seed = 1;
+};
+
+bool parse_unsigned(const std::string& s, uint64_t& out) {
+  if (s.empty() || s.size() > 19) return false;
+  out = 0;
+  for (char c : s) {
+    if (c < '0' || c > '9') return false;
+    out = out * 10 + static_cast<uint64_t>(c - '0');
+  }
+  return true;
+}
+
+SizeAndSeed parse_size_and_seed(const std::string& spec, const std::string& rest) {
+  const size_t colon = rest.find(':');
+  const std::string n_text = rest.substr(0, colon);
+  uint64_t n = 0;
+  if (!parse_unsigned(n_text, n) || n == 0 || n > static_cast<uint64_t>(k_max_set_size)) {
+    throw Error("spec '" + spec + "': N must be an integer in 1.." + std::to_string(k_max_set_size) + ", got '" + n_text + "'");
+  }
+  SizeAndSeed out;
+  out.count = static_cast<int32_t>(n);
+  if (colon != std::string::npos) {
+    const std::string seed_text = rest.substr(colon + 1);
+    if (!parse_unsigned(seed_text, out.seed)) {
+      throw Error("spec '" + spec + "': seed must be a non-negative integer, got '" + seed_text + "'");
+    }
+  }
+  return out;
+}
+
+int64_t attempt_limit(int32_t count) { return 1000 * static_cast<int64_t>(count) + 10000; }
+
+PoseSet left_arm_set(const std::string& spec, const SizeAndSeed& size, const Body& body) {
+  const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
+  const std::string context = "spec '" + spec + "': body " + body.source_path;
+  const Arm arm = rest_arm(body, heads, "L", context);
+  const ClearanceGrid grid(non_arm_vertices(body), k_arm_clearance_m);
+  Pose base = rest_pose(body.skeleton);
+  base.local_rotation[static_cast<size_t>(arm.elbow)] = elbow_rotation(arm, 0.0);
+
+  PoseSet set;
+  set.spec = spec;
+  set.active_joints = {body.skeleton.names[static_cast<size_t>(arm.shoulder)]};
+  Random random(size.seed);
+  for (int64_t attempt = 0; static_cast<int32_t>(set.poses.size()) < size.count; ++attempt) {
+    if (attempt >= attempt_limit(size.count)) throw Error("spec '" + spec + "': too few collision-free arm directions");
+    const Eigen::Vector3d d = random.direction();
+    if (!grid.clear_segment(arm.shoulder_m + k_arm_axis_start_m * d, arm.shoulder_m + k_arm_axis_end_m * d)) continue;
+    Pose pose = base;
+    pose.local_rotation[static_cast<size_t>(arm.shoulder)] = Eigen::Quaterniond::FromTwoVectors(arm.upper_direction, d);
+    set.poses.push_back(std::move(pose));
+  }
+  return set;
+}
+
+PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const Body& body) {
+  const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
+  const std::string context = "spec '" + spec + "': body " + body.source_path;
+  const Arm arms[2] = {rest_arm(body, heads, "L", context), rest_arm(body, heads, "R", context)};
+  const ClearanceGrid grid(non_arm_vertices(body), k_arm_clearance_m);
+
+  PoseSet set;
+  set.spec = spec;
+  for (const Arm& arm : arms) {
+    set.active_joints.push_back(body.skeleton.names[static_cast<size_t>(arm.shoulder)]);
+    set.active_joints.push_back(body.skeleton.names[static_cast<size_t>(arm.elbow)]);
+  }
+  Random random(size.seed);
+  for (int64_t attempt = 0; static_cast<int32_t>(set.poses.size()) < size.count; ++attempt) {
+    if (attempt >= attempt_limit(size.count)) throw Error("spec '" + spec + "': too few collision-free arm poses");
+    Pose pose = rest_pose(body.skeleton);
+    bool ok = true;
+    for (const Arm& arm : arms) {
+      // The same number of draws per arm whatever is rejected, so poses depend only on the seed.
+      const Eigen::Vector3d d = random.direction();
+      const double twist = random.uniform(-k_twist_limit_rad, k_twist_limit_rad);
+      const double flexion = random.uniform(0.0, k_elbow_flexion_max_rad);
+      if (!ok) continue;
+      const Eigen::Vector3d lateral = Eigen::Vector3d(arm.upper_direction.x() > 0 ? 1.0 : -1.0, 0.0, 1.0).normalized();
+      if (std::acos(std::clamp(d.dot(lateral), -1.0, 1.0)) > k_swing_cone_half_angle_rad) {
+        ok = false;
+        continue;
+      }
+      const Eigen::Quaterniond shoulder = Eigen::Quaterniond::FromTwoVectors(arm.upper_direction, d) *
+                                          Eigen::Quaterniond(Eigen::AngleAxisd(twist, arm.upper_direction));
+      const Eigen::Quaterniond elbow = elbow_rotation(arm, flexion);
+      const Eigen::Vector3d elbow_m = arm.shoulder_m + arm.upper_length_m * d;
+      const Eigen::Vector3d fore_direction = shoulder * (elbow * arm.upper_direction);
+      const Eigen::Vector3d hand_end_m = elbow_m + (k_arm_axis_end_m - arm.upper_length_m) * fore_direction;
+      if (!grid.clear_segment(arm.shoulder_m + k_arm_axis_start_m * d, elbow_m) || !grid.clear_segment(elbow_m, hand_end_m)) {
+        ok = false;
+        continue;
+      }
+      pose.local_rotation[static_cast<size_t>(arm.shoulder)] = shoulder;
+      pose.local_rotation[static_cast<size_t>(arm.elbow)] = elbow;
+    }
+    if (ok) set.poses.push_back(std::move(pose));
+  }
+  return set;
+}
+
+PoseSet bvh_set(const std::string& spec, const std::string& rest, const Body& body) {
+  std::string file = rest;
+  int32_t stride = 1;
+  const size_t colon = rest.find_last_of(':');
+  if (colon != std::string::npos) {
+    uint64_t s = 0;
+    const std::string stride_text = rest.substr(colon + 1);
+    if (!parse_unsigned(stride_text, s) || s == 0 || s > 1'000'000) {
+      throw Error("spec '" + spec + "': stride must be a positive integer, got '" + stride_text + "'");
+    }
+    stride = static_cast<int32_t>(s);
+    file = rest.substr(0, colon);
+  }
+  if (file.empty()) throw Error("spec '" + spec + "': no BVH file named");
+  RetargetOptions options;
+  options.pin_root_translation = true;
+  options.pin_root_rotation = true;
+  const Retargeter retargeter(read_bvh(file), body, options);
+  PoseSet set;
+  set.spec = spec;
+  set.frame_time_s = retargeter.frame_time_s() * stride;
+  for (int32_t f = 0; f < retargeter.frame_count(); f += stride) set.poses.push_back(retargeter.pose(f));
+  for (int32_t j : retargeter.mapped_body_joints()) {
+    if (body.skeleton.parent[static_cast<size_t>(j)] >= 0) set.active_joints.push_back(body.skeleton.names[static_cast<size_t>(j)]);
+  }
+  return set;
+}
+
+}  // namespace
+
+PoseSet make_pose_set(const std::string& spec, const Body& body) {
+  const size_t colon = spec.find(':');
+  const std::string kind = spec.substr(0, colon);
+  const std::string rest = colon == std::string::npos ? std::string() : spec.substr(colon + 1);
+  if (kind == "left-arm" || kind == "upper-body") {
+    if (colon == std::string::npos) throw Error("spec '" + spec + "': expected " + kind + ":N[:seed]");
+    const SizeAndSeed size = parse_size_and_seed(spec, rest);
+    return kind == "left-arm" ? left_arm_set(spec, size, body) : upper_body_set(spec, size, body);
+  }
+  if (kind == "bvh") return bvh_set(spec, rest, body);
+  throw Error("spec '" + spec + "': unknown kind '" + kind + "' (expected left-arm:N[:seed], upper-body:N[:seed] or bvh:FILE[:stride])");
+}
+
+Eigen::Vector3d left_upper_arm_direction(const Body& body, const Pose& pose) {
+  const int32_t shoulder = body.skeleton.require("upperarm01.L", body.source_path);
+  const int32_t elbow = body.skeleton.require("lowerarm01.L", body.source_path);
+  const std::vector<Eigen::Isometry3d> world = world_from_joint(body.skeleton, pose);
+  return (world[static_cast<size_t>(elbow)].translation() - world[static_cast<size_t>(shoulder)].translation()).normalized();
+}
+
+}  // namespace mocap::sim
