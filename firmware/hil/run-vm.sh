@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Boots the pinned Debian kernel for ARCH with INITRAMFS under qemu (TCG: there is no KVM on CI
+# machines like this one) and returns the guest's verdict: 0 for "HIL-RESULT: PASS", 1 for a
+# FAIL marker, 2 when the guest printed no marker (timeout, panic, qemu error). The console
+# goes to stdout and, with a third argument, also to LOG.
+# Usage: run-vm.sh ARCH INITRAMFS [LOG]    env: HIL_VM_TIMEOUT_S (default 180), HIL_VM_MEM (256M)
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=hil-env.sh
+. "$here/hil-env.sh"
+
+[ $# -ge 2 ] && [ $# -le 3 ] || hil_die "usage: run-vm.sh ARCH INITRAMFS [LOG]"
+arch=$1 initramfs=$2 log=${3:-}
+hil_check_arch "$arch"
+[ -f "$initramfs" ] || hil_die "$initramfs: no such initramfs"
+kernel="$HIL_MODULES/$arch/vmlinuz"
+[ -f "$kernel" ] || hil_die "$kernel missing: run build-kernel-modules.sh $arch"
+
+# quiet keeps kernel messages from interleaving with the payload's JSON lines on the console.
+append="panic=-1 quiet"
+case "$arch" in
+  amd64) qemu=(qemu-system-x86_64 -M pc -cpu qemu64) console=ttyS0 ;;
+  arm64) qemu=(qemu-system-aarch64 -M virt -cpu cortex-a53) console=ttyAMA0 ;;
+esac
+qemu+=(-smp 1 -m "${HIL_VM_MEM:-256M}" -nographic -no-reboot -nic none
+       -kernel "$kernel" -initrd "$initramfs" -append "console=$console $append")
+
+if [ -z "$log" ]; then
+  log=$(mktemp "${TMPDIR:-/tmp}/hil-console.XXXXXX")
+  trap 'rm -f "$log"' EXIT
+fi
+rc=0
+timeout -k 5 "${HIL_VM_TIMEOUT_S:-180}" "${qemu[@]}" < /dev/null 2>&1 | tr -d '\r' | tee "$log" \
+  || rc=$?
+# The marker may follow console noise on the same line; the first one printed is the verdict.
+verdict=$(grep -o 'HIL-RESULT: [A-Z]*' "$log" | head -n 1 || true)
+case "$verdict" in
+  "HIL-RESULT: PASS") exit 0 ;;
+  "HIL-RESULT: FAIL") exit 1 ;;
+esac
+echo "hil: no result marker from the $arch guest (qemu/timeout status $rc)" >&2
+exit 2
