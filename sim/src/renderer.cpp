@@ -1,0 +1,391 @@
+#include <mocap/sim/error.h>
+#include <mocap/sim/renderer.h>
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <thread>
+
+namespace mocap::sim {
+namespace {
+
+constexpr int kTile = 4;  // 4×4 pixels = one 16-ray packet
+
+struct CameraRays {
+  Eigen::Vector3f origin_world;
+  std::vector<float> directions_world;  // 3 floats per pixel; camera-frame z component = 1
+  Eigen::Matrix3d rotation;             // camera_from_world, for projecting vertices
+  Eigen::Vector3d translation;
+};
+
+}  // namespace
+
+struct Renderer::Impl {
+  Rig rig;
+  RenderOptions options;
+  uint32_t vertex_count = 0;
+  uint32_t triangle_count = 0;
+  std::vector<uint8_t> triangle_part;
+  std::vector<CameraRays> cameras;
+  std::vector<PixelBox> boxes;
+  // App-owned buffers shared with Embree: 16-byte vertices plus one spare vertex, because Embree
+  // may load 16 bytes from the last vertex's address with SIMD.
+  std::vector<float> vertices;
+  std::vector<uint32_t> indices;
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  RTCGeometry geometry = nullptr;
+  std::string embree_error;  // first error reported by the callback
+  bool has_geometry = false;
+
+  static void on_error(void* user, RTCError code, const char* message) {
+    Impl* self = static_cast<Impl*>(user);
+    if (self->embree_error.empty()) {
+      self->embree_error = "Embree error " + std::to_string(static_cast<int>(code)) + ": " + (message ? message : "");
+    }
+  }
+  void check(const char* what) {
+    if (!embree_error.empty()) {
+      std::string message = std::string(what) + ": " + embree_error;
+      embree_error.clear();
+      throw Error(message);
+    }
+  }
+
+  ~Impl() {
+    if (geometry) rtcReleaseGeometry(geometry);
+    if (scene) rtcReleaseScene(scene);
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
+Renderer::Renderer(const Rig& rig, const std::vector<std::array<uint32_t, 3>>& triangles, uint32_t vertex_count,
+                   const std::vector<uint8_t>& triangle_part, const RenderOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  s.rig = rig;
+  s.options = options;
+  s.vertex_count = vertex_count;
+  s.triangle_count = static_cast<uint32_t>(triangles.size());
+  if (rig.cameras.empty()) throw Error("renderer: the rig has no cameras");
+  if (triangles.empty()) throw Error("renderer: the mesh has no triangles");
+  if (options.parts && triangle_part.size() != triangles.size()) {
+    throw Error("renderer: part ids requested but the mesh has " + std::to_string(triangle_part.size()) +
+                " part ids for " + std::to_string(triangles.size()) + " triangles");
+  }
+  if (options.bbox_margin_px < 0) throw Error("renderer: bbox margin must not be negative");
+  s.triangle_part = triangle_part;
+  s.indices.reserve(triangles.size() * 3);
+  for (size_t t = 0; t < triangles.size(); ++t) {
+    for (uint32_t v : triangles[t]) {
+      if (v >= vertex_count) {
+        throw Error("renderer: triangle " + std::to_string(t) + " uses vertex " + std::to_string(v) +
+                    " of " + std::to_string(vertex_count));
+      }
+      s.indices.push_back(v);
+    }
+  }
+  s.vertices.assign((static_cast<size_t>(vertex_count) + 1) * 4, 0.0f);
+
+  for (const Camera& camera : rig.cameras) {
+    CameraRays rays;
+    const Eigen::Matrix3d world_from_camera = camera.camera_from_world.linear().transpose();
+    rays.origin_world = camera.centre_world().cast<float>();
+    rays.rotation = camera.camera_from_world.linear();
+    rays.translation = camera.camera_from_world.translation();
+    const std::vector<float> table = camera.ray_table_camera();
+    rays.directions_world.resize(table.size());
+    for (size_t i = 0; i < table.size(); i += 3) {
+      const Eigen::Vector3d d = world_from_camera * Eigen::Vector3d(table[i], table[i + 1], table[i + 2]);
+      rays.directions_world[i] = static_cast<float>(d.x());
+      rays.directions_world[i + 1] = static_cast<float>(d.y());
+      rays.directions_world[i + 2] = static_cast<float>(d.z());
+    }
+    s.cameras.push_back(std::move(rays));
+  }
+  s.boxes.resize(rig.cameras.size());
+
+  // One worker per device: each thread owns a renderer, so Embree's own threads would only compete.
+  s.device = rtcNewDevice("threads=1,set_affinity=0");
+  if (!s.device) throw Error("renderer: rtcNewDevice failed (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
+  rtcSetDeviceErrorFunction(s.device, &Impl::on_error, &s);
+
+  s.scene = rtcNewScene(s.device);
+  rtcSetSceneFlags(s.scene, RTC_SCENE_FLAG_DYNAMIC);
+  rtcSetSceneBuildQuality(s.scene, RTC_BUILD_QUALITY_LOW);
+  s.geometry = rtcNewGeometry(s.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  rtcSetSharedGeometryBuffer(s.geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, s.vertices.data(), 0,
+                             4 * sizeof(float), vertex_count);
+  rtcSetSharedGeometryBuffer(s.geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, s.indices.data(), 0,
+                             3 * sizeof(uint32_t), s.triangle_count);
+  rtcSetGeometryBuildQuality(s.geometry, options.accel_update == AccelUpdate::kRefit ? RTC_BUILD_QUALITY_REFIT
+                                                                                     : RTC_BUILD_QUALITY_LOW);
+  rtcCommitGeometry(s.geometry);
+  rtcAttachGeometry(s.scene, s.geometry);
+  s.check("renderer set-up");
+}
+
+Renderer::~Renderer() = default;
+
+int32_t Renderer::camera_count() const { return static_cast<int32_t>(impl_->cameras.size()); }
+const Rig& Renderer::rig() const { return impl_->rig; }
+PixelBox Renderer::projected_box(int32_t camera) const { return impl_->boxes.at(static_cast<size_t>(camera)); }
+RTCSceneTy* Renderer::embree_scene() const { return impl_->scene; }
+Eigen::Vector3f Renderer::ray_origin_world(int32_t camera) const {
+  return impl_->cameras.at(static_cast<size_t>(camera)).origin_world;
+}
+const std::vector<float>& Renderer::ray_table_world(int32_t camera) const {
+  return impl_->cameras.at(static_cast<size_t>(camera)).directions_world;
+}
+
+void Renderer::update_geometry(const std::vector<Eigen::Vector3f>& positions_m) {
+  Impl& s = *impl_;
+  if (positions_m.size() != s.vertex_count) {
+    throw Error("renderer: " + std::to_string(positions_m.size()) + " vertex positions for a mesh of " +
+                std::to_string(s.vertex_count));
+  }
+  for (size_t i = 0; i < positions_m.size(); ++i) {
+    s.vertices[4 * i] = positions_m[i].x();
+    s.vertices[4 * i + 1] = positions_m[i].y();
+    s.vertices[4 * i + 2] = positions_m[i].z();
+  }
+  // The bounding box of the projected vertices contains the silhouette (a triangle in front of a
+  // pinhole projects inside the hull of its corners; the margin absorbs the slight bending of
+  // edges by lens distortion).
+  for (size_t c = 0; c < s.cameras.size(); ++c) {
+    const Camera& camera = s.rig.cameras[c];
+    const CameraRays& rays = s.cameras[c];
+    const Eigen::Matrix3f rotation = rays.rotation.cast<float>();
+    const Eigen::Vector3f translation = rays.translation.cast<float>();
+    bool behind = false;
+    double u_min = std::numeric_limits<double>::infinity(), v_min = u_min, u_max = -u_min, v_max = -u_min;
+    for (const Eigen::Vector3f& p : positions_m) {
+      const Eigen::Vector3f q = rotation * p + translation;
+      if (!(q.z() > 1e-6f)) {
+        behind = true;
+        break;
+      }
+      const Eigen::Vector2d d = camera.distort(Eigen::Vector2d(q.x() / q.z(), q.y() / q.z()));
+      const double u = camera.intrinsics(0, 0) * d.x() + camera.intrinsics(0, 1) * d.y() + camera.intrinsics(0, 2);
+      const double v = camera.intrinsics(1, 1) * d.y() + camera.intrinsics(1, 2);
+      u_min = std::min(u_min, u);
+      u_max = std::max(u_max, u);
+      v_min = std::min(v_min, v);
+      v_max = std::max(v_max, v);
+    }
+    PixelBox box;
+    if (behind) {
+      // Part of the mesh is behind the camera: its projection is unbounded, cast every pixel.
+      box = {0, 0, camera.width_px, camera.height_px};
+    } else {
+      const double m = s.options.bbox_margin_px;
+      const auto clamp = [](double x, int32_t hi) {
+        return static_cast<int32_t>(std::clamp(x, 0.0, static_cast<double>(hi)));
+      };
+      box.x0 = clamp(std::floor(u_min - m), camera.width_px);
+      box.y0 = clamp(std::floor(v_min - m), camera.height_px);
+      box.x1 = clamp(std::ceil(u_max + m) + 1.0, camera.width_px);
+      box.y1 = clamp(std::ceil(v_max + m) + 1.0, camera.height_px);
+    }
+    s.boxes[c] = box;
+  }
+  rtcUpdateGeometryBuffer(s.geometry, RTC_BUFFER_TYPE_VERTEX, 0);
+  rtcCommitGeometry(s.geometry);
+  rtcCommitScene(s.scene);
+  s.check("renderer geometry update");
+  s.has_geometry = true;
+}
+
+void Renderer::render_camera(int32_t camera, CameraImage& image) {
+  Impl& s = *impl_;
+  if (camera < 0 || camera >= camera_count()) throw Error("renderer: no camera " + std::to_string(camera));
+  if (!s.has_geometry) throw Error("renderer: render_camera before update_geometry");
+  const Camera& cam = s.rig.cameras[static_cast<size_t>(camera)];
+  const CameraRays& rays = s.cameras[static_cast<size_t>(camera)];
+  const int32_t w = cam.width_px, h = cam.height_px;
+  const size_t pixels = static_cast<size_t>(w) * static_cast<size_t>(h);
+  image.width_px = w;
+  image.height_px = h;
+  image.mask.assign(pixels, 0);
+  if (s.options.depth) {
+    image.depth_m.assign(pixels, 0.0f);
+  } else {
+    image.depth_m.clear();
+  }
+  if (s.options.parts) {
+    image.part.assign(pixels, 0);
+  } else {
+    image.part.clear();
+  }
+  const PixelBox box = s.boxes[static_cast<size_t>(camera)];
+  image.rendered_box = box;
+  if (box.area() == 0) return;
+
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  const bool need_hit = s.options.depth || s.options.parts;
+  const float* directions = rays.directions_world.data();
+  alignas(64) int valid[16];
+  uint64_t cast = 0;
+
+  for (int32_t ty = box.y0; ty < box.y1; ty += kTile) {
+    for (int32_t tx = box.x0; tx < box.x1; tx += kTile) {
+      if (need_hit) {
+        RTCRayHit16 packet;
+        for (int i = 0; i < 16; ++i) {
+          const int32_t x = tx + (i & 3), y = ty + (i >> 2);
+          valid[i] = (x < box.x1 && y < box.y1) ? -1 : 0;
+          const size_t p = valid[i] ? static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x) : 0;
+          packet.ray.org_x[i] = rays.origin_world.x();
+          packet.ray.org_y[i] = rays.origin_world.y();
+          packet.ray.org_z[i] = rays.origin_world.z();
+          packet.ray.dir_x[i] = directions[3 * p];
+          packet.ray.dir_y[i] = directions[3 * p + 1];
+          packet.ray.dir_z[i] = directions[3 * p + 2];
+          packet.ray.tnear[i] = 0.0f;
+          packet.ray.tfar[i] = std::numeric_limits<float>::infinity();
+          packet.ray.time[i] = 0.0f;
+          packet.ray.mask[i] = 0xFFFFFFFFu;
+          packet.ray.id[i] = static_cast<unsigned>(i);
+          packet.ray.flags[i] = 0;
+          packet.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+          packet.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+          cast += valid[i] ? 1 : 0;
+        }
+        rtcIntersect16(valid, s.scene, &context, &packet);
+        for (int i = 0; i < 16; ++i) {
+          if (!valid[i] || packet.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+          const size_t p = static_cast<size_t>(ty + (i >> 2)) * static_cast<size_t>(w) + static_cast<size_t>(tx + (i & 3));
+          image.mask[p] = 255;
+          if (s.options.depth) image.depth_m[p] = packet.ray.tfar[i];
+          if (s.options.parts) image.part[p] = s.triangle_part[packet.hit.primID[i]];
+        }
+      } else {
+        RTCRay16 packet;
+        for (int i = 0; i < 16; ++i) {
+          const int32_t x = tx + (i & 3), y = ty + (i >> 2);
+          valid[i] = (x < box.x1 && y < box.y1) ? -1 : 0;
+          const size_t p = valid[i] ? static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x) : 0;
+          packet.org_x[i] = rays.origin_world.x();
+          packet.org_y[i] = rays.origin_world.y();
+          packet.org_z[i] = rays.origin_world.z();
+          packet.dir_x[i] = directions[3 * p];
+          packet.dir_y[i] = directions[3 * p + 1];
+          packet.dir_z[i] = directions[3 * p + 2];
+          packet.tnear[i] = 0.0f;
+          packet.tfar[i] = std::numeric_limits<float>::infinity();
+          packet.time[i] = 0.0f;
+          packet.mask[i] = 0xFFFFFFFFu;
+          packet.id[i] = static_cast<unsigned>(i);
+          packet.flags[i] = 0;
+          cast += valid[i] ? 1 : 0;
+        }
+        rtcOccluded16(valid, s.scene, &context, &packet);
+        for (int i = 0; i < 16; ++i) {
+          // An occluded ray comes back with tfar = -inf.
+          if (!valid[i] || packet.tfar[i] >= 0.0f) continue;
+          image.mask[static_cast<size_t>(ty + (i >> 2)) * static_cast<size_t>(w) + static_cast<size_t>(tx + (i & 3))] = 255;
+        }
+      }
+    }
+  }
+  rays_cast_ += cast;
+  s.check("renderer ray casting");
+}
+
+void Renderer::render(const std::vector<Eigen::Vector3f>& positions_m, std::vector<CameraImage>& images) {
+  update_geometry(positions_m);
+  images.resize(impl_->cameras.size());
+  for (int32_t c = 0; c < camera_count(); ++c) render_camera(c, images[static_cast<size_t>(c)]);
+}
+
+double render_frames(const Rig& rig, const std::vector<std::array<uint32_t, 3>>& triangles, uint32_t vertex_count,
+                     const std::vector<uint8_t>& triangle_part, const RenderOptions& options,
+                     int32_t frame_count, const PositionsFn& positions, const FrameFn& any_order,
+                     const FrameFn& in_order, const RenderRunOptions& run) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  if (frame_count <= 0) return 0.0;
+  int32_t threads = run.threads > 0 ? run.threads : static_cast<int32_t>(std::thread::hardware_concurrency());
+  threads = std::clamp(threads, 1, frame_count);
+
+  std::mutex mutex;
+  std::condition_variable emitted;
+  int32_t next_frame = 0;       // next frame to claim
+  int32_t next_in_order = 0;    // next frame whose in_order stage may run
+  int32_t done = 0;
+  bool failed = false;
+  std::exception_ptr first_error;
+  auto last_print = start;
+
+  const auto print_progress = [&](bool final_line) {
+    // Called with the mutex held.
+    const double elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
+    const double rate = elapsed_s > 0 ? done / elapsed_s : 0.0;
+    const double eta_s = rate > 0 ? (frame_count - done) / rate : 0.0;
+    std::fprintf(stderr, "\r%s: %d/%d poses, %.1f poses/s, ETA %.0f s   %s", run.label.c_str(), done, frame_count,
+                 rate, eta_s, final_line ? "\n" : "");
+    std::fflush(stderr);
+  };
+
+  const auto worker = [&]() {
+    try {
+      Renderer renderer(rig, triangles, vertex_count, triangle_part, options);
+      std::vector<Eigen::Vector3f> vertex_positions;
+      std::vector<CameraImage> images;
+      for (;;) {
+        int32_t frame;
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          if (failed || next_frame >= frame_count) return;
+          frame = next_frame++;
+        }
+        positions(frame, vertex_positions);
+        renderer.render(vertex_positions, images);
+        if (any_order) any_order(frame, images);
+        std::unique_lock<std::mutex> lock(mutex);
+        if (in_order) {
+          // Frames are claimed in increasing order, so every earlier frame is held by a running
+          // worker and this wait ends.
+          emitted.wait(lock, [&] { return failed || next_in_order == frame; });
+          if (failed) return;
+          lock.unlock();
+          in_order(frame, images);
+          lock.lock();
+        }
+        next_in_order = std::max(next_in_order, frame + 1);
+        ++done;
+        emitted.notify_all();
+        if (run.progress && Clock::now() - last_print > std::chrono::milliseconds(500)) {
+          last_print = Clock::now();
+          print_progress(false);
+        }
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (!failed) first_error = std::current_exception();
+      failed = true;
+      emitted.notify_all();
+    }
+  };
+
+  std::vector<std::thread> pool;
+  for (int32_t t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (std::thread& thread : pool) thread.join();
+  if (first_error) {
+    if (run.progress) std::fputc('\n', stderr);
+    std::rethrow_exception(first_error);
+  }
+  if (run.progress) print_progress(true);
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+}  // namespace mocap::sim
