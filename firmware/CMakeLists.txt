@@ -10,6 +10,27 @@ set(MOCAP_MAX_FRAME_WIDTH 640 CACHE STRING "Capacity: maximum frame width (px)")
 set(MOCAP_MAX_FRAME_HEIGHT 480 CACHE STRING "Capacity: maximum frame height (px)")
 configure_file(capacity.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/mocap/capacity.h" @ONLY)
 
-add_library(mocap_core INTERFACE)
-target_include_directories(mocap_core INTERFACE include "${CMAKE_CURRENT_BINARY_DIR}/generated")
-target_link_libraries(mocap_core INTERFACE Eigen3::Eigen mocap_warnings)
+# The core: no allocation, no exceptions, no RTTI (DESIGN §6). The flags are PRIVATE because the
+# trainer links the core and is free to throw; the core's headers do not depend on them.
+# The popcount backend follows the target flags (e.g. -march=native gives AVX-512 here).
+add_library(mocap_core STATIC
+  src/status.cpp
+  src/crc32.cpp
+  src/blob.cpp
+  src/preprocess.cpp
+  src/popcount.cpp
+  src/knn.cpp
+  src/project.cpp
+  src/pose.cpp
+  src/kalman.cpp
+  src/estimator.cpp)
+target_include_directories(mocap_core PUBLIC include "${CMAKE_CURRENT_BINARY_DIR}/generated")
+target_link_libraries(mocap_core PUBLIC Eigen3::Eigen mocap_warnings)
+target_compile_options(mocap_core PRIVATE -fno-exceptions -fno-rtti)
+
+# Host-only blob writer (allocates, throws mocap::BlobWriteError); the trainer and the tests use it.
+add_library(mocap_blob_writer STATIC host/blob_writer.cpp)
+target_include_directories(mocap_blob_writer PUBLIC host)
+target_link_libraries(mocap_blob_writer PUBLIC mocap_core mocap_warnings)
+
+# ---- mocapd and its trigger/camera sources (fwd) go below this line ----

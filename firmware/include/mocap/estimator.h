@@ -99,6 +99,8 @@ class Estimator {
  private:
   [[nodiscard]] Status run(const uint64_t* packed, EstimateMethod method, int32_t exclude_index,
                            Estimate& out);
+  /// Joint rotations and directions of out.pose.
+  void fill_joints(Estimate& out) const;
 
   ModelView model_;
   EstimatorConfig config_;

@@ -1,0 +1,30 @@
+// Exact k-nearest-neighbour scans without allocation: Hamming over packed images (DESIGN §4.2)
+// and Euclidean in the embedding R^d (§4.7). Results are nearest first; equal distances are
+// ordered by index (the scan keeps the first seen), so a stable full sort is the reference.
+#pragma once
+
+#include <cstdint>
+
+namespace mocap {
+
+struct HammingNeighbour {
+  int32_t index;
+  uint32_t distance;  ///< bits
+};
+
+struct EuclideanNeighbour {
+  int32_t index;
+  float distance_sq;  ///< squared Euclidean distance
+};
+
+/// The k nearest of the n images (row j at images + j·words) to `query`, skipping
+/// `exclude_index` (pass -1 to keep all). Writes min(k, candidates) entries to `out` (which must
+/// hold k) and returns that count; 0 when k < 1 or n < 1.
+int32_t knn_hamming(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words,
+                    int32_t k, int32_t exclude_index, HammingNeighbour* out);
+
+/// The k nearest of the n points (row j at points + j·d) to `query` in R^d, as knn_hamming.
+int32_t knn_euclidean(const float* query, const float* points, int32_t n, int32_t d, int32_t k,
+                      int32_t exclude_index, EuclideanNeighbour* out);
+
+}  // namespace mocap

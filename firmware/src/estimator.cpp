@@ -1,0 +1,190 @@
+#include "mocap/estimator.h"
+
+#include <cmath>
+
+#include "mocap/knn.h"
+#include "mocap/popcount.h"
+#include "mocap/project.h"
+#include "mocap/weights.h"
+
+namespace mocap {
+
+Status Estimator::init(const BlobView& blob, const EstimatorConfig& config) {
+  if (blob.header == nullptr || blob.joints == nullptr)
+    return make_status(StatusCode::kInvalidArgument, "blob (not opened)");
+  float rest[kMaxActiveJoints][3] = {};
+  int32_t active = 0;
+  for (int32_t j = 0; j < blob.joint_count; ++j) {
+    if (blob.joints[j].active == 0) continue;
+    if (active >= kMaxActiveJoints)
+      return make_status(StatusCode::kAboveCapacity, "skeleton active joints", active + 1, kMaxActiveJoints);
+    for (int c = 0; c < 3; ++c) rest[active][c] = blob.joints[j].rest_bone_direction[c];
+    ++active;
+  }
+  return init(blob.model, config, &rest[0][0]);
+}
+
+Status Estimator::init(const ModelView& model, const EstimatorConfig& config,
+                       const float* rest_bone_directions) {
+  initialised_ = false;
+  Status st = validate_model(model);
+  if (!st.ok()) return st;
+  const int32_t k = config.k != 0 ? config.k : model.k;
+  const int32_t k_out = config.k_out != 0 ? config.k_out : model.k_out;
+  if (k < 1) return make_status(StatusCode::kBelowMinimum, "config.k", k, 1);
+  if (k > kMaxK) return make_status(StatusCode::kAboveCapacity, "config.k", k, kMaxK);
+  if (k > model.n) return make_status(StatusCode::kAboveCapacity, "config.k", k, model.n);
+  if (k_out < 1) return make_status(StatusCode::kBelowMinimum, "config.k_out", k_out, 1);
+  if (k_out > kMaxKOut) return make_status(StatusCode::kAboveCapacity, "config.k_out", k_out, kMaxKOut);
+  if (k_out > model.n) return make_status(StatusCode::kAboveCapacity, "config.k_out", k_out, model.n);
+  if (config.threshold < 1) return make_status(StatusCode::kBelowMinimum, "config.threshold", config.threshold, 1);
+  if (config.method != EstimateMethod::kOutOfSample && config.method != EstimateMethod::kImageKnn)
+    return make_status(StatusCode::kBadValue, "config.method", static_cast<int64_t>(config.method), 0);
+  if (!filter_.configure(config.kalman, model.pose_dim))
+    return make_status(StatusCode::kBadValue, "config.kalman", -1, 0);
+  model_ = model;
+  config_ = config;
+  k_ = k;
+  k_out_ = k_out;
+  joint_count_ = model.pose_dim / pose_encoding_floats_per_joint(model.pose_encoding);
+  has_rest_directions_ = false;
+  if (rest_bone_directions != nullptr && model.pose_encoding == kPoseEncodingRot6d) {
+    has_rest_directions_ = true;
+    for (int32_t j = 0; j < joint_count_; ++j)
+      for (int c = 0; c < 3; ++c) rest_bone_directions_[j][c] = rest_bone_directions[j * 3 + c];
+  }
+  initialised_ = true;
+  return ok_status();
+}
+
+Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence,
+                           uint64_t timestamp_ns, Estimate& out) {
+  out.sequence = sequence;
+  out.timestamp_ns = timestamp_ns;
+  out.filter_reset = false;
+  if (!initialised_) return out.status = make_status(StatusCode::kNotInitialised, "estimator");
+  if (frames == nullptr) return out.status = make_status(StatusCode::kInvalidArgument, "frames");
+  if (m != model_.m) return out.status = make_status(StatusCode::kBadValue, "frame count m", m, model_.m);
+  // Tiles go into members rather than the stack: preprocess_tile already uses ~20 kB of stack.
+  const uint8_t* tile_ptrs[kMaxCameras];
+  for (int32_t cam = 0; cam < m; ++cam) {
+    Status st = preprocess_tile(frames[cam], config_.threshold, tiles_[cam]);
+    if (!st.ok()) {
+      if (st.code == StatusCode::kEmptySilhouette || st.code == StatusCode::kFullSilhouette) st.value = cam;
+      return out.status = st;
+    }
+    tile_ptrs[cam] = tiles_[cam];
+  }
+  pack_tiles(tile_ptrs, m, packed_);
+  Status st = run(packed_, config_.method, -1, out);
+  if (!st.ok()) return st;
+  if (config_.filter) {
+    out.filter_reset = filter_.update(out.unfiltered_pose, sequence, timestamp_ns, out.pose);
+    if (!project_pose(model_.pose_encoding, model_.pose_dim, out.pose)) {
+      // A filtered 6-D vector that collapsed (it cannot in normal operation): restart the track
+      // from this measurement rather than emit garbage.
+      filter_.reset();
+      out.filter_reset = filter_.update(out.unfiltered_pose, sequence, timestamp_ns, out.pose);
+    }
+    fill_joints(out);
+  }
+  return out.status;
+}
+
+Status Estimator::estimate_from_packed(const uint64_t* packed, int32_t words, EstimateMethod method,
+                                       int32_t exclude_index, Estimate& out) {
+  out.filter_reset = false;
+  if (!initialised_) return out.status = make_status(StatusCode::kNotInitialised, "estimator");
+  if (packed == nullptr) return out.status = make_status(StatusCode::kInvalidArgument, "packed");
+  if (words != model_.words_per_image)
+    return out.status = make_status(StatusCode::kBadValue, "words", words, model_.words_per_image);
+  if (exclude_index >= model_.n)
+    return out.status = make_status(StatusCode::kAboveCapacity, "exclude_index", exclude_index, model_.n - 1);
+  if (method != EstimateMethod::kOutOfSample && method != EstimateMethod::kImageKnn)
+    return out.status = make_status(StatusCode::kBadValue, "method", static_cast<int64_t>(method), 0);
+  return run(packed, method, exclude_index, out);
+}
+
+Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exclude_index, Estimate& out) {
+  const ModelView& mv = model_;
+  const int32_t words = mv.words_per_image;
+  out.method = method;
+  out.pose_dim = mv.pose_dim;
+  out.d = mv.d;
+
+  HammingNeighbour image_nn[kMaxK];
+  const int32_t k = knn_hamming(packed, mv.packed_images, mv.n, words, k_, exclude_index, image_nn);
+  if (k < k_) return out.status = make_status(StatusCode::kAboveCapacity, "k (candidates)", k_, k);
+  out.k = k;
+  uint32_t h_query[kMaxK];
+  for (int32_t j = 0; j < k; ++j) {
+    out.neighbours[j] = image_nn[j].index;
+    out.neighbour_hamming[j] = image_nn[j].distance;
+    h_query[j] = image_nn[j].distance;
+  }
+  float gram[kMaxK * kMaxK];
+  const uint64_t* images = mv.packed_images;
+  hamming_gram<float>(h_query, k,
+                      [&](int32_t j, int32_t l) {
+                        return hamming(images + int64_t(out.neighbours[j]) * words,
+                                       images + int64_t(out.neighbours[l]) * words, words);
+                      },
+                      gram);
+  if (!reconstruction_weights<float>(gram, k, mv.reg, out.neighbour_weights))
+    return out.status = make_status(StatusCode::kNumericalFailure, "image weights", k);
+  out.image_residual_bits = std::fmax(0.0f, reconstruction_residual(gram, out.neighbour_weights, k));
+  const float bits = static_cast<float>(mv.m * kTileBits);
+  out.confidence = std::fmax(0.0f, 1.0f - out.image_residual_bits / bits);
+
+  if (method == EstimateMethod::kImageKnn) {
+    out.k_out = 0;
+    out.manifold_distance = 0.0f;
+    for (int32_t c = 0; c < mv.d; ++c) out.manifold_coords[c] = 0.0f;
+    combine_poses(mv.training_poses, mv.pose_dim, out.neighbours, out.neighbour_weights, k, out.unfiltered_pose);
+  } else {
+    project_out_of_sample(mv.kernel_weights, mv.d, out.neighbours, out.neighbour_weights, k, out.manifold_coords);
+    EuclideanNeighbour manifold_nn[kMaxKOut];
+    const int32_t k_out = knn_euclidean(out.manifold_coords, mv.training_embedding, mv.n, mv.d, k_out_,
+                                        exclude_index, manifold_nn);
+    if (k_out < k_out_)
+      return out.status = make_status(StatusCode::kAboveCapacity, "k_out (candidates)", k_out_, k_out);
+    out.k_out = k_out;
+    for (int32_t j = 0; j < k_out; ++j) out.manifold_neighbours[j] = manifold_nn[j].index;
+    out.manifold_distance = std::sqrt(manifold_nn[0].distance_sq);
+    float manifold_gram[kMaxKOut * kMaxKOut];
+    euclidean_gram(out.manifold_coords, mv.training_embedding, mv.d, out.manifold_neighbours, k_out, manifold_gram);
+    if (!reconstruction_weights<float>(manifold_gram, k_out, mv.reg, out.manifold_weights))
+      return out.status = make_status(StatusCode::kNumericalFailure, "manifold weights", k_out);
+    combine_poses(mv.training_poses, mv.pose_dim, out.manifold_neighbours, out.manifold_weights, k_out,
+                  out.unfiltered_pose);
+  }
+  if (!project_pose(mv.pose_encoding, mv.pose_dim, out.unfiltered_pose))
+    return out.status = make_status(StatusCode::kNumericalFailure, "pose projection", mv.pose_dim);
+  for (int32_t c = 0; c < mv.pose_dim; ++c) out.pose[c] = out.unfiltered_pose[c];
+  out.joint_count = joint_count_;
+  fill_joints(out);
+  return out.status = ok_status();
+}
+
+void Estimator::fill_joints(Estimate& out) const {
+  for (int32_t j = 0; j < joint_count_; ++j) {
+    if (model_.pose_encoding == kPoseEncodingRot6d) {
+      float r[9];
+      // out.pose is already projected, so Gram–Schmidt cannot fail here; identity if it did.
+      if (!rotation_from_rot6d(out.pose + 6 * j, r)) {
+        for (int i = 0; i < 9; ++i) r[i] = (i % 4 == 0) ? 1.0f : 0.0f;
+      }
+      quaternion_from_rotation(r, out.joint_rotations[j]);
+      const float* rest = rest_bone_directions_[j];
+      for (int row = 0; row < 3; ++row)
+        out.joint_directions[j][row] =
+            has_rest_directions_ ? r[row * 3] * rest[0] + r[row * 3 + 1] * rest[1] + r[row * 3 + 2] * rest[2] : 0.0f;
+    } else {
+      for (int c = 0; c < 3; ++c) out.joint_directions[j][c] = out.pose[3 * j + c];
+      out.joint_rotations[j][0] = 1.0f;
+      out.joint_rotations[j][1] = out.joint_rotations[j][2] = out.joint_rotations[j][3] = 0.0f;
+    }
+  }
+}
+
+}  // namespace mocap

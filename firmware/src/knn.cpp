@@ -1,0 +1,66 @@
+#include "mocap/knn.h"
+
+#include "popcount_kernel.h"
+
+namespace mocap {
+namespace {
+
+// Insertion into a sorted array of `count` entries (count < capacity, or the new one beats the
+// last): k is at most a few dozen, so this beats a heap and needs no storage beyond `out`.
+// Strictly-greater shifting keeps equal distances in index order.
+template <typename Neighbour, typename DistanceOf>
+int32_t insert_sorted(Neighbour* out, int32_t count, int32_t capacity, const Neighbour& entry,
+                      DistanceOf distance_of) {
+  int32_t pos = count < capacity ? count : capacity - 1;
+  while (pos > 0 && distance_of(out[pos - 1]) > distance_of(entry)) {
+    out[pos] = out[pos - 1];
+    --pos;
+  }
+  out[pos] = entry;
+  return count < capacity ? count + 1 : count;
+}
+
+}  // namespace
+
+int32_t knn_hamming(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words,
+                    int32_t k, int32_t exclude_index, HammingNeighbour* out) {
+  if (k < 1 || n < 1 || words < 0) return 0;
+  int32_t count = 0;
+  uint32_t worst = UINT32_MAX;
+  const uint64_t* row = images;
+  for (int32_t j = 0; j < n; ++j, row += words) {
+    if (j == exclude_index) continue;
+    const uint32_t dist = detail::hamming_kernel(query, row, words);
+    // Strictly closer only: among equal distances the earliest index stays (stable order).
+    if (count < k || dist < worst) {
+      count = insert_sorted(out, count, k, HammingNeighbour{j, dist},
+                            [](const HammingNeighbour& e) { return e.distance; });
+      if (count == k) worst = out[k - 1].distance;
+    }
+  }
+  return count;
+}
+
+int32_t knn_euclidean(const float* query, const float* points, int32_t n, int32_t d, int32_t k,
+                      int32_t exclude_index, EuclideanNeighbour* out) {
+  if (k < 1 || n < 1 || d < 1) return 0;
+  int32_t count = 0;
+  float worst = 0;
+  const float* row = points;
+  for (int32_t j = 0; j < n; ++j, row += d) {
+    if (j == exclude_index) continue;
+    float dist = 0;
+    for (int32_t c = 0; c < d; ++c) {
+      const float diff = row[c] - query[c];
+      dist += diff * diff;
+    }
+    if (count < k || dist < worst) {
+      count = insert_sorted(out, count, k, EuclideanNeighbour{j, dist},
+                            [](const EuclideanNeighbour& e) { return e.distance_sq; });
+      if (count == k) worst = out[k - 1].distance_sq;
+    }
+  }
+  return count;
+}
+
+}  // namespace mocap

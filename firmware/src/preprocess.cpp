@@ -1,0 +1,154 @@
+#include "mocap/preprocess.h"
+
+#include <cstring>
+
+namespace mocap {
+namespace {
+
+constexpr int32_t S = kTileSide;
+
+// One output column (or row) of the area resize, in "sub-units" of 1/S source pixel: source pixel x
+// spans [S·x, S·x + S), output cell o spans [o·len, (o+1)·len) for a box of `len` pixels. All
+// overlaps are integers, so the average and its 1/2 threshold are exact on every platform.
+struct Span {
+  int32_t first;         ///< first source pixel (relative to the box)
+  int32_t last;          ///< last source pixel, inclusive
+  int32_t first_weight;  ///< overlap of the first pixel (the whole span when first == last)
+  int32_t last_weight;   ///< overlap of the last pixel
+};
+
+void make_spans(int32_t len, Span* spans) {
+  for (int32_t o = 0; o < S; ++o) {
+    const int32_t begin = o * len;
+    const int32_t end = (o + 1) * len;  // exclusive
+    Span sp;
+    sp.first = begin / S;
+    sp.last = (end - 1) / S;
+    if (sp.first == sp.last) {
+      sp.first_weight = end - begin;
+      sp.last_weight = 0;
+    } else {
+      sp.first_weight = S * (sp.first + 1) - begin;
+      sp.last_weight = end - S * sp.last;
+    }
+    spans[o] = sp;
+  }
+}
+
+// Largest pixel of a row; a plain loop the compiler vectorises (this pass reads every pixel).
+uint8_t row_max(const uint8_t* row, int32_t width) {
+  uint8_t m = 0;
+  for (int32_t x = 0; x < width; ++x) m = row[x] > m ? row[x] : m;
+  return m;
+}
+
+}  // namespace
+
+Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_out, PixelBox* box_out) {
+  if (tile_out == nullptr) return make_status(StatusCode::kInvalidArgument, "tile_out");
+  if (frame.pixels == nullptr) return make_status(StatusCode::kInvalidArgument, "frame.pixels");
+  if (threshold < 1) return make_status(StatusCode::kBelowMinimum, "threshold", threshold, 1);
+  if (frame.width < 1) return make_status(StatusCode::kBelowMinimum, "frame.width", frame.width, 1);
+  if (frame.height < 1) return make_status(StatusCode::kBelowMinimum, "frame.height", frame.height, 1);
+  if (frame.width > kMaxFrameWidth)
+    return make_status(StatusCode::kFrameTooLarge, "frame.width", frame.width, kMaxFrameWidth);
+  if (frame.height > kMaxFrameHeight)
+    return make_status(StatusCode::kFrameTooLarge, "frame.height", frame.height, kMaxFrameHeight);
+  if (frame.stride < frame.width)
+    return make_status(StatusCode::kBelowMinimum, "frame.stride", frame.stride, frame.width);
+
+  const int32_t w = frame.width;
+  const int32_t h = frame.height;
+  PixelBox box{w, h, -1, -1};
+  for (int32_t y = 0; y < h; ++y) {
+    const uint8_t* row = frame.pixels + static_cast<int64_t>(y) * frame.stride;
+    if (row_max(row, w) < threshold) continue;
+    if (box.y0 > y) box.y0 = y;
+    box.y1 = y;
+    // Only columns outside the current box can move it.
+    for (int32_t x = 0; x < box.x0; ++x)
+      if (row[x] >= threshold) { box.x0 = x; break; }
+    for (int32_t x = w - 1; x > box.x1; --x)
+      if (row[x] >= threshold) { box.x1 = x; break; }
+  }
+  if (box.y1 < 0) return make_status(StatusCode::kEmptySilhouette, "silhouette", 0);
+  if (box.x0 == 0 && box.y0 == 0 && box.x1 == w - 1 && box.y1 == h - 1)
+    return make_status(StatusCode::kFullSilhouette, "silhouette", 0);
+  if (box_out != nullptr) *box_out = box;
+
+  const int32_t bw = box.x1 - box.x0 + 1;
+  const int32_t bh = box.y1 - box.y0 + 1;
+  Span col_spans[S];
+  make_spans(bw, col_spans);
+
+  // acc[r][c] = Σ overlap_x·overlap_y over person pixels, at most bw·bh <= 640·480: fits int32.
+  int32_t acc[S * S];
+  std::memset(acc, 0, sizeof(acc));
+  uint8_t bits[kMaxFrameWidth];
+  int32_t prefix[kMaxFrameWidth + 1];
+  int32_t column_sum[S];
+  for (int32_t y = 0; y < bh; ++y) {
+    const uint8_t* row = frame.pixels + static_cast<int64_t>(box.y0 + y) * frame.stride + box.x0;
+    prefix[0] = 0;
+    for (int32_t x = 0; x < bw; ++x) {
+      bits[x] = row[x] >= threshold ? 1 : 0;
+      prefix[x + 1] = prefix[x] + bits[x];
+    }
+    if (prefix[bw] == 0) continue;
+    for (int32_t c = 0; c < S; ++c) {
+      const Span& sp = col_spans[c];
+      int32_t sum = sp.first_weight * bits[sp.first];
+      if (sp.last != sp.first) {
+        sum += sp.last_weight * bits[sp.last] + S * (prefix[sp.last] - prefix[sp.first + 1]);
+      }
+      column_sum[c] = sum;
+    }
+    // Source row y spans [S·y, S·y + S); add it to every output row it overlaps.
+    const int32_t begin = S * y;
+    const int32_t end = begin + S;
+    for (int32_t r = begin / bh; r < S && r * bh < end; ++r) {
+      const int32_t lo = r * bh > begin ? r * bh : begin;
+      const int32_t hi = (r + 1) * bh < end ? (r + 1) * bh : end;
+      const int32_t weight = hi - lo;
+      int32_t* out_row = acc + r * S;
+      for (int32_t c = 0; c < S; ++c) out_row[c] += weight * column_sum[c];
+    }
+  }
+  const int64_t cell_area = static_cast<int64_t>(bw) * bh;
+  for (int32_t i = 0; i < S * S; ++i) tile_out[i] = 2 * static_cast<int64_t>(acc[i]) >= cell_area ? 1 : 0;
+  return ok_status();
+}
+
+void pack_tiles(const uint8_t* const* tiles, int32_t m, uint64_t* packed_out) {
+  const int32_t words = words_per_image(m);
+  for (int32_t i = 0; i < words; ++i) packed_out[i] = 0;
+  int64_t bit = 0;
+  for (int32_t r = 0; r < S; ++r)
+    for (int32_t cam = 0; cam < m; ++cam) {
+      const uint8_t* src = tiles[cam] + r * S;
+      for (int32_t c = 0; c < S; ++c, ++bit)
+        packed_out[bit >> 6] |= static_cast<uint64_t>(src[c] & 1u) << (bit & 63);
+    }
+}
+
+Status preprocess_frames(const FrameView* frames, int32_t m, uint8_t threshold, uint64_t* packed_out) {
+  if (frames == nullptr) return make_status(StatusCode::kInvalidArgument, "frames");
+  if (packed_out == nullptr) return make_status(StatusCode::kInvalidArgument, "packed_out");
+  if (m < 1) return make_status(StatusCode::kBelowMinimum, "m", m, 1);
+  if (m > kMaxCameras) return make_status(StatusCode::kAboveCapacity, "m", m, kMaxCameras);
+  uint8_t tiles[kMaxCameras][kTileBits];
+  const uint8_t* tile_ptrs[kMaxCameras];
+  for (int32_t cam = 0; cam < m; ++cam) {
+    Status st = preprocess_tile(frames[cam], threshold, tiles[cam]);
+    if (!st.ok()) {
+      // Name the camera: silhouette statuses carry it as the value; argument errors get it too.
+      if (st.code == StatusCode::kEmptySilhouette || st.code == StatusCode::kFullSilhouette) st.value = cam;
+      return st;
+    }
+    tile_ptrs[cam] = tiles[cam];
+  }
+  pack_tiles(tile_ptrs, m, packed_out);
+  return ok_status();
+}
+
+}  // namespace mocap

@@ -1,0 +1,73 @@
+#include "mocap/runtime/counters.h"
+
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+
+namespace mocap {
+
+namespace {
+// log_[j] holds [2^(12+j), 2^(13+j)) µs; the last bin is open-ended.
+int32_t log_bin(uint64_t latency_us) {
+  int32_t bin = 0;
+  uint64_t upper = uint64_t{LatencyHistogram::kLinearLimitUs} << 1;
+  while (bin < LatencyHistogram::kLogBins - 1 && latency_us >= upper) {
+    ++bin;
+    upper <<= 1;
+  }
+  return bin;
+}
+}  // namespace
+
+void LatencyHistogram::record(uint64_t latency_us) {
+  if (latency_us < kLinearLimitUs) {
+    ++linear_[latency_us];
+  } else {
+    ++log_[log_bin(latency_us)];
+  }
+  ++count_;
+  if (latency_us > max_us_) max_us_ = latency_us;
+}
+
+uint64_t LatencyHistogram::percentile_us(double fraction) const {
+  if (count_ == 0) return 0;
+  if (!(fraction > 0.0)) fraction = 0.0;
+  if (fraction > 1.0) fraction = 1.0;
+  // Rank of the wanted value, 1-based: the ceil keeps p100 at the maximum.
+  uint64_t rank = static_cast<uint64_t>(std::ceil(fraction * static_cast<double>(count_)));
+  if (rank == 0) rank = 1;
+  uint64_t seen = 0;
+  for (uint32_t i = 0; i < kLinearLimitUs; ++i) {
+    seen += linear_[i];
+    if (seen >= rank) return i;
+  }
+  uint64_t upper = uint64_t{kLinearLimitUs} << 1;
+  for (int32_t j = 0; j < kLogBins; ++j, upper <<= 1) {
+    seen += log_[j];
+    if (seen >= rank) return (upper - 1) < max_us_ ? upper - 1 : max_us_;
+  }
+  return max_us_;
+}
+
+size_t format_counters_json(const RuntimeCounters& c, char* buf, size_t capacity) {
+  if (capacity == 0) return 0;
+  const int n = std::snprintf(
+      buf, capacity,
+      "{\"counters\":{\"frames\":%" PRIu64 ",\"frames_stale\":%" PRIu64 ",\"triggers\":%" PRIu64
+      ",\"triggers_missed\":%" PRIu64 ",\"poses\":%" PRIu64 ",\"drops\":{\"missing\":%" PRIu64
+      ",\"late\":%" PRIu64 ",\"mismatched\":%" PRIu64 ",\"estimate\":%" PRIu64
+      "},\"source_errors\":%" PRIu64 ",\"output_errors\":%" PRIu64
+      ",\"latency_us\":{\"count\":%" PRIu64 ",\"p50\":%" PRIu64 ",\"p99\":%" PRIu64
+      ",\"max\":%" PRIu64 "}}}\n",
+      c.frames, c.frames_stale, c.triggers, c.triggers_missed, c.poses, c.drops_missing,
+      c.drops_late, c.drops_mismatched, c.drops_estimate, c.source_errors, c.output_errors,
+      c.latency.count(), c.latency.percentile_us(0.50), c.latency.percentile_us(0.99),
+      c.latency.max_us());
+  if (n < 0 || static_cast<size_t>(n) >= capacity) {
+    buf[0] = '\0';
+    return 0;
+  }
+  return static_cast<size_t>(n);
+}
+
+}  // namespace mocap

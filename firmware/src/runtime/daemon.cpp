@@ -1,0 +1,570 @@
+#include "mocap/runtime/daemon.h"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cinttypes>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+
+#include "mocap/blob.h"
+
+namespace mocap {
+
+// ---------------------------------------------------------------------------------------------
+// Options
+
+namespace {
+
+bool parse_on_off(const std::string& key, const std::string& value, bool& out,
+                  std::string& error) {
+  if (value == "on" || value == "true" || value == "1") {
+    out = true;
+    return true;
+  }
+  if (value == "off" || value == "false" || value == "0") {
+    out = false;
+    return true;
+  }
+  error = "--" + key + " " + value + ": expected on or off";
+  return false;
+}
+
+bool parse_double(const std::string& text, double& out) {
+  if (text.empty()) return false;
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(text.c_str(), &end);
+  if (errno != 0 || end == text.c_str() || *end != '\0' || !std::isfinite(v)) return false;
+  out = v;
+  return true;
+}
+
+bool parse_u64(const std::string& text, uint64_t& out) {
+  if (text.empty() || text[0] < '0' || text[0] > '9') return false;
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long long v = std::strtoull(text.c_str(), &end, 10);
+  if (errno != 0 || *end != '\0') return false;
+  out = v;
+  return true;
+}
+
+}  // namespace
+
+bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::string& value,
+                       std::string& error) {
+  if (key == "blob") {
+    if (value.empty()) {
+      error = "--blob: needs a file name";
+      return false;
+    }
+    o.blob = value;
+  } else if (key == "check") {
+    return parse_on_off(key, value, o.check, error);
+  } else if (key == "help") {
+    return parse_on_off(key, value, o.help, error);
+  } else if (key == "trigger") {
+    if (value == "soft") {
+      o.trigger_rate_hz = 0;
+    } else if (value.rfind("soft:", 0) == 0) {
+      double rate = 0;
+      if (!parse_double(value.substr(5), rate) || rate < 0 || rate > 1e6) {
+        error = "--trigger " + value + ": RATE_HZ must be a number in 0..1000000 (0 = free-run)";
+        return false;
+      }
+      o.trigger_rate_hz = rate;
+    } else {
+      error = "--trigger " + value + ": unknown trigger (this build has: soft[:RATE_HZ])";
+      return false;
+    }
+    o.trigger = value;
+  } else if (key == "camera") {
+    if (value == "stdin") {
+      o.camera_directory.clear();
+      o.camera_pattern.clear();
+    } else if (value.rfind("files:", 0) == 0) {
+      std::string rest = value.substr(6);
+      std::string pattern;
+      const size_t colon = rest.rfind(':');
+      if (colon != std::string::npos && rest.find('%', colon) != std::string::npos) {
+        pattern = rest.substr(colon + 1);
+        rest = rest.substr(0, colon);
+      }
+      if (rest.empty()) {
+        error = "--camera " + value + ": files:DIR needs a directory";
+        return false;
+      }
+      o.camera_directory = rest;
+      o.camera_pattern = pattern;
+    } else {
+      error = "--camera " + value + ": unknown camera source (stdin | files:DIR[:PATTERN])";
+      return false;
+    }
+    o.camera = value;
+  } else if (key == "frames") {
+    if (!parse_u64(value, o.frames)) {
+      error = "--frames " + value + ": expected a non-negative integer";
+      return false;
+    }
+  } else if (key == "filter") {
+    return parse_on_off(key, value, o.filter, error);
+  } else if (key == "output") {
+    if (value != "stdout") {
+      error = "--output " + value + ": unknown output (this build has: stdout)";
+      return false;
+    }
+    o.output = value;
+  } else if (key == "sync-window-ms") {
+    double ms = 0;
+    if (!parse_double(value, ms) || ms < 0 || ms > 1e6) {
+      error = "--sync-window-ms " + value + ": expected milliseconds in 0..1000000";
+      return false;
+    }
+    o.sync_window_ms = ms;
+  } else if (key == "method") {
+    if (value != "out-of-sample" && value != "image-knn") {
+      error = "--method " + value + ": expected out-of-sample or image-knn";
+      return false;
+    }
+    o.method = value;
+  } else {
+    error = "--" + key + ": unknown option (see mocapd --help)";
+    return false;
+  }
+  return true;
+}
+
+bool parse_daemon_args(int argc, const char* const* argv, DaemonOptions& options,
+                       std::string& error) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg.size() < 3 || arg.compare(0, 2, "--") != 0) {
+      error = arg + ": unexpected argument (options are --key value; see mocapd --help)";
+      return false;
+    }
+    std::string key = arg.substr(2);
+    std::string value;
+    const size_t eq = key.find('=');
+    if (eq != std::string::npos) {
+      value = key.substr(eq + 1);
+      key = key.substr(0, eq);
+    } else if (key == "check" || key == "help") {
+      value = "on";
+    } else if (i + 1 < argc) {
+      value = argv[++i];
+    } else {
+      error = "--" + key + ": needs a value";
+      return false;
+    }
+    if (!set_daemon_option(options, key, value, error)) return false;
+  }
+  return true;
+}
+
+std::string daemon_usage() {
+  return "usage: mocapd --blob FILE [options]\n"
+         "       mocapd --blob FILE --check\n"
+         "\n"
+         "Turns m silhouettes per trigger into a pose and writes one JSON line per trigger to\n"
+         "stdout; at the end (input ended, --frames reached, SIGINT/SIGTERM) the counters go to\n"
+         "stderr as one JSON line.\n"
+         "\n"
+         "  --blob FILE            model blob (required)\n"
+         "  --check                validate the blob, print its summary, exit 0 (valid) or 1\n"
+         "  --trigger soft[:RATE_HZ]\n"
+         "                         soft timer at RATE_HZ (CLOCK_MONOTONIC, absolute deadlines);\n"
+         "                         soft or soft:0 = free-run, one trigger per frame set as fast\n"
+         "                         as frames arrive (default: soft)\n"
+         "  --camera stdin         frame stream on stdin (mocap-sim --stream; firmware/include/\n"
+         "                         mocap/frame_stream.h) (default)\n"
+         "  --camera files:DIR[:PATTERN]\n"
+         "                         mask files DIR/PATTERN, PATTERN with the frame index then the\n"
+         "                         camera index (default: frame_%06d_cam%d.pgm, else .exr when\n"
+         "                         this build has OpenEXR); PGM is binary P5, 8 bit\n"
+         "  --frames N             stop after N triggers (default 0 = until the input ends)\n"
+         "  --filter on|off        constant-velocity Kalman filter on the pose (default on)\n"
+         "  --method out-of-sample|image-knn\n"
+         "                         estimator (default out-of-sample; image-knn is the baseline)\n"
+         "  --sync-window-ms MS    a frame arriving more than MS after its trigger is late\n"
+         "                         (default: one trigger period; no time check when free-running)\n"
+         "  --output stdout        where the JSON lines go (default stdout)\n"
+         "  --help                 this text\n"
+         "\n"
+         "Every option may also be written --key=value; the keys are those of a config file.\n"
+         "Exit codes: 0 ok, 1 runtime or blob error, 2 usage error.\n";
+}
+
+// ---------------------------------------------------------------------------------------------
+// --check
+
+namespace {
+
+const char* pose_encoding_name(uint32_t encoding) {
+  switch (encoding) {
+    case kPoseEncodingRot6d: return "rot6d";
+    case kPoseEncodingUnitDirection: return "unit-direction";
+    default: return "unknown";
+  }
+}
+
+}  // namespace
+
+int check_blob(const char* path, std::FILE* out, std::FILE* err) {
+  MappedFile file;
+  char reason[320];
+  Status status = file.open(path);
+  if (!status.ok()) {
+    std::fprintf(err, "mocapd: %s: %s\n", path, status.format(reason, sizeof reason));
+    return 1;
+  }
+  BlobView blob;
+  status = open_blob(file.data(), file.size(), blob);
+  if (!status.ok()) {
+    std::fprintf(err, "mocapd: %s: invalid blob: %s\n", path, status.format(reason, sizeof reason));
+    return 1;
+  }
+  const BlobHeader& h = *blob.header;
+  std::fprintf(out, "blob: %s: valid\n", path);
+  std::fprintf(out, "format_version: %" PRIu32 "\n", h.format_version);
+  std::fprintf(out, "total_size: %" PRIu64 " bytes\n", h.total_size);
+  std::fprintf(out, "n: %" PRIu32 "\n", h.n);
+  std::fprintf(out, "m: %" PRIu32 "\n", h.m);
+  std::fprintf(out, "S: %" PRIu32 "\n", h.tile_side);
+  std::fprintf(out, "words_per_image: %" PRIu32 "\n", h.words_per_image);
+  std::fprintf(out, "d: %" PRIu32 "\n", h.d);
+  std::fprintf(out, "P: %" PRIu32 "\n", h.pose_dim);
+  std::fprintf(out, "k: %" PRIu32 "\n", h.k);
+  std::fprintf(out, "k_out: %" PRIu32 "\n", h.k_out);
+  std::fprintf(out, "reg: %g\n", h.reg);
+  std::fprintf(out, "pose_encoding: %s\n", pose_encoding_name(h.pose_encoding));
+  std::fprintf(out, "protocol: %s\n", blob.metadata->protocol);
+  std::fprintf(out, "tool_version: %s\n", blob.metadata->tool_version);
+  std::fprintf(out, "seed: %" PRIu64 "\n", blob.metadata->seed);
+  std::fprintf(out, "mu: %g\n", blob.metadata->mu);
+  std::fprintf(out, "cameras:");
+  for (int32_t c = 0; c < blob.model.m; ++c)
+    std::fprintf(out, " %s %" PRIu32 "x%" PRIu32 "%s", blob.cameras[c].name,
+                 blob.cameras[c].width_px, blob.cameras[c].height_px,
+                 c + 1 < blob.model.m ? "," : "");
+  std::fprintf(out, "\n");
+  int32_t active = 0;
+  for (int32_t j = 0; j < blob.joint_count; ++j) active += blob.joints[j].active != 0;
+  std::fprintf(out, "joints: %d active of %d:", active, blob.joint_count);
+  int32_t printed = 0;
+  for (int32_t j = 0; j < blob.joint_count; ++j) {
+    if (blob.joints[j].active == 0) continue;
+    std::fprintf(out, " %s%s", blob.joints[j].name, ++printed < active ? "," : "");
+  }
+  std::fprintf(out, "\n");
+  std::fprintf(out, "sections:");
+  for (uint32_t s = 0; s < h.section_count; ++s)
+    std::fprintf(out, " %s %" PRIu64 " bytes at %" PRIu64 "%s",
+                 blob_section_name(h.sections[s].id), h.sections[s].size, h.sections[s].offset,
+                 s + 1 < h.section_count ? "," : "");
+  std::fprintf(out, "\n");
+  return 0;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The loop
+
+Daemon::Daemon(Trigger& trigger, CameraSource& source, Estimator& estimator,
+               const PoseLayout& layout, PoseOutput& output, const DaemonLoopConfig& config)
+    : trigger_(trigger),
+      source_(source),
+      estimator_(estimator),
+      layout_(layout),
+      output_(output),
+      config_(config),
+      sync_(config.sync) {
+  frames_.camera_count = config.sync.camera_count;
+}
+
+void Daemon::emit(const char* line, size_t length) {
+  if (length == 0) {
+    ++counters_.output_errors;  // a line that did not fit its buffer: count, never truncate
+    return;
+  }
+  if (!output_.write_line(line, length)) {
+    ++counters_.output_errors;
+    error_.set("%s", output_.error());
+    output_failed_ = true;
+  }
+}
+
+DaemonExit Daemon::handle_trigger(const TriggerEvent& trigger,
+                                  const volatile std::sig_atomic_t* stop) {
+  if (has_last_trigger_ && trigger.sequence > last_trigger_sequence_ + 1)
+    counters_.triggers_missed += trigger.sequence - last_trigger_sequence_ - 1;
+  has_last_trigger_ = true;
+  last_trigger_sequence_ = trigger.sequence;
+
+  SyncVerdict verdict = SyncVerdict::kMissing;
+  PullResult r;
+  for (;;) {  // a signal interrupts a blocking read; retry unless asked to stop
+    r = sync_.match(trigger, source_, frames_, verdict, counters_);
+    if (r != PullResult::kInterrupted) break;
+    if (*stop != 0) return DaemonExit::kStopRequested;
+  }
+  counters_.frames = source_.frames_delivered();
+  if (r == PullResult::kEnd) return DaemonExit::kInputEnded;
+  if (r == PullResult::kError) {
+    ++counters_.source_errors;
+    error_.set("%s", source_.error());
+    return DaemonExit::kError;
+  }
+  ++counters_.triggers;
+
+  size_t length = 0;
+  if (verdict != SyncVerdict::kMatched) {
+    if (verdict == SyncVerdict::kMissing) ++counters_.drops_missing;
+    if (verdict == SyncVerdict::kLate) ++counters_.drops_late;
+    if (verdict == SyncVerdict::kMismatched) ++counters_.drops_mismatched;
+    const uint64_t now_ns = monotonic_now_ns();
+    const uint64_t latency_us =
+        now_ns > trigger.timestamp_ns ? (now_ns - trigger.timestamp_ns) / 1000 : 0;
+    length = format_drop_line(trigger, sync_verdict_name(verdict), nullptr, latency_us, line_,
+                              sizeof line_);
+  } else {
+    FrameView views[kMaxCameras];
+    for (int32_t c = 0; c < frames_.camera_count; ++c) {
+      const Frame& f = frames_.frames[c];
+      views[c].pixels = f.pixels;
+      views[c].width = f.width;
+      views[c].height = f.height;
+      views[c].stride = f.width;
+    }
+    const Status status = estimator_.estimate(views, frames_.camera_count, trigger.sequence,
+                                              trigger.timestamp_ns, estimate_);
+    const uint64_t now_ns = monotonic_now_ns();
+    const uint64_t latency_us =
+        now_ns > trigger.timestamp_ns ? (now_ns - trigger.timestamp_ns) / 1000 : 0;
+    if (status.ok()) {
+      ++counters_.poses;
+      counters_.latency.record(latency_us);
+      length = format_pose_line(trigger, sync_.frame_sequence_of(trigger.sequence), estimate_,
+                                layout_, latency_us, line_, sizeof line_);
+    } else {
+      ++counters_.drops_estimate;
+      char reason[256];
+      length = format_drop_line(trigger, estimate_status_name(status.code),
+                                status.format(reason, sizeof reason), latency_us, line_,
+                                sizeof line_);
+    }
+  }
+  emit(line_, length);
+  return output_failed_ ? DaemonExit::kError : DaemonExit::kFrameLimit;
+}
+
+DaemonExit Daemon::run(const volatile std::sig_atomic_t* stop) {
+  for (;;) {
+    if (*stop != 0) return DaemonExit::kStopRequested;
+    if (config_.max_triggers != 0 && counters_.triggers >= config_.max_triggers)
+      return DaemonExit::kFrameLimit;
+    if (trigger_.follows_frames()) {
+      const PullResult r = sync_.prefetch(source_, frames_);
+      counters_.frames = source_.frames_delivered();
+      if (r == PullResult::kInterrupted) continue;
+      if (r == PullResult::kEnd) return DaemonExit::kInputEnded;
+      if (r == PullResult::kError) {
+        ++counters_.source_errors;
+        error_.set("%s", source_.error());
+        return DaemonExit::kError;
+      }
+    }
+    TriggerEvent trigger;
+    const PullResult r = trigger_.wait(trigger);
+    if (r == PullResult::kInterrupted) continue;
+    if (r == PullResult::kEnd) return DaemonExit::kInputEnded;
+    if (r == PullResult::kError) {
+      error_.set("trigger %s: %s", trigger_.name(), trigger_.error());
+      return DaemonExit::kError;
+    }
+    // kFrameLimit from handle_trigger means "handled, carry on"; anything else ends the run.
+    const DaemonExit exit = handle_trigger(trigger, stop);
+    if (exit != DaemonExit::kFrameLimit) return exit;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// main
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+
+extern "C" void on_stop_signal(int) { g_stop = 1; }
+
+void install_signal_handlers() {
+  struct sigaction action {};
+  action.sa_handler = on_stop_signal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = 0;  // no SA_RESTART: a blocking read or sleep returns EINTR and we stop
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+  // A closed stdout must show as a write error (counted, clean stop), not kill the process.
+  struct sigaction ignore {};
+  ignore.sa_handler = SIG_IGN;
+  sigemptyset(&ignore.sa_mask);
+  sigaction(SIGPIPE, &ignore, nullptr);
+}
+
+void write_all(int fd, const char* text, size_t length) {
+  size_t done = 0;
+  while (done < length) {
+    const ssize_t r = ::write(fd, text + done, length - done);
+    if (r > 0) {
+      done += static_cast<size_t>(r);
+    } else if (!(r < 0 && errno == EINTR)) {
+      return;
+    }
+  }
+}
+
+}  // namespace
+
+int mocapd_main(int argc, const char* const* argv) {
+  DaemonOptions options;
+  std::string error;
+  if (!parse_daemon_args(argc, argv, options, error)) {
+    std::fprintf(stderr, "mocapd: %s\n", error.c_str());
+    return 2;
+  }
+  if (options.help) {
+    std::fputs(daemon_usage().c_str(), stdout);
+    return 0;
+  }
+  if (options.blob.empty()) {
+    std::fprintf(stderr, "mocapd: --blob FILE is required (see mocapd --help)\n");
+    return 2;
+  }
+  if (options.check) return check_blob(options.blob.c_str(), stdout, stderr);
+
+  // Start-up: everything that allocates happens here.
+  char reason[320];
+  MappedFile file;
+  Status status = file.open(options.blob.c_str());
+  BlobView blob;
+  if (status.ok()) status = open_blob(file.data(), file.size(), blob);
+  if (!status.ok()) {
+    std::fprintf(stderr, "mocapd: %s: %s\n", options.blob.c_str(),
+                 status.format(reason, sizeof reason));
+    return 1;
+  }
+  EstimatorConfig estimator_config;
+  estimator_config.filter = options.filter;
+  estimator_config.method =
+      options.method == "image-knn" ? EstimateMethod::kImageKnn : EstimateMethod::kOutOfSample;
+  auto estimator = std::make_unique<Estimator>();
+  status = estimator->init(blob, estimator_config);
+  if (!status.ok()) {
+    std::fprintf(stderr, "mocapd: %s: estimator: %s\n", options.blob.c_str(),
+                 status.format(reason, sizeof reason));
+    return 1;
+  }
+  PoseLayout layout;
+  if (!pose_layout_from_blob(blob, layout)) {
+    std::fprintf(stderr, "mocapd: %s: more active joints than the capacity %d\n",
+                 options.blob.c_str(), kMaxActiveJoints);
+    return 1;
+  }
+
+  std::unique_ptr<StreamCameraSource> stream;
+  std::unique_ptr<FileSequenceSource> files;
+  PgmFrameReader pgm_reader;
+  const std::unique_ptr<FrameFileReader> exr_reader = make_exr_frame_reader();
+  CameraSource* source = nullptr;
+  if (options.camera_directory.empty()) {
+    stream = std::make_unique<StreamCameraSource>(STDIN_FILENO, "stdin");
+    if (!stream->open()) {
+      std::fprintf(stderr, "mocapd: %s\n", stream->error());
+      return 1;
+    }
+    source = stream.get();
+  } else {
+    FrameFileReader* readers[2] = {&pgm_reader, exr_reader.get()};
+    const int32_t reader_count = exr_reader ? 2 : 1;
+    FramePattern pattern;
+    int32_t reader_index = 0;
+    ErrorLine line;
+    if (options.camera_pattern.empty()) {
+      if (!detect_frame_pattern(options.camera_directory, readers, reader_count, pattern,
+                                reader_index, line)) {
+        std::fprintf(stderr, "mocapd: %s\n", line.text);
+        return 1;
+      }
+    } else {
+      if (!pattern.parse(options.camera_pattern, line)) {
+        std::fprintf(stderr, "mocapd: --camera: %s\n", line.text);
+        return 1;
+      }
+      reader_index = -1;
+      for (int32_t r = 0; r < reader_count; ++r) {
+        const std::string ext = readers[r]->extension();
+        if (pattern.suffix.size() >= ext.size() &&
+            pattern.suffix.compare(pattern.suffix.size() - ext.size(), ext.size(), ext) == 0)
+          reader_index = r;
+      }
+      if (reader_index < 0) {
+        std::fprintf(stderr, "mocapd: --camera: pattern %s: no reader for its extension "
+                     "(this build reads .pgm%s)\n", options.camera_pattern.c_str(),
+                     exr_reader ? " and .exr" : "");
+        return 1;
+      }
+    }
+    files = std::make_unique<FileSequenceSource>(options.camera_directory, pattern,
+                                                 *readers[reader_index]);
+    if (!files->open()) {
+      std::fprintf(stderr, "mocapd: %s\n", files->error());
+      return 1;
+    }
+    source = files.get();
+  }
+  if (source->camera_count() != blob.model.m) {
+    std::fprintf(stderr, "mocapd: camera source %s has %d cameras, the blob %s was trained for %d\n",
+                 source->name(), source->camera_count(), options.blob.c_str(), blob.model.m);
+    return 1;
+  }
+
+  auto trigger = std::make_unique<SoftTrigger>(options.trigger_rate_hz);
+  DaemonLoopConfig loop;
+  loop.max_triggers = options.frames;
+  loop.sync.camera_count = blob.model.m;
+  if (options.sync_window_ms >= 0) {
+    loop.sync.window_ns = static_cast<uint64_t>(std::llround(options.sync_window_ms * 1e6));
+  } else {
+    loop.sync.window_ns = trigger->period_ns();  // 0 when free-running: no time check
+  }
+  for (int32_t c = 0; c < blob.model.m; ++c) {
+    loop.sync.width[c] = static_cast<int32_t>(blob.cameras[c].width_px);
+    loop.sync.height[c] = static_cast<int32_t>(blob.cameras[c].height_px);
+  }
+  FdPoseOutput output(STDOUT_FILENO);
+  auto daemon = std::make_unique<Daemon>(*trigger, *source, *estimator, layout, output, loop);
+  std::fprintf(stderr,
+               "mocapd: blob %s (n=%d m=%d d=%d P=%d k=%d k_out=%d), camera %s, trigger %s, "
+               "filter %s\n",
+               options.blob.c_str(), blob.model.n, blob.model.m, blob.model.d,
+               blob.model.pose_dim, blob.model.k, blob.model.k_out, options.camera.c_str(),
+               options.trigger.c_str(), options.filter ? "on" : "off");
+  std::fflush(stderr);
+  install_signal_handlers();
+
+  const DaemonExit exit = daemon->run(&g_stop);
+
+  if (exit == DaemonExit::kError) {
+    const int n = std::snprintf(reason, sizeof reason, "mocapd: %s\n", daemon->error());
+    if (n > 0) write_all(STDERR_FILENO, reason, static_cast<size_t>(n) < sizeof reason
+                                                    ? static_cast<size_t>(n) : sizeof reason - 1);
+  }
+  char counters_line[1024];
+  const size_t length = format_counters_json(daemon->counters(), counters_line,
+                                             sizeof counters_line);
+  write_all(STDERR_FILENO, counters_line, length);
+  return exit == DaemonExit::kError ? 1 : 0;
+}
+
+}  // namespace mocap
