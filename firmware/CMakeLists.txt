@@ -34,3 +34,32 @@ target_include_directories(mocap_blob_writer PUBLIC host)
 target_link_libraries(mocap_blob_writer PUBLIC mocap_core mocap_warnings)
 
 # ---- mocapd and its trigger/camera sources (fwd) go below this line ----
+
+# The runtime: triggers, camera sources, sync, JSON output and the daemon loop (DESIGN §7).
+# Like the core it builds without exceptions and RTTI; it allocates only at start-up.
+add_library(mocap_runtime STATIC
+  src/runtime/counters.cpp
+  src/runtime/trigger.cpp
+  src/runtime/camera.cpp
+  src/runtime/sync.cpp
+  src/runtime/output.cpp
+  src/runtime/daemon.cpp)
+target_link_libraries(mocap_runtime PUBLIC mocap_core mocap_warnings)
+target_compile_options(mocap_runtime PRIVATE -fno-exceptions -fno-rtti)
+
+# EXR masks from mocap-sim, host only: OpenEXR is not a firmware dependency (and throws, so this
+# target keeps exceptions and turns them into error lines at its boundary).
+if(NOT MOCAP_FIRMWARE_ONLY)
+  find_package(OpenEXR QUIET)
+  if(OpenEXR_FOUND)
+    add_library(mocap_runtime_exr STATIC src/runtime/camera_exr.cpp)
+    target_link_libraries(mocap_runtime_exr PUBLIC mocap_runtime OpenEXR::OpenEXR mocap_warnings)
+  endif()
+endif()
+
+add_executable(mocapd tools/mocapd.cpp)
+target_link_libraries(mocapd PRIVATE mocap_runtime mocap_warnings)
+if(TARGET mocap_runtime_exr)
+  target_link_libraries(mocapd PRIVATE mocap_runtime_exr)
+  target_compile_definitions(mocapd PRIVATE MOCAP_HAVE_EXR=1)
+endif()

@@ -426,7 +426,8 @@ void write_all(int fd, const char* text, size_t length) {
 
 }  // namespace
 
-int mocapd_main(int argc, const char* const* argv) {
+int mocapd_main(int argc, const char* const* argv, FrameFileReader* const* extra_readers,
+                int32_t extra_reader_count) {
   DaemonOptions options;
   std::string error;
   if (!parse_daemon_args(argc, argv, options, error)) {
@@ -475,7 +476,6 @@ int mocapd_main(int argc, const char* const* argv) {
   std::unique_ptr<StreamCameraSource> stream;
   std::unique_ptr<FileSequenceSource> files;
   PgmFrameReader pgm_reader;
-  const std::unique_ptr<FrameFileReader> exr_reader = make_exr_frame_reader();
   CameraSource* source = nullptr;
   if (options.camera_directory.empty()) {
     stream = std::make_unique<StreamCameraSource>(STDIN_FILENO, "stdin");
@@ -485,8 +485,10 @@ int mocapd_main(int argc, const char* const* argv) {
     }
     source = stream.get();
   } else {
-    FrameFileReader* readers[2] = {&pgm_reader, exr_reader.get()};
-    const int32_t reader_count = exr_reader ? 2 : 1;
+    FrameFileReader* readers[4] = {&pgm_reader};
+    int32_t reader_count = 1;
+    for (int32_t r = 0; r < extra_reader_count && reader_count < 4; ++r)
+      readers[reader_count++] = extra_readers[r];
     FramePattern pattern;
     int32_t reader_index = 0;
     ErrorLine line;
@@ -509,9 +511,10 @@ int mocapd_main(int argc, const char* const* argv) {
           reader_index = r;
       }
       if (reader_index < 0) {
+        std::string known;
+        for (int32_t r = 0; r < reader_count; ++r) known += std::string(" ") + readers[r]->extension();
         std::fprintf(stderr, "mocapd: --camera: pattern %s: no reader for its extension "
-                     "(this build reads .pgm%s)\n", options.camera_pattern.c_str(),
-                     exr_reader ? " and .exr" : "");
+                     "(this build reads%s)\n", options.camera_pattern.c_str(), known.c_str());
         return 1;
       }
     }

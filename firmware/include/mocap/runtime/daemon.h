@@ -1,0 +1,111 @@
+// The mocapd daemon (DESIGN §7): options, start-up, and the per-trigger loop
+//   trigger → frames (sync) → estimator → one JSON line,
+// plus `--check` for a blob. Start-up (option parsing, opening the blob and the sources) may
+// allocate and use std::string; from the first trigger on, the loop allocates nothing — proved by
+// tests/firmware/test_runtime_alloc.cpp.
+#pragma once
+#include <csignal>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+#include "mocap/estimator.h"
+#include "mocap/runtime/camera.h"
+#include "mocap/runtime/counters.h"
+#include "mocap/runtime/output.h"
+#include "mocap/runtime/sync.h"
+#include "mocap/runtime/trigger.h"
+
+namespace mocap {
+
+/// Every mocapd option as a plain record. Each field is set by one key — the option's long name
+/// without dashes — through set_daemon_option(), so a config file (issue 5) maps onto the same
+/// keys as the command line.
+struct DaemonOptions {
+  std::string blob;                ///< key "blob": model file (required)
+  bool check = false;              ///< key "check": validate the blob, print its summary, exit
+  std::string trigger = "soft";    ///< key "trigger": soft[:RATE_HZ]
+  double trigger_rate_hz = 0;      ///< parsed from trigger; 0 = free-running
+  std::string camera = "stdin";    ///< key "camera": stdin | files:DIR[:PATTERN]
+  std::string camera_directory;    ///< parsed from camera "files:DIR"
+  std::string camera_pattern;      ///< parsed from camera; "" = detect frame_%06d_cam%d.{pgm,exr}
+  uint64_t frames = 0;             ///< key "frames": stop after N triggers; 0 = until input ends
+  bool filter = true;              ///< key "filter": on | off
+  std::string output = "stdout";   ///< key "output": stdout
+  double sync_window_ms = -1;      ///< key "sync-window-ms": late-frame window; <0 = auto
+                                   ///< (one trigger period; no time check when free-running)
+  std::string method = "out-of-sample";  ///< key "method": out-of-sample | image-knn
+  bool help = false;               ///< key "help"
+};
+
+/// Sets one option by key. False with a one-line `error` naming the key and the value.
+[[nodiscard]] bool set_daemon_option(DaemonOptions& options, const std::string& key,
+                                     const std::string& value, std::string& error);
+/// Parses argv ("--key value", "--key=value", flags "--check" / "--help"). False with `error`.
+[[nodiscard]] bool parse_daemon_args(int argc, const char* const* argv, DaemonOptions& options,
+                                     std::string& error);
+/// The --help text: every option, its values and default.
+std::string daemon_usage();
+
+/// Validates the blob at `path` (read-only mmap) and writes its summary to `out`, or the one-line
+/// reason to `err`. Returns the process exit code: 0 valid, 1 invalid or unreadable.
+int check_blob(const char* path, std::FILE* out, std::FILE* err);
+
+/// Why run() returned.
+enum class DaemonExit : uint8_t {
+  kInputEnded,     ///< the camera source (or trigger) is exhausted
+  kFrameLimit,     ///< the configured number of triggers was handled
+  kStopRequested,  ///< the stop flag was set (SIGINT/SIGTERM)
+  kError,          ///< a source, trigger or output failed: error() says why
+};
+
+struct DaemonLoopConfig {
+  uint64_t max_triggers = 0;  ///< 0 = no limit
+  SyncConfig sync;
+};
+
+/// The loop. Every collaborator is built at start-up by the caller and not owned; the Estimator
+/// must be initialised. The object itself holds the frame set, the estimate, the line buffer and
+/// the counters (~30 kB): allocate it once at start-up, not on a small stack.
+class Daemon {
+ public:
+  Daemon(Trigger& trigger, CameraSource& source, Estimator& estimator, const PoseLayout& layout,
+         PoseOutput& output, const DaemonLoopConfig& config);
+
+  /// Handles triggers until the input ends, max_triggers is reached (counting across calls),
+  /// `*stop` becomes nonzero (checked between triggers and whenever a blocking call is
+  /// interrupted), or something fails. May be called again to continue. Never allocates.
+  [[nodiscard]] DaemonExit run(const volatile std::sig_atomic_t* stop);
+  [[nodiscard]] const RuntimeCounters& counters() const { return counters_; }
+  [[nodiscard]] const char* error() const { return error_.text; }
+
+ private:
+  void emit(const char* line, size_t length);
+  [[nodiscard]] DaemonExit handle_trigger(const TriggerEvent& trigger,
+                                          const volatile std::sig_atomic_t* stop);
+
+  Trigger& trigger_;
+  CameraSource& source_;
+  Estimator& estimator_;
+  const PoseLayout& layout_;
+  PoseOutput& output_;
+  DaemonLoopConfig config_;
+  FrameSync sync_;
+  FrameSet frames_;
+  Estimate estimate_;
+  RuntimeCounters counters_;
+  ErrorLine error_;
+  bool has_last_trigger_ = false;
+  uint64_t last_trigger_sequence_ = 0;
+  bool output_failed_ = false;
+  char line_[kPoseLineCapacity] = {};
+};
+
+/// The whole of mocapd: parse, check or start up, install SIGINT/SIGTERM handlers, run, print
+/// the counters to stderr as one JSON line. Returns the exit code (0 ok, 1 runtime error,
+/// 2 usage). `extra_readers` (not owned) add file formats to `--camera files:` beside PGM — the
+/// host's mocapd passes the EXR reader; the firmware build has none.
+int mocapd_main(int argc, const char* const* argv, FrameFileReader* const* extra_readers = nullptr,
+                int32_t extra_reader_count = 0);
+
+}  // namespace mocap
