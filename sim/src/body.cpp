@@ -14,12 +14,13 @@ namespace {
 
 // Part anchors: a joint belongs to the part of its nearest ancestor (itself included) in this
 // table. The names are MakeHuman's default rig; a rig without them gets everything in "body".
+// The pelvis is part of the torso: MakeHuman's root and pelvis bones drive only ~60 vertices.
 struct PartAnchor {
   const char* joint;
   const char* part;
 };
 constexpr PartAnchor k_part_anchors[] = {
-    {"root", "pelvis"},           {"spine05", "torso"},           {"neck01", "head"},
+    {"root", "torso"},           {"neck01", "head"},
     {"upperarm01.L", "upper_arm.L"}, {"lowerarm01.L", "forearm.L"}, {"wrist.L", "hand.L"},
     {"upperarm01.R", "upper_arm.R"}, {"lowerarm01.R", "forearm.R"}, {"wrist.R", "hand.R"},
     {"upperleg01.L", "thigh.L"},  {"lowerleg01.L", "shin.L"},     {"foot.L", "foot.L"},

@@ -150,9 +150,12 @@ void parse_joint(Parser& p, BvhClip& clip, int32_t parent, int depth) {
   for (int c = 0; c < static_cast<int>(count); ++c) {
     const Token t = p.next("a channel name");
     BvhChannel channel{};
-    if (!parse_channel(t.text, channel) || t.line != count_token.line) {
-      throw error_at(p.path(), t.line, "CHANNELS " + count_token.text + " but channel " + std::to_string(c + 1) +
-                                           " is '" + t.text + "', not a channel name on that line");
+    if (t.line != count_token.line) {
+      throw error_at(p.path(), count_token.line, "CHANNELS " + count_token.text + " but " + std::to_string(c) +
+                                                     " channel names on the line");
+    }
+    if (!parse_channel(t.text, channel)) {
+      throw error_at(p.path(), t.line, "'" + t.text + "' is not a channel name (Xposition ... Zrotation)");
     }
     for (BvhChannel seen : joint.channels) {
       if (seen == channel) throw error_at(p.path(), t.line, std::string("channel ") + channel_name(channel) + " repeated");
