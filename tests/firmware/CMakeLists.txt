@@ -1,1 +1,53 @@
-# owned by the firmware work; see tests/CMakeLists.txt
+# Tests of the firmware core (fwcore); fwd adds the mocapd tests below its marker.
+add_library(mocap_firmware_test_support STATIC synthetic_model.cpp)
+target_include_directories(mocap_firmware_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mocap_firmware_test_support PUBLIC mocap_core mocap_blob_writer mocap_warnings)
+
+add_executable(test_firmware
+  test_weights.cpp
+  test_knn.cpp
+  test_preprocess.cpp
+  test_pose.cpp
+  test_kalman.cpp
+  test_blob.cpp
+  test_estimator.cpp
+  $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_firmware PRIVATE mocap_firmware_test_support doctest::doctest mocap_warnings)
+doctest_discover_tests(test_firmware)
+
+# A binary of its own: it replaces operator new/delete and wraps the C allocator, so every
+# allocation made while it runs the estimator is counted.
+add_executable(test_firmware_zero_alloc test_zero_allocation.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_firmware_zero_alloc PRIVATE mocap_firmware_test_support doctest::doctest mocap_warnings)
+target_link_options(test_firmware_zero_alloc PRIVATE
+  -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc -Wl,--wrap=aligned_alloc -Wl,--wrap=posix_memalign)
+doctest_discover_tests(test_firmware_zero_alloc)
+
+# ---- mocapd tests (fwd) go below this line ----
+
+# The runtime: sources, sync, trigger, counters, the daemon loop and the mocapd binary. The
+# binary is run by path (through the cross emulator when there is one).
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+  string(REPLACE ";" " " mocap_emulator_words "${CMAKE_CROSSCOMPILING_EMULATOR}")
+else()
+  set(mocap_emulator_words "")
+endif()
+add_library(mocap_runtime_test_support STATIC runtime_test_support.cpp)
+target_link_libraries(mocap_runtime_test_support PUBLIC mocap_runtime mocap_firmware_test_support mocap_warnings)
+target_compile_definitions(mocap_runtime_test_support PRIVATE
+  MOCAPD_PATH="$<TARGET_FILE:mocapd>" MOCAPD_EMULATOR="${mocap_emulator_words}")
+find_package(Threads REQUIRED)
+
+add_executable(test_runtime
+  test_runtime_stream.cpp
+  test_runtime_sync.cpp
+  test_runtime_daemon.cpp
+  $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_runtime PRIVATE mocap_runtime_test_support doctest::doctest Threads::Threads mocap_warnings)
+add_dependencies(test_runtime mocapd)
+doctest_discover_tests(test_runtime)
+
+# Its own binary: it replaces the C allocator and operator new for the whole process.
+add_executable(test_runtime_alloc test_runtime_alloc.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_runtime_alloc PRIVATE mocap_runtime_test_support doctest::doctest mocap_warnings)
+doctest_discover_tests(test_runtime_alloc)

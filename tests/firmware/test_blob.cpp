@@ -1,0 +1,334 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "blob_writer.h"
+#include "mocap/blob.h"
+#include "synthetic_model.h"
+
+using namespace mocap;
+
+namespace {
+
+// n = 41 leaves zero padding after packed_images (41 · 904 bytes is not a multiple of 64).
+const std::vector<uint8_t>& good_blob() {
+  static const std::vector<uint8_t> blob = write_blob(test::bar_model(41, 0.1, 1.5));
+  return blob;
+}
+
+template <typename T>
+void put(std::vector<uint8_t>& blob, size_t offset, T value) {
+  std::memcpy(blob.data() + offset, &value, sizeof(T));
+}
+template <typename T>
+T get(const std::vector<uint8_t>& blob, size_t offset) {
+  T v;
+  std::memcpy(&v, blob.data() + offset, sizeof(T));
+  return v;
+}
+
+void fix_header_crc(std::vector<uint8_t>& blob) {
+  put<uint32_t>(blob, offsetof(BlobHeader, header_crc32), blob_header_crc32(blob.data()));
+}
+
+Status open(const std::vector<uint8_t>& blob) {
+  BlobView view;
+  return open_blob(blob.data(), blob.size(), view);
+}
+
+std::string message(const Status& st) {
+  char buf[256];
+  return st.format(buf, sizeof buf);
+}
+
+constexpr size_t section_at(int i, size_t member) {
+  return offsetof(BlobHeader, sections) + static_cast<size_t>(i) * sizeof(BlobSectionEntry) + member;
+}
+
+struct HeaderCorruption {
+  const char* what;
+  size_t offset;
+  int width;       // bytes of the value written: 1, 4 or 8 (8 = the double reg when is_double)
+  double value;
+  bool is_double;
+  StatusCode code;
+  const char* field;
+};
+
+}  // namespace
+
+TEST_SUITE("firmware.blob") {
+  TEST_CASE("a written blob reads back field for field") {
+    const BlobContents c = test::bar_model(41, 0.1, 1.5);
+    const std::vector<uint8_t> blob = write_blob(c);
+    CHECK(blob.size() % kBlobAlignment == 0);
+    BlobView view;
+    REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
+    CHECK(view.model.n == 41);
+    CHECK(view.model.m == 2);
+    CHECK(view.model.words_per_image == words_per_image(2));
+    CHECK(view.model.d == 2);
+    CHECK(view.model.pose_dim == 6);
+    CHECK(view.model.k == c.k);
+    CHECK(view.model.k_out == c.k_out);
+    CHECK(view.model.reg == doctest::Approx(1e-3));
+    CHECK(view.model.pose_encoding == kPoseEncodingRot6d);
+    CHECK(std::memcmp(view.model.packed_images, c.packed_images.data(), c.packed_images.size() * 8) == 0);
+    CHECK(std::memcmp(view.model.kernel_weights, c.kernel_weights.data(), c.kernel_weights.size() * 4) == 0);
+    CHECK(std::memcmp(view.model.training_embedding, c.training_embedding.data(), c.training_embedding.size() * 4) == 0);
+    CHECK(std::memcmp(view.model.training_poses, c.training_poses.data(), c.training_poses.size() * 4) == 0);
+    CHECK(std::string(view.cameras[1].name) == "cam_1");
+    CHECK(view.cameras[1].camera_from_world[11] == 3.2);
+    CHECK(view.joint_count == 2);
+    CHECK(std::string(view.joints[1].name) == "bar");
+    CHECK(view.joints[1].active == 1);
+    CHECK(view.eigenvalues[1] == 2e-6);
+    CHECK(std::string(view.metadata->protocol) == "synthetic-bar");
+    CHECK(view.metadata->seed == 42);
+    CHECK(view.metadata->k_out_chosen == static_cast<uint32_t>(c.k_out));
+    for (int i = 0; i < kBlobSectionCount; ++i) CHECK(view.header->sections[i].offset % kBlobAlignment == 0);
+  }
+
+  TEST_CASE("save_blob and MappedFile round-trip through a file, and a missing file names its path") {
+    char dir_template[] = "/tmp/mocap_blob_test_XXXXXX";
+    REQUIRE(mkdtemp(dir_template) != nullptr);
+    const std::string path = std::string(dir_template) + "/model.blob";
+    save_blob(path, test::bar_model(41, 0.1, 1.5));
+    {
+      MappedFile file;
+      REQUIRE(file.open(path.c_str()).ok());
+      REQUIRE(file.size() == good_blob().size());
+      BlobView view;
+      CHECK(open_blob(file.data(), file.size(), view).ok());
+      CHECK(std::memcmp(file.data(), good_blob().data(), file.size()) == 0);
+      MappedFile moved = std::move(file);
+      CHECK(file.data() == nullptr);
+      CHECK(moved.size() == good_blob().size());
+    }
+    MappedFile missing;
+    const std::string nowhere = std::string(dir_template) + "/nowhere.blob";
+    const Status st = missing.open(nowhere.c_str());
+    CHECK(st.code == StatusCode::kIoError);
+    CHECK(message(st) == nowhere + ": No such file or directory (errno 2)");
+    std::remove(path.c_str());
+    rmdir(dir_template);
+  }
+
+  TEST_CASE("every header field corrupted in turn is rejected with its own message") {
+    const size_t n_at = offsetof(BlobHeader, n);
+    const HeaderCorruption cases[] = {
+        {"magic", 0, 1, 'X', false, StatusCode::kBadMagic, "magic"},
+        {"newer version", offsetof(BlobHeader, format_version), 4, 2, false, StatusCode::kUnsupportedVersion, "format_version"},
+        {"version 0", offsetof(BlobHeader, format_version), 4, 0, false, StatusCode::kBelowMinimum, "format_version"},
+        {"header size", offsetof(BlobHeader, header_size), 4, 704, false, StatusCode::kSizeMismatch, "header_size"},
+        {"total size too big", offsetof(BlobHeader, total_size), 8, -1, false, StatusCode::kTruncated, "total_size"},
+        {"header crc", offsetof(BlobHeader, header_crc32), 4, 12345, false, StatusCode::kChecksumMismatch, "header_crc32"},
+        {"payload crc", offsetof(BlobHeader, payload_crc32), 4, 12345, false, StatusCode::kChecksumMismatch, "payload_crc32"},
+        {"n zero", n_at, 4, 0, false, StatusCode::kBelowMinimum, "n"},
+        {"n above capacity", n_at, 4, kMaxN + 1, false, StatusCode::kAboveCapacity, "n"},
+        {"n off by one", n_at, 4, 42, false, StatusCode::kSizeMismatch, "packed_images.size"},
+        {"m zero", offsetof(BlobHeader, m), 4, 0, false, StatusCode::kBelowMinimum, "m"},
+        {"m above capacity", offsetof(BlobHeader, m), 4, kMaxCameras + 1, false, StatusCode::kAboveCapacity, "m"},
+        {"m inconsistent", offsetof(BlobHeader, m), 4, 3, false, StatusCode::kBadValue, "words_per_image"},
+        {"tile side", offsetof(BlobHeader, tile_side), 4, 61, false, StatusCode::kBadValue, "tile_side"},
+        {"words per image", offsetof(BlobHeader, words_per_image), 4, 114, false, StatusCode::kBadValue, "words_per_image"},
+        {"d zero", offsetof(BlobHeader, d), 4, 0, false, StatusCode::kBelowMinimum, "d"},
+        {"d above capacity", offsetof(BlobHeader, d), 4, kMaxDim + 1, false, StatusCode::kAboveCapacity, "d"},
+        {"d inconsistent", offsetof(BlobHeader, d), 4, 3, false, StatusCode::kSizeMismatch, "kernel_weights.size"},
+        {"pose dim zero", offsetof(BlobHeader, pose_dim), 4, 0, false, StatusCode::kBelowMinimum, "pose_dim"},
+        {"pose dim above capacity", offsetof(BlobHeader, pose_dim), 4, kMaxPoseDim + 6, false, StatusCode::kAboveCapacity, "pose_dim"},
+        {"pose dim not whole joints", offsetof(BlobHeader, pose_dim), 4, 7, false, StatusCode::kBadValue, "pose_dim"},
+        {"pose dim inconsistent", offsetof(BlobHeader, pose_dim), 4, 12, false, StatusCode::kSizeMismatch, "training_poses.size"},
+        {"k zero", offsetof(BlobHeader, k), 4, 0, false, StatusCode::kBelowMinimum, "k"},
+        {"k above capacity", offsetof(BlobHeader, k), 4, kMaxK + 1, false, StatusCode::kAboveCapacity, "k"},
+        {"k_out zero", offsetof(BlobHeader, k_out), 4, 0, false, StatusCode::kBelowMinimum, "k_out"},
+        {"k_out above capacity", offsetof(BlobHeader, k_out), 4, kMaxKOut + 1, false, StatusCode::kAboveCapacity, "k_out"},
+        {"k_out not the chosen one", offsetof(BlobHeader, k_out), 4, 5, false, StatusCode::kBadValue, "metadata.k_out_chosen"},
+        {"reg NaN", offsetof(BlobHeader, reg), 8, std::numeric_limits<double>::quiet_NaN(), true, StatusCode::kBadValue, "reg (ppm)"},
+        {"reg negative", offsetof(BlobHeader, reg), 8, -1e-3, true, StatusCode::kBadValue, "reg (ppm)"},
+        {"pose encoding unknown", offsetof(BlobHeader, pose_encoding), 4, 9, false, StatusCode::kBadValue, "pose_encoding"},
+        {"pose encoding other", offsetof(BlobHeader, pose_encoding), 4, kPoseEncodingUnitDirection, false, StatusCode::kSizeMismatch, "skeleton active joints"},
+        {"section count", offsetof(BlobHeader, section_count), 4, 7, false, StatusCode::kBadValue, "section_count"},
+        {"reserved", offsetof(BlobHeader, reserved) + 5, 1, 1, false, StatusCode::kNonzeroReserved, "reserved"},
+        {"section id unknown", section_at(0, offsetof(BlobSectionEntry, id)), 4, 9, false, StatusCode::kBadValue, "section_table.id"},
+        {"section id twice", section_at(1, offsetof(BlobSectionEntry, id)), 4, 1, false, StatusCode::kDuplicateSection, "section_table"},
+        {"section entry reserved", section_at(3, offsetof(BlobSectionEntry, reserved)), 4, 1, false, StatusCode::kNonzeroReserved, "section_table"},
+        {"section entry reserved2", section_at(3, offsetof(BlobSectionEntry, reserved2)), 4, 1, false, StatusCode::kNonzeroReserved, "section_table"},
+        {"section offset misaligned", section_at(0, offsetof(BlobSectionEntry, offset)), 8, 648, false, StatusCode::kMisaligned, "packed_images.offset"},
+        {"section offset overlapping", section_at(1, offsetof(BlobSectionEntry, offset)), 8, 640, false, StatusCode::kSectionOrder, "kernel_weights.offset"},
+        {"section offset past the end", section_at(7, offsetof(BlobSectionEntry, offset)), 8, 1 << 30, false, StatusCode::kTruncated, "metadata.size"},
+        {"section size", section_at(0, offsetof(BlobSectionEntry, size)), 8, 8, false, StatusCode::kSizeMismatch, "packed_images.size"},
+        {"section crc", section_at(2, offsetof(BlobSectionEntry, crc32)), 4, 1, false, StatusCode::kChecksumMismatch, "training_embedding.crc32"},
+        {"unused section entry", section_at(12, 0), 1, 1, false, StatusCode::kNonzeroReserved, "section_table"},
+    };
+    for (const HeaderCorruption& c : cases) {
+      const std::string what = c.what;
+      CAPTURE(what);
+      std::vector<uint8_t> blob = good_blob();
+      if (c.is_double) put<double>(blob, c.offset, c.value);
+      else if (c.width == 1) put<uint8_t>(blob, c.offset, static_cast<uint8_t>(c.value));
+      else if (c.width == 4) put<uint32_t>(blob, c.offset, static_cast<uint32_t>(static_cast<int64_t>(c.value)));
+      else put<uint64_t>(blob, c.offset, c.value < 0 ? blob.size() + 64 : static_cast<uint64_t>(c.value));
+      const bool is_crc_field = c.offset == offsetof(BlobHeader, header_crc32);
+      if (!is_crc_field) {
+        // Without a matching header CRC, fields after total_size are caught by the checksum…
+        const Status raw = open(blob);
+        CHECK_FALSE(raw.ok());
+        if (c.offset > offsetof(BlobHeader, total_size) + 7) CHECK(std::string(raw.field) == "header_crc32");
+        // …and with it, by their own check.
+        fix_header_crc(blob);
+      }
+      const Status st = open(blob);
+      CHECK(st.code == c.code);
+      CHECK(std::string(st.field) == c.field);
+      const std::string msg = message(st);
+      CAPTURE(msg);
+    }
+  }
+
+  TEST_CASE("messages name the field, the value and the limit") {
+    std::vector<uint8_t> blob = good_blob();
+    put<uint32_t>(blob, offsetof(BlobHeader, n), kMaxN + 1);
+    fix_header_crc(blob);
+    CHECK(message(open(blob)) == "n = " + std::to_string(kMaxN + 1) + " is above the limit " + std::to_string(kMaxN));
+    blob = good_blob();
+    put<uint32_t>(blob, offsetof(BlobHeader, format_version), 7);
+    CHECK(message(open(blob)) == "format_version = 7 is newer than the newest supported 1");
+    blob = good_blob();
+    blob.resize(blob.size() - 64);
+    CHECK(message(open(blob)) == "total_size: truncated, " + std::to_string(blob.size()) +
+                                     " bytes available, " + std::to_string(blob.size() + 64) + " needed");
+  }
+
+  TEST_CASE("truncation at every section boundary is rejected as truncated") {
+    const std::vector<uint8_t>& good = good_blob();
+    BlobView view;
+    REQUIRE(open_blob(good.data(), good.size(), view).ok());
+    std::vector<size_t> cuts = {0, 4, 8, 11, 12, 100, sizeof(BlobHeader) - 1, sizeof(BlobHeader), good.size() - 1};
+    for (int i = 0; i < kBlobSectionCount; ++i) {
+      const BlobSectionEntry& e = view.header->sections[i];
+      cuts.push_back(e.offset);
+      cuts.push_back(e.offset + 1);
+      cuts.push_back(e.offset + e.size - 1);
+      cuts.push_back(e.offset + e.size);
+    }
+    for (size_t cut : cuts) {
+      if (cut >= good.size()) continue;
+      CAPTURE(cut);
+      // An exact-size heap copy, so a read past the end is caught by ASan in the sanitiser build.
+      const std::vector<uint8_t> part(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(cut));
+      BlobView out;
+      const uint8_t dummy alignas(8) = 0;
+      const Status st = open_blob(part.empty() ? &dummy : part.data(), part.size(), out);
+      CHECK(st.code == StatusCode::kTruncated);
+      const std::string expected = cut < 8 ? "magic" : cut < 12 ? "format_version" : cut < sizeof(BlobHeader) ? "header" : "total_size";
+      CHECK(std::string(st.field) == expected);
+      CHECK(out.header == nullptr);
+    }
+  }
+
+  TEST_CASE("random bit flips anywhere are all rejected") {
+    std::mt19937_64 rng(2024);
+    const std::vector<uint8_t>& good = good_blob();
+    std::uniform_int_distribution<size_t> byte(0, good.size() - 1);
+    int rejected = 0;
+    const int flips = 3000;
+    for (int i = 0; i < flips; ++i) {
+      std::vector<uint8_t> blob = good;
+      const size_t at = i < 640 ? static_cast<size_t>(i) : byte(rng);  // every header byte, then anywhere
+      blob[at] ^= static_cast<uint8_t>(1u << (rng() % 8));
+      if (!open(blob).ok()) ++rejected;
+    }
+    CHECK(rejected == flips);
+  }
+
+  TEST_CASE("content errors are named even in a blob with valid checksums") {
+    BlobView good_view;
+    REQUIRE(open_blob(good_blob().data(), good_blob().size(), good_view).ok());
+    const auto offset_of = [&](BlobSectionId id) {
+      for (int i = 0; i < kBlobSectionCount; ++i)
+        if (good_view.header->sections[i].id == static_cast<uint32_t>(id)) return good_view.header->sections[i];
+      return BlobSectionEntry{};
+    };
+    struct Case {
+      const char* what;
+      void (*corrupt)(std::vector<uint8_t>&, const BlobSectionEntry&);
+      BlobSectionId section;
+      StatusCode code;
+      const char* field;
+      int64_t value;
+    };
+    const Case cases[] = {
+        {"NaN kernel weight", [](std::vector<uint8_t>& b, const BlobSectionEntry& e) { put<float>(b, e.offset + 12, NAN); },
+         BlobSectionId::kKernelWeights, StatusCode::kNotFinite, "kernel_weights", 3},
+        {"infinite embedding", [](std::vector<uint8_t>& b, const BlobSectionEntry& e) { put<float>(b, e.offset, INFINITY); },
+         BlobSectionId::kTrainingEmbedding, StatusCode::kNotFinite, "training_embedding", 0},
+        {"NaN pose", [](std::vector<uint8_t>& b, const BlobSectionEntry& e) { put<float>(b, e.offset + 4 * 7, NAN); },
+         BlobSectionId::kTrainingPoses, StatusCode::kNotFinite, "training_poses", 7},
+        {"pad bit set", [](std::vector<uint8_t>& b, const BlobSectionEntry& e) {
+           b[e.offset + (5 * 113 + 112) * 8 + 7] |= 0x80; },
+         BlobSectionId::kPackedImages, StatusCode::kBadValue, "packed_images pad bits (sample)", 5},
+        {"camera name unterminated", [](std::vector<uint8_t>& b, const BlobSectionEntry& e) {
+           std::memset(b.data() + e.offset + sizeof(BlobCamera), 'a', 32); },
+         BlobSectionId::kRig, StatusCode::kBadValue, "rig.name (camera)", 1},
+        {"camera too wide", [](std::vector<uint8_t>& b, const BlobSectionEntry& e) {
+           put<uint32_t>(b, e.offset + offsetof(BlobCamera, width_px), kMaxFrameWidth + 1); },
+         BlobSectionId::kRig, StatusCode::kFrameTooLarge, "rig.width_px", kMaxFrameWidth + 1},
+        {"joint parent after it", [](std::vector<uint8_t>& b, const BlobSectionEntry& e) {
+           put<int32_t>(b, e.offset + sizeof(BlobJoint) + offsetof(BlobJoint, parent), 1); },
+         BlobSectionId::kSkeleton, StatusCode::kBadValue, "skeleton.parent", 1},
+        {"no active joint", [](std::vector<uint8_t>& b, const BlobSectionEntry& e) {
+           put<uint32_t>(b, e.offset + sizeof(BlobJoint) + offsetof(BlobJoint, active), 0); },
+         BlobSectionId::kSkeleton, StatusCode::kSizeMismatch, "skeleton active joints", 0},
+        {"padding after the skeleton", [](std::vector<uint8_t>& b, const BlobSectionEntry& e) { b[e.offset + e.size] = 1; },
+         BlobSectionId::kSkeleton, StatusCode::kNonzeroReserved, "padding", -1},
+        {"NaN eigenvalue", [](std::vector<uint8_t>& b, const BlobSectionEntry& e) { put<double>(b, e.offset + 8, NAN); },
+         BlobSectionId::kEigenvalues, StatusCode::kNotFinite, "eigenvalues", 1},
+        {"metadata reserved", [](std::vector<uint8_t>& b, const BlobSectionEntry& e) { b[e.offset + 127] = 1; },
+         BlobSectionId::kMetadata, StatusCode::kNonzeroReserved, "metadata.reserved", -1},
+    };
+    for (const Case& c : cases) {
+      const std::string what = c.what;
+      CAPTURE(what);
+      std::vector<uint8_t> blob = good_blob();
+      c.corrupt(blob, offset_of(c.section));
+      reseal_blob(blob);
+      const Status st = open(blob);
+      CHECK(st.code == c.code);
+      CHECK(std::string(st.field) == c.field);
+      if (c.value >= 0) CHECK(st.value == c.value);
+    }
+  }
+
+  TEST_CASE("a misaligned buffer, trailing bytes and a null pointer are rejected") {
+    std::vector<uint64_t> storage(good_blob().size() / 8 + 2);
+    auto* bytes = reinterpret_cast<uint8_t*>(storage.data()) + 4;
+    std::memcpy(bytes, good_blob().data(), good_blob().size());
+    BlobView view;
+    CHECK(open_blob(bytes, good_blob().size(), view).code == StatusCode::kMisaligned);
+    std::vector<uint8_t> longer = good_blob();
+    longer.resize(longer.size() + 64, 0);
+    const Status st = open(longer);
+    CHECK(st.code == StatusCode::kSizeMismatch);
+    CHECK(std::string(st.field) == "total_size");
+    CHECK(open_blob(nullptr, 100, view).code == StatusCode::kInvalidArgument);
+  }
+
+  TEST_CASE("the writer refuses inconsistent contents with the field named") {
+    BlobContents c = test::bar_model(20, 0.1, 1.5);
+    c.kernel_weights.pop_back();
+    CHECK_THROWS_WITH_AS(write_blob(c), "blob field kernel_weights: 39 elements, expected 40", BlobWriteError);
+    c = test::bar_model(20, 0.1, 1.5);
+    c.k = kMaxK + 1;
+    CHECK_THROWS_AS(write_blob(c), BlobWriteError);
+    CHECK_THROWS_AS(make_blob_metadata(std::string(40, 'x'), "v", 1, 1.0), BlobWriteError);
+  }
+}

@@ -1,0 +1,159 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "blob_writer.h"
+#include "mocap/estimator.h"
+#include "synthetic_model.h"
+
+using namespace mocap;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The bar model over 0.1 .. 1.5 rad, 121 samples: a grid step of 0.67°.
+struct BarFixture {
+  std::vector<uint8_t> blob = write_blob(test::bar_model(121, 0.1, 1.5, 8, 4));
+  BlobView view;
+  std::unique_ptr<Estimator> estimator = std::make_unique<Estimator>();  // big: not on the stack
+  std::unique_ptr<Estimate> estimate = std::make_unique<Estimate>();
+  BarFixture() {
+    REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
+  }
+};
+
+double angle_of(const Estimate& e) { return std::atan2(e.pose[1], e.pose[0]); }
+
+Status run_scene(Estimator& est, double angle, uint64_t seq, uint64_t t_ns, Estimate& out, int32_t w = 640,
+                 int32_t h = 480) {
+  const std::vector<test::Mask> masks = test::bar_scene(angle, w, h);
+  const FrameView frames[2] = {masks[0].view(), masks[1].view()};
+  return est.estimate(frames, 2, seq, t_ns, out);
+}
+
+}  // namespace
+
+TEST_SUITE("firmware.estimator") {
+  TEST_CASE("the estimator recovers the angle of held-out bars by both methods") {
+    BarFixture f;
+    for (EstimateMethod method : {EstimateMethod::kOutOfSample, EstimateMethod::kImageKnn}) {
+      EstimatorConfig cfg;
+      cfg.method = method;
+      cfg.filter = false;
+      REQUIRE(f.estimator->init(f.view, cfg).ok());
+      double worst_deg = 0;
+      for (double angle = 0.1 + 0.0031; angle < 1.5; angle += 0.0517) {  // off the training grid
+        Estimate& e = *f.estimate;
+        REQUIRE(run_scene(*f.estimator, angle, 1, 1000, e).ok());
+        worst_deg = std::fmax(worst_deg, std::abs(angle_of(e) - angle) * 180 / kPi);
+        CHECK(e.k == 8);
+        CHECK(e.k_out == (method == EstimateMethod::kOutOfSample ? 4 : 0));
+        CHECK(e.joint_count == 1);
+        // The bar's direction is R·x for the rest direction x = (1, 0, 0).
+        CHECK(e.joint_directions[0][0] == doctest::Approx(std::cos(angle)).epsilon(0.03).scale(1.0));
+        CHECK(e.joint_directions[0][1] == doctest::Approx(std::sin(angle)).epsilon(0.03).scale(1.0));
+        CHECK(e.confidence > 0.9f);
+        float sum = 0;
+        for (int j = 0; j < e.k; ++j) sum += e.neighbour_weights[j];
+        CHECK(sum == doctest::Approx(1.0).epsilon(1e-4));
+      }
+      MESSAGE(std::string(method == EstimateMethod::kOutOfSample ? "oos" : "image-knn") << " worst error " << worst_deg << " deg");
+      CHECK(worst_deg < 1.0);  // 1.5 grid steps
+    }
+  }
+
+  TEST_CASE("an empty camera, a wrong camera count and an uninitialised estimator give statuses") {
+    BarFixture f;
+    Estimate& e = *f.estimate;
+    const std::vector<test::Mask> masks = test::bar_scene(0.5);
+    const test::Mask empty = test::blank_mask(200, 160);
+    const FrameView frames[2] = {masks[0].view(), empty.view()};
+    CHECK(f.estimator->estimate(frames, 2, 1, 1, e).code == StatusCode::kNotInitialised);
+    REQUIRE(f.estimator->init(f.view, EstimatorConfig{}).ok());
+    const Status st = f.estimator->estimate(frames, 2, 1, 1, e);
+    CHECK(st.code == StatusCode::kEmptySilhouette);
+    CHECK(st.value == 1);
+    CHECK(e.status.code == StatusCode::kEmptySilhouette);
+    CHECK(f.estimator->estimate(frames, 1, 1, 1, e).code == StatusCode::kBadValue);
+    EstimatorConfig bad;
+    bad.k = kMaxK + 1;
+    CHECK(f.estimator->init(f.view, bad).code == StatusCode::kAboveCapacity);
+    CHECK_FALSE(f.estimator->initialised());
+  }
+
+  TEST_CASE("leave-one-out excludes the training sample itself from both neighbour searches") {
+    BarFixture f;
+    REQUIRE(f.estimator->init(f.view, EstimatorConfig{}).ok());
+    const ModelView& mv = f.view.model;
+    Estimate& e = *f.estimate;
+    const int i = 60;
+    const uint64_t* image = mv.packed_images + i * mv.words_per_image;
+    REQUIRE(f.estimator->estimate_from_packed(image, mv.words_per_image, EstimateMethod::kOutOfSample, -1, e).ok());
+    CHECK(e.neighbours[0] == i);
+    CHECK(e.neighbour_hamming[0] == 0);
+    REQUIRE(f.estimator->estimate_from_packed(image, mv.words_per_image, EstimateMethod::kOutOfSample, i, e).ok());
+    for (int j = 0; j < e.k; ++j) CHECK(e.neighbours[j] != i);
+    for (int j = 0; j < e.k_out; ++j) CHECK(e.manifold_neighbours[j] != i);
+    // Without itself the nearest samples are one grid step (0.67°) away on either side.
+    const double truth = 0.1 + 1.4 * i / 120.0;
+    CHECK(std::abs(angle_of(e) - truth) * 180 / kPi < 2 * 0.67);
+    CHECK(f.estimator->estimate_from_packed(image, 3, EstimateMethod::kOutOfSample, -1, e).code == StatusCode::kBadValue);
+  }
+
+  TEST_CASE("estimate_from_packed of the preprocessed frames equals estimate without the filter") {
+    BarFixture f;
+    EstimatorConfig cfg;
+    cfg.filter = false;
+    REQUIRE(f.estimator->init(f.view, cfg).ok());
+    Estimate& a = *f.estimate;
+    auto b = std::make_unique<Estimate>();
+    REQUIRE(run_scene(*f.estimator, 0.9, 1, 1, a).ok());
+    REQUIRE(f.estimator->estimate_from_packed(f.estimator->packed(), f.view.model.words_per_image,
+                                              EstimateMethod::kOutOfSample, -1, *b).ok());
+    for (int c = 0; c < 6; ++c) CHECK(a.pose[c] == b->pose[c]);
+    for (int j = 0; j < a.k; ++j) CHECK(a.neighbours[j] == b->neighbours[j]);
+  }
+
+  TEST_CASE("the estimator also runs from a ModelView of plain arrays, as the trainer calls it") {
+    const BlobContents c = test::bar_model(61, 0.1, 1.5, 8, 4);
+    ModelView mv;
+    mv.n = c.n; mv.m = c.m; mv.words_per_image = words_per_image(c.m); mv.d = c.d; mv.pose_dim = c.pose_dim;
+    mv.k = c.k; mv.k_out = c.k_out; mv.reg = static_cast<float>(c.reg); mv.pose_encoding = c.pose_encoding;
+    mv.packed_images = c.packed_images.data();
+    mv.kernel_weights = c.kernel_weights.data();
+    mv.training_embedding = c.training_embedding.data();
+    mv.training_poses = c.training_poses.data();
+    auto est = std::make_unique<Estimator>();
+    auto e = std::make_unique<Estimate>();
+    REQUIRE(est->init(mv, EstimatorConfig{}).ok());
+    REQUIRE(run_scene(*est, 0.61, 1, 1, *e).ok());
+    CHECK(std::abs(angle_of(*e) - 0.61) * 180 / kPi < 2.0);  // grid step 1.3° here
+    mv.kernel_weights = nullptr;
+    CHECK(est->init(mv, EstimatorConfig{}).code == StatusCode::kInvalidArgument);
+  }
+
+  TEST_CASE("the filter smooths a moving bar and restarts after a dropped trigger") {
+    BarFixture f;
+    EstimatorConfig cfg;
+    cfg.kalman.measurement_std = 0.02f;
+    cfg.kalman.acceleration_psd = 1.0f;
+    REQUIRE(f.estimator->init(f.view, cfg).ok());
+    Estimate& e = *f.estimate;
+    uint64_t t_ns = 10'000'000'000ull;
+    for (int i = 0; i < 30; ++i, t_ns += 10'000'000) {
+      const double angle = 0.4 + 0.2 * i * 0.01;  // 0.2 rad/s
+      REQUIRE(run_scene(*f.estimator, angle, 100 + i, t_ns, e, 200, 160).ok());
+      CHECK(e.filter_reset == (i == 0));
+      CHECK(std::abs(angle_of(e) - angle) * 180 / kPi < 1.5);
+      float r[9];
+      CHECK(rotation_from_rot6d(e.pose, r));  // filtered output is still a rotation
+    }
+    REQUIRE(run_scene(*f.estimator, 1.2, 200, t_ns, e, 200, 160).ok());  // sequence jump
+    CHECK(e.filter_reset);
+    CHECK(std::abs(angle_of(e) - 1.2) * 180 / kPi < 1.0);  // not dragged towards the old track
+  }
+}

@@ -1,0 +1,78 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+#include "mocap/kalman.h"
+
+using namespace mocap;
+
+TEST_SUITE("firmware.kalman") {
+  TEST_CASE("filtering a noisy constant-velocity track reduces its error") {
+    // Given a 3-component track moving at constant rates, sampled at 100 Hz with noise 0.05
+    ConstantVelocityFilter filter;
+    KalmanConfig cfg;
+    cfg.measurement_std = 0.05f;
+    cfg.acceleration_psd = 0.5f;
+    REQUIRE(filter.configure(cfg, 3));
+    std::mt19937_64 rng(5);
+    std::normal_distribution<float> noise(0, 0.05f);
+    const float rate[3] = {0.5f, -0.2f, 0.05f};
+    double raw_sq = 0, filtered_sq = 0;
+    int counted = 0;
+    for (int i = 0; i < 400; ++i) {
+      const double t_s = i * 0.01;
+      float truth[3], z[3], out[3];
+      for (int c = 0; c < 3; ++c) {
+        truth[c] = 0.1f * c + rate[c] * static_cast<float>(t_s);
+        z[c] = truth[c] + noise(rng);
+      }
+      // When it is filtered
+      const bool reset = filter.update(z, 1000 + static_cast<uint64_t>(i), 5'000'000'000ull + i * 10'000'000ull, out);
+      CHECK(reset == (i == 0));
+      if (i >= 50) {  // after convergence
+        for (int c = 0; c < 3; ++c) {
+          raw_sq += double(z[c] - truth[c]) * (z[c] - truth[c]);
+          filtered_sq += double(out[c] - truth[c]) * (out[c] - truth[c]);
+        }
+        ++counted;
+      }
+    }
+    // Then its RMS error is well below the measurement noise
+    const double raw_rms = std::sqrt(raw_sq / (3 * counted));
+    const double filtered_rms = std::sqrt(filtered_sq / (3 * counted));
+    MESSAGE("raw RMS " << raw_rms << ", filtered RMS " << filtered_rms);
+    CHECK(filtered_rms < 0.5 * raw_rms);
+  }
+
+  TEST_CASE("a sequence jump, a long time gap or time going backwards restarts the track") {
+    ConstantVelocityFilter filter;
+    KalmanConfig cfg;
+    cfg.max_gap_ns = 50'000'000;
+    REQUIRE(filter.configure(cfg, 1));
+    float z = 0, out = 0;
+    CHECK(filter.update(&z, 1, 1'000'000'000, &out));
+    z = 0.01f;
+    CHECK_FALSE(filter.update(&z, 2, 1'010'000'000, &out));
+    z = 5.0f;  // after a dropped trigger the new measurement is taken as is
+    CHECK(filter.update(&z, 4, 1'030'000'000, &out));
+    CHECK(out == 5.0f);
+    CHECK_FALSE(filter.update(&z, 5, 1'040'000'000, &out));
+    CHECK(filter.update(&z, 6, 1'100'000'000, &out));  // 60 ms > 50 ms
+    CHECK(filter.update(&z, 7, 1'000'000'000, &out));  // backwards
+    filter.reset();
+    CHECK(filter.update(&z, 8, 1'010'000'000, &out));
+  }
+
+  TEST_CASE("a bad configuration is refused") {
+    ConstantVelocityFilter filter;
+    KalmanConfig cfg;
+    CHECK_FALSE(filter.configure(cfg, 0));
+    CHECK_FALSE(filter.configure(cfg, kMaxPoseDim + 1));
+    cfg.measurement_std = 0;
+    CHECK_FALSE(filter.configure(cfg, 3));
+    cfg.measurement_std = 0.1f;
+    cfg.acceleration_psd = NAN;
+    CHECK_FALSE(filter.configure(cfg, 3));
+  }
+}

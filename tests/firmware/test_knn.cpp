@@ -1,0 +1,117 @@
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <numeric>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "mocap/knn.h"
+#include "mocap/popcount.h"
+#include "synthetic_model.h"
+
+using namespace mocap;
+
+namespace {
+
+// The reference: every distance, then a stable sort (ties by index).
+std::vector<HammingNeighbour> full_sort(const uint64_t* q, const std::vector<uint64_t>& images, int n, int words,
+                                        int exclude) {
+  std::vector<HammingNeighbour> all;
+  for (int j = 0; j < n; ++j) {
+    if (j == exclude) continue;
+    uint32_t d = 0;
+    for (int w = 0; w < words; ++w) {
+      uint64_t v = q[w] ^ images[static_cast<size_t>(j) * words + w];
+      while (v) { d += v & 1u; v >>= 1; }  // bit by bit: independent of the popcount under test
+    }
+    all.push_back({j, d});
+  }
+  std::stable_sort(all.begin(), all.end(), [](auto& a, auto& b) { return a.distance < b.distance; });
+  return all;
+}
+
+}  // namespace
+
+TEST_SUITE("firmware.knn") {
+  TEST_CASE("hamming matches a bit-by-bit count for every length up to the capacity") {
+    MESSAGE("popcount backend: " << std::string(popcount_backend()));
+    std::mt19937_64 rng(3);
+    std::vector<uint64_t> a(kMaxWordsPerImage), b(kMaxWordsPerImage);
+    for (auto& v : a) v = rng();
+    for (auto& v : b) v = rng();
+    for (int words = 0; words <= kMaxWordsPerImage; ++words) {
+      uint32_t ref = 0;
+      for (int w = 0; w < words; ++w)
+        for (int bit = 0; bit < 64; ++bit) ref += ((a[w] ^ b[w]) >> bit) & 1u;
+      CHECK(hamming(a.data(), b.data(), words) == ref);
+    }
+  }
+
+  TEST_CASE("Hamming k-NN over random images equals a stable full sort, ties and exclusion included") {
+    for (int m = 1; m <= kMaxCameras; ++m) {
+      const int n = 500, words = words_per_image(m);
+      // Sparse images: many equal distances, so the tie order is exercised.
+      const std::vector<uint64_t> images = test::random_images(n, m, 100 + m, 0.002);
+      const std::vector<uint64_t> queries = test::random_images(5, m, 200 + m, 0.002);
+      for (int q = 0; q < 5; ++q)
+        for (int k : {1, 5, kMaxK}) {
+          const int exclude = q == 0 ? -1 : q * 37;
+          const auto ref = full_sort(queries.data() + q * words, images, n, words, exclude);
+          HammingNeighbour out[kMaxK];
+          REQUIRE(knn_hamming(queries.data() + q * words, images.data(), n, words, k, exclude, out) == k);
+          for (int j = 0; j < k; ++j) {
+            CHECK(out[j].index == ref[static_cast<size_t>(j)].index);
+            CHECK(out[j].distance == ref[static_cast<size_t>(j)].distance);
+          }
+        }
+    }
+  }
+
+  TEST_CASE("Hamming k-NN over drawn silhouettes equals a stable full sort") {
+    const BlobContents model = test::bar_model(60, 0.1, 1.5);
+    const int words = words_per_image(2);
+    const std::vector<test::Mask> masks = test::bar_scene(0.77);
+    const FrameView frames[2] = {masks[0].view(), masks[1].view()};
+    uint64_t q[kMaxWordsPerImage];
+    REQUIRE(preprocess_frames(frames, 2, 1, q).ok());
+    const auto ref = full_sort(q, model.packed_images, model.n, words, -1);
+    HammingNeighbour out[kMaxK];
+    REQUIRE(knn_hamming(q, model.packed_images.data(), model.n, words, 12, -1, out) == 12);
+    for (int j = 0; j < 12; ++j) CHECK(out[j].index == ref[static_cast<size_t>(j)].index);
+    // The nearest silhouettes are the nearest angles: index 0.77 rad is sample 28.2 of the grid.
+    CHECK(std::abs(out[0].index - 28.2) < 2.0);
+  }
+
+  TEST_CASE("k-NN returns fewer than k when there are fewer candidates and nothing for k < 1") {
+    const std::vector<uint64_t> images = test::random_images(3, 1, 5);
+    HammingNeighbour out[kMaxK];
+    CHECK(knn_hamming(images.data(), images.data(), 3, words_per_image(1), 5, 0, out) == 2);
+    CHECK(knn_hamming(images.data(), images.data(), 3, words_per_image(1), 0, -1, out) == 0);
+  }
+
+  TEST_CASE("Euclidean k-NN equals a stable full sort") {
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<float> u(-1, 1);
+    const int n = 1000, d = 3;
+    std::vector<float> pts(n * d);
+    for (auto& v : pts) v = u(rng);
+    for (int q = 0; q < 10; ++q) {
+      const float query[3] = {u(rng), u(rng), u(rng)};
+      std::vector<int> order(n);
+      std::iota(order.begin(), order.end(), 0);
+      auto dist = [&](int j) {
+        float s = 0;
+        for (int c = 0; c < d; ++c) s += (pts[j * d + c] - query[c]) * (pts[j * d + c] - query[c]);
+        return s;
+      };
+      std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return dist(a) < dist(b); });
+      EuclideanNeighbour out[kMaxKOut];
+      REQUIRE(knn_euclidean(query, pts.data(), n, d, kMaxKOut, -1, out) == kMaxKOut);
+      for (int j = 0; j < kMaxKOut; ++j) {
+        CHECK(out[j].index == order[static_cast<size_t>(j)]);
+        CHECK(out[j].distance_sq == dist(order[static_cast<size_t>(j)]));
+      }
+    }
+  }
+}

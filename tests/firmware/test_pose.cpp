@@ -1,0 +1,103 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+#include "mocap/blob.h"
+#include "mocap/pose.h"
+
+using namespace mocap;
+
+namespace {
+
+void random_rotation(std::mt19937_64& rng, float* r) {
+  std::normal_distribution<float> normal(0, 1);
+  float q[4] = {normal(rng), normal(rng), normal(rng), normal(rng)};
+  rotation_from_quaternion(q, r);
+}
+
+void check_rotation(const float* r) {
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) {
+      float dot = 0;
+      for (int i = 0; i < 3; ++i) dot += r[i * 3 + a] * r[i * 3 + b];
+      CHECK(dot == doctest::Approx(a == b ? 1.0 : 0.0).epsilon(1e-5).scale(1.0));
+    }
+  const float det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
+                    r[2] * (r[3] * r[7] - r[4] * r[6]);
+  CHECK(det == doctest::Approx(1.0).epsilon(1e-5));
+}
+
+}  // namespace
+
+TEST_SUITE("firmware.pose") {
+  TEST_CASE("rotation to 6-D to rotation and to quaternion and back are identities") {
+    std::mt19937_64 rng(1);
+    for (int i = 0; i < 200; ++i) {
+      float r[9], six[6], back[9], q[4], from_q[9];
+      random_rotation(rng, r);
+      rot6d_from_rotation(r, six);
+      REQUIRE(rotation_from_rot6d(six, back));
+      for (int j = 0; j < 9; ++j) CHECK(back[j] == doctest::Approx(r[j]).epsilon(1e-5).scale(1.0));
+      quaternion_from_rotation(r, q);
+      CHECK(q[0] >= 0.0f);
+      rotation_from_quaternion(q, from_q);
+      for (int j = 0; j < 9; ++j) CHECK(from_q[j] == doctest::Approx(r[j]).epsilon(1e-5).scale(1.0));
+      CHECK(geodesic_angle_rad(r, back) < 1e-3f);
+    }
+  }
+
+  TEST_CASE("Gram–Schmidt turns a perturbed or averaged 6-D vector into a rotation") {
+    std::mt19937_64 rng(2);
+    std::normal_distribution<float> noise(0, 0.2f);
+    for (int i = 0; i < 100; ++i) {
+      float r1[9], r2[9], six1[6], six2[6], mean[6], out[9];
+      random_rotation(rng, r1);
+      random_rotation(rng, r2);
+      rot6d_from_rotation(r1, six1);
+      rot6d_from_rotation(r2, six2);
+      for (int j = 0; j < 6; ++j) mean[j] = 0.7f * six1[j] + 0.3f * six2[j] + noise(rng);
+      if (!rotation_from_rot6d(mean, out)) continue;  // opposite rotations can cancel: refused, fine
+      check_rotation(out);
+    }
+  }
+
+  TEST_CASE("degenerate 6-D vectors are refused and leave the output untouched") {
+    const float zero_first[6] = {0, 0, 0, 0, 1, 0};
+    const float parallel[6] = {1, 0, 0, 2, 0, 0};
+    const float nan[6] = {NAN, 0, 0, 0, 1, 0};
+    float r[9] = {42};
+    CHECK_FALSE(rotation_from_rot6d(zero_first, r));
+    CHECK_FALSE(rotation_from_rot6d(parallel, r));
+    CHECK_FALSE(rotation_from_rot6d(nan, r));
+    CHECK(r[0] == 42);
+  }
+
+  TEST_CASE("the geodesic angle of a rotation about an axis is that angle") {
+    for (float deg : {0.5f, 10.0f, 90.0f, 179.0f}) {
+      const float a = deg * 3.14159265f / 180.0f;
+      const float id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+      const float rz[9] = {std::cos(a), -std::sin(a), 0, std::sin(a), std::cos(a), 0, 0, 0, 1};
+      CHECK(geodesic_angle_rad(id, rz) == doctest::Approx(a).epsilon(1e-3));
+      const float x[3] = {1, 0, 0}, d[3] = {std::cos(a), std::sin(a), 0};
+      CHECK(direction_angle_rad(x, d) == doctest::Approx(a).epsilon(1e-4));
+    }
+  }
+
+  TEST_CASE("project_pose orthonormalises each joint and checks the encoding") {
+    float pose[12] = {2, 0, 0, 1, 3, 0, 0, 0, 5, 0, 1, 1};
+    REQUIRE(project_pose(kPoseEncodingRot6d, 12, pose));
+    for (int j = 0; j < 2; ++j) {
+      float r[9];
+      REQUIRE(rotation_from_rot6d(pose + 6 * j, r));
+      check_rotation(r);
+    }
+    CHECK(pose[3] == doctest::Approx(0.0).scale(1.0));
+    float dirs[6] = {3, 0, 4, 0, 0, 2};
+    REQUIRE(project_pose(kPoseEncodingUnitDirection, 6, dirs));
+    CHECK(dirs[0] == doctest::Approx(0.6));
+    CHECK(dirs[2] == doctest::Approx(0.8));
+    CHECK_FALSE(project_pose(kPoseEncodingRot6d, 7, pose));
+    CHECK_FALSE(project_pose(99, 6, pose));
+  }
+}

@@ -1,0 +1,185 @@
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <array>
+#include <string>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "mocap/preprocess.h"
+#include "synthetic_model.h"
+
+using namespace mocap;
+using mocap::test::Mask;
+
+namespace {
+
+constexpr int S = kTileSide;
+
+// Reference area resize in double precision, written from the definition: the fraction of each
+// output cell's area covered by person pixels. Cells within 1e-9 of 1/2 are reported as -1 (tie).
+std::vector<int> reference_tile(const Mask& mask, uint8_t threshold) {
+  int x0 = mask.width, y0 = mask.height, x1 = -1, y1 = -1;
+  for (int y = 0; y < mask.height; ++y)
+    for (int x = 0; x < mask.width; ++x)
+      if (mask.pixels[static_cast<size_t>(y * mask.width + x)] >= threshold) {
+        x0 = std::min(x0, x); x1 = std::max(x1, x); y0 = std::min(y0, y); y1 = std::max(y1, y);
+      }
+  const double bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+  std::vector<int> tile(S * S);
+  for (int r = 0; r < S; ++r)
+    for (int c = 0; c < S; ++c) {
+      const double cx0 = c * bw / S, cx1 = (c + 1) * bw / S, cy0 = r * bh / S, cy1 = (r + 1) * bh / S;
+      double covered = 0;
+      for (int y = static_cast<int>(std::floor(cy0)); y < std::ceil(cy1); ++y)
+        for (int x = static_cast<int>(std::floor(cx0)); x < std::ceil(cx1); ++x) {
+          const double ox = std::min<double>(x + 1, cx1) - std::max<double>(x, cx0);
+          const double oy = std::min<double>(y + 1, cy1) - std::max<double>(y, cy0);
+          if (ox > 0 && oy > 0 && mask.pixels[static_cast<size_t>((y0 + y) * mask.width + x0 + x)] >= threshold)
+            covered += ox * oy;
+        }
+      const double fraction = covered / ((cx1 - cx0) * (cy1 - cy0));
+      tile[static_cast<size_t>(r * S + c)] = std::abs(fraction - 0.5) < 1e-9 ? -1 : fraction > 0.5 ? 1 : 0;
+    }
+  return tile;
+}
+
+}  // namespace
+
+TEST_SUITE("firmware.preprocess") {
+  TEST_CASE("a filled rectangle fills the whole tile, wherever it is and whatever its size") {
+    for (auto [x0, y0, x1, y1] : {std::array<int, 4>{10, 20, 19, 25}, {0, 0, 639, 100}, {300, 200, 300, 200},
+                                 {5, 5, 600, 470}}) {
+      Mask mask = test::blank_mask(640, 480);
+      test::fill_rect(mask, x0, y0, x1, y1);
+      uint8_t tile[kTileBits];
+      PixelBox box;
+      REQUIRE(preprocess_tile(mask.view(), 1, tile, &box).ok());
+      CHECK(box.x0 == x0); CHECK(box.y0 == y0); CHECK(box.x1 == x1); CHECK(box.y1 == y1);
+      CHECK(std::count(tile, tile + kTileBits, 1) == kTileBits);
+    }
+  }
+
+  TEST_CASE("an L shape at twice the tile size gives the known tile") {
+    // Box 120 × 120 at (10, 10): left half filled, plus the bottom 12 rows: each cell is 2 × 2 px.
+    Mask mask = test::blank_mask(200, 160);
+    test::fill_rect(mask, 10, 10, 69, 129);
+    test::fill_rect(mask, 10, 118, 129, 129);
+    uint8_t tile[kTileBits];
+    REQUIRE(preprocess_tile(mask.view(), 1, tile).ok());
+    for (int r = 0; r < S; ++r)
+      for (int c = 0; c < S; ++c) CHECK(tile[r * S + c] == ((c < 30 || r >= 54) ? 1 : 0));
+  }
+
+  TEST_CASE("the area average sets a cell at exactly one half and clears it below") {
+    // 120 × 120 boxes at (10, 10) in a larger frame (a box filling the frame would be refused).
+    Mask half = test::blank_mask(200, 160);     // every other column: 2 of 4 pixels per cell
+    Mask quarter = test::blank_mask(200, 160);  // odd rows and columns: 1 of 4, plus the box corner
+    auto at = [](Mask& m, int x, int y) -> uint8_t& { return m.pixels[static_cast<size_t>((10 + y) * 200 + 10 + x)]; };
+    for (int y = 0; y < 120; ++y)
+      for (int x = 0; x < 120; ++x) {
+        if (x % 2 == 0) at(half, x, y) = 1;
+        if (x % 2 == 1 && y % 2 == 1) at(quarter, x, y) = 1;
+      }
+    at(quarter, 0, 0) = 1;
+    at(half, 119, 119) = 1;  // extend the box to the full 120 columns
+    uint8_t tile[kTileBits];
+    REQUIRE(preprocess_tile(half.view(), 1, tile).ok());
+    CHECK(std::count(tile, tile + kTileBits, 1) == kTileBits);
+    REQUIRE(preprocess_tile(quarter.view(), 1, tile).ok());
+    CHECK(tile[0] == 1);
+    CHECK(std::count(tile, tile + kTileBits, 1) == 1);
+  }
+
+  TEST_CASE("the integer area resize equals a double-precision reference on random shapes, down and up") {
+    std::mt19937_64 rng(21);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (int trial = 0; trial < 40; ++trial) {
+      Mask mask = test::blank_mask(320, 240);
+      const double size = trial % 4 == 0 ? 8 + 40 * u(rng) : 60 + 180 * u(rng);  // some boxes below S
+      for (int e = 0; e < 3; ++e)
+        test::fill_ellipse(mask, 160 + 40 * (u(rng) - 0.5), 120 + 40 * (u(rng) - 0.5), size * (0.2 + u(rng)) / 2,
+                           size * (0.2 + u(rng)) / 2, static_cast<uint8_t>(1 + trial));
+      const uint8_t threshold = static_cast<uint8_t>(1 + trial / 2);
+      uint8_t tile[kTileBits];
+      REQUIRE(preprocess_tile(mask.view(), threshold, tile).ok());
+      const std::vector<int> ref = reference_tile(mask, threshold);
+      int compared = 0;
+      for (int i = 0; i < kTileBits; ++i)
+        if (ref[static_cast<size_t>(i)] >= 0) {
+          ++compared;
+          CHECK(tile[i] == ref[static_cast<size_t>(i)]);
+        }
+      CHECK(compared > kTileBits / 2);
+    }
+  }
+
+  TEST_CASE("an empty frame and a frame-filling silhouette give statuses, not tiles") {
+    Mask mask = test::blank_mask(64, 48);
+    uint8_t tile[kTileBits];
+    CHECK(preprocess_tile(mask.view(), 1, tile).code == StatusCode::kEmptySilhouette);
+    test::fill_rect(mask, 0, 0, 63, 47, 100);
+    CHECK(preprocess_tile(mask.view(), 101, tile).code == StatusCode::kEmptySilhouette);  // below threshold
+    CHECK(preprocess_tile(mask.view(), 1, tile).code == StatusCode::kFullSilhouette);
+    // Touching three borders (e.g. feet cut off) is still a silhouette.
+    Mask three = test::blank_mask(64, 48);
+    test::fill_rect(three, 0, 0, 63, 40);
+    CHECK(preprocess_tile(three.view(), 1, tile).ok());
+    // Two corner pixels span the frame: that is frame-filling by its box.
+    Mask corners = test::blank_mask(64, 48);
+    corners.pixels[0] = corners.pixels.back() = 1;
+    CHECK(preprocess_tile(corners.view(), 1, tile).code == StatusCode::kFullSilhouette);
+  }
+
+  TEST_CASE("preprocess_frames names the failing camera") {
+    Mask good = test::blank_mask(64, 48);
+    test::fill_rect(good, 10, 10, 30, 40);
+    const Mask empty = test::blank_mask(64, 48);
+    const FrameView frames[3] = {good.view(), good.view(), empty.view()};
+    uint64_t packed[kMaxWordsPerImage];
+    const Status st = preprocess_frames(frames, 3, 1, packed);
+    CHECK(st.code == StatusCode::kEmptySilhouette);
+    CHECK(st.value == 2);
+    char msg[128];
+    CHECK(std::string(st.format(msg, sizeof msg)) == "silhouette: camera 2 has an empty silhouette");
+  }
+
+  TEST_CASE("bad frame views are rejected with the field, value and limit") {
+    Mask mask = test::blank_mask(64, 48);
+    uint8_t tile[kTileBits];
+    FrameView v = mask.view();
+    v.stride = 10;
+    Status st = preprocess_tile(v, 1, tile);
+    CHECK(st.code == StatusCode::kBelowMinimum);
+    CHECK(std::string(st.field) == "frame.stride");
+    v = mask.view();
+    v.width = kMaxFrameWidth + 1;
+    v.stride = v.width;
+    st = preprocess_tile(v, 1, tile);
+    CHECK(st.code == StatusCode::kFrameTooLarge);
+    CHECK(st.limit == kMaxFrameWidth);
+    v = mask.view();
+    v.pixels = nullptr;
+    CHECK(preprocess_tile(v, 1, tile).code == StatusCode::kInvalidArgument);
+    CHECK(preprocess_tile(mask.view(), 0, tile).code == StatusCode::kBelowMinimum);
+    uint64_t packed[kMaxWordsPerImage];
+    const FrameView frames[1] = {mask.view()};
+    CHECK(preprocess_frames(frames, kMaxCameras + 1, 1, packed).code == StatusCode::kAboveCapacity);
+  }
+
+  TEST_CASE("tiles are packed side by side, row-major over the strip, LSB first, with zero pad bits") {
+    uint8_t t0[kTileBits] = {}, t1[kTileBits] = {};
+    t0[1 * S + 2] = 1;   // row 1, column 2 of camera 0 → bit 1·120 + 2
+    t1[0 * S + 59] = 1;  // row 0, column 59 of camera 1 → bit 60 + 59
+    t1[59 * S + 59] = 1; // the last bit of the strip → 7199
+    const uint8_t* tiles[2] = {t0, t1};
+    uint64_t packed[kMaxWordsPerImage];
+    std::fill(packed, packed + kMaxWordsPerImage, ~uint64_t(0));
+    pack_tiles(tiles, 2, packed);
+    std::vector<int> set;
+    for (int b = 0; b < words_per_image(2) * 64; ++b)
+      if ((packed[b / 64] >> (b % 64)) & 1u) set.push_back(b);
+    CHECK(set == std::vector<int>{119, 122, 7199});
+  }
+}

@@ -1,0 +1,333 @@
+// The daemon end to end: the loop in-process on a blob from the host writer and a frame stream,
+// and the mocapd binary (--help, --check, stdin and file sources, SIGINT).
+#include <doctest/doctest.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include "blob_writer.h"
+#include "mocap/runtime/daemon.h"
+#include "runtime_test_support.h"
+
+using namespace mocap;
+using namespace mocap::test;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct BarBlob {
+  std::vector<uint8_t> bytes;
+  BlobView blob;
+  BarBlob() : bytes(write_blob(bar_model(64, 0.0, 1.5))) {
+    REQUIRE(open_blob(bytes.data(), bytes.size(), blob).ok());
+  }
+};
+
+// The angle between the rotation about z by `angle_rad` and the quaternion q = (w, x, y, z).
+double rotation_error_deg(const std::vector<double>& q, double angle_rad) {
+  REQUIRE(q.size() == 4);
+  const double dot = std::abs(q[0] * std::cos(angle_rad / 2) + q[3] * std::sin(angle_rad / 2));
+  return 2 * std::acos(std::min(1.0, dot)) * 180 / kPi;
+}
+
+// Runs the daemon loop in this process over `stream` with a free-running soft trigger; returns
+// the JSON lines it wrote.
+struct LoopRun {
+  DaemonExit exit = DaemonExit::kError;
+  RuntimeCounters counters;
+  std::string error;
+  std::vector<std::string> lines;
+};
+
+LoopRun run_loop(const std::vector<uint8_t>& stream, uint64_t max_triggers = 0, bool filter = false) {
+  static BarBlob model;
+  TempDir dir;
+  const int in = ::open(dir.write("stream", stream).c_str(), O_RDONLY);
+  const int out = ::open(dir.file("out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  REQUIRE(in >= 0);
+  REQUIRE(out >= 0);
+  auto estimator = std::make_unique<Estimator>();
+  EstimatorConfig config;
+  config.filter = filter;
+  REQUIRE(estimator->init(model.blob, config).ok());
+  PoseLayout layout;
+  REQUIRE(pose_layout_from_blob(model.blob, layout));
+  StreamCameraSource source(in, "stream");
+  REQUIRE_MESSAGE(source.open(), source.error());
+  SoftTrigger trigger(0.0);
+  FdPoseOutput output(out);
+  DaemonLoopConfig loop;
+  loop.max_triggers = max_triggers;
+  loop.sync.camera_count = 2;
+  auto daemon = std::make_unique<Daemon>(trigger, source, *estimator, layout, output, loop);
+  const volatile std::sig_atomic_t stop = 0;
+  LoopRun result;
+  result.exit = daemon->run(&stop);
+  result.counters = daemon->counters();
+  result.error = daemon->error();
+  ::close(in);
+  ::close(out);
+  result.lines = read_lines(dir.file("out"));
+  return result;
+}
+
+StreamRecord blank_record(uint64_t sequence) {
+  StreamRecord r = bar_record(sequence, 0.5);
+  for (Mask& m : r.masks) std::fill(m.pixels.begin(), m.pixels.end(), 0);
+  return r;
+}
+
+}  // namespace
+
+TEST_SUITE("runtime daemon loop") {
+  TEST_CASE("the daemon writes one JSON line per trigger with the right pose for each frame set") {
+    std::vector<StreamRecord> records;
+    for (uint64_t i = 0; i < 12; ++i) records.push_back(bar_record(i, 0.1 + 0.11 * static_cast<double>(i)));
+    const LoopRun run = run_loop(frame_stream_bytes(records));
+    CHECK(run.exit == DaemonExit::kInputEnded);
+    REQUIRE(run.lines.size() == records.size());
+    for (size_t i = 0; i < records.size(); ++i) {
+      const std::string& line = run.lines[i];
+      CAPTURE(line);
+      CHECK(json_string(line, "status") == "ok");
+      CHECK(json_number(line, "sequence") == static_cast<double>(i));
+      CHECK(json_number(line, "frame_sequence") == static_cast<double>(i));
+      CHECK(json_string(line, "name") == "bar");
+      CHECK(json_array(line, "pose").size() == 6);
+      CHECK(json_number(line, "confidence") > 0.5);
+      CHECK(rotation_error_deg(json_array(line, "q"), records[i].pose[0]) < 3.0);
+    }
+    CHECK(run.counters.triggers == 12);
+    CHECK(run.counters.poses == 12);
+    CHECK(run.counters.frames == 24);
+    CHECK(run.counters.latency.count() == 12);
+  }
+
+  TEST_CASE("a lost frame set and an empty silhouette give counted drop lines without a pose") {
+    std::vector<StreamRecord> records;
+    for (uint64_t s : {0, 1, 2, 4, 5}) records.push_back(bar_record(s, 0.3 + 0.1 * static_cast<double>(s)));
+    records.push_back(blank_record(6));
+    records.push_back(bar_record(7, 1.0));
+    const LoopRun run = run_loop(frame_stream_bytes(records), 0, true);
+    CHECK(run.exit == DaemonExit::kInputEnded);
+    REQUIRE(run.lines.size() == 8);
+    const char* expected[] = {"ok", "ok", "ok", "missing_frame", "ok", "ok", "empty_silhouette", "ok"};
+    for (size_t i = 0; i < 8; ++i) {
+      CAPTURE(run.lines[i]);
+      CHECK(json_number(run.lines[i], "sequence") == static_cast<double>(i));
+      CHECK(json_string(run.lines[i], "status") == expected[i]);
+      const bool pose = std::string(expected[i]) == "ok";
+      CHECK((run.lines[i].find("\"pose\"") != std::string::npos) == pose);
+      CHECK((run.lines[i].find("\"q\"") != std::string::npos) == pose);
+    }
+    CHECK(json_string(run.lines[6], "reason").find("camera") != std::string::npos);
+    // The filter restarts after each gap: a pose after a drop is never a continuation of a stale track.
+    CHECK(run.lines[4].find("\"filter_reset\":true") != std::string::npos);
+    CHECK(run.lines[7].find("\"filter_reset\":true") != std::string::npos);
+    CHECK(run.counters.triggers == 8);
+    CHECK(run.counters.poses == 6);
+    CHECK(run.counters.drops_missing == 1);
+    CHECK(run.counters.drops_estimate == 1);
+    CHECK(run.counters.triggers ==
+          run.counters.poses + run.counters.drops_missing + run.counters.drops_late +
+              run.counters.drops_mismatched + run.counters.drops_estimate);
+  }
+
+  TEST_CASE("the daemon stops after the configured number of triggers") {
+    std::vector<StreamRecord> records;
+    for (uint64_t i = 0; i < 6; ++i) records.push_back(bar_record(i, 0.5));
+    const LoopRun run = run_loop(frame_stream_bytes(records), 4);
+    CHECK(run.exit == DaemonExit::kFrameLimit);
+    CHECK(run.lines.size() == 4);
+    CHECK(run.counters.triggers == 4);
+  }
+
+  TEST_CASE("a truncated stream ends the run with a counted source error after the complete records") {
+    std::vector<StreamRecord> records;
+    for (uint64_t i = 0; i < 3; ++i) records.push_back(bar_record(i, 0.5));
+    std::vector<uint8_t> bytes = frame_stream_bytes(records);
+    bytes.resize(bytes.size() - 100);
+    const LoopRun run = run_loop(bytes);
+    CHECK(run.exit == DaemonExit::kError);
+    CHECK(run.counters.source_errors == 1);
+    CHECK(run.error.find("stream: truncated frame set record") == 0);
+    CHECK(run.lines.size() == 2);
+  }
+}
+
+TEST_SUITE("runtime mocapd binary") {
+  TEST_CASE("mocapd --help lists every option and exits 0") {
+    const ProcessResult r = run_mocapd({"--help"});
+    CHECK(r.exit_code == 0);
+    for (const char* option : {"--blob", "--check", "--trigger soft[:RATE_HZ]", "--camera stdin",
+                               "--camera files:DIR", "--frames N", "--filter on|off", "--output stdout",
+                               "--sync-window-ms", "--method"})
+      CHECK_MESSAGE(r.out.find(option) != std::string::npos, option);
+  }
+
+  TEST_CASE("a bad option is a usage error with exit code 2") {
+    const ProcessResult r = run_mocapd({"--blob", "x.blob", "--trigger", "soft:fast"});
+    CHECK(r.exit_code == 2);
+    CHECK(r.err == "mocapd: --trigger soft:fast: RATE_HZ must be a number in 0..1000000 (0 = free-run)\n");
+    CHECK(run_mocapd({"--camera", "stdin"}).exit_code == 2);  // no --blob
+    CHECK(run_mocapd({"--bogus", "1"}).exit_code == 2);
+  }
+
+  TEST_CASE("mocapd --check prints the summary of a valid blob and exits 0") {
+    TempDir dir;
+    const BarBlob model;
+    const std::string path = dir.write("model.blob", model.bytes);
+    const ProcessResult r = run_mocapd({"--blob", path, "--check"});
+    CHECK(r.exit_code == 0);
+    CHECK(r.err.empty());
+    for (const char* line : {"n: 64", "m: 2", "S: 60", "d: 2", "P: 6", "k: 8", "k_out: 4",
+                             "pose_encoding: rot6d", "protocol: synthetic-bar",
+                             "joints: 1 active of 2: bar", "cameras: cam_0 200x160, cam_1 200x160"})
+      CHECK_MESSAGE(r.out.find(std::string(line) + "\n") != std::string::npos, line);
+    CHECK(r.out.find("sections: packed_images ") != std::string::npos);
+    CHECK(r.out.find("total_size: " + std::to_string(model.bytes.size()) + " bytes") != std::string::npos);
+  }
+
+  TEST_CASE("mocapd --check rejects corrupt, truncated and missing blobs with one line and exit 1") {
+    TempDir dir;
+    const BarBlob model;
+    std::vector<uint8_t> flipped = model.bytes;
+    flipped[flipped.size() / 2] ^= 0x10;
+    std::vector<uint8_t> truncated(model.bytes.begin(), model.bytes.begin() + static_cast<long>(model.bytes.size() / 2));
+    std::vector<uint8_t> not_blob(model.bytes.size(), 'x');
+    const std::string paths[] = {dir.write("flipped.blob", flipped), dir.write("truncated.blob", truncated),
+                                 dir.write("garbage.blob", not_blob)};
+    for (const std::string& path : paths) {
+      CAPTURE(path);
+      const ProcessResult r = run_mocapd({"--blob", path, "--check"});
+      CHECK(r.exit_code == 1);
+      CHECK(r.out.empty());
+      CHECK(r.err.find("mocapd: " + path + ": invalid blob: ") == 0);
+      CHECK(split_lines(r.err).size() == 1);
+    }
+    const ProcessResult missing = run_mocapd({"--blob", dir.file("none.blob"), "--check"});
+    CHECK(missing.exit_code == 1);
+    CHECK(missing.err.find("none.blob") != std::string::npos);
+    CHECK(split_lines(missing.err).size() == 1);
+  }
+
+  TEST_CASE("mocapd reads a stream on stdin and writes one JSON line per frame set, counters on stderr") {
+    TempDir dir;
+    const BarBlob model;
+    const std::string path = dir.write("model.blob", model.bytes);
+    std::vector<StreamRecord> records;
+    for (uint64_t i = 0; i < 10; ++i) records.push_back(bar_record(i, 0.2 + 0.1 * static_cast<double>(i)));
+    const ProcessResult r = run_mocapd({"--blob", path, "--camera", "stdin", "--filter", "off"},
+                                       frame_stream_bytes(records));
+    CHECK(r.exit_code == 0);
+    const std::vector<std::string> lines = split_lines(r.out);
+    REQUIRE(lines.size() == 10);
+    for (size_t i = 0; i < lines.size(); ++i)
+      CHECK(rotation_error_deg(json_array(lines[i], "q"), records[i].pose[0]) < 3.0);
+    const std::vector<std::string> err = split_lines(r.err);
+    REQUIRE(!err.empty());
+    CHECK(json_number(err.back(), "poses") == 10);
+    CHECK(json_number(err.back(), "triggers") == 10);
+  }
+
+  TEST_CASE("mocapd reads PGM frame files at a soft trigger rate") {
+    TempDir frames_dir, dir;
+    const BarBlob model;
+    const std::string path = dir.write("model.blob", model.bytes);
+    for (int32_t i = 0; i < 5; ++i) {
+      const std::vector<Mask> masks = bar_scene(0.3 + 0.2 * i);
+      for (int32_t c = 0; c < 2; ++c) {
+        char name[64];
+        std::snprintf(name, sizeof name, "frame_%06d_cam%d.pgm", i, c);
+        frames_dir.write(name, pgm_bytes(masks[static_cast<size_t>(c)]));
+      }
+    }
+    const ProcessResult r = run_mocapd({"--blob", path, "--camera", "files:" + frames_dir.path(),
+                                        "--trigger", "soft:20", "--sync-window-ms", "1000"});
+    CHECK(r.exit_code == 0);
+    const std::vector<std::string> lines = split_lines(r.out);
+    REQUIRE(lines.size() == 5);
+    for (size_t i = 0; i < lines.size(); ++i) {
+      CAPTURE(lines[i]);
+      CHECK(json_string(lines[i], "status") == "ok");
+      CHECK(rotation_error_deg(json_array(lines[i], "q"), 0.3 + 0.2 * static_cast<double>(i)) < 3.0);
+    }
+  }
+
+  TEST_CASE("mocapd refuses a camera source whose camera count differs from the blob") {
+    TempDir dir;
+    const BarBlob model;
+    const std::string path = dir.write("model.blob", model.bytes);
+    StreamRecord one = bar_record(0, 0.5);
+    one.masks.resize(1);
+    const ProcessResult r = run_mocapd({"--blob", path}, frame_stream_bytes({one}));
+    CHECK(r.exit_code == 1);
+    CHECK(r.err.find("camera source stdin has 1 cameras, the blob " + path + " was trained for 2") !=
+          std::string::npos);
+  }
+
+  TEST_CASE("SIGINT stops a waiting mocapd cleanly and it prints its counters") {
+    TempDir dir;
+    const BarBlob model;
+    const std::string path = dir.write("model.blob", model.bytes);
+    std::vector<StreamRecord> records;
+    for (uint64_t i = 0; i < 3; ++i) records.push_back(bar_record(i, 0.5));
+    const std::vector<uint8_t> stream = frame_stream_bytes(records);
+    int in[2], out[2];
+    REQUIRE(::pipe(in) == 0);
+    REQUIRE(::pipe(out) == 0);
+    const std::string err_path = dir.file("stderr");
+    std::vector<std::string> words = mocapd_command();
+    for (const char* a : {"--blob", path.c_str(), "--trigger", "soft:20"}) words.emplace_back(a);
+    std::vector<char*> argv;
+    for (std::string& w : words) argv.push_back(w.data());
+    argv.push_back(nullptr);
+    const pid_t pid = ::fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+      const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(in[0], 0);
+      ::dup2(out[1], 1);
+      ::dup2(err, 2);
+      ::close(in[1]);
+      ::close(out[0]);
+      ::execv(argv[0], argv.data());
+      ::_exit(127);
+    }
+    ::close(in[0]);
+    ::close(out[1]);
+    REQUIRE(::write(in[1], stream.data(), stream.size()) == static_cast<ssize_t>(stream.size()));
+    // Read until three lines came: mocapd then blocks on stdin, which stays open.
+    std::string text;
+    for (int32_t spins = 0; spins < 600 && std::count(text.begin(), text.end(), '\n') < 3; ++spins) {
+      pollfd p{out[0], POLLIN, 0};
+      if (::poll(&p, 1, 100) > 0) {
+        char buf[4096];
+        const ssize_t n = ::read(out[0], buf, sizeof buf);
+        if (n <= 0) break;
+        text.append(buf, static_cast<size_t>(n));
+      }
+    }
+    CHECK(std::count(text.begin(), text.end(), '\n') == 3);
+    ::kill(pid, SIGINT);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    ::close(in[1]);
+    ::close(out[0]);
+    CHECK(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 0);
+    const std::vector<std::string> err = read_lines(err_path);
+    REQUIRE(!err.empty());
+    CHECK(err.back().find("{\"counters\":") == 0);
+    CHECK(json_number(err.back(), "poses") == 3);
+  }
+}
