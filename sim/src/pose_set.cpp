@@ -3,6 +3,7 @@
 #include <mocap/sim/error.h>
 #include <mocap/sim/retarget.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -129,16 +130,22 @@ Eigen::Quaterniond elbow_rotation(const Arm& arm, double flexion_rad) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(flexion_rad - arm.rest_flexion_rad, arm.hinge_axis));
 }
 
-std::vector<Eigen::Vector3d> non_arm_vertices(const Body& body) {
-  const char* arm_parts[] = {"upper_arm.L", "forearm.L", "hand.L", "upper_arm.R", "forearm.R", "hand.R"};
-  std::vector<bool> is_arm(body.part_names.size(), false);
-  for (const char* name : arm_parts) {
-    if (const uint8_t id = find_part(body, name)) is_arm[id] = true;
+// Rest vertices that do not move with any of the moving arms: a vertex with any skin weight on a
+// joint of an arm (upperarm01 and below) moves with it, so it is no obstacle. (The paper-style
+// prototype used this rule: it keeps 69 % of the sphere for the left arm.)
+std::vector<Eigen::Vector3d> obstacle_vertices(const Body& body, const std::vector<int32_t>& arm_roots) {
+  const Skeleton& sk = body.skeleton;
+  std::vector<bool> on_arm(static_cast<size_t>(sk.joint_count()), false);
+  for (int32_t j = 0; j < sk.joint_count(); ++j) {
+    for (int32_t a = j; a >= 0 && !on_arm[static_cast<size_t>(j)]; a = sk.parent[static_cast<size_t>(a)]) {
+      on_arm[static_cast<size_t>(j)] = std::find(arm_roots.begin(), arm_roots.end(), a) != arm_roots.end();
+    }
   }
-  const std::vector<uint8_t> parts = body.vertex_part();
   std::vector<Eigen::Vector3d> points;
-  for (size_t v = 0; v < parts.size(); ++v) {
-    if (!is_arm[parts[v]]) points.push_back(body.rest_positions_m[v].cast<double>());
+  for (size_t v = 0; v < body.rest_positions_m.size(); ++v) {
+    bool moves = false;
+    for (size_t k = 0; k < 4; ++k) moves = moves || (body.skin_weights[v][k] > 0 && on_arm[body.skin_joints[v][k]]);
+    if (!moves) points.push_back(body.rest_positions_m[v].cast<double>());
   }
   return points;
 }
@@ -182,7 +189,7 @@ PoseSet left_arm_set(const std::string& spec, const SizeAndSeed& size, const Bod
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
   const Arm arm = rest_arm(body, heads, "L", context);
-  const ClearanceGrid grid(non_arm_vertices(body), k_arm_clearance_m);
+  const ClearanceGrid grid(obstacle_vertices(body, {arm.shoulder}), k_arm_clearance_m);
   Pose base = rest_pose(body.skeleton);
   base.local_rotation[static_cast<size_t>(arm.elbow)] = elbow_rotation(arm, 0.0);
 
@@ -197,6 +204,7 @@ PoseSet left_arm_set(const std::string& spec, const SizeAndSeed& size, const Bod
     Pose pose = base;
     pose.local_rotation[static_cast<size_t>(arm.shoulder)] = Eigen::Quaterniond::FromTwoVectors(arm.upper_direction, d);
     set.poses.push_back(std::move(pose));
+    set.kept_fraction = static_cast<double>(set.poses.size()) / static_cast<double>(attempt + 1);
   }
   return set;
 }
@@ -205,7 +213,9 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
   const Arm arms[2] = {rest_arm(body, heads, "L", context), rest_arm(body, heads, "R", context)};
-  const ClearanceGrid grid(non_arm_vertices(body), k_arm_clearance_m);
+  // Arm-against-arm contact is not tested: both arms move, and the torso is what matters for the
+  // silhouettes' validity.
+  const ClearanceGrid grid(obstacle_vertices(body, {arms[0].shoulder, arms[1].shoulder}), k_arm_clearance_m);
 
   PoseSet set;
   set.spec = spec;
@@ -242,7 +252,10 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
       pose.local_rotation[static_cast<size_t>(arm.shoulder)] = shoulder;
       pose.local_rotation[static_cast<size_t>(arm.elbow)] = elbow;
     }
-    if (ok) set.poses.push_back(std::move(pose));
+    if (ok) {
+      set.poses.push_back(std::move(pose));
+      set.kept_fraction = static_cast<double>(set.poses.size()) / static_cast<double>(attempt + 1);
+    }
   }
   return set;
 }

@@ -12,6 +12,7 @@ struct PoseSet {
   std::vector<Pose> poses;
   std::vector<std::string> active_joints;  ///< joints whose rotation varies over the set
   double frame_time_s = 0;                 ///< > 0 only for clips
+  double kept_fraction = 1;                ///< sampled sets: candidates kept after rejection
 };
 
 /// Builds a pose set from a spec:
