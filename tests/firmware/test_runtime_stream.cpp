@@ -39,7 +39,8 @@ std::vector<StreamRecord> small_records(int32_t count) {
     StreamRecord r;
     r.sequence = 100 + static_cast<uint64_t>(i);
     r.timestamp_ns = 1000 * static_cast<uint64_t>(i);
-    r.pose = {0.5f * static_cast<float>(i), 1.0f};
+    r.pose.push_back(0.5f * static_cast<float>(i));  // (not "= {a, b}": GCC 12 -O3 warns falsely)
+    r.pose.push_back(1.0f);
     r.masks = {small_mask(8, 6, static_cast<uint8_t>(i)), small_mask(5, 7, static_cast<uint8_t>(i + 1))};
     records.push_back(r);
   }

@@ -44,7 +44,8 @@ uint64_t LatencyHistogram::percentile_us(double fraction) const {
   uint64_t upper = uint64_t{kLinearLimitUs} << 1;
   for (int32_t j = 0; j < kLogBins; ++j, upper <<= 1) {
     seen += log_[j];
-    if (seen >= rank) return (upper - 1) < max_us_ ? upper - 1 : max_us_;
+    // The last bin is open-ended: its only honest bound is the maximum seen.
+    if (seen >= rank) return j + 1 < kLogBins && upper - 1 < max_us_ ? upper - 1 : max_us_;
   }
   return max_us_;
 }

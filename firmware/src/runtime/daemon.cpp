@@ -216,8 +216,8 @@ int check_blob(const char* path, std::FILE* out, std::FILE* err) {
   MappedFile file;
   char reason[320];
   Status status = file.open(path);
-  if (!status.ok()) {
-    std::fprintf(err, "mocapd: %s: %s\n", path, status.format(reason, sizeof reason));
+  if (!status.ok()) {  // the message names the path already
+    std::fprintf(err, "mocapd: %s\n", status.format(reason, sizeof reason));
     return 1;
   }
   BlobView blob;
@@ -448,10 +448,14 @@ int mocapd_main(int argc, const char* const* argv, FrameFileReader* const* extra
   char reason[320];
   MappedFile file;
   Status status = file.open(options.blob.c_str());
+  if (!status.ok()) {  // the message names the path already
+    std::fprintf(stderr, "mocapd: %s\n", status.format(reason, sizeof reason));
+    return 1;
+  }
   BlobView blob;
-  if (status.ok()) status = open_blob(file.data(), file.size(), blob);
+  status = open_blob(file.data(), file.size(), blob);
   if (!status.ok()) {
-    std::fprintf(stderr, "mocapd: %s: %s\n", options.blob.c_str(),
+    std::fprintf(stderr, "mocapd: %s: invalid blob: %s\n", options.blob.c_str(),
                  status.format(reason, sizeof reason));
     return 1;
   }
