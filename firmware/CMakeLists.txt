@@ -63,3 +63,7 @@ if(TARGET mocap_runtime_exr)
   target_link_libraries(mocapd PRIVATE mocap_runtime_exr)
   target_compile_definitions(mocapd PRIVATE MOCAP_HAVE_EXR=1)
 endif()
+
+if(NOT MOCAP_FIRMWARE_ONLY)
+  add_subdirectory(hil)  # qemu hardware-in-loop tests, label hil (firmware/hil/README.md)
+endif()

@@ -3,7 +3,13 @@
 # machines like this one) and returns the guest's verdict: 0 for "HIL-RESULT: PASS", 1 for a
 # FAIL marker, 2 when the guest printed no marker (timeout, panic, qemu error). The console
 # goes to stdout and, with a third argument, also to LOG.
-# Usage: run-vm.sh ARCH INITRAMFS [LOG]    env: HIL_VM_TIMEOUT_S (default 180), HIL_VM_MEM (256M)
+# Usage: run-vm.sh ARCH INITRAMFS [LOG]
+# env:   HIL_ICOUNT_SHIFT  guest clock: N (default 3) runs qemu with -icount shift=N, a virtual CPU
+#                          of 2^-N instructions per ns whose clock advances with the instructions
+#                          it executes, so host load cannot stall guest time; "off" gives plain
+#                          TCG, where guest time is host time (see README: a busy host then
+#                          freezes the guest for milliseconds and a sampler can miss a pulse).
+#        HIL_VM_TIMEOUT_S (default 240), HIL_VM_MEM (256M), HIL_QEMU_EXTRA (more qemu options)
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 # shellcheck source=hil-env.sh
@@ -22,7 +28,14 @@ case "$arch" in
   amd64) qemu=(qemu-system-x86_64 -M pc -cpu qemu64) console=ttyS0 ;;
   arm64) qemu=(qemu-system-aarch64 -M virt -cpu cortex-a53) console=ttyAMA0 ;;
 esac
-qemu+=(-smp 1 -m "${HIL_VM_MEM:-256M}" -nographic -no-reboot -nic none
+shift_n=${HIL_ICOUNT_SHIFT:-3}
+if [ "$shift_n" != off ]; then
+  case "$shift_n" in [0-9]|10) ;; *) hil_die "HIL_ICOUNT_SHIFT='$shift_n': expected 0..10 or off" ;; esac
+  # sleep=on: while the guest idles, its clock follows the host's, so idle waits are not slower.
+  qemu+=(-icount "shift=$shift_n,sleep=on")
+fi
+# shellcheck disable=SC2206 # HIL_QEMU_EXTRA is a list of options by design.
+qemu+=(${HIL_QEMU_EXTRA:-} -smp 1 -m "${HIL_VM_MEM:-256M}" -nographic -no-reboot -nic none
        -kernel "$kernel" -initrd "$initramfs" -append "console=$console $append")
 
 if [ -z "$log" ]; then
@@ -30,7 +43,7 @@ if [ -z "$log" ]; then
   trap 'rm -f "$log"' EXIT
 fi
 rc=0
-timeout -k 5 "${HIL_VM_TIMEOUT_S:-180}" "${qemu[@]}" < /dev/null 2>&1 | tr -d '\r' | tee "$log" \
+timeout -k 5 "${HIL_VM_TIMEOUT_S:-240}" "${qemu[@]}" < /dev/null 2>&1 | tr -d '\r' | tee "$log" \
   || rc=$?
 # The marker may follow console noise on the same line; the first one printed is the verdict.
 verdict=$(grep -o 'HIL-RESULT: [A-Z]*' "$log" | head -n 1 || true)
