@@ -27,6 +27,17 @@ add_library(mocap_core STATIC
 target_include_directories(mocap_core PUBLIC include "${CMAKE_CURRENT_BINARY_DIR}/generated")
 target_link_libraries(mocap_core PUBLIC Eigen3::Eigen mocap_warnings)
 target_compile_options(mocap_core PRIVATE -fno-exceptions -fno-rtti)
+# e.g. -DMOCAP_CORE_ARCH_FLAGS=-march=native (AVX-512 VPOPCNTDQ on this host) or -mcpu=cortex-a53.
+set(MOCAP_CORE_ARCH_FLAGS "" CACHE STRING "Extra code-generation flags for mocap_core only")
+if(MOCAP_CORE_ARCH_FLAGS)
+  separate_arguments(_mocap_core_arch UNIX_COMMAND "${MOCAP_CORE_ARCH_FLAGS}")
+  target_compile_options(mocap_core PRIVATE ${_mocap_core_arch})
+endif()
+if(MOCAP_FUZZ)
+  # Coverage feedback and sanitizers inside the core itself, not only in the fuzz drivers.
+  target_compile_options(mocap_core PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+  target_link_options(mocap_core INTERFACE -fsanitize=address,undefined)
+endif()
 
 # Host-only blob writer (allocates, throws mocap::BlobWriteError); the trainer and the tests use it.
 add_library(mocap_blob_writer STATIC host/blob_writer.cpp)

@@ -13,16 +13,31 @@
 #elif defined(__ARM_NEON)
 #include <arm_neon.h>
 #define MOCAP_POPCOUNT_BACKEND "neon"
-#else
+#elif defined(__POPCNT__) || !(defined(__x86_64__) || defined(__i386__))
 #define MOCAP_POPCOUNT_BACKEND "builtin"
+#else
+#define MOCAP_POPCOUNT_BACKEND "swar"
 #endif
 
 namespace mocap {
 namespace detail {
 
+inline uint32_t popcount64(uint64_t v) {
+#if defined(__POPCNT__) || defined(__ARM_NEON) || !(defined(__x86_64__) || defined(__i386__))
+  return static_cast<uint32_t>(__builtin_popcountll(v));
+#else
+  // Baseline x86-64 has no POPCNT, and __builtin_popcountll would become a libgcc call per word:
+  // the SWAR count (Hacker's Delight 5-2) is several times faster.
+  v = v - ((v >> 1) & 0x5555555555555555ull);
+  v = (v & 0x3333333333333333ull) + ((v >> 2) & 0x3333333333333333ull);
+  v = (v + (v >> 4)) & 0x0F0F0F0F0F0F0F0Full;
+  return static_cast<uint32_t>((v * 0x0101010101010101ull) >> 56);
+#endif
+}
+
 inline uint32_t hamming_scalar(const uint64_t* a, const uint64_t* b, int32_t words) {
   uint32_t sum = 0;
-  for (int32_t i = 0; i < words; ++i) sum += static_cast<uint32_t>(__builtin_popcountll(a[i] ^ b[i]));
+  for (int32_t i = 0; i < words; ++i) sum += popcount64(a[i] ^ b[i]);
   return sum;
 }
 

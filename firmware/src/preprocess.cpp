@@ -35,13 +35,6 @@ void make_spans(int32_t len, Span* spans) {
   }
 }
 
-// Largest pixel of a row; a plain loop the compiler vectorises (this pass reads every pixel).
-uint8_t row_max(const uint8_t* row, int32_t width) {
-  uint8_t m = 0;
-  for (int32_t x = 0; x < width; ++x) m = row[x] > m ? row[x] : m;
-  return m;
-}
-
 }  // namespace
 
 Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_out, PixelBox* box_out) {
@@ -59,17 +52,28 @@ Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_
 
   const int32_t w = frame.width;
   const int32_t h = frame.height;
+  // One pass over every pixel: per-row and per-column maxima, both plain loops the compiler
+  // vectorises (this pass reads the whole frame; the rest touches only the box).
+  uint8_t column_max[kMaxFrameWidth];
+  std::memset(column_max, 0, sizeof(column_max));
   PixelBox box{w, h, -1, -1};
   for (int32_t y = 0; y < h; ++y) {
     const uint8_t* row = frame.pixels + static_cast<int64_t>(y) * frame.stride;
-    if (row_max(row, w) < threshold) continue;
+    uint8_t rmax = 0;
+    for (int32_t x = 0; x < w; ++x) {
+      const uint8_t v = row[x];
+      rmax = v > rmax ? v : rmax;
+      column_max[x] = v > column_max[x] ? v : column_max[x];
+    }
+    if (rmax < threshold) continue;
     if (box.y0 > y) box.y0 = y;
     box.y1 = y;
-    // Only columns outside the current box can move it.
-    for (int32_t x = 0; x < box.x0; ++x)
-      if (row[x] >= threshold) { box.x0 = x; break; }
-    for (int32_t x = w - 1; x > box.x1; --x)
-      if (row[x] >= threshold) { box.x1 = x; break; }
+  }
+  if (box.y1 >= 0) {
+    for (int32_t x = 0; x < w; ++x)
+      if (column_max[x] >= threshold) { box.x0 = x; break; }
+    for (int32_t x = w - 1; x >= 0; --x)
+      if (column_max[x] >= threshold) { box.x1 = x; break; }
   }
   if (box.y1 < 0) return make_status(StatusCode::kEmptySilhouette, "silhouette", 0);
   if (box.x0 == 0 && box.y0 == 0 && box.x1 == w - 1 && box.y1 == h - 1)
@@ -79,43 +83,38 @@ Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_
   const int32_t bw = box.x1 - box.x0 + 1;
   const int32_t bh = box.y1 - box.y0 + 1;
   Span col_spans[S];
+  Span row_spans[S];
   make_spans(bw, col_spans);
-
-  // acc[r][c] = Σ overlap_x·overlap_y over person pixels, at most bw·bh <= 640·480: fits int32.
-  int32_t acc[S * S];
-  std::memset(acc, 0, sizeof(acc));
-  uint8_t bits[kMaxFrameWidth];
-  int32_t prefix[kMaxFrameWidth + 1];
-  int32_t column_sum[S];
-  for (int32_t y = 0; y < bh; ++y) {
-    const uint8_t* row = frame.pixels + static_cast<int64_t>(box.y0 + y) * frame.stride + box.x0;
-    prefix[0] = 0;
-    for (int32_t x = 0; x < bw; ++x) {
-      bits[x] = row[x] >= threshold ? 1 : 0;
-      prefix[x + 1] = prefix[x] + bits[x];
-    }
-    if (prefix[bw] == 0) continue;
-    for (int32_t c = 0; c < S; ++c) {
-      const Span& sp = col_spans[c];
-      int32_t sum = sp.first_weight * bits[sp.first];
-      if (sp.last != sp.first) {
-        sum += sp.last_weight * bits[sp.last] + S * (prefix[sp.last] - prefix[sp.first + 1]);
+  make_spans(bh, row_spans);
+  const int64_t cell_area = static_cast<int64_t>(bw) * bh;
+  // Per output row: first sum its source rows down each column with their overlaps (a vectorised
+  // multiply-add across the box), then each output cell across its columns. A cell's sum is at
+  // most bw·bh <= 640·480, so int32 holds it.
+  int32_t column_acc[kMaxFrameWidth];
+  const uint8_t* box_origin = frame.pixels + static_cast<int64_t>(box.y0) * frame.stride + box.x0;
+  for (int32_t r = 0; r < S; ++r) {
+    const Span& rs = row_spans[r];
+    for (int32_t y = rs.first; y <= rs.last; ++y) {
+      const int32_t weight = y == rs.first ? rs.first_weight : y == rs.last ? rs.last_weight : S;
+      const uint8_t* row = box_origin + static_cast<int64_t>(y) * frame.stride;
+      if (y == rs.first) {
+        for (int32_t x = 0; x < bw; ++x) column_acc[x] = row[x] >= threshold ? weight : 0;
+      } else {
+        for (int32_t x = 0; x < bw; ++x) column_acc[x] += row[x] >= threshold ? weight : 0;
       }
-      column_sum[c] = sum;
     }
-    // Source row y spans [S·y, S·y + S); add it to every output row it overlaps.
-    const int32_t begin = S * y;
-    const int32_t end = begin + S;
-    for (int32_t r = begin / bh; r < S && r * bh < end; ++r) {
-      const int32_t lo = r * bh > begin ? r * bh : begin;
-      const int32_t hi = (r + 1) * bh < end ? (r + 1) * bh : end;
-      const int32_t weight = hi - lo;
-      int32_t* out_row = acc + r * S;
-      for (int32_t c = 0; c < S; ++c) out_row[c] += weight * column_sum[c];
+    uint8_t* out = tile_out + r * S;
+    for (int32_t c = 0; c < S; ++c) {
+      const Span& cs = col_spans[c];
+      int64_t sum = static_cast<int64_t>(cs.first_weight) * column_acc[cs.first];
+      if (cs.last != cs.first) {
+        int64_t interior = 0;
+        for (int32_t x = cs.first + 1; x < cs.last; ++x) interior += column_acc[x];
+        sum += static_cast<int64_t>(cs.last_weight) * column_acc[cs.last] + S * interior;
+      }
+      out[c] = 2 * sum >= cell_area ? 1 : 0;
     }
   }
-  const int64_t cell_area = static_cast<int64_t>(bw) * bh;
-  for (int32_t i = 0; i < S * S; ++i) tile_out[i] = 2 * static_cast<int64_t>(acc[i]) >= cell_area ? 1 : 0;
   return ok_status();
 }
 

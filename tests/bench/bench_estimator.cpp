@@ -1,0 +1,216 @@
+// Frame → pose latency of the firmware core from raw 640×480 masks, one thread, for n = 1k, 5k, 20k
+// and m = 2, 4, with the exact Hamming scan's bytes/s next to the streaming-read bandwidth of the
+// same machine in the same run. Prints one JSON object.
+//
+//   bench_estimator [--frames N] [--quick] [--count-frames N]
+//     --frames N        timed estimates per configuration (default 1000)
+//     --quick           n = 1k, 5k only, 200 frames, 64 MB bandwidth buffer (for qemu)
+//     --count-frames N  no timing: set up n = 1000, m = 2 and run N estimates, then exit
+//                       (scripts/count-instructions-aarch64.sh diffs two such runs)
+//
+// Training images are random bits (the scan's cost does not depend on their content); the queries
+// are drawn bar silhouettes, so preprocessing does real cropping and resizing.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "blob_writer.h"
+#include "mocap/estimator.h"
+#include "mocap/knn.h"
+#include "mocap/popcount.h"
+#include "synthetic_model.h"
+
+using namespace mocap;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct Model {
+  std::vector<uint8_t> blob;
+  BlobView view;
+  double open_ms = 0;
+};
+
+std::unique_ptr<Model> make_model(int32_t n, int32_t m, uint64_t seed) {
+  BlobContents c;
+  c.n = n;
+  c.m = m;
+  c.d = 3;
+  c.pose_dim = 6;
+  c.k = 12;
+  c.k_out = 8;
+  const int32_t words = words_per_image(m);
+  std::mt19937_64 rng(seed);
+  c.packed_images.resize(static_cast<size_t>(n) * words);
+  const int32_t spare = words * 64 - m * kTileBits;
+  for (int32_t j = 0; j < n; ++j) {
+    uint64_t* row = c.packed_images.data() + static_cast<size_t>(j) * words;
+    for (int32_t w = 0; w < words; ++w) row[w] = rng();
+    if (spare > 0) row[words - 1] &= ~uint64_t(0) >> spare;
+  }
+  std::normal_distribution<float> normal(0, 1);
+  for (int32_t j = 0; j < n * c.d; ++j) c.kernel_weights.push_back(normal(rng));
+  c.training_embedding = c.kernel_weights;
+  c.training_poses.resize(static_cast<size_t>(n) * 6);
+  for (int32_t j = 0; j < n; ++j) test::rot6d_about_z(normal(rng), c.training_poses.data() + static_cast<size_t>(j) * 6);
+  const double k_matrix[9] = {600, 0, 320, 0, 600, 240, 0, 0, 1};
+  const double dist[5] = {0, 0, 0, 0, 0};
+  const double pose[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 3.2};
+  for (int32_t i = 0; i < m; ++i)
+    c.cameras.push_back(make_blob_camera("cam_" + std::to_string(i), 640, 480, k_matrix, dist, pose));
+  const float zero[3] = {0, 0, 0}, x_axis[3] = {1, 0, 0};
+  c.joints.push_back(make_blob_joint("joint", -1, true, zero, x_axis));
+  c.eigenvalues = {1e-6, 2e-6, 3e-6};
+  c.metadata = make_blob_metadata("bench-random", "bench", seed, 1.0);
+  auto model = std::make_unique<Model>();
+  model->blob = write_blob(c);
+  const auto t0 = Clock::now();
+  const Status st = open_blob(model->blob.data(), model->blob.size(), model->view);
+  model->open_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  if (!st.ok()) {
+    char msg[256];
+    std::fprintf(stderr, "bench_estimator: %s\n", st.format(msg, sizeof msg));
+    std::exit(1);
+  }
+  return model;
+}
+
+// m masks per scene: the bar scene's two views, then variants of them for m = 4.
+std::vector<std::vector<test::Mask>> make_scenes(int32_t m, int32_t count) {
+  std::vector<std::vector<test::Mask>> scenes;
+  for (int32_t i = 0; i < count; ++i) {
+    const double angle = 0.1 + 1.4 * i / count;
+    std::vector<test::Mask> a = test::bar_scene(angle, 640, 480);
+    std::vector<test::Mask> masks;
+    for (int32_t c = 0; c < m; ++c) masks.push_back(c < 2 ? a[static_cast<size_t>(c)] : test::bar_scene(angle + 0.3 * c, 640, 480)[static_cast<size_t>(c % 2)]);
+    scenes.push_back(std::move(masks));
+  }
+  return scenes;
+}
+
+double percentile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(std::ceil(p * v.size())) - 1);
+  return v[i];
+}
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return s / static_cast<double>(v.size());
+}
+
+// The best of three passes of a summing read over `bytes`: the machine's streaming-read bandwidth.
+double stream_read_gbps(size_t bytes) {
+  std::vector<uint64_t> buf(bytes / 8);
+  for (size_t i = 0; i < buf.size(); ++i) buf[i] = i * 0x9E3779B97F4A7C15ull;
+  double best = 0;
+  volatile uint64_t sink = 0;
+  for (int pass = 0; pass < 3; ++pass) {
+    const auto t0 = Clock::now();
+    uint64_t s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    for (size_t i = 0; i + 4 <= buf.size(); i += 4) {
+      s0 += buf[i];
+      s1 += buf[i + 1];
+      s2 += buf[i + 2];
+      s3 += buf[i + 3];
+    }
+    sink = sink + s0 + s1 + s2 + s3;
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    best = std::max(best, static_cast<double>(bytes) / s / 1e9);
+  }
+  return best;
+}
+
+Estimator g_estimator;  // static, as the Estimator header asks
+Estimate g_estimate;
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int32_t frames = 1000;
+  bool quick = false;
+  int32_t count_frames = -1;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--frames" && i + 1 < argc) frames = std::atoi(argv[++i]);
+    else if (arg == "--quick") quick = true;
+    else if (arg == "--count-frames" && i + 1 < argc) count_frames = std::atoi(argv[++i]);
+    else {
+      std::fprintf(stderr, "usage: %s [--frames N] [--quick] [--count-frames N]\n", argv[0]);
+      return 2;
+    }
+  }
+
+  if (count_frames >= 0) {
+    const auto model = make_model(1000, 2, 1);
+    const auto scenes = make_scenes(2, 4);
+    if (!g_estimator.init(model->view, EstimatorConfig{}).ok()) return 1;
+    int ok = 0;
+    for (int32_t f = 0; f < count_frames; ++f) {
+      const auto& s = scenes[static_cast<size_t>(f) % scenes.size()];
+      const FrameView views[2] = {s[0].view(), s[1].view()};
+      ok += g_estimator.estimate(views, 2, static_cast<uint64_t>(f), 1000000ull * f, g_estimate).ok();
+    }
+    std::printf("{\"count_frames\": %d, \"ok\": %d}\n", count_frames, ok);
+    return ok == count_frames ? 0 : 1;
+  }
+
+  if (quick) frames = std::min(frames, 200);
+  const double bandwidth = stream_read_gbps((quick ? 64u : 256u) << 20);
+  std::printf("{\n  \"benchmark\": \"bench_estimator\",\n  \"popcount_backend\": \"%s\",\n", popcount_backend());
+  std::printf("  \"stream_read_GBps\": %.2f,\n  \"frames_per_config\": %d,\n  \"results\": [\n", bandwidth, frames);
+  const std::vector<int32_t> ns = quick ? std::vector<int32_t>{1000, 5000} : std::vector<int32_t>{1000, 5000, 20000};
+  bool first = true;
+  for (int32_t m : {2, 4}) {
+    const auto scenes = make_scenes(m, 16);
+    for (int32_t n : ns) {
+      const auto model = make_model(n, m, static_cast<uint64_t>(n * 10 + m));
+      if (!g_estimator.init(model->view, EstimatorConfig{}).ok()) return 1;
+      std::vector<double> total_us, preprocess_us, scan_us;
+      uint64_t packed[kMaxWordsPerImage];
+      HammingNeighbour nn[kMaxK];
+      int32_t failures = 0;
+      const int32_t words = model->view.model.words_per_image;
+      for (int32_t f = -20; f < frames; ++f) {  // 20 warm-up frames
+        const auto& s = scenes[static_cast<size_t>(f + 20) % scenes.size()];
+        FrameView views[kMaxCameras];
+        for (int32_t c = 0; c < m; ++c) views[c] = s[static_cast<size_t>(c)].view();
+        const auto t0 = Clock::now();
+        const bool ok = g_estimator.estimate(views, m, static_cast<uint64_t>(f + 20), 1000000ull * (f + 20), g_estimate).ok();
+        const auto t1 = Clock::now();
+        // The two dominant stages on their own, for the breakdown and the scan's bandwidth.
+        const bool pre_ok = preprocess_frames(views, m, 1, packed).ok();
+        const auto t2 = Clock::now();
+        const int32_t found = knn_hamming(packed, model->view.model.packed_images, n, words, 12, -1, nn);
+        const auto t3 = Clock::now();
+        if (!ok || !pre_ok || found != 12) ++failures;
+        if (f < 0) continue;
+        total_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+        preprocess_us.push_back(std::chrono::duration<double, std::micro>(t2 - t1).count());
+        scan_us.push_back(std::chrono::duration<double, std::micro>(t3 - t2).count());
+      }
+      const double image_bytes = static_cast<double>(n) * words * 8;
+      const double scan_p50 = percentile(scan_us, 0.5);
+      const double scan_gbps = image_bytes / (scan_p50 * 1e-6) / 1e9;
+      std::printf("%s    {\"n\": %d, \"m\": %d, \"words_per_image\": %d, \"image_bytes\": %.0f, \"blob_open_ms\": %.2f,\n"
+                  "     \"p50_us\": %.1f, \"p99_us\": %.1f, \"mean_us\": %.1f, \"max_us\": %.1f,\n"
+                  "     \"preprocess_p50_us\": %.1f, \"scan_p50_us\": %.1f, \"scan_GBps\": %.2f, "
+                  "\"scan_over_stream_read\": %.2f, \"failures\": %d}",
+                  first ? "" : ",\n", n, m, words, image_bytes, model->open_ms, percentile(total_us, 0.5),
+                  percentile(total_us, 0.99),
+                  mean(total_us), *std::max_element(total_us.begin(), total_us.end()),
+                  percentile(preprocess_us, 0.5), scan_p50, scan_gbps, scan_gbps / bandwidth, failures);
+      first = false;
+    }
+  }
+  std::printf("\n  ]\n}\n");
+  return 0;
+}

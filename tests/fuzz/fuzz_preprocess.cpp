@@ -1,0 +1,55 @@
+// Fuzzes preprocessing of arbitrary frames: the input chooses m, each frame's size, stride and the
+// threshold, and supplies the pixels. Any input must give a Status or a tile, never a read outside
+// the frames (ASan) or UB; an accepted image must have zero pad bits and 0/1 tiles.
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <vector>
+
+#include "mocap/preprocess.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using namespace mocap;
+  if (size < 2) return 0;
+  const int32_t m = 1 + data[0] % kMaxCameras;
+  const uint8_t threshold = data[1];
+  size_t pos = 2;
+  auto next16 = [&]() -> uint32_t {
+    if (pos + 2 > size) return 0;
+    const uint32_t v = uint32_t(data[pos]) | uint32_t(data[pos + 1]) << 8;
+    pos += 2;
+    return v;
+  };
+  FrameView frames[kMaxCameras];
+  std::vector<std::unique_ptr<uint8_t[]>> storage;
+  for (int32_t cam = 0; cam < m; ++cam) {
+    // Sizes slightly beyond the capacity too, so the refusals are exercised.
+    const int32_t width = static_cast<int32_t>(next16() % (kMaxFrameWidth + 8));
+    const int32_t height = static_cast<int32_t>(next16() % (kMaxFrameHeight + 8));
+    const int32_t stride = width + static_cast<int32_t>(next16() % 5);
+    const size_t bytes = static_cast<size_t>(stride) * static_cast<size_t>(height);
+    // Exact size: the last row ends at the buffer's end, as a caller's frame might.
+    const size_t alloc = bytes == 0 ? 1 : bytes - static_cast<size_t>(stride - width);
+    storage.emplace_back(new uint8_t[alloc]);
+    uint8_t* pixels = storage.back().get();
+    // Pixels from the remaining input, repeated: small inputs still make whole silhouettes.
+    const size_t rest = size - pos;
+    for (size_t i = 0; i < alloc; ++i) pixels[i] = rest > 0 ? data[pos + i % rest] : 0;
+    frames[cam] = FrameView{pixels, width, height, stride};
+  }
+  uint64_t packed[kMaxWordsPerImage];
+  const Status st = preprocess_frames(frames, m, threshold, packed);
+  char msg[256];
+  st.format(msg, sizeof msg);
+  if (st.ok()) {
+    const int32_t words = words_per_image(m);
+    const int32_t spare = words * 64 - m * kTileBits;
+    if (spare > 0 && (packed[words - 1] >> (64 - spare)) != 0) std::abort();
+  }
+  uint8_t tile[kTileBits];
+  if (preprocess_tile(frames[0], threshold, tile).ok())
+    for (int32_t i = 0; i < kTileBits; ++i)
+      if (tile[i] > 1) std::abort();
+  return 0;
+}
