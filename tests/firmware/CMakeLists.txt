@@ -51,3 +51,17 @@ doctest_discover_tests(test_runtime)
 add_executable(test_runtime_alloc test_runtime_alloc.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
 target_link_libraries(test_runtime_alloc PRIVATE mocap_runtime_test_support doctest::doctest mocap_warnings)
 doctest_discover_tests(test_runtime_alloc)
+
+# The EXR source, host only: files in mocap-sim's layout, and from its own writer when the
+# simulator library is in the build.
+if(TARGET mocap_runtime_exr)
+  add_executable(test_runtime_exr test_runtime_exr.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
+  target_link_libraries(test_runtime_exr PRIVATE mocap_runtime_exr mocap_runtime_test_support
+    doctest::doctest mocap_warnings)
+  if(TARGET mocap_sim)
+    target_link_libraries(test_runtime_exr PRIVATE mocap_sim)
+    target_compile_definitions(test_runtime_exr PRIVATE MOCAP_TEST_WITH_SIM=1)
+  endif()
+  add_dependencies(test_runtime_exr mocapd)
+  doctest_discover_tests(test_runtime_exr)
+endif()
