@@ -1,1 +1,17 @@
-# trainer and evaluator
+# The trainer and evaluator: LLE, alignment, eigen solver, out-of-sample reference paths (DESIGN §4).
+find_package(Spectra REQUIRED)
+find_package(Threads REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+
+add_library(mocap_offline STATIC
+  src/align.cpp src/eigensolver.cpp src/kernel_weights.cpp src/knn_graph.cpp src/lle.cpp src/npy.cpp
+  src/progress.cpp src/resolve.cpp src/synthetic.cpp)
+target_include_directories(mocap_offline PUBLIC include)
+# mocap/sim/error.h is the host-side error type shared with the simulator (header only).
+target_include_directories(mocap_offline PUBLIC "${PROJECT_SOURCE_DIR}/sim/include")
+target_link_libraries(mocap_offline PUBLIC mocap_core Eigen3::Eigen Spectra::Spectra Threads::Threads mocap_warnings)
+
+# Exports synthetic (or, later, rendered) images and poses with our k-NN and LLE results as .npy for
+# the scikit-learn peer check (offline/peer/sklearn_peer.py).
+add_executable(mocap-peer-export tools/mocap_peer_export.cpp)
+target_link_libraries(mocap-peer-export PRIVATE mocap_offline CLI11::CLI11 mocap_warnings)

@@ -1,1 +1,12 @@
-# owned by the offline work; see tests/CMakeLists.txt
+# Unit tests of the offline numerics (tests/doctest_main.cpp provides main).
+add_executable(test_offline
+  test_knn_graph.cpp test_lle.cpp test_eigensolver.cpp test_align.cpp test_npy.cpp
+  $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_offline PRIVATE mocap_offline doctest::doctest mocap_warnings)
+doctest_discover_tests(test_offline)
+
+# The scikit-learn peer check at small n: our C++ export, then sklearn on the same data; fails on
+# any disagreement. /usr/bin/python3: Debian's python3-sklearn (a pyenv shim on PATH cannot see it).
+add_test(NAME offline.sklearn_peer_small
+  COMMAND /usr/bin/python3 "${PROJECT_SOURCE_DIR}/offline/peer/sklearn_peer.py"
+          --export "$<TARGET_FILE:mocap-peer-export>" --n 300 --dir "${CMAKE_CURRENT_BINARY_DIR}/peer_small")

@@ -1,0 +1,88 @@
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "mocap/offline/align.h"
+#include "mocap/offline/kernel_weights.h"
+#include "mocap/offline/resolve.h"
+#include "mocap/offline/synthetic.h"
+
+using namespace mocap::offline;
+
+namespace {
+
+double direction_error_deg(const Eigen::VectorXd& estimate, const double* truth) {
+  double a[3], b[3];
+  arm_direction_from_pose(estimate.data(), a);
+  arm_direction_from_pose(truth, b);
+  return angle_between_deg(a, b);
+}
+
+LleProblem problem_of(const SyntheticArmSet& set) {
+  LleProblem p;
+  p.images = set.images.data();
+  p.n = set.n;
+  p.words_per_image = set.words_per_image;
+  p.poses = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      set.poses.data(), set.n, kSyntheticPoseDim);
+  p.threads = 2;
+  return p;
+}
+
+}  // namespace
+
+TEST_SUITE("offline.align") {
+  TEST_CASE("after normalisation the pose embedding costs one per dimension in both terms") {
+    const SyntheticArmSet set = make_synthetic_arm_set(400, 2, 31);
+    const TrainedManifold t = train_manifold(problem_of(set), 1.0, EigenSolverOptions{});
+    const Spectrum p = smallest_eigenvectors(t.m_pose / t.scale_pose, EigenSolverOptions{3});
+    CHECK(p.values.mean() == doctest::Approx(1.0).epsilon(1e-6));
+    CHECK(embedding_cost(t.m_image / t.scale_image, t.pose_spectrum.vectors) == doctest::Approx(1.0).epsilon(1e-9));
+    CHECK(embedding_cost(t.m_pose / t.scale_pose, t.pose_spectrum.vectors) == doctest::Approx(1.0).epsilon(1e-6));
+  }
+
+  TEST_CASE("alignment improves the leave-out pose error over image-only LLE in an ambiguous case") {
+    // Given one camera: an arm and its mirror image through the image plane look almost alike
+    const SyntheticArmSet set = make_synthetic_arm_set(1200, 1, 32);
+    AlignmentSearch search;
+    search.mu_grid = {0.0, 0.1, 1.0, 10.0};
+    // When mu and k_out are chosen by leave-out validation on the training set
+    const AlignmentChoice choice = choose_alignment(problem_of(set), search, EigenSolverOptions{}, direction_error_deg);
+    double image_only = HUGE_VAL;
+    for (const AlignmentCandidate& c : choice.table)
+      if (c.mu == 0.0) image_only = std::min(image_only, c.mean_error);
+    INFO("chosen mu " << choice.mu << ", k_out " << choice.k_out << ": " << choice.mean_error
+                      << " deg; image-only LLE " << image_only << " deg");
+    // Then an aligned manifold wins, by a wide margin
+    CHECK(choice.mu > 0.0);
+    CHECK(choice.mean_error < 0.7 * image_only);
+  }
+
+  TEST_CASE("the equation-7 re-solve and the out-of-sample projection agree on easy data") {
+    // Given two cameras at ±45° (little ambiguity) and test poses drawn apart from training
+    const SyntheticArmSet train = make_synthetic_arm_set(400, 2, 33);
+    const SyntheticArmSet test = make_synthetic_arm_set(12, 2, 34);
+    const LleProblem problem = problem_of(train);
+    const TrainedManifold t = train_manifold(problem, 10.0, EigenSolverOptions{});
+    double oos_sum = 0, resolve_sum = 0;
+    for (int32_t q = 0; q < test.n; ++q) {
+      const uint64_t* image = test.images.data() + static_cast<size_t>(q) * test.words_per_image;
+      Eigen::VectorXd y_oos, pose_oos, pose_resolve;
+      REQUIRE(project_out_of_sample(image, problem.images, problem.n, problem.words_per_image, t.kernel_weights,
+                                    problem.k, problem.reg, y_oos));
+      const Eigen::VectorXd y_resolve = resolve_embedding(problem, t, image, EigenSolverOptions{});
+      REQUIRE(pose_from_manifold(y_oos, t.kernel_weights, problem.poses, 10, problem.reg, pose_oos));
+      REQUIRE(pose_from_manifold(y_resolve, t.kernel_weights, problem.poses, 10, problem.reg, pose_resolve));
+      const double* truth = test.poses.data() + static_cast<size_t>(q) * kSyntheticPoseDim;
+      oos_sum += direction_error_deg(pose_oos, truth);
+      resolve_sum += direction_error_deg(pose_resolve, truth);
+    }
+    const double oos_mean = oos_sum / test.n, resolve_mean = resolve_sum / test.n;
+    INFO("mean error: oos " << oos_mean << " deg, resolve " << resolve_mean << " deg");
+    CHECK(oos_mean < 5.0);
+    CHECK(resolve_mean < 5.0);
+    CHECK(std::abs(oos_mean - resolve_mean) < 2.0);
+  }
+}
