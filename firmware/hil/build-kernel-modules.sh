@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds gpio-sim and irq_sim as out-of-tree modules for the pinned Debian kernel (hil-env.sh),
-# for amd64 and arm64, and collects per arch: vmlinuz, configfs.ko, irq_sim.ko, gpio-sim.ko in
-# $HIL_MODULES/<arch>/. Debian builds its kernels without CONFIG_GPIO_SIM/CONFIG_IRQ_SIM, so
+# for amd64 and arm64, and collects per arch: vmlinuz (amd64 also its bare vmlinux), configfs.ko,
+# irq_sim.ko, gpio-sim.ko in $HIL_MODULES/<arch>/. Debian builds its kernels without CONFIG_GPIO_SIM/CONFIG_IRQ_SIM, so
 # both come from linux-source of the same version. Idempotent: each step leaves a stamp and is
 # skipped when its outputs exist; a second run takes well under a second.
 # Usage: build-kernel-modules.sh [ARCH...]   (default: amd64 arm64)
@@ -102,5 +102,18 @@ for a in "${arches[@]}"; do
   "$strip_tool" --strip-debug "$out/gpio-sim.ko" "$out/irq_sim.ko"
   cp "$HIL_ROOT/boot/vmlinuz-$abi-$a" "$out/vmlinuz"
   touch "$out/.done"
+done
+# amd64: qemu boots the bare ELF vmlinux through its PVH entry (Debian sets CONFIG_PVH), which
+# skips the bzImage's xz decompressor -- ~10 s of a VM run under TCG.
+for a in "${arches[@]}"; do
+  out="$HIL_MODULES/$a"
+  if [ "$a" != amd64 ] || [ -f "$out/vmlinux" ]; then continue; fi
+  offset=$(grep -abo $'\xfd7zXZ\x00' "$out/vmlinuz" | head -n 1 | cut -d: -f1)
+  [ -n "$offset" ] || hil_die "$out/vmlinuz: no xz payload (is CONFIG_KERNEL_XZ still set?)"
+  tail -c +$((offset + 1)) "$out/vmlinuz" | xz -dc --single-stream > "$out/vmlinux.tmp" 2>/dev/null \
+    || true  # the bzImage trailer after the xz stream makes xz complain; the ELF check decides
+  file "$out/vmlinux.tmp" | grep -q 'ELF 64-bit LSB executable, x86-64' \
+    || hil_die "$out/vmlinuz: the xz payload is not an x86-64 ELF vmlinux"
+  mv "$out/vmlinux.tmp" "$out/vmlinux"
 done
 for a in "${arches[@]}"; do echo "hil: $a kernel and modules in $HIL_MODULES/$a"; done

@@ -20,6 +20,8 @@ arch=$1 initramfs=$2 log=${3:-}
 hil_check_arch "$arch"
 [ -f "$initramfs" ] || hil_die "$initramfs: no such initramfs"
 kernel="$HIL_MODULES/$arch/vmlinuz"
+# The bare vmlinux (PVH entry) boots ~10 s faster under TCG than the xz-compressed bzImage.
+if [ -f "$HIL_MODULES/$arch/vmlinux" ]; then kernel="$HIL_MODULES/$arch/vmlinux"; fi
 [ -f "$kernel" ] || hil_die "$kernel missing: run build-kernel-modules.sh $arch"
 
 # quiet keeps kernel messages from interleaving with the payload's JSON lines on the console.
