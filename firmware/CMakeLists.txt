@@ -57,6 +57,9 @@ add_library(mocap_runtime STATIC
   src/runtime/daemon.cpp)
 target_link_libraries(mocap_runtime PUBLIC mocap_core mocap_warnings)
 target_compile_options(mocap_runtime PRIVATE -fno-exceptions -fno-rtti)
+# 64-bit file offsets and inode numbers on 32-bit targets (armhf): without them readdir() fails
+# with EOVERFLOW on file systems with large inode numbers or directory offsets.
+target_compile_definitions(mocap_runtime PUBLIC _FILE_OFFSET_BITS=64)
 
 # EXR masks from mocap-sim, host only: OpenEXR is not a firmware dependency (and throws, so this
 # target keeps exceptions and turns them into error lines at its boundary).

@@ -300,7 +300,7 @@ TEST_SUITE("runtime mocapd binary") {
       ::dup2(err, 2);
       ::close(in[1]);
       ::close(out[0]);
-      ::execv(argv[0], argv.data());
+      ::execvp(argv[0], argv.data());
       ::_exit(127);
     }
     ::close(in[0]);

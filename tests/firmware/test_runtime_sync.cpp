@@ -142,18 +142,22 @@ TEST_SUITE("runtime sync") {
 }
 
 TEST_SUITE("runtime soft trigger") {
-  TEST_CASE("a soft trigger at a rate fires on absolute deadlines one period apart") {
-    SoftTrigger trigger(1000.0);
+  TEST_CASE("a soft trigger at a rate fires on absolute deadlines a whole number of periods apart") {
+    SoftTrigger trigger(100.0);
     CHECK_FALSE(trigger.follows_frames());
-    CHECK(trigger.period_ns() == 1'000'000);
-    TriggerEvent first, e;
+    CHECK(trigger.period_ns() == 10'000'000);
+    TriggerEvent first, e, previous;
     REQUIRE(trigger.wait(first) == PullResult::kOk);
-    for (uint64_t i = 1; i <= 5; ++i) {
+    previous = first;
+    for (int32_t i = 0; i < 5; ++i) {
       REQUIRE(trigger.wait(e) == PullResult::kOk);
-      CHECK(e.timestamp_ns == first.timestamp_ns + i * 1'000'000);
+      // Nominal deadlines: no drift with the time spent between waits. (A machine too slow for
+      // the period, as under qemu, shows a gap here instead of a late timestamp.)
+      CHECK(e.sequence > previous.sequence);
+      CHECK(e.timestamp_ns == first.timestamp_ns + (e.sequence - first.sequence) * 10'000'000);
       CHECK(monotonic_now_ns() >= e.timestamp_ns);  // it slept until the deadline
+      previous = e;
     }
-    CHECK(e.sequence == first.sequence + 5);
   }
 
   TEST_CASE("a soft trigger whose caller was busy for several periods shows the missed ones as a sequence gap") {

@@ -406,6 +406,7 @@ bool FileSequenceSource::open() {
   }
   int32_t max_camera = -1;
   std::vector<std::pair<uint64_t, int32_t>> found;
+  errno = 0;
   while (const dirent* entry = ::readdir(dir)) {
     uint64_t frame = 0;
     int32_t camera = 0;
@@ -413,7 +414,12 @@ bool FileSequenceSource::open() {
     found.emplace_back(frame, camera);
     max_camera = std::max(max_camera, camera);
   }
+  const int read_errno = errno;  // readdir returns null at the end and on failure alike
   ::closedir(dir);
+  if (read_errno != 0) {
+    error_.set("%s: cannot read directory: %s", directory_.c_str(), std::strerror(read_errno));
+    return false;
+  }
   const std::string pattern_text = pattern_.prefix + "<frame>" + pattern_.middle + "<camera>" +
                                    pattern_.suffix;
   if (found.empty()) {
@@ -495,8 +501,14 @@ bool detect_frame_pattern(const std::string& directory, const FrameFileReader* c
     error.set("%s: cannot open directory: %s", directory.c_str(), std::strerror(errno));
     return false;
   }
+  errno = 0;
   while (const dirent* entry = ::readdir(dir)) names.emplace_back(entry->d_name);
+  const int read_errno = errno;
   ::closedir(dir);
+  if (read_errno != 0) {
+    error.set("%s: cannot read directory: %s", directory.c_str(), std::strerror(read_errno));
+    return false;
+  }
   std::string tried;
   for (int32_t r = 0; r < reader_count; ++r) {
     FramePattern candidate;
