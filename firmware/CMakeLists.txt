@@ -28,10 +28,18 @@ target_include_directories(mocap_core PUBLIC include "${CMAKE_CURRENT_BINARY_DIR
 target_link_libraries(mocap_core PUBLIC Eigen3::Eigen mocap_warnings)
 target_compile_options(mocap_core PRIVATE -fno-exceptions -fno-rtti)
 # e.g. -DMOCAP_CORE_ARCH_FLAGS=-march=native (AVX-512 VPOPCNTDQ on this host) or -mcpu=cortex-a53.
-set(MOCAP_CORE_ARCH_FLAGS "" CACHE STRING "Extra code-generation flags for mocap_core only")
+# PUBLIC on purpose: the core's header templates (weights.h, Eigen) are instantiated in its users
+# too, and Eigen's object layout depends on the vector width, so everything linked with the core
+# must be compiled for the same target (mixing them crashed in LDLT).
+set(MOCAP_CORE_ARCH_FLAGS "" CACHE STRING "Code-generation flags for mocap_core and everything linking it")
 if(MOCAP_CORE_ARCH_FLAGS)
   separate_arguments(_mocap_core_arch UNIX_COMMAND "${MOCAP_CORE_ARCH_FLAGS}")
-  target_compile_options(mocap_core PRIVATE ${_mocap_core_arch})
+  target_compile_options(mocap_core PUBLIC ${_mocap_core_arch})
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    # GCC 12's AVX-512 intrinsic headers (used by Eigen) trip -W(maybe-)uninitialized on their
+    # own _mm256_undefined_si256 (GCC PR 105593, fixed in 13).
+    target_compile_options(mocap_core PUBLIC -Wno-maybe-uninitialized -Wno-uninitialized)
+  endif()
 endif()
 if(MOCAP_FUZZ)
   # Coverage feedback and sanitizers inside the core itself, not only in the fuzz drivers.

@@ -56,7 +56,11 @@ inline uint32_t hamming_kernel(const uint64_t* a, const uint64_t* b, int32_t wor
                                        _mm512_maskz_loadu_epi64(mask, b + i));
     acc = _mm512_add_epi64(acc, _mm512_popcnt_epi64(x));
   }
-  return static_cast<uint32_t>(_mm512_reduce_add_epi64(acc));
+  // Through memory rather than _mm512_reduce_add_epi64, whose GCC 12 expansion trips
+  // -Wmaybe-uninitialized (a false positive inside the intrinsic header).
+  alignas(64) uint64_t lanes[8];
+  _mm512_store_si512(reinterpret_cast<__m512i*>(lanes), acc);
+  return static_cast<uint32_t>(lanes[0] + lanes[1] + lanes[2] + lanes[3] + lanes[4] + lanes[5] + lanes[6] + lanes[7]);
 #elif defined(__AVX2__)
   // Muła's nibble lookup: popcount of each byte by two PSHUFBs, summed by PSADBW.
   const __m256i lut = _mm256_setr_epi8(0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4, 0, 1, 1, 2, 1,
