@@ -35,6 +35,12 @@ struct Renderer::Impl {
   std::vector<uint8_t> triangle_part;
   std::vector<CameraRays> cameras;
   std::vector<PixelBox> boxes;
+  // Per camera: projected vertices (pixels) and which 4×4 tiles of the box some triangle's
+  // projected bounding box touches; the others cannot be hit and cast no rays.
+  std::vector<std::vector<Eigen::Vector2f>> projected;
+  std::vector<std::vector<uint8_t>> tiles;
+  std::vector<std::vector<std::array<int16_t, 4>>> vertex_tiles;  // per vertex: tile x0 x1 y0 y1
+  std::vector<bool> has_distortion;
   // App-owned buffers shared with Embree: 16-byte vertices plus one spare vertex, because Embree
   // may load 16 bytes from the last vertex's address with SIMD.
   std::vector<float> vertices;
@@ -44,6 +50,8 @@ struct Renderer::Impl {
   RTCGeometry geometry = nullptr;
   std::string embree_error;  // first error reported by the callback
   bool has_geometry = false;
+
+  void mark_tiles(size_t camera, bool all);
 
   static void on_error(void* user, RTCError code, const char* message) {
     Impl* self = static_cast<Impl*>(user);
@@ -65,6 +73,51 @@ struct Renderer::Impl {
     if (device) rtcReleaseDevice(device);
   }
 };
+
+void Renderer::Impl::mark_tiles(size_t c, bool all) {
+  const PixelBox box = boxes[c];
+  std::vector<uint8_t>& marks = tiles[c];
+  if (box.area() == 0) {
+    marks.clear();
+    return;
+  }
+  const int32_t tiles_x = (box.x1 - box.x0 + kTile - 1) / kTile, tiles_y = (box.y1 - box.y0 + kTile - 1) / kTile;
+  marks.assign(static_cast<size_t>(tiles_x) * static_cast<size_t>(tiles_y), all ? 1 : 0);
+  if (all) return;
+  // A triangle in front of a pinhole projects inside the box of its projected corners. The margin
+  // covers float rounding (0.5 px) and, with lens distortion, edges bent by it (bbox_margin_px).
+  const float margin = has_distortion[c] ? static_cast<float>(options.bbox_margin_px) : 0.5f;
+  const float x0 = static_cast<float>(box.x0), y0 = static_cast<float>(box.y0);
+  // floor() is monotonic, so a triangle's tile range is the min/max of its corners' tile ranges:
+  // compute those once per vertex, then per triangle only integer min/max.
+  const std::vector<Eigen::Vector2f>& p = projected[c];
+  std::vector<std::array<int16_t, 4>>& range = vertex_tiles[c];
+  range.resize(p.size());
+  const auto tile_of = [](float offset, int32_t count) {
+    return static_cast<int16_t>(std::clamp(static_cast<int32_t>(std::floor(offset * (1.0f / kTile))), -1, count));
+  };
+  for (size_t i = 0; i < p.size(); ++i) {
+    range[i] = {tile_of(p[i].x() - margin - x0, tiles_x), tile_of(p[i].x() + margin - x0, tiles_x),
+                tile_of(p[i].y() - margin - y0, tiles_y), tile_of(p[i].y() + margin - y0, tiles_y)};
+  }
+  // Local pointers: the uint8_t stores below may alias anything, which would make the compiler
+  // reload every member on each iteration.
+  const uint32_t* index = indices.data();
+  const uint32_t* const index_end = index + indices.size();
+  const std::array<int16_t, 4>* const r = range.data();
+  uint8_t* const grid = marks.data();
+  for (; index != index_end; index += 3) {
+    const std::array<int16_t, 4> a = r[index[0]], b = r[index[1]], d = r[index[2]];
+    const int32_t tx0 = std::max<int32_t>(0, std::min(a[0], std::min(b[0], d[0])));
+    const int32_t tx1 = std::min<int32_t>(tiles_x - 1, std::max(a[1], std::max(b[1], d[1])));
+    const int32_t ty0 = std::max<int32_t>(0, std::min(a[2], std::min(b[2], d[2])));
+    const int32_t ty1 = std::min<int32_t>(tiles_y - 1, std::max(a[3], std::max(b[3], d[3])));
+    for (int32_t ty = ty0; ty <= ty1; ++ty) {
+      uint8_t* row = grid + static_cast<size_t>(ty) * static_cast<size_t>(tiles_x);
+      for (int32_t tx = tx0; tx <= tx1; ++tx) row[tx] = 1;
+    }
+  }
+}
 
 Renderer::Renderer(const Rig& rig, const std::vector<std::array<uint32_t, 3>>& triangles, uint32_t vertex_count,
                    const std::vector<uint8_t>& triangle_part, const RenderOptions& options)
@@ -111,6 +164,12 @@ Renderer::Renderer(const Rig& rig, const std::vector<std::array<uint32_t, 3>>& t
     s.cameras.push_back(std::move(rays));
   }
   s.boxes.resize(rig.cameras.size());
+  s.projected.resize(rig.cameras.size());
+  s.tiles.resize(rig.cameras.size());
+  s.vertex_tiles.resize(rig.cameras.size());
+  for (const Camera& camera : rig.cameras) {
+    s.has_distortion.push_back(std::any_of(camera.distortion.begin(), camera.distortion.end(), [](double k) { return k != 0; }));
+  }
 
   // One worker per device: each thread owns a renderer, so Embree's own threads would only compete.
   s.device = rtcNewDevice("threads=1,set_affinity=0");
@@ -164,17 +223,21 @@ void Renderer::update_geometry(const std::vector<Eigen::Vector3f>& positions_m) 
     const CameraRays& rays = s.cameras[c];
     const Eigen::Matrix3f rotation = rays.rotation.cast<float>();
     const Eigen::Vector3f translation = rays.translation.cast<float>();
+    std::vector<Eigen::Vector2f>& projected = s.projected[c];
+    projected.resize(positions_m.size());
     bool behind = false;
     double u_min = std::numeric_limits<double>::infinity(), v_min = u_min, u_max = -u_min, v_max = -u_min;
-    for (const Eigen::Vector3f& p : positions_m) {
-      const Eigen::Vector3f q = rotation * p + translation;
+    for (size_t i = 0; i < positions_m.size(); ++i) {
+      const Eigen::Vector3f q = rotation * positions_m[i] + translation;
       if (!(q.z() > 1e-6f)) {
         behind = true;
         break;
       }
-      const Eigen::Vector2d d = camera.distort(Eigen::Vector2d(q.x() / q.z(), q.y() / q.z()));
+      const Eigen::Vector2d n(q.x() / q.z(), q.y() / q.z());
+      const Eigen::Vector2d d = s.has_distortion[c] ? camera.distort(n) : n;
       const double u = camera.intrinsics(0, 0) * d.x() + camera.intrinsics(0, 1) * d.y() + camera.intrinsics(0, 2);
       const double v = camera.intrinsics(1, 1) * d.y() + camera.intrinsics(1, 2);
+      projected[i] = Eigen::Vector2f(static_cast<float>(u), static_cast<float>(v));
       u_min = std::min(u_min, u);
       u_max = std::max(u_max, u);
       v_min = std::min(v_min, v);
@@ -195,6 +258,7 @@ void Renderer::update_geometry(const std::vector<Eigen::Vector3f>& positions_m) 
       box.y1 = clamp(std::ceil(v_max + m) + 1.0, camera.height_px);
     }
     s.boxes[c] = box;
+    s.mark_tiles(c, behind);
   }
   rtcUpdateGeometryBuffer(s.geometry, RTC_BUFFER_TYPE_VERTEX, 0);
   rtcCommitGeometry(s.geometry);
@@ -236,8 +300,12 @@ void Renderer::render_camera(int32_t camera, CameraImage& image) {
   alignas(64) int valid[16];
   uint64_t cast = 0;
 
+  const std::vector<uint8_t>& tiles = s.tiles[static_cast<size_t>(camera)];
+  const int32_t tiles_x = (box.x1 - box.x0 + kTile - 1) / kTile;
   for (int32_t ty = box.y0; ty < box.y1; ty += kTile) {
+    const uint8_t* tile_row = tiles.data() + static_cast<size_t>((ty - box.y0) / kTile) * static_cast<size_t>(tiles_x);
     for (int32_t tx = box.x0; tx < box.x1; tx += kTile) {
+      if (!tile_row[(tx - box.x0) / kTile]) continue;
       if (need_hit) {
         RTCRayHit16 packet;
         for (int i = 0; i < 16; ++i) {

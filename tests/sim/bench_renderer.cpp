@@ -13,6 +13,7 @@
 #include <embree3/rtcore.h>
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -23,6 +24,40 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// CPU time of the calling thread: the machine is shared, so stage costs are measured in CPU time.
+double thread_cpu_s() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+struct StageCost {
+  double skin_ms = 0, update_ms = 0, rays_ms = 0;
+};
+
+// Per-pose CPU cost of each stage on one thread.
+StageCost stage_cost(const Rig& rig, const Body& body, const PoseSet& set, int32_t poses, AccelUpdate update) {
+  RenderOptions options;
+  options.accel_update = update;
+  Renderer renderer(rig, body.triangles, static_cast<uint32_t>(body.vertex_count()), {}, options);
+  std::vector<Eigen::Vector3f> positions;
+  std::vector<CameraImage> images(rig.cameras.size());
+  StageCost cost;
+  for (int32_t i = 0; i < poses; ++i) {
+    double t0 = thread_cpu_s();
+    skin(body, set.poses[static_cast<size_t>(i) % set.poses.size()], positions);
+    double t1 = thread_cpu_s();
+    renderer.update_geometry(positions);
+    double t2 = thread_cpu_s();
+    for (int32_t c = 0; c < renderer.camera_count(); ++c) renderer.render_camera(c, images[static_cast<size_t>(c)]);
+    double t3 = thread_cpu_s();
+    cost.skin_ms += 1e3 * (t1 - t0) / poses;
+    cost.update_ms += 1e3 * (t2 - t1) / poses;
+    cost.rays_ms += 1e3 * (t3 - t2) / poses;
+  }
+  return cost;
+}
 
 // Bare Embree: one rtcOccluded1 per pixel of the box, reading the renderer's own ray table.
 uint64_t bare_occluded1(const Renderer& renderer, int32_t camera, std::vector<uint8_t>& mask) {
@@ -103,7 +138,7 @@ int main() {
   }
   const int32_t rounds = 20, reps = 10;
   double ours_s = 0, bare_s = 0;
-  uint64_t ours_rays = 0, bare_rays = 0;
+  uint64_t ours_rays = 0, bare_rays = 0, ours_box_pixels = 0;
   for (int32_t round = 0; round < rounds; ++round) {
     const uint64_t before = renderer.rays_cast();
     auto start = Clock::now();
@@ -112,6 +147,7 @@ int main() {
     }
     ours_s += seconds_since(start);
     ours_rays += renderer.rays_cast() - before;
+    for (int32_t c = 0; c < renderer.camera_count(); ++c) ours_box_pixels += reps * static_cast<uint64_t>(renderer.projected_box(c).area());
     start = Clock::now();
     for (int32_t r = 0; r < reps; ++r) {
       for (int32_t c = 0; c < renderer.camera_count(); ++c) bare_rays += bare_occluded1(renderer, c, bare_mask);
@@ -119,6 +155,7 @@ int main() {
     bare_s += seconds_since(start);
   }
   const double ours_rate = ours_rays / ours_s, bare_rate = bare_rays / bare_s;
+  const double ours_pixel_rate = ours_box_pixels / ours_s;
   const double rays_per_pose = static_cast<double>(renderer.projected_box(0).area() + renderer.projected_box(1).area());
 
   // 2. Poses/s, everything per pose included.
@@ -128,18 +165,29 @@ int main() {
   const PoseRate refit1 = poses_per_second(rig, body, set, frames / 2, 1, AccelUpdate::kRefit);
   const PoseRate rebuild1 = poses_per_second(rig, body, set, frames / 2, 1, AccelUpdate::kRebuildLow);
 
+  const StageCost refit_cost = stage_cost(rig, body, set, 300, AccelUpdate::kRefit);
+  const StageCost rebuild_cost = stage_cost(rig, body, set, 300, AccelUpdate::kRebuildLow);
+
   std::printf("{\n");
   std::printf("  \"mesh\": {\"vertices\": %d, \"triangles\": %zu},\n", body.vertex_count(), body.triangles.size());
   std::printf("  \"rig\": \"paper_2cam 640x480\",\n");
   std::printf("  \"rays_per_pose\": %.0f,\n", rays_per_pose);
-  std::printf("  \"rays\": {\"renderer_occluded16_mrays_per_s\": %.2f, \"bare_occluded1_mrays_per_s\": %.2f, "
-              "\"ratio\": %.3f, \"goal_ratio\": 0.8},\n",
-              ours_rate / 1e6, bare_rate / 1e6, ours_rate / bare_rate);
+  // Two ratios: cast rays per second (packet efficiency alone), and box pixels resolved per second
+  // (what a user gets: the renderer also skips tiles no triangle's projection touches).
+  std::printf("  \"rays\": {\"renderer_cast_rays_per_pose\": %.0f, \"renderer_occluded16_mrays_per_s\": %.2f, "
+              "\"bare_occluded1_mrays_per_s\": %.2f, \"ratio_cast_rays\": %.3f,\n"
+              "    \"renderer_box_mpixels_per_s\": %.2f, \"ratio_box_pixels\": %.3f, \"goal_ratio\": 0.8},\n",
+              static_cast<double>(ours_rays) / (rounds * reps), ours_rate / 1e6, bare_rate / 1e6, ours_rate / bare_rate,
+              ours_pixel_rate / 1e6, ours_pixel_rate / bare_rate);
   std::printf("  \"poses\": {\"clip\": \"cmu_02_01_from_amc\", \"frames\": %d,\n", frames);
   std::printf("    \"refit_2_threads_per_s\": %.1f, \"rebuild_low_2_threads_per_s\": %.1f,\n", refit2.poses_per_s,
               rebuild2.poses_per_s);
-  std::printf("    \"refit_1_thread_per_s\": %.1f, \"rebuild_low_1_thread_per_s\": %.1f, \"goal_2_threads_per_s\": 300}\n",
+  std::printf("    \"refit_1_thread_per_s\": %.1f, \"rebuild_low_1_thread_per_s\": %.1f, \"goal_2_threads_per_s\": 300},\n",
               refit1.poses_per_s, rebuild1.poses_per_s);
+  std::printf("  \"cpu_ms_per_pose_1_thread\": {\"refit\": {\"skin\": %.3f, \"accel_update\": %.3f, \"rays\": %.3f},\n",
+              refit_cost.skin_ms, refit_cost.update_ms, refit_cost.rays_ms);
+  std::printf("    \"rebuild_low\": {\"skin\": %.3f, \"accel_update\": %.3f, \"rays\": %.3f}}\n", rebuild_cost.skin_ms,
+              rebuild_cost.update_ms, rebuild_cost.rays_ms);
   std::printf("}\n");
   return 0;
 }

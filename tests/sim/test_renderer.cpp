@@ -208,13 +208,31 @@ TEST_SUITE("renderer") {
     renderer.render(mesh.positions, images);
     const PixelBox box = images[0].rendered_box;
     CHECK(box.area() < 640 * 480 / 10);
-    CHECK(renderer.rays_cast() == static_cast<uint64_t>(box.area()));
+    CHECK(renderer.rays_cast() > 0);
+    CHECK(renderer.rays_cast() <= static_cast<uint64_t>(box.area()));
     const Stats s = stats(images[0]);
     REQUIRE(s.area > 0);
     CHECK(s.x0 >= box.x0 + 1);
     CHECK(s.x1 < box.x1 - 1);
     CHECK(s.y0 >= box.y0 + 1);
     CHECK(s.y1 < box.y1 - 1);
+  }
+
+  TEST_CASE("two distant spheres skip the empty tiles between them and lose no pixel") {
+    const Mesh left = sphere({-0.8, 0.3, 3.0}, 0.1, 3), right = sphere({0.8, -0.3, 3.0}, 0.1, 3);
+    Mesh both = left;
+    const uint32_t offset = static_cast<uint32_t>(left.positions.size());
+    both.positions.insert(both.positions.end(), right.positions.begin(), right.positions.end());
+    for (auto tri : right.triangles) both.triangles.push_back({tri[0] + offset, tri[1] + offset, tri[2] + offset});
+    Renderer renderer(one_camera_rig(), both.triangles, static_cast<uint32_t>(both.positions.size()));
+    std::vector<CameraImage> images;
+    renderer.render(both.positions, images);
+    CHECK(renderer.rays_cast() * 10 < static_cast<uint64_t>(images[0].rendered_box.area()));
+    const CameraImage a = render_one(one_camera_rig(), left), b = render_one(one_camera_rig(), right);
+    std::vector<uint8_t> expected(a.mask.size());
+    for (size_t i = 0; i < expected.size(); ++i) expected[i] = a.mask[i] | b.mask[i];
+    CHECK(stats(images[0]).area > 2000);
+    CHECK(images[0].mask == expected);
   }
 
   TEST_CASE("a mesh outside the view casts no rays and one reaching behind the camera casts all") {
