@@ -68,11 +68,8 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
   // Tiles go into members rather than the stack: preprocess_tile already uses ~20 kB of stack.
   const uint8_t* tile_ptrs[kMaxCameras];
   for (int32_t cam = 0; cam < m; ++cam) {
-    Status st = preprocess_tile(frames[cam], config_.threshold, tiles_[cam]);
-    if (!st.ok()) {
-      if (st.code == StatusCode::kEmptySilhouette || st.code == StatusCode::kFullSilhouette) st.value = cam;
-      return out.status = st;
-    }
+    const Status st = preprocess_tile(frames[cam], config_.threshold, tiles_[cam]);
+    if (!st.ok()) return out.status = name_camera(st, cam);
     tile_ptrs[cam] = tiles_[cam];
   }
   pack_tiles(tile_ptrs, m, packed_);

@@ -35,7 +35,32 @@ void make_spans(int32_t len, Span* spans) {
   }
 }
 
+// "frame.width" of camera 2 → "frame[2].width": string literals, so the Status can point at them.
+const char* camera_field(const char* field, int32_t cam) {
+  static constexpr const char* kFields[] = {"frame.pixels", "frame.width", "frame.height", "frame.stride"};
+  static constexpr const char* kNamed[8][4] = {
+      {"frame[0].pixels", "frame[0].width", "frame[0].height", "frame[0].stride"},
+      {"frame[1].pixels", "frame[1].width", "frame[1].height", "frame[1].stride"},
+      {"frame[2].pixels", "frame[2].width", "frame[2].height", "frame[2].stride"},
+      {"frame[3].pixels", "frame[3].width", "frame[3].height", "frame[3].stride"},
+      {"frame[4].pixels", "frame[4].width", "frame[4].height", "frame[4].stride"},
+      {"frame[5].pixels", "frame[5].width", "frame[5].height", "frame[5].stride"},
+      {"frame[6].pixels", "frame[6].width", "frame[6].height", "frame[6].stride"},
+      {"frame[7].pixels", "frame[7].width", "frame[7].height", "frame[7].stride"},
+  };
+  if (cam < 0 || cam >= 8) return field;
+  for (int i = 0; i < 4; ++i)
+    if (field == kFields[i] || std::strcmp(field, kFields[i]) == 0) return kNamed[cam][i];
+  return field;
+}
+
 }  // namespace
+
+Status name_camera(Status st, int32_t cam) {
+  if (st.code == StatusCode::kEmptySilhouette || st.code == StatusCode::kFullSilhouette) st.value = cam;
+  else st.field = camera_field(st.field, cam);
+  return st;
+}
 
 Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_out, PixelBox* box_out) {
   if (tile_out == nullptr) return make_status(StatusCode::kInvalidArgument, "tile_out");
@@ -138,12 +163,8 @@ Status preprocess_frames(const FrameView* frames, int32_t m, uint8_t threshold, 
   uint8_t tiles[kMaxCameras][kTileBits];
   const uint8_t* tile_ptrs[kMaxCameras];
   for (int32_t cam = 0; cam < m; ++cam) {
-    Status st = preprocess_tile(frames[cam], threshold, tiles[cam]);
-    if (!st.ok()) {
-      // Name the camera: silhouette statuses carry it as the value; argument errors get it too.
-      if (st.code == StatusCode::kEmptySilhouette || st.code == StatusCode::kFullSilhouette) st.value = cam;
-      return st;
-    }
+    const Status st = preprocess_tile(frames[cam], threshold, tiles[cam]);
+    if (!st.ok()) return name_camera(st, cam);
     tile_ptrs[cam] = tiles[cam];
   }
   pack_tiles(tile_ptrs, m, packed_out);

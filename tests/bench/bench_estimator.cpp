@@ -107,26 +107,41 @@ double mean(const std::vector<double>& v) {
   return s / static_cast<double>(v.size());
 }
 
-// The best of three passes of a summing read over `bytes`: the machine's streaming-read bandwidth.
+// Streaming-read bandwidth: a summing read over `bytes` (far above the caches), timed per 16 MB
+// chunk over three passes; the best chunk is reported, so a preemption on this shared machine
+// spoils one chunk rather than the figure. The buffer is cold for every chunk: the passes in
+// between evict it.
 double stream_read_gbps(size_t bytes) {
   std::vector<uint64_t> buf(bytes / 8);
   for (size_t i = 0; i < buf.size(); ++i) buf[i] = i * 0x9E3779B97F4A7C15ull;
+  const size_t chunk = (16u << 20) / 8;
   double best = 0;
   volatile uint64_t sink = 0;
-  for (int pass = 0; pass < 3; ++pass) {
-    const auto t0 = Clock::now();
-    uint64_t s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-    for (size_t i = 0; i + 4 <= buf.size(); i += 4) {
-      s0 += buf[i];
-      s1 += buf[i + 1];
-      s2 += buf[i + 2];
-      s3 += buf[i + 3];
+  for (int pass = 0; pass < 3; ++pass)
+    for (size_t begin = 0; begin + chunk <= buf.size(); begin += chunk) {
+      const auto t0 = Clock::now();
+      uint64_t s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+      for (size_t i = begin; i < begin + chunk; i += 4) {
+        s0 += buf[i];
+        s1 += buf[i + 1];
+        s2 += buf[i + 2];
+        s3 += buf[i + 3];
+      }
+      sink = sink + s0 + s1 + s2 + s3;
+      const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+      best = std::max(best, static_cast<double>(chunk * 8) / s / 1e9);
     }
-    sink = sink + s0 + s1 + s2 + s3;
-    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-    best = std::max(best, static_cast<double>(bytes) / s / 1e9);
-  }
   return best;
+}
+
+// The 1-minute load average: the machine is shared, and the tail latencies depend on it.
+double load_average() {
+  double load = -1;
+  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &load) != 1) load = -1;
+    std::fclose(f);
+  }
+  return load;
 }
 
 Estimator g_estimator;  // static, as the Estimator header asks
@@ -166,7 +181,8 @@ int main(int argc, char** argv) {
   if (quick) frames = std::min(frames, 200);
   const double bandwidth = stream_read_gbps((quick ? 64u : 256u) << 20);
   std::printf("{\n  \"benchmark\": \"bench_estimator\",\n  \"popcount_backend\": \"%s\",\n", popcount_backend());
-  std::printf("  \"stream_read_GBps\": %.2f,\n  \"frames_per_config\": %d,\n  \"results\": [\n", bandwidth, frames);
+  std::printf("  \"stream_read_GBps\": %.2f,\n  \"load_average_1min_at_start\": %.2f,\n", bandwidth, load_average());
+  std::printf("  \"frames_per_config\": %d,\n  \"results\": [\n", frames);
   const std::vector<int32_t> ns = quick ? std::vector<int32_t>{1000, 5000} : std::vector<int32_t>{1000, 5000, 20000};
   bool first = true;
   for (int32_t m : {2, 4}) {
@@ -201,16 +217,17 @@ int main(int argc, char** argv) {
       const double scan_p50 = percentile(scan_us, 0.5);
       const double scan_gbps = image_bytes / (scan_p50 * 1e-6) / 1e9;
       std::printf("%s    {\"n\": %d, \"m\": %d, \"words_per_image\": %d, \"image_bytes\": %.0f, \"blob_open_ms\": %.2f,\n"
-                  "     \"p50_us\": %.1f, \"p99_us\": %.1f, \"mean_us\": %.1f, \"max_us\": %.1f,\n"
+                  "     \"min_us\": %.1f, \"p50_us\": %.1f, \"p99_us\": %.1f, \"mean_us\": %.1f, \"max_us\": %.1f,\n"
                   "     \"preprocess_p50_us\": %.1f, \"scan_p50_us\": %.1f, \"scan_GBps\": %.2f, "
                   "\"scan_over_stream_read\": %.2f, \"failures\": %d}",
-                  first ? "" : ",\n", n, m, words, image_bytes, model->open_ms, percentile(total_us, 0.5),
+                  first ? "" : ",\n", n, m, words, image_bytes, model->open_ms,
+                  *std::min_element(total_us.begin(), total_us.end()), percentile(total_us, 0.5),
                   percentile(total_us, 0.99),
                   mean(total_us), *std::max_element(total_us.begin(), total_us.end()),
                   percentile(preprocess_us, 0.5), scan_p50, scan_gbps, scan_gbps / bandwidth, failures);
       first = false;
     }
   }
-  std::printf("\n  ]\n}\n");
+  std::printf("\n  ],\n  \"load_average_1min_at_end\": %.2f\n}\n", load_average());
   return 0;
 }

@@ -166,6 +166,15 @@ TEST_SUITE("firmware.preprocess") {
     uint64_t packed[kMaxWordsPerImage];
     const FrameView frames[1] = {mask.view()};
     CHECK(preprocess_frames(frames, kMaxCameras + 1, 1, packed).code == StatusCode::kAboveCapacity);
+    FrameView two[2] = {mask.view(), mask.view()};
+    test::fill_rect(mask, 5, 5, 20, 20);
+    two[1].width = kMaxFrameWidth + 1;
+    two[1].stride = two[1].width;
+    st = preprocess_frames(two, 2, 1, packed);
+    char msg[128];
+    CHECK(std::string(st.format(msg, sizeof msg)) ==
+          "frame[1].width = " + std::to_string(kMaxFrameWidth + 1) + " is above the frame capacity " +
+              std::to_string(kMaxFrameWidth));
   }
 
   TEST_CASE("tiles are packed side by side, row-major over the strip, LSB first, with zero pad bits") {

@@ -39,6 +39,10 @@ struct PixelBox {
 [[nodiscard]] Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_out,
                                      PixelBox* box_out = nullptr);
 
+/// A status of preprocess_tile for camera `cam`, naming it: silhouette statuses get value = cam,
+/// frame field errors become "frame[cam].width" etc. (cameras 0..7).
+[[nodiscard]] Status name_camera(Status st, int32_t cam);
+
 /// Packs m tiles (each S·S bytes of 0/1, camera order) into `words_per_image(m)` words.
 void pack_tiles(const uint8_t* const* tiles, int32_t m, uint64_t* packed_out);
 
