@@ -93,8 +93,11 @@ void Renderer::Impl::mark_tiles(size_t c, bool all) {
   const std::vector<Eigen::Vector2f>& p = projected[c];
   std::vector<std::array<int16_t, 4>>& range = vertex_tiles[c];
   range.resize(p.size());
+  // floor(offset / kTile) clamped to [-1, count], without a libm call: clamp in float first, then
+  // shift to positive values, where truncation is floor.
   const auto tile_of = [](float offset, int32_t count) {
-    return static_cast<int16_t>(std::clamp(static_cast<int32_t>(std::floor(offset * (1.0f / kTile))), -1, count));
+    const float clamped = std::min(std::max(offset, -float(kTile)), float(kTile) * static_cast<float>(count));
+    return static_cast<int16_t>(static_cast<int32_t>((clamped + float(kTile)) * (1.0f / kTile)) - 1);
   };
   for (size_t i = 0; i < p.size(); ++i) {
     range[i] = {tile_of(p[i].x() - margin - x0, tiles_x), tile_of(p[i].x() + margin - x0, tiles_x),
@@ -112,6 +115,18 @@ void Renderer::Impl::mark_tiles(size_t c, bool all) {
     const int32_t tx1 = std::min<int32_t>(tiles_x - 1, std::max(a[1], std::max(b[1], d[1])));
     const int32_t ty0 = std::max<int32_t>(0, std::min(a[2], std::min(b[2], d[2])));
     const int32_t ty1 = std::min<int32_t>(tiles_y - 1, std::max(a[3], std::max(b[3], d[3])));
+    if (tx0 > tx1 || ty0 > ty1) continue;  // outside the image
+    if (tx1 - tx0 <= 1 && ty1 - ty0 <= 1) {
+      // Nearly every triangle spans at most 2×2 tiles: four unconditional stores instead of two
+      // loops whose trip counts the branch predictor cannot guess.
+      const ptrdiff_t dx = tx1 - tx0, dy = static_cast<ptrdiff_t>(ty1 - ty0) * tiles_x;
+      uint8_t* p = grid + static_cast<ptrdiff_t>(ty0) * tiles_x + tx0;
+      p[0] = 1;
+      p[dx] = 1;
+      p[dy] = 1;
+      p[dy + dx] = 1;
+      continue;
+    }
     for (int32_t ty = ty0; ty <= ty1; ++ty) {
       uint8_t* row = grid + static_cast<size_t>(ty) * static_cast<size_t>(tiles_x);
       for (int32_t tx = tx0; tx <= tx1; ++tx) row[tx] = 1;
