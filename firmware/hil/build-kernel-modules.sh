@@ -18,6 +18,9 @@ abi=$HIL_KERNEL_ABI
 ver=$HIL_KERNEL_VERSION
 debs="$HIL_CACHE/debs"
 mkdir -p "$debs" "$HIL_ROOT" "$HIL_MODULES"
+# Two test runs (two build trees, two people) may share the cache: one builds, the other waits.
+exec 9> "$HIL_CACHE/.lock"
+flock 9
 
 # Package name (with :arch where it is foreign) -> downloaded by exact version.
 want=("linux-headers-$abi-common" "$HIL_KBUILD" "linux-source-6.1")
@@ -36,8 +39,14 @@ for p in "${want[@]}"; do
 done
 if [ "${#fetch[@]}" -gt 0 ]; then
   echo "hil: downloading ${fetch[*]}"
-  (cd "$debs" && apt-get download -q "${fetch[@]}" 2>&1 | grep -v '^W: Download is performed unsandboxed' ) \
+  # Into a scratch dir first, so that an interrupted download never leaves a truncated .deb
+  # under the name that marks it as present.
+  partial="$debs/partial.$$"
+  rm -rf "$partial" && mkdir -p "$partial"
+  (cd "$partial" && apt-get download -q "${fetch[@]}" 2>&1 | grep -v '^W: Download is performed unsandboxed' ) \
     || hil_die "apt-get download failed (is kernel $abi = $ver still on the mirror? see hil-env.sh)"
+  mv "$partial"/*.deb "$debs/"
+  rm -rf "$partial"
   for p in "${fetch[@]}"; do
     [ -n "$(deb_file "${p%%=*}")" ] || hil_die "apt-get download gave no .deb for $p"
   done
@@ -50,7 +59,13 @@ for p in "${want[@]}"; do
   [ "$p" = linux-source-6.1 ] && continue
   stamp="$HIL_ROOT/.x-${p%%:*}"
   if [ ! -e "$stamp" ]; then
-    dpkg -x "$(deb_file "$p")" "$HIL_ROOT"
+    case "$p" in
+      linux-image-*)  # of ~4000 files only the kernel and configfs are used
+        a=${p##*:}
+        dpkg --fsys-tarfile "$(deb_file "$p")" | tar -x -C "$HIL_ROOT" "./boot/vmlinuz-$abi-$a" \
+          "./lib/modules/$abi-$a/kernel/fs/configfs/configfs.ko" ;;
+      *) dpkg -x "$(deb_file "$p")" "$HIL_ROOT" ;;
+    esac
     touch "$stamp"
   fi
 done

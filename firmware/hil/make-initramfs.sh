@@ -28,8 +28,13 @@ busybox_for() { # ARCH -> path of a static busybox for it
     local deb
     deb=$(compgen -G "$HIL_CACHE/debs/busybox-static_*_$1.deb" | head -n 1 || true)
     if [ -z "$deb" ]; then
-      (cd "$HIL_CACHE/debs" && apt-get download -q "busybox-static:$1" 2>&1 \
-        | grep -v '^W: Download is performed unsandboxed') || hil_die "apt-get download busybox-static:$1 failed"
+      # stdout is this function's result: apt's progress goes to stderr.
+      local partial="$HIL_CACHE/debs/partial.$$"
+      rm -rf "$partial" && mkdir -p "$partial"
+      (cd "$partial" && apt-get download -q "busybox-static:$1" 2>&1 \
+        | grep -v '^W: Download is performed unsandboxed' >&2) \
+        || hil_die "apt-get download busybox-static:$1 failed"
+      mv "$partial"/*.deb "$HIL_CACHE/debs/" && rm -rf "$partial"
       deb=$(compgen -G "$HIL_CACHE/debs/busybox-static_*_$1.deb" | head -n 1)
     fi
     rm -rf "$dir" && mkdir -p "$dir"

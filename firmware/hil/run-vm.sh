@@ -4,11 +4,13 @@
 # FAIL marker, 2 when the guest printed no marker (timeout, panic, qemu error). The console
 # goes to stdout and, with a third argument, also to LOG.
 # Usage: run-vm.sh ARCH INITRAMFS [LOG]
-# env:   HIL_ICOUNT_SHIFT  guest clock: N (default 3) runs qemu with -icount shift=N, a virtual CPU
-#                          of 2^-N instructions per ns whose clock advances with the instructions
-#                          it executes, so host load cannot stall guest time; "off" gives plain
-#                          TCG, where guest time is host time (see README: a busy host then
-#                          freezes the guest for milliseconds and a sampler can miss a pulse).
+# env:   HIL_ICOUNT_SHIFT  guest clock: N (default 3) runs qemu with -icount shift=N,sleep=off:
+#                          the guest clock advances 2^N ns per instruction executed and jumps to
+#                          the next timer when the guest idles, so host load cannot stall guest
+#                          time and idle waits cost no wall time; "off" gives plain TCG, where
+#                          guest time is host time (README: a busy host then freezes the guest
+#                          for milliseconds and a sampler can miss a pulse).
+#        HIL_ICOUNT_SLEEP  on|off (default off): qemu's icount sleep option
 #        HIL_VM_TIMEOUT_S (default 240), HIL_VM_MEM (256M), HIL_QEMU_EXTRA (more qemu options)
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -33,8 +35,7 @@ esac
 shift_n=${HIL_ICOUNT_SHIFT:-3}
 if [ "$shift_n" != off ]; then
   case "$shift_n" in [0-9]|10) ;; *) hil_die "HIL_ICOUNT_SHIFT='$shift_n': expected 0..10 or off" ;; esac
-  # sleep=on: while the guest idles, its clock follows the host's, so idle waits are not slower.
-  qemu+=(-icount "shift=$shift_n,sleep=on")
+  qemu+=(-icount "shift=$shift_n,sleep=${HIL_ICOUNT_SLEEP:-off}")
 fi
 # shellcheck disable=SC2206 # HIL_QEMU_EXTRA is a list of options by design.
 qemu+=(${HIL_QEMU_EXTRA:-} -smp 1 -m "${HIL_VM_MEM:-256M}" -nographic -no-reboot -nic none
