@@ -109,10 +109,11 @@ int main(int argc, char** argv) {
     placement.actor_position_world = vector3(actor_position);
     placement.up_world = vector3(up);
     if (!facing.empty()) placement.facing_world = vector3(facing);
+    // Cheap checks first, so a typo fails before the body is loaded and the poses are built.
+    const NoiseSpec noise = parse_noise_spec(noise_text);
     const Rig rig = load_rig(rig_path, placement, parse_rig_unit(rig_unit));
     const Body body = load_body(body_path);
     const PoseSet pose_set = make_pose_set(poses, body);
-    const NoiseSpec noise = parse_noise_spec(noise_text);
     std::vector<int32_t> active;
     for (const std::string& name : pose_set.active_joints) active.push_back(body.skeleton.require(name, poses));
 
