@@ -10,6 +10,12 @@ target_include_directories(mocap_offline PUBLIC include)
 # mocap/sim/error.h is the host-side error type shared with the simulator (header only).
 target_include_directories(mocap_offline PUBLIC "${PROJECT_SOURCE_DIR}/sim/include")
 target_link_libraries(mocap_offline PUBLIC mocap_core Eigen3::Eigen Spectra::Spectra Threads::Threads mocap_warnings)
+# With AVX-512 code generation (MOCAP_CORE_ARCH_FLAGS=-march=native, which mocap_core passes on to
+# its users) GCC 12 reports -Wmaybe-uninitialized inside its own _mm512 intrinsics as inlined into
+# Eigen's and Spectra's reductions (GCC bug 105593); it is not about our code.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND MOCAP_CORE_ARCH_FLAGS)
+  target_compile_options(mocap_offline PUBLIC -Wno-maybe-uninitialized)
+endif()
 
 # Exports synthetic (or, later, rendered) images and poses with our k-NN and LLE results as .npy for
 # the scikit-learn peer check (offline/peer/sklearn_peer.py).

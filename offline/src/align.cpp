@@ -87,10 +87,6 @@ void retrain_for_mu(TrainedManifold& t, double mu, const EigenSolverOptions& eig
   t.eigen_s = seconds_since(t0);
 }
 
-double pose_vector_distance(const Eigen::VectorXd& estimate, const double* truth) {
-  return (estimate - Eigen::Map<const Eigen::VectorXd>(truth, estimate.size())).norm();
-}
-
 AlignmentChoice choose_alignment(const LleProblem& problem, const AlignmentSearch& search,
                                  const EigenSolverOptions& eigen, const PoseError& error) {
   if (search.mu_grid.empty() || search.k_out_min < 1 || search.k_out_max < search.k_out_min)
@@ -122,23 +118,37 @@ AlignmentChoice choose_alignment(const LleProblem& problem, const AlignmentSearc
   choice.n_validation = n_val;
   choice.mean_error = HUGE_VAL;
   const RowMajorMatrix truth = problem.poses;
+  const int32_t pose_dim = static_cast<int32_t>(problem.poses.cols());
+  const PoseError distance = error ? error : PoseError([pose_dim](const float* estimate, const double* t) {
+    double s = 0;
+    for (int32_t c = 0; c < pose_dim; ++c) s += (estimate[c] - t[c]) * (estimate[c] - t[c]);
+    return std::sqrt(s);
+  });
   TrainedManifold t = train_manifold(sub, search.mu_grid.front(), eigen);
-  for (size_t g = 0; g < search.mu_grid.size(); ++g) {
-    if (g > 0) retrain_for_mu(t, search.mu_grid[g], eigen);
-    std::vector<Eigen::VectorXd> y(static_cast<size_t>(n_val));
+  // The image step does not depend on mu: its neighbours and weights are computed once.
+  std::vector<ImageStep> steps(static_cast<size_t>(n_val));
+  {
+    const ShippedModel model(sub.images, sub.n, problem.cameras, problem.words_per_image, t.kernel_weights, sub.poses,
+                             problem.k, search.k_out_min, problem.reg, problem.pose_encoding);
     for (int32_t v = 0; v < n_val; ++v)
-      if (!project_out_of_sample(problem.images + static_cast<size_t>(val[static_cast<size_t>(v)]) * words, sub.images,
-                                 sub.n, problem.words_per_image, t.kernel_weights, problem.k, problem.reg,
-                                 y[static_cast<size_t>(v)]))
+      if (!image_step(model.view, problem.images + static_cast<size_t>(val[static_cast<size_t>(v)]) * words, -1,
+                      steps[static_cast<size_t>(v)]))
         throw sim::Error("choose_alignment: out-of-sample weights failed for training point " +
                          std::to_string(val[static_cast<size_t>(v)]));
+  }
+  std::vector<float> y(static_cast<size_t>(problem.dim)), pose(static_cast<size_t>(pose_dim));
+  for (size_t g = 0; g < search.mu_grid.size(); ++g) {
+    if (g > 0) retrain_for_mu(t, search.mu_grid[g], eigen);
+    const ShippedModel model(sub.images, sub.n, problem.cameras, problem.words_per_image, t.kernel_weights, sub.poses,
+                             problem.k, search.k_out_min, problem.reg, problem.pose_encoding);
     for (int32_t k_out = search.k_out_min; k_out <= search.k_out_max; ++k_out) {
       std::vector<double> e(static_cast<size_t>(n_val));
       for (int32_t v = 0; v < n_val; ++v) {
-        Eigen::VectorXd pose;
-        if (!pose_from_manifold(y[static_cast<size_t>(v)], t.kernel_weights, sub.poses, k_out, problem.reg, pose))
-          throw sim::Error("choose_alignment: pose synthesis failed (k_out = " + std::to_string(k_out) + ")");
-        e[static_cast<size_t>(v)] = error(pose, truth.row(val[static_cast<size_t>(v)]).data());
+        project_image_step(model.view, steps[static_cast<size_t>(v)], y.data());
+        if (!pose_from_manifold(model.view, y.data(), k_out, -1, pose.data()))
+          throw sim::Error("choose_alignment: pose synthesis failed (mu = " + std::to_string(search.mu_grid[g]) +
+                           ", k_out = " + std::to_string(k_out) + ")");
+        e[static_cast<size_t>(v)] = distance(pose.data(), truth.row(val[static_cast<size_t>(v)]).data());
       }
       AlignmentCandidate c;
       c.mu = search.mu_grid[g];

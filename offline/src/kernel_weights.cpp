@@ -1,34 +1,15 @@
 #include "mocap/offline/kernel_weights.h"
 
-#include <array>
 #include <cmath>
-#include <vector>
 
-#include "mocap/capacity.h"
+#include "mocap/knn.h"
+#include "mocap/pose.h"
+#include "mocap/popcount.h"
+#include "mocap/project.h"
 #include "mocap/sim/error.h"
 #include "mocap/weights.h"
 
 namespace mocap::offline {
-namespace {
-
-inline bool before(uint32_t d, int32_t j, uint32_t d_ref, int32_t j_ref) {
-  return d < d_ref || (d == d_ref && j < j_ref);
-}
-
-// Weights of `query`'s k nearest training images (the §4.3 solve on the Hamming Gram matrix).
-bool image_weights(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words, int32_t k, double reg,
-                   std::array<int32_t, kMaxK>& index, std::array<double, kMaxK>& w) {
-  if (k < 1 || k > kMaxK || k > n) return false;
-  std::array<uint32_t, kMaxK> h{};
-  knn_query_binary(query, images, n, words, k, -1, index.data(), h.data());
-  std::array<double, kMaxK * kMaxK> gram{};
-  const auto image = [&](int32_t i) { return images + static_cast<size_t>(i) * words; };
-  hamming_gram<double>(h.data(), k, [&](int32_t a, int32_t b) { return hamming_distance(image(index[a]), image(index[b]), words); },
-                       gram.data());
-  return reconstruction_weights<double>(gram.data(), k, reg, w.data());
-}
-
-}  // namespace
 
 Eigen::MatrixXd kernel_weights(const Spectrum& embedding, const Eigen::VectorXd& dimension_scale) {
   const Eigen::Index d = embedding.vectors.cols();
@@ -39,79 +20,77 @@ Eigen::MatrixXd kernel_weights(const Spectrum& embedding, const Eigen::VectorXd&
   return embedding.vectors * scale.asDiagonal();
 }
 
-void knn_query_binary(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words_per_image,
-                      int32_t k, int32_t exclude, int32_t* index_out, uint32_t* distance_out) {
-  int32_t count = 0;
-  for (int32_t j = 0; j < n; ++j) {
-    if (j == exclude) continue;
-    const uint32_t d = hamming_distance(query, images + static_cast<size_t>(j) * words_per_image, words_per_image);
-    if (count == k && !before(d, j, distance_out[k - 1], index_out[k - 1])) continue;
-    int32_t pos = count < k ? count++ : k - 1;
-    while (pos > 0 && before(d, j, distance_out[pos - 1], index_out[pos - 1])) {
-      distance_out[pos] = distance_out[pos - 1];
-      index_out[pos] = index_out[pos - 1];
-      --pos;
-    }
-    distance_out[pos] = d;
-    index_out[pos] = j;
+ShippedModel::ShippedModel(const uint64_t* images, int32_t n, int32_t cameras, int32_t words_per_image,
+                           const Eigen::MatrixXd& kernel_weights_in, const Eigen::MatrixXd& poses_in, int32_t k,
+                           int32_t k_out, double reg, uint32_t pose_encoding) {
+  if (kernel_weights_in.rows() != n || poses_in.rows() != n)
+    throw sim::Error("ShippedModel: kernel weights and poses must have n rows");
+  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> kf = kernel_weights_in.cast<float>();
+  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> pf = poses_in.cast<float>();
+  kernel_weights.assign(kf.data(), kf.data() + kf.size());
+  poses.assign(pf.data(), pf.data() + pf.size());
+  view.n = n;
+  view.m = cameras;
+  view.words_per_image = words_per_image;
+  view.d = static_cast<int32_t>(kernel_weights_in.cols());
+  view.pose_dim = static_cast<int32_t>(poses_in.cols());
+  view.k = k;
+  view.k_out = k_out;
+  view.reg = static_cast<float>(reg);
+  view.pose_encoding = pose_encoding;
+  view.packed_images = images;
+  view.kernel_weights = kernel_weights.data();
+  view.training_embedding = kernel_weights.data();
+  view.training_poses = poses.data();
+  const Status status = validate_model(view);
+  if (!status.ok()) {
+    char message[160];
+    throw sim::Error(std::string("ShippedModel: ") + status.format(message, sizeof message));
   }
 }
 
-bool project_out_of_sample(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words_per_image,
-                           const Eigen::MatrixXd& kernel_weights, int32_t k, double reg, Eigen::VectorXd& y_out) {
-  std::array<int32_t, kMaxK> index{};
-  std::array<double, kMaxK> w{};
-  if (!image_weights(query, images, n, words_per_image, k, reg, index, w)) return false;
-  Eigen::VectorXd y = Eigen::VectorXd::Zero(kernel_weights.cols());
-  for (int32_t j = 0; j < k; ++j) y += w[static_cast<size_t>(j)] * kernel_weights.row(index[static_cast<size_t>(j)]).transpose();
-  y_out = y;
-  return true;
-}
-
-bool pose_from_manifold(const Eigen::VectorXd& y, const Eigen::MatrixXd& manifold, const Eigen::MatrixXd& poses,
-                        int32_t k_out, double reg, Eigen::VectorXd& pose_out) {
-  const int32_t n = static_cast<int32_t>(manifold.rows());
-  if (k_out < 1 || k_out > kMaxKOut || k_out > n || k_out > kMaxK) return false;
-  std::array<int32_t, kMaxKOut> index{};
-  std::array<double, kMaxKOut> dist{};
-  int32_t count = 0;
-  for (int32_t j = 0; j < n; ++j) {
-    const double d = (manifold.row(j).transpose() - y).squaredNorm();
-    if (count == k_out && !(d < dist[static_cast<size_t>(k_out - 1)])) continue;
-    int32_t pos = count < k_out ? count++ : k_out - 1;
-    while (pos > 0 && d < dist[static_cast<size_t>(pos - 1)]) {
-      dist[static_cast<size_t>(pos)] = dist[static_cast<size_t>(pos - 1)];
-      index[static_cast<size_t>(pos)] = index[static_cast<size_t>(pos - 1)];
-      --pos;
-    }
-    dist[static_cast<size_t>(pos)] = d;
-    index[static_cast<size_t>(pos)] = j;
+bool image_step(const ModelView& model, const uint64_t* packed, int32_t exclude_index, ImageStep& out) {
+  HammingNeighbour nn[kMaxK];
+  const int32_t k = knn_hamming(packed, model.packed_images, model.n, model.words_per_image, model.k, exclude_index, nn);
+  if (k < model.k) return false;
+  uint32_t h[kMaxK];
+  for (int32_t j = 0; j < k; ++j) {
+    out.neighbours[j] = nn[j].index;
+    h[j] = nn[j].distance;
   }
-  std::array<double, kMaxK * kMaxK> gram{};
-  for (int32_t a = 0; a < k_out; ++a)
-    for (int32_t b = a; b < k_out; ++b) {
-      const double g = (manifold.row(index[static_cast<size_t>(a)]).transpose() - y)
-                           .dot(manifold.row(index[static_cast<size_t>(b)]).transpose() - y);
-      gram[static_cast<size_t>(a * k_out + b)] = g;
-      gram[static_cast<size_t>(b * k_out + a)] = g;
-    }
-  std::array<double, kMaxK> w{};
-  if (!reconstruction_weights<double>(gram.data(), k_out, reg, w.data())) return false;
-  Eigen::VectorXd pose = Eigen::VectorXd::Zero(poses.cols());
-  for (int32_t j = 0; j < k_out; ++j) pose += w[static_cast<size_t>(j)] * poses.row(index[static_cast<size_t>(j)]).transpose();
-  pose_out = pose;
-  return true;
+  float gram[kMaxK * kMaxK];
+  const int32_t words = model.words_per_image;
+  hamming_gram<float>(h, k,
+                      [&](int32_t j, int32_t l) {
+                        return hamming(model.packed_images + int64_t(out.neighbours[j]) * words,
+                                       model.packed_images + int64_t(out.neighbours[l]) * words, words);
+                      },
+                      gram);
+  out.k = k;
+  return reconstruction_weights<float>(gram, k, model.reg, out.weights);
 }
 
-bool pose_from_image_neighbours(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words_per_image,
-                                const Eigen::MatrixXd& poses, int32_t k, double reg, Eigen::VectorXd& pose_out) {
-  std::array<int32_t, kMaxK> index{};
-  std::array<double, kMaxK> w{};
-  if (!image_weights(query, images, n, words_per_image, k, reg, index, w)) return false;
-  Eigen::VectorXd pose = Eigen::VectorXd::Zero(poses.cols());
-  for (int32_t j = 0; j < k; ++j) pose += w[static_cast<size_t>(j)] * poses.row(index[static_cast<size_t>(j)]).transpose();
-  pose_out = pose;
-  return true;
+void project_image_step(const ModelView& model, const ImageStep& step, float* y_out) {
+  project_out_of_sample(model.kernel_weights, model.d, step.neighbours, step.weights, step.k, y_out);
+}
+
+bool pose_from_manifold(const ModelView& model, const float* y, int32_t k_out, int32_t exclude_index, float* pose_out) {
+  if (k_out < 1 || k_out > kMaxKOut || k_out > kMaxK) return false;
+  EuclideanNeighbour nn[kMaxKOut];
+  if (knn_euclidean(y, model.training_embedding, model.n, model.d, k_out, exclude_index, nn) < k_out) return false;
+  int32_t index[kMaxKOut];
+  for (int32_t j = 0; j < k_out; ++j) index[j] = nn[j].index;
+  float gram[kMaxKOut * kMaxKOut];
+  euclidean_gram(y, model.training_embedding, model.d, index, k_out, gram);
+  float w[kMaxKOut];
+  if (!reconstruction_weights<float>(gram, k_out, model.reg, w)) return false;
+  combine_poses(model.training_poses, model.pose_dim, index, w, k_out, pose_out);
+  return project_pose(model.pose_encoding, model.pose_dim, pose_out);
+}
+
+bool pose_from_image_step(const ModelView& model, const ImageStep& step, float* pose_out) {
+  combine_poses(model.training_poses, model.pose_dim, step.neighbours, step.weights, step.k, pose_out);
+  return project_pose(model.pose_encoding, model.pose_dim, pose_out);
 }
 
 }  // namespace mocap::offline

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "mocap/offline/progress.h"
+#include "mocap/popcount.h"
 #include "mocap/sim/error.h"
 
 namespace mocap::offline {
@@ -104,12 +105,6 @@ int32_t find_root(std::vector<int32_t>& parent, int32_t i) {
 
 }  // namespace
 
-uint32_t hamming_distance(const uint64_t* a, const uint64_t* b, int32_t words) {
-  uint32_t h = 0;
-  for (int32_t w = 0; w < words; ++w) h += static_cast<uint32_t>(__builtin_popcountll(a[w] ^ b[w]));
-  return h;
-}
-
 int32_t resolve_threads(int32_t threads) {
   if (threads > 0) return threads;
   return std::max(1, static_cast<int32_t>(std::thread::hardware_concurrency()));
@@ -120,7 +115,7 @@ KnnGraph knn_graph_binary(const uint64_t* images, int32_t n, int32_t words_per_i
   if (words_per_image < 1) throw sim::Error("k-NN graph: words_per_image must be >= 1");
   const size_t stride = static_cast<size_t>(words_per_image);
   return symmetric_knn(n, k, threads, progress, [&](int32_t i, int32_t j) {
-    return static_cast<double>(hamming_distance(images + stride * static_cast<size_t>(i),
+    return static_cast<double>(hamming(images + stride * static_cast<size_t>(i),
                                              images + stride * static_cast<size_t>(j), words_per_image));
   });
 }

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "mocap/capacity.h"
+#include "mocap/popcount.h"
 #include "mocap/sim/error.h"
 #include "mocap/weights.h"
 
@@ -45,7 +46,7 @@ SparseMatrix reconstruction_weight_matrix_binary(const uint64_t* images, int32_t
   for (int32_t i = 0; i < graph.n; ++i) {
     const int32_t* nb = graph.neighbours(i);
     for (int32_t l = 0; l < k; ++l) h[static_cast<size_t>(l)] = static_cast<uint32_t>(graph.distances_sq(i)[l]);
-    hamming_gram<double>(h.data(), k, [&](int32_t a, int32_t b) { return hamming_distance(image(nb[a]), image(nb[b]), words_per_image); },
+    hamming_gram<double>(h.data(), k, [&](int32_t a, int32_t b) { return hamming(image(nb[a]), image(nb[b]), words_per_image); },
                          gram.data());
     if (!reconstruction_weights<double>(gram.data(), k, reg, w.data() + static_cast<size_t>(i) * k)) singular(i);
   }

@@ -5,7 +5,8 @@
 
 #include <Eigen/QR>
 
-#include "mocap/offline/kernel_weights.h"
+#include "mocap/knn.h"
+#include "mocap/popcount.h"
 #include "mocap/sim/error.h"
 
 namespace mocap::offline {
@@ -25,11 +26,11 @@ Eigen::VectorXd resolve_embedding(const LleProblem& problem, const TrainedManifo
   graph.k = k;
   graph.index = trained.image_graph.index;
   graph.distance_sq = trained.image_graph.distance_sq;
-  std::vector<int32_t> index(static_cast<size_t>(k));
-  std::vector<uint32_t> dist(static_cast<size_t>(k));
-  knn_query_binary(query, problem.images, n, problem.words_per_image, k, -1, index.data(), dist.data());
+  std::vector<HammingNeighbour> query_nn(static_cast<size_t>(k));
+  if (knn_hamming(query, problem.images, n, problem.words_per_image, k, -1, query_nn.data()) < k)
+    throw sim::Error("resolve_embedding: fewer than k training images");
   for (int32_t i = 0; i < n; ++i) {
-    const double d = hamming_distance(query, problem.images + static_cast<size_t>(i) * words, problem.words_per_image);
+    const double d = hamming(query, problem.images + static_cast<size_t>(i) * words, problem.words_per_image);
     int32_t* nb = graph.index.data() + static_cast<size_t>(i) * k;
     double* nd = graph.distance_sq.data() + static_cast<size_t>(i) * k;
     if (!(d < nd[k - 1])) continue;
@@ -43,8 +44,8 @@ Eigen::VectorXd resolve_embedding(const LleProblem& problem, const TrainedManifo
     nd[pos] = d;
   }
   for (int32_t l = 0; l < k; ++l) {
-    graph.index.push_back(index[static_cast<size_t>(l)]);
-    graph.distance_sq.push_back(dist[static_cast<size_t>(l)]);
+    graph.index.push_back(query_nn[static_cast<size_t>(l)].index);
+    graph.distance_sq.push_back(query_nn[static_cast<size_t>(l)].distance);
   }
   const SparseMatrix m_image = lle_matrix(reconstruction_weight_matrix_binary(images.data(), problem.words_per_image,
                                                                               graph, problem.reg));

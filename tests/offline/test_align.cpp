@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "mocap/estimator.h"
 #include "mocap/offline/align.h"
 #include "mocap/offline/kernel_weights.h"
 #include "mocap/offline/resolve.h"
@@ -13,9 +14,10 @@ using namespace mocap::offline;
 
 namespace {
 
-double direction_error_deg(const Eigen::VectorXd& estimate, const double* truth) {
-  double a[3], b[3];
-  arm_direction_from_pose(estimate.data(), a);
+double direction_error_deg(const float* estimate, const double* truth) {
+  double a[3], b[3], e[kSyntheticPoseDim];
+  for (int32_t c = 0; c < kSyntheticPoseDim; ++c) e[c] = estimate[c];
+  arm_direction_from_pose(e, a);
   arm_direction_from_pose(truth, b);
   return angle_between_deg(a, b);
 }
@@ -27,6 +29,7 @@ LleProblem problem_of(const SyntheticArmSet& set) {
   p.words_per_image = set.words_per_image;
   p.poses = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
       set.poses.data(), set.n, kSyntheticPoseDim);
+  p.cameras = set.cameras;
   p.threads = 2;
   return p;
 }
@@ -65,16 +68,19 @@ TEST_SUITE("offline.align") {
     const SyntheticArmSet train = make_synthetic_arm_set(400, 2, 33);
     const SyntheticArmSet test = make_synthetic_arm_set(12, 2, 34);
     const LleProblem problem = problem_of(train);
-    const TrainedManifold t = train_manifold(problem, 10.0, EigenSolverOptions{});
+    const TrainedManifold t = train_manifold(problem, 1.0, EigenSolverOptions{});
+    const ShippedModel model(problem.images, problem.n, problem.cameras, problem.words_per_image, t.kernel_weights,
+                             problem.poses, problem.k, 10, problem.reg, mocap::kPoseEncodingRot6d);
     double oos_sum = 0, resolve_sum = 0;
     for (int32_t q = 0; q < test.n; ++q) {
       const uint64_t* image = test.images.data() + static_cast<size_t>(q) * test.words_per_image;
-      Eigen::VectorXd y_oos, pose_oos, pose_resolve;
-      REQUIRE(project_out_of_sample(image, problem.images, problem.n, problem.words_per_image, t.kernel_weights,
-                                    problem.k, problem.reg, y_oos));
-      const Eigen::VectorXd y_resolve = resolve_embedding(problem, t, image, EigenSolverOptions{});
-      REQUIRE(pose_from_manifold(y_oos, t.kernel_weights, problem.poses, 10, problem.reg, pose_oos));
-      REQUIRE(pose_from_manifold(y_resolve, t.kernel_weights, problem.poses, 10, problem.reg, pose_resolve));
+      ImageStep step;
+      REQUIRE(image_step(model.view, image, -1, step));
+      float y_oos[3], pose_oos[kSyntheticPoseDim], pose_resolve[kSyntheticPoseDim];
+      project_image_step(model.view, step, y_oos);
+      const Eigen::VectorXf y_resolve = resolve_embedding(problem, t, image, EigenSolverOptions{}).cast<float>();
+      REQUIRE(pose_from_manifold(model.view, y_oos, 10, -1, pose_oos));
+      REQUIRE(pose_from_manifold(model.view, y_resolve.data(), 10, -1, pose_resolve));
       const double* truth = test.poses.data() + static_cast<size_t>(q) * kSyntheticPoseDim;
       oos_sum += direction_error_deg(pose_oos, truth);
       resolve_sum += direction_error_deg(pose_resolve, truth);
@@ -83,6 +89,36 @@ TEST_SUITE("offline.align") {
     INFO("mean error: oos " << oos_mean << " deg, resolve " << resolve_mean << " deg");
     CHECK(oos_mean < 5.0);
     CHECK(resolve_mean < 5.0);
-    CHECK(std::abs(oos_mean - resolve_mean) < 2.0);
+    CHECK(std::abs(oos_mean - resolve_mean) < 1.0);
+  }
+
+  TEST_CASE("the offline out-of-sample path equals the firmware Estimator bit for bit") {
+    const SyntheticArmSet train = make_synthetic_arm_set(300, 2, 35);
+    const SyntheticArmSet test = make_synthetic_arm_set(20, 2, 36);
+    const LleProblem problem = problem_of(train);
+    const TrainedManifold t = train_manifold(problem, 1.0, EigenSolverOptions{});
+    const ShippedModel model(problem.images, problem.n, problem.cameras, problem.words_per_image, t.kernel_weights,
+                             problem.poses, problem.k, 9, problem.reg, mocap::kPoseEncodingRot6d);
+    mocap::Estimator estimator;
+    mocap::EstimatorConfig config;
+    config.filter = false;
+    REQUIRE(estimator.init(model.view, config).ok());
+    for (int32_t q = 0; q < test.n; ++q) {
+      const uint64_t* image = test.images.data() + static_cast<size_t>(q) * test.words_per_image;
+      ImageStep step;
+      REQUIRE(image_step(model.view, image, -1, step));
+      float y[3], pose[kSyntheticPoseDim], baseline[kSyntheticPoseDim];
+      project_image_step(model.view, step, y);
+      REQUIRE(pose_from_manifold(model.view, y, 9, -1, pose));
+      REQUIRE(pose_from_image_step(model.view, step, baseline));
+      mocap::Estimate oos, knn;
+      REQUIRE(estimator.estimate_from_packed(image, problem.words_per_image, mocap::EstimateMethod::kOutOfSample, -1, oos).ok());
+      REQUIRE(estimator.estimate_from_packed(image, problem.words_per_image, mocap::EstimateMethod::kImageKnn, -1, knn).ok());
+      for (int32_t c = 0; c < 3; ++c) CHECK(y[c] == oos.manifold_coords[c]);
+      for (int32_t c = 0; c < kSyntheticPoseDim; ++c) {
+        CHECK(pose[c] == oos.unfiltered_pose[c]);
+        CHECK(baseline[c] == knn.unfiltered_pose[c]);
+      }
+    }
   }
 }

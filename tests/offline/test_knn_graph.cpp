@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "mocap/offline/knn_graph.h"
+#include "mocap/popcount.h"
 #include "mocap/sim/error.h"
 
 using namespace mocap::offline;
@@ -26,7 +27,7 @@ TEST_SUITE("offline.knn_graph") {
     for (int32_t i = 0; i < n; ++i) {
       std::vector<std::pair<uint32_t, int32_t>> all;
       for (int32_t j = 0; j < n; ++j)
-        if (j != i) all.emplace_back(hamming_distance(&images[i * words], &images[j * words], words), j);
+        if (j != i) all.emplace_back(mocap::hamming(&images[i * words], &images[j * words], words), j);
       std::sort(all.begin(), all.end());
       for (int32_t l = 0; l < k; ++l) {
         REQUIRE(one.neighbours(i)[l] == all[l].second);
@@ -53,7 +54,8 @@ TEST_SUITE("offline.knn_graph") {
       std::sort(all.begin(), all.end());
       for (int32_t l = 0; l < k; ++l) {
         REQUIRE(g.neighbours(i)[l] == all[l].second);
-        REQUIRE(g.distances_sq(i)[l] == all[l].first);
+        // Not bit-exact: FMA contraction (-march=native) may round the sums differently.
+        REQUIRE(g.distances_sq(i)[l] == doctest::Approx(all[l].first).epsilon(1e-12));
       }
     }
   }

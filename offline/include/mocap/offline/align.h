@@ -22,6 +22,7 @@
 
 #include <Eigen/Core>
 
+#include "mocap/blob.h"
 #include "mocap/offline/eigensolver.h"
 #include "mocap/offline/knn_graph.h"
 #include "mocap/offline/lle.h"
@@ -33,7 +34,9 @@ struct LleProblem {
   const uint64_t* images = nullptr;
   int32_t n = 0;
   int32_t words_per_image = 0;
+  int32_t cameras = 1;    ///< m (the blob's camera count)
   Eigen::MatrixXd poses;  ///< n × P
+  uint32_t pose_encoding = kPoseEncodingRot6d;
   int32_t k = 12;         ///< image neighbours
   int32_t k_pose = 12;    ///< pose neighbours
   int32_t dim = 3;        ///< d
@@ -70,11 +73,10 @@ TrainedManifold train_manifold(const LleProblem& problem, double mu, const Eigen
 /// Re-solves the aligned embedding of an already trained manifold for another mu.
 void retrain_for_mu(TrainedManifold& trained, double mu, const EigenSolverOptions& eigen);
 
-/// Error of a combined (not re-orthonormalised) pose estimate against the true pose vector.
-using PoseError = std::function<double(const Eigen::VectorXd& estimate, const double* truth)>;
-
-/// Euclidean distance in pose space (the default when nothing better is known).
-double pose_vector_distance(const Eigen::VectorXd& estimate, const double* truth);
+/// Error of a shipped pose estimate (P floats, projected onto valid rotations by the firmware's
+/// project_pose) against the true pose vector (P doubles). An empty function means the Euclidean
+/// distance in pose space.
+using PoseError = std::function<double(const float* estimate, const double* truth)>;
 
 struct AlignmentSearch {
   std::vector<double> mu_grid = {0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 1, 3, 10, 30, 100, 300, 1000};
@@ -100,8 +102,9 @@ struct AlignmentChoice {
 
 /// Holds out a random validation_fraction of the training points, trains on the rest for every mu
 /// of the grid, projects the held-out images by the out-of-sample path and synthesises their poses
-/// for every k_out in [k_out_min, k_out_max]; returns the pair with the smallest mean error.
+/// for every k_out in [k_out_min, k_out_max], all through the firmware's float arithmetic
+/// (kernel_weights.h); returns the pair with the smallest mean error.
 AlignmentChoice choose_alignment(const LleProblem& problem, const AlignmentSearch& search,
-                                 const EigenSolverOptions& eigen, const PoseError& error = pose_vector_distance);
+                                 const EigenSolverOptions& eigen, const PoseError& error = {});
 
 }  // namespace mocap::offline

@@ -41,9 +41,6 @@ Connectivity graph_connectivity(const KnnGraph& graph);
 /// and their sizes when the graph is disconnected: LLE would then have extra zero eigenvalues.
 void require_connected(const KnnGraph& graph, const std::string& what);
 
-/// Hamming distance of two packed images of `words` words.
-uint32_t hamming_distance(const uint64_t* a, const uint64_t* b, int32_t words);
-
 /// The `threads` argument resolved: 0 → hardware concurrency (at least 1).
 int32_t resolve_threads(int32_t threads);
 
