@@ -11,7 +11,8 @@
 #                          guest time is host time (README: a busy host then freezes the guest
 #                          for milliseconds and a sampler can miss a pulse).
 #        HIL_ICOUNT_SLEEP  on|off (default off): qemu's icount sleep option
-#        HIL_VM_TIMEOUT_S (default 240), HIL_VM_MEM (256M), HIL_QEMU_EXTRA (more qemu options)
+#        HIL_KERNEL_ARGS (default "quiet"; empty shows the boot log), HIL_VM_TIMEOUT_S (default
+#        240), HIL_VM_MEM (256M), HIL_QEMU_EXTRA (more qemu options)
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 # shellcheck source=hil-env.sh
@@ -27,7 +28,9 @@ if [ -f "$HIL_MODULES/$arch/vmlinux" ]; then kernel="$HIL_MODULES/$arch/vmlinux"
 [ -f "$kernel" ] || hil_die "$kernel missing: run build-kernel-modules.sh $arch"
 
 # quiet keeps kernel messages from interleaving with the payload's JSON lines on the console.
-append="panic=-1 quiet"
+# cryptomgr.notests: the boot-time self-tests of every crypto algorithm are ~6 s of a 12 s boot
+# under TCG and test nothing this project uses.
+append="panic=-1 cryptomgr.notests ${HIL_KERNEL_ARGS-quiet}"
 case "$arch" in
   amd64) qemu=(qemu-system-x86_64 -M pc -cpu qemu64) console=ttyS0 ;;
   arm64) qemu=(qemu-system-aarch64 -M virt -cpu cortex-a53) console=ttyAMA0 ;;
