@@ -79,11 +79,27 @@ if(NOT MOCAP_FIRMWARE_ONLY)
   endif()
 endif()
 
+# GPIO triggers (gpio-in, gpio-out) through libgpiod v1.6, which has no CMake package. Built for
+# the host and the cross targets alike wherever the (multiarch) libgpiod-dev is installed.
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(GPIOD QUIET IMPORTED_TARGET libgpiod)
+endif()
+if(TARGET PkgConfig::GPIOD)
+  add_library(mocap_runtime_gpio STATIC src/runtime/trigger_gpio.cpp)
+  target_link_libraries(mocap_runtime_gpio PUBLIC mocap_runtime PkgConfig::GPIOD mocap_warnings)
+  target_compile_options(mocap_runtime_gpio PRIVATE -fno-exceptions -fno-rtti)
+endif()
+
 add_executable(mocapd tools/mocapd.cpp)
 target_link_libraries(mocapd PRIVATE mocap_runtime mocap_warnings)
 if(TARGET mocap_runtime_exr)
   target_link_libraries(mocapd PRIVATE mocap_runtime_exr)
   target_compile_definitions(mocapd PRIVATE MOCAP_HAVE_EXR=1)
+endif()
+if(TARGET mocap_runtime_gpio)
+  target_link_libraries(mocapd PRIVATE mocap_runtime_gpio)
+  target_compile_definitions(mocapd PRIVATE MOCAP_HAVE_GPIOD=1)
 endif()
 
 if(NOT MOCAP_FIRMWARE_ONLY)

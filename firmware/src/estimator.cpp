@@ -42,6 +42,8 @@ Status Estimator::init(const ModelView& model, const EstimatorConfig& config,
     return make_status(StatusCode::kBadValue, "config.method", static_cast<int64_t>(config.method), 0);
   if (!filter_.configure(config.kalman, model.pose_dim))
     return make_status(StatusCode::kBadValue, "config.kalman", -1, 0);
+  for (int32_t j = 0; j < model.n; ++j)
+    image_popcounts_[j] = image_popcount(model.packed_images + int64_t(j) * model.words_per_image, model.words_per_image);
   model_ = model;
   config_ = config;
   k_ = k;
@@ -110,7 +112,8 @@ Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exc
   out.d = mv.d;
 
   HammingNeighbour image_nn[kMaxK];
-  const int32_t k = knn_hamming(packed, mv.packed_images, mv.n, words, k_, exclude_index, image_nn);
+  const int32_t k = knn_hamming(packed, mv.packed_images, mv.n, words, k_, exclude_index, image_nn,
+                                image_popcounts_);
   if (k < k_) return out.status = make_status(StatusCode::kAboveCapacity, "k (candidates)", k_, k);
   out.k = k;
   uint32_t h_query[kMaxK];

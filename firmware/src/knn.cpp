@@ -22,15 +22,37 @@ int32_t insert_sorted(Neighbour* out, int32_t count, int32_t capacity, const Nei
 
 }  // namespace
 
+uint32_t image_popcount(const uint64_t* image, int32_t words) {
+  uint32_t sum = 0;
+  for (int32_t i = 0; i < words; ++i) sum += detail::popcount64(image[i]);
+  return sum;
+}
+
 int32_t knn_hamming(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words,
-                    int32_t k, int32_t exclude_index, HammingNeighbour* out) {
+                    int32_t k, int32_t exclude_index, HammingNeighbour* out,
+                    const uint32_t* image_popcounts) {
   if (k < 1 || n < 1 || words < 0) return 0;
   int32_t count = 0;
   uint32_t worst = UINT32_MAX;
+  const uint32_t query_popcount = image_popcounts != nullptr ? image_popcount(query, words) : 0;
+  const int32_t half = words / 2;
   const uint64_t* row = images;
   for (int32_t j = 0; j < n; ++j, row += words) {
     if (j == exclude_index) continue;
-    const uint32_t dist = detail::hamming_kernel(query, row, words);
+    uint32_t dist;
+    if (count < k) {
+      dist = detail::hamming_kernel(query, row, words);
+    } else {
+      // Only strictly closer images enter, so a lower bound >= worst rules an image out.
+      if (image_popcounts != nullptr) {
+        const uint32_t pc = image_popcounts[j];
+        const uint32_t bound = pc > query_popcount ? pc - query_popcount : query_popcount - pc;
+        if (bound >= worst) continue;
+      }
+      dist = detail::hamming_kernel(query, row, half);
+      if (dist >= worst) continue;
+      dist += detail::hamming_kernel(query + half, row + half, words - half);
+    }
     // Strictly closer only: among equal distances the earliest index stays (stable order).
     if (count < k || dist < worst) {
       count = insert_sorted(out, count, k, HammingNeighbour{j, dist},

@@ -1,17 +1,24 @@
 // mocapd: the motion-capture daemon. All logic is in mocap_runtime (mocap/runtime/daemon.h);
-// this file only adds the file formats the build has.
+// this file only adds what the optional targets of this build bring (EXR files, GPIO triggers).
 #include "mocap/runtime/daemon.h"
 
 #ifdef MOCAP_HAVE_EXR
 #include "mocap/runtime/camera_exr.h"
 #endif
+#ifdef MOCAP_HAVE_GPIOD
+#include "mocap/runtime/trigger_gpio.h"
+#endif
 
 int main(int argc, char** argv) {
+  mocap::MocapdExtensions extensions;
 #ifdef MOCAP_HAVE_EXR
   mocap::ExrFrameReader exr_reader;
   mocap::FrameFileReader* readers[] = {&exr_reader};
-  return mocap::mocapd_main(argc, argv, readers, 1);
-#else
-  return mocap::mocapd_main(argc, argv);
+  extensions.readers = readers;
+  extensions.reader_count = 1;
 #endif
+#ifdef MOCAP_HAVE_GPIOD
+  extensions.make_gpio_trigger = mocap::make_gpio_trigger;
+#endif
+  return mocap::mocapd_main(argc, argv, extensions);
 }

@@ -8,8 +8,10 @@
 //     --count-frames N  no timing: set up n = 1000, m = 2 and run N estimates, then exit
 //                       (scripts/count-instructions-aarch64.sh diffs two such runs)
 //
-// Training images are random bits (the scan's cost does not depend on their content); the queries
-// are drawn bar silhouettes, so preprocessing does real cropping and resizing.
+// Training images are random bits: without pruning the scan's cost does not depend on their
+// content. One more configuration (n = 20k, m = 2, "bars") trains on drawn bar silhouettes, where
+// the exact popcount and partial-distance pruning of the scan can act, as on real silhouettes.
+// The queries are drawn bar silhouettes, so preprocessing does real cropping and resizing.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -37,6 +39,20 @@ struct Model {
   BlobView view;
   double open_ms = 0;
 };
+
+std::unique_ptr<Model> open_model(const BlobContents& c) {
+  auto model = std::make_unique<Model>();
+  model->blob = write_blob(c);
+  const auto t0 = Clock::now();
+  const Status st = open_blob(model->blob.data(), model->blob.size(), model->view);
+  model->open_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  if (!st.ok()) {
+    char msg[256];
+    std::fprintf(stderr, "bench_estimator: %s\n", st.format(msg, sizeof msg));
+    std::exit(1);
+  }
+  return model;
+}
 
 std::unique_ptr<Model> make_model(int32_t n, int32_t m, uint64_t seed) {
   BlobContents c;
@@ -69,17 +85,7 @@ std::unique_ptr<Model> make_model(int32_t n, int32_t m, uint64_t seed) {
   c.joints.push_back(make_blob_joint("joint", -1, true, zero, x_axis));
   c.eigenvalues = {1e-6, 2e-6, 3e-6};
   c.metadata = make_blob_metadata("bench-random", "bench", seed, 1.0);
-  auto model = std::make_unique<Model>();
-  model->blob = write_blob(c);
-  const auto t0 = Clock::now();
-  const Status st = open_blob(model->blob.data(), model->blob.size(), model->view);
-  model->open_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-  if (!st.ok()) {
-    char msg[256];
-    std::fprintf(stderr, "bench_estimator: %s\n", st.format(msg, sizeof msg));
-    std::exit(1);
-  }
-  return model;
+  return open_model(c);
 }
 
 // m masks per scene: the bar scene's two views, then variants of them for m = 4.
@@ -183,14 +189,29 @@ int main(int argc, char** argv) {
   std::printf("{\n  \"benchmark\": \"bench_estimator\",\n  \"popcount_backend\": \"%s\",\n", popcount_backend());
   std::printf("  \"stream_read_GBps\": %.2f,\n  \"load_average_1min_at_start\": %.2f,\n", bandwidth, load_average());
   std::printf("  \"frames_per_config\": %d,\n  \"results\": [\n", frames);
-  const std::vector<int32_t> ns = quick ? std::vector<int32_t>{1000, 5000} : std::vector<int32_t>{1000, 5000, 20000};
+  struct Config {
+    int32_t n, m;
+    bool bars;
+  };
+  std::vector<Config> configs;
+  for (int32_t m : {2, 4})
+    for (int32_t n : {1000, 5000, 20000})
+      if (!quick || n < 20000) configs.push_back({n, m, false});
+  if (!quick) configs.push_back({20000, 2, true});
   bool first = true;
-  for (int32_t m : {2, 4}) {
-    const auto scenes = make_scenes(m, 16);
-    for (int32_t n : ns) {
-      const auto model = make_model(n, m, static_cast<uint64_t>(n * 10 + m));
+  {
+    for (const Config& cfg : configs) {
+      const int32_t n = cfg.n, m = cfg.m;
+      const auto scenes = make_scenes(m, 16);
+      // Bars: training frames at 100 × 80 keep drawing 20k scenes to seconds; the crop normalises.
+      const auto model = cfg.bars ? open_model(test::bar_model(n, 0.1, 1.5, 12, 8, 100, 80))
+                                  : make_model(n, m, static_cast<uint64_t>(n * 10 + m));
       if (!g_estimator.init(model->view, EstimatorConfig{}).ok()) return 1;
-      std::vector<double> total_us, preprocess_us, scan_us;
+      std::vector<double> total_us, preprocess_us, scan_us, pruned_scan_us;
+      std::vector<uint32_t> popcounts;
+      for (int32_t j = 0; j < n; ++j)
+        popcounts.push_back(image_popcount(model->view.model.packed_images + int64_t(j) * model->view.model.words_per_image,
+                                           model->view.model.words_per_image));
       uint64_t packed[kMaxWordsPerImage];
       HammingNeighbour nn[kMaxK];
       int32_t failures = 0;
@@ -207,24 +228,28 @@ int main(int argc, char** argv) {
         const auto t2 = Clock::now();
         const int32_t found = knn_hamming(packed, model->view.model.packed_images, n, words, 12, -1, nn);
         const auto t3 = Clock::now();
-        if (!ok || !pre_ok || found != 12) ++failures;
+        const int32_t found_pruned =
+            knn_hamming(packed, model->view.model.packed_images, n, words, 12, -1, nn, popcounts.data());
+        const auto t4 = Clock::now();
+        if (!ok || !pre_ok || found != 12 || found_pruned != 12) ++failures;
         if (f < 0) continue;
         total_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
         preprocess_us.push_back(std::chrono::duration<double, std::micro>(t2 - t1).count());
         scan_us.push_back(std::chrono::duration<double, std::micro>(t3 - t2).count());
+        pruned_scan_us.push_back(std::chrono::duration<double, std::micro>(t4 - t3).count());
       }
       const double image_bytes = static_cast<double>(n) * words * 8;
       const double scan_p50 = percentile(scan_us, 0.5);
       const double scan_gbps = image_bytes / (scan_p50 * 1e-6) / 1e9;
-      std::printf("%s    {\"n\": %d, \"m\": %d, \"words_per_image\": %d, \"image_bytes\": %.0f, \"blob_open_ms\": %.2f,\n"
+      std::printf("%s    {\"training_images\": \"%s\", \"n\": %d, \"m\": %d, \"words_per_image\": %d, \"image_bytes\": %.0f, \"blob_open_ms\": %.2f,\n"
                   "     \"min_us\": %.1f, \"p50_us\": %.1f, \"p99_us\": %.1f, \"mean_us\": %.1f, \"max_us\": %.1f,\n"
-                  "     \"preprocess_p50_us\": %.1f, \"scan_p50_us\": %.1f, \"scan_GBps\": %.2f, "
-                  "\"scan_over_stream_read\": %.2f, \"failures\": %d}",
-                  first ? "" : ",\n", n, m, words, image_bytes, model->open_ms,
+                  "     \"preprocess_p50_us\": %.1f, \"full_scan_p50_us\": %.1f, \"pruned_scan_p50_us\": %.1f, \"full_scan_GBps\": %.2f, "
+                  "\"full_scan_over_stream_read\": %.2f, \"failures\": %d}",
+                  first ? "" : ",\n", cfg.bars ? "bars" : "random", n, m, words, image_bytes, model->open_ms,
                   *std::min_element(total_us.begin(), total_us.end()), percentile(total_us, 0.5),
                   percentile(total_us, 0.99),
                   mean(total_us), *std::max_element(total_us.begin(), total_us.end()),
-                  percentile(preprocess_us, 0.5), scan_p50, scan_gbps, scan_gbps / bandwidth, failures);
+                  percentile(preprocess_us, 0.5), scan_p50, percentile(pruned_scan_us, 0.5), scan_gbps, scan_gbps / bandwidth, failures);
       first = false;
     }
   }

@@ -65,3 +65,9 @@ if(TARGET mocap_runtime_exr)
   add_dependencies(test_runtime_exr mocapd)
   doctest_discover_tests(test_runtime_exr)
 endif()
+
+# The GPIO triggers' set-up and errors (edges through a real kernel: firmware/hil, label hil).
+if(TARGET mocap_runtime_gpio)
+  target_sources(test_runtime PRIVATE test_runtime_gpio.cpp)
+  target_link_libraries(test_runtime PRIVATE mocap_runtime_gpio)
+endif()

@@ -64,7 +64,8 @@ void rot6d_about_z(double angle_rad, float* six_out) {
   six_out[5] = 0.0f;
 }
 
-BlobContents bar_model(int32_t n, double lo_rad, double hi_rad, int32_t k, int32_t k_out) {
+BlobContents bar_model(int32_t n, double lo_rad, double hi_rad, int32_t k, int32_t k_out, int32_t width,
+                       int32_t height) {
   BlobContents c;
   c.n = n;
   c.m = 2;
@@ -78,7 +79,7 @@ BlobContents bar_model(int32_t n, double lo_rad, double hi_rad, int32_t k, int32
   c.packed_images.resize(static_cast<size_t>(n) * words);
   for (int32_t i = 0; i < n; ++i) {
     const double a = n == 1 ? lo_rad : lo_rad + (hi_rad - lo_rad) * i / (n - 1);
-    const std::vector<Mask> masks = bar_scene(a);
+    const std::vector<Mask> masks = bar_scene(a, width, height);
     const FrameView frames[2] = {masks[0].view(), masks[1].view()};
     const Status st = preprocess_frames(frames, 2, 1, c.packed_images.data() + static_cast<size_t>(i) * words);
     if (!st.ok()) throw std::runtime_error("bar_model: preprocessing a synthetic scene failed");

@@ -35,7 +35,9 @@ void rot6d_about_z(double angle_rad, float* six_out);
 
 /// A model over n angles evenly spaced in [lo, hi] (radians), from the bar scene: packed images
 /// by preprocess_frames, kernel_weights = training_embedding = (cos θ, sin θ), rot6d poses.
-BlobContents bar_model(int32_t n, double lo_rad, double hi_rad, int32_t k = 8, int32_t k_out = 4);
+/// The training frames are width × height (the queries may be any size: the crop normalises it).
+BlobContents bar_model(int32_t n, double lo_rad, double hi_rad, int32_t k = 8, int32_t k_out = 4,
+                       int32_t width = 200, int32_t height = 160);
 
 /// Random packed images with zero pad bits, seeded.
 std::vector<uint64_t> random_images(int32_t n, int32_t m, uint64_t seed, double density = 0.5);

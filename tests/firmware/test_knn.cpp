@@ -48,21 +48,27 @@ TEST_SUITE("firmware.knn") {
     }
   }
 
-  TEST_CASE("Hamming k-NN over random images equals a stable full sort, ties and exclusion included") {
+  TEST_CASE("Hamming k-NN over random images equals a stable full sort, with and without pruning, ties and exclusion included") {
     for (int m = 1; m <= kMaxCameras; ++m) {
       const int n = 500, words = words_per_image(m);
       // Sparse images: many equal distances, so the tie order is exercised.
       const std::vector<uint64_t> images = test::random_images(n, m, 100 + m, 0.002);
       const std::vector<uint64_t> queries = test::random_images(5, m, 200 + m, 0.002);
+      std::vector<uint32_t> popcounts;
+      for (int j = 0; j < n; ++j) popcounts.push_back(image_popcount(images.data() + j * words, words));
       for (int q = 0; q < 5; ++q)
         for (int k : {1, 5, kMaxK}) {
           const int exclude = q == 0 ? -1 : q * 37;
           const auto ref = full_sort(queries.data() + q * words, images, n, words, exclude);
-          HammingNeighbour out[kMaxK];
+          HammingNeighbour out[kMaxK], pruned[kMaxK];
           REQUIRE(knn_hamming(queries.data() + q * words, images.data(), n, words, k, exclude, out) == k);
+          REQUIRE(knn_hamming(queries.data() + q * words, images.data(), n, words, k, exclude, pruned,
+                              popcounts.data()) == k);
           for (int j = 0; j < k; ++j) {
             CHECK(out[j].index == ref[static_cast<size_t>(j)].index);
             CHECK(out[j].distance == ref[static_cast<size_t>(j)].distance);
+            CHECK(pruned[j].index == ref[static_cast<size_t>(j)].index);
+            CHECK(pruned[j].distance == ref[static_cast<size_t>(j)].distance);
           }
         }
     }
@@ -76,9 +82,16 @@ TEST_SUITE("firmware.knn") {
     uint64_t q[kMaxWordsPerImage];
     REQUIRE(preprocess_frames(frames, 2, 1, q).ok());
     const auto ref = full_sort(q, model.packed_images, model.n, words, -1);
-    HammingNeighbour out[kMaxK];
+    std::vector<uint32_t> popcounts;
+    for (int j = 0; j < model.n; ++j) popcounts.push_back(image_popcount(model.packed_images.data() + j * words, words));
+    HammingNeighbour out[kMaxK], pruned[kMaxK];
     REQUIRE(knn_hamming(q, model.packed_images.data(), model.n, words, 12, -1, out) == 12);
-    for (int j = 0; j < 12; ++j) CHECK(out[j].index == ref[static_cast<size_t>(j)].index);
+    REQUIRE(knn_hamming(q, model.packed_images.data(), model.n, words, 12, -1, pruned, popcounts.data()) == 12);
+    for (int j = 0; j < 12; ++j) {
+      CHECK(out[j].index == ref[static_cast<size_t>(j)].index);
+      CHECK(pruned[j].index == ref[static_cast<size_t>(j)].index);
+      CHECK(pruned[j].distance == ref[static_cast<size_t>(j)].distance);
+    }
     // The nearest silhouettes are the nearest angles: index 0.77 rad is sample 28.2 of the grid.
     CHECK(std::abs(out[0].index - 28.2) < 2.0);
   }

@@ -2,8 +2,9 @@
 // all of its working memory (members sized by the capacities in capacity.h) and allocates nothing;
 // the model (a BlobView or ModelView) is read in place and must outlive the Estimator.
 //
-// Size: sizeof(Estimator) is a few tens of kB (the blob is not copied). Keep it static or allocate
-// it once at start-up; do not put it, or an Estimate, on a small embedded stack.
+// Size: sizeof(Estimator) is about 100 kB with the default capacities (the blob is not copied; the
+// largest member is one popcount per training image, 4·kMaxN bytes, for the exact pruning of the
+// scan). Keep it static or allocate it once at start-up; never put it on the stack.
 //
 // One Estimator is not thread-safe; use one per thread (they may share a model).
 #pragma once
@@ -112,6 +113,7 @@ class Estimator {
   float rest_bone_directions_[kMaxActiveJoints][3] = {};
   ConstantVelocityFilter filter_;
   alignas(64) uint64_t packed_[kMaxWordsPerImage] = {};
+  uint32_t image_popcounts_[kMaxN] = {};  ///< set bits of each training image, computed by init
   alignas(64) uint8_t tiles_[kMaxCameras][kTileBits] = {};
 };
 

@@ -20,8 +20,17 @@ struct EuclideanNeighbour {
 /// The k nearest of the n images (row j at images + j·words) to `query`, skipping
 /// `exclude_index` (pass -1 to keep all). Writes min(k, candidates) entries to `out` (which must
 /// hold k) and returns that count; 0 when k < 1 or n < 1.
+///
+/// `image_popcounts` (optional, n entries: the set bits of each image, see image_popcount) lets the
+/// scan skip image j unread when |popcount(query) − popcount(a_j)| — a lower bound of H — already
+/// reaches the current k-th distance; and an image whose first half already reaches it is not
+/// read to the end. Both prunings are exact: the result is the same with or without them.
 int32_t knn_hamming(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words,
-                    int32_t k, int32_t exclude_index, HammingNeighbour* out);
+                    int32_t k, int32_t exclude_index, HammingNeighbour* out,
+                    const uint32_t* image_popcounts = nullptr);
+
+/// The number of set bits of one packed image.
+uint32_t image_popcount(const uint64_t* image, int32_t words);
 
 /// The k nearest of the n points (row j at points + j·d) to `query` in R^d, as knn_hamming.
 int32_t knn_euclidean(const float* query, const float* points, int32_t n, int32_t d, int32_t k,

@@ -68,19 +68,42 @@ bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::stri
     return parse_on_off(key, value, o.help, error);
   } else if (key == "trigger") {
     if (value == "soft") {
-      o.trigger_rate_hz = 0;
+      o.trigger_kind = TriggerKind::kSoft;  // the rate stays: 0 (free-run) or --trigger-rate-hz
     } else if (value.rfind("soft:", 0) == 0) {
       double rate = 0;
       if (!parse_double(value.substr(5), rate) || rate < 0 || rate > 1e6) {
         error = "--trigger " + value + ": RATE_HZ must be a number in 0..1000000 (0 = free-run)";
         return false;
       }
+      o.trigger_kind = TriggerKind::kSoft;
       o.trigger_rate_hz = rate;
+    } else if (value.rfind("gpio-in:", 0) == 0 || value.rfind("gpio-out:", 0) == 0) {
+      const bool in = value.rfind("gpio-in:", 0) == 0;
+      o.trigger_line = value.substr(in ? 8 : 9);
+      if (o.trigger_line.empty()) {
+        error = "--trigger " + value + ": needs a line, CHIP:LINE or a line name";
+        return false;
+      }
+      o.trigger_kind = in ? TriggerKind::kGpioIn : TriggerKind::kGpioOut;
     } else {
-      error = "--trigger " + value + ": unknown trigger (this build has: soft[:RATE_HZ])";
+      error = "--trigger " + value + ": unknown trigger (soft[:RATE_HZ] | gpio-in:LINE | gpio-out:LINE)";
       return false;
     }
     o.trigger = value;
+  } else if (key == "trigger-rate-hz") {
+    double rate = 0;
+    if (!parse_double(value, rate) || rate <= 0 || rate > 1e6) {
+      error = "--trigger-rate-hz " + value + ": expected a rate in (0, 1000000]";
+      return false;
+    }
+    o.trigger_rate_hz = rate;
+  } else if (key == "pulse-us") {
+    uint64_t pulse = 0;
+    if (!parse_u64(value, pulse) || pulse < 1 || pulse > 1000000) {
+      error = "--pulse-us " + value + ": expected microseconds in 1..1000000";
+      return false;
+    }
+    o.pulse_us = static_cast<uint32_t>(pulse);
   } else if (key == "camera") {
     if (value == "stdin") {
       o.camera_directory.clear();
@@ -178,6 +201,13 @@ std::string daemon_usage() {
          "                         soft timer at RATE_HZ (CLOCK_MONOTONIC, absolute deadlines);\n"
          "                         soft or soft:0 = free-run, one trigger per frame set as fast\n"
          "                         as frames arrive (default: soft)\n"
+         "  --trigger gpio-in:LINE slave: one trigger per rising edge on LINE from an external\n"
+         "                         generator, timed by the kernel (libgpiod builds only)\n"
+         "  --trigger gpio-out:LINE\n"
+         "                         master: pulse LINE high at --trigger-rate-hz for --pulse-us;\n"
+         "                         LINE is CHIP:OFFSET, CHIP:NAME or a line NAME on any chip\n"
+         "  --trigger-rate-hz HZ   gpio-out rate (required there); overrides soft's rate\n"
+         "  --pulse-us US          gpio-out pulse width (default 1000)\n"
          "  --camera stdin         frame stream on stdin (mocap-sim --stream; firmware/include/\n"
          "                         mocap/frame_stream.h) (default)\n"
          "  --camera files:DIR[:PATTERN]\n"
@@ -189,7 +219,8 @@ std::string daemon_usage() {
          "  --method out-of-sample|image-knn\n"
          "                         estimator (default out-of-sample; image-knn is the baseline)\n"
          "  --sync-window-ms MS    a frame arriving more than MS after its trigger is late\n"
-         "                         (default: one trigger period; no time check when free-running)\n"
+         "                         (default: one trigger period; 100 ms for gpio-in; no time\n"
+         "                         check when free-running)\n"
          "  --output stdout        where the JSON lines go (default stdout)\n"
          "  --help                 this text\n"
          "\n"
@@ -426,8 +457,7 @@ void write_all(int fd, const char* text, size_t length) {
 
 }  // namespace
 
-int mocapd_main(int argc, const char* const* argv, FrameFileReader* const* extra_readers,
-                int32_t extra_reader_count) {
+int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& extensions) {
   DaemonOptions options;
   std::string error;
   if (!parse_daemon_args(argc, argv, options, error)) {
@@ -491,8 +521,8 @@ int mocapd_main(int argc, const char* const* argv, FrameFileReader* const* extra
   } else {
     FrameFileReader* readers[4] = {&pgm_reader};
     int32_t reader_count = 1;
-    for (int32_t r = 0; r < extra_reader_count && reader_count < 4; ++r)
-      readers[reader_count++] = extra_readers[r];
+    for (int32_t r = 0; r < extensions.reader_count && reader_count < 4; ++r)
+      readers[reader_count++] = extensions.readers[r];
     FramePattern pattern;
     int32_t reader_index = 0;
     ErrorLine line;
@@ -536,14 +566,29 @@ int mocapd_main(int argc, const char* const* argv, FrameFileReader* const* extra
     return 1;
   }
 
-  auto trigger = std::make_unique<SoftTrigger>(options.trigger_rate_hz);
+  std::unique_ptr<Trigger> trigger;
+  if (options.trigger_kind == TriggerKind::kSoft) {
+    trigger = std::make_unique<SoftTrigger>(options.trigger_rate_hz);
+  } else if (extensions.make_gpio_trigger == nullptr) {
+    std::fprintf(stderr, "mocapd: --trigger %s: this mocapd was built without libgpiod\n",
+                 options.trigger.c_str());
+    return 1;
+  } else {
+    trigger = extensions.make_gpio_trigger(options, error);
+    if (!trigger) {
+      std::fprintf(stderr, "mocapd: --trigger %s: %s\n", options.trigger.c_str(), error.c_str());
+      return 1;
+    }
+  }
   DaemonLoopConfig loop;
   loop.max_triggers = options.frames;
   loop.sync.camera_count = blob.model.m;
   if (options.sync_window_ms >= 0) {
     loop.sync.window_ns = static_cast<uint64_t>(std::llround(options.sync_window_ms * 1e6));
+  } else if (options.trigger_kind == TriggerKind::kGpioIn) {
+    loop.sync.window_ns = 100'000'000;  // the external rate is unknown here
   } else {
-    loop.sync.window_ns = trigger->period_ns();  // 0 when free-running: no time check
+    loop.sync.window_ns = period_ns_from_rate(options.trigger_rate_hz);  // 0 = free-running
   }
   for (int32_t c = 0; c < blob.model.m; ++c) {
     loop.sync.width[c] = static_cast<int32_t>(blob.cameras[c].width_px);

@@ -7,6 +7,7 @@
 #include <csignal>
 #include <cstdint>
 #include <cstdio>
+#include <memory>
 #include <string>
 
 #include "mocap/estimator.h"
@@ -18,14 +19,20 @@
 
 namespace mocap {
 
+enum class TriggerKind : uint8_t { kSoft, kGpioIn, kGpioOut };
+
 /// Every mocapd option as a plain record. Each field is set by one key — the option's long name
 /// without dashes — through set_daemon_option(), so a config file (issue 5) maps onto the same
 /// keys as the command line.
 struct DaemonOptions {
   std::string blob;                ///< key "blob": model file (required)
   bool check = false;              ///< key "check": validate the blob, print its summary, exit
-  std::string trigger = "soft";    ///< key "trigger": soft[:RATE_HZ]
-  double trigger_rate_hz = 0;      ///< parsed from trigger; 0 = free-running
+  std::string trigger = "soft";    ///< key "trigger": soft[:RATE_HZ] | gpio-in:LINE | gpio-out:LINE
+  TriggerKind trigger_kind = TriggerKind::kSoft;  ///< parsed from trigger
+  std::string trigger_line;        ///< parsed from trigger: gpio CHIP:LINE or a line name
+  double trigger_rate_hz = 0;      ///< from soft:RATE_HZ or key "trigger-rate-hz"; soft: 0 =
+                                   ///< free-running; gpio-out: required
+  uint32_t pulse_us = 1000;        ///< key "pulse-us": gpio-out pulse width
   std::string camera = "stdin";    ///< key "camera": stdin | files:DIR[:PATTERN]
   std::string camera_directory;    ///< parsed from camera "files:DIR"
   std::string camera_pattern;      ///< parsed from camera; "" = detect frame_%06d_cam%d.{pgm,exr}
@@ -33,7 +40,8 @@ struct DaemonOptions {
   bool filter = true;              ///< key "filter": on | off
   std::string output = "stdout";   ///< key "output": stdout
   double sync_window_ms = -1;      ///< key "sync-window-ms": late-frame window; <0 = auto
-                                   ///< (one trigger period; no time check when free-running)
+                                   ///< (one trigger period; 100 ms for gpio-in; no time check
+                                   ///< when free-running)
   std::string method = "out-of-sample";  ///< key "method": out-of-sample | image-knn
   bool help = false;               ///< key "help"
 };
@@ -101,11 +109,20 @@ class Daemon {
   char line_[kPoseLineCapacity] = {};
 };
 
+/// What the executable adds to the runtime library, from optional targets.
+struct MocapdExtensions {
+  /// File formats for `--camera files:` beside PGM (not owned): the host's EXR reader.
+  FrameFileReader* const* readers = nullptr;
+  int32_t reader_count = 0;
+  /// Builds the gpio-in / gpio-out trigger (mocap_runtime_gpio); null where libgpiod is absent.
+  /// Returns null with `error` set when the trigger cannot be set up.
+  std::unique_ptr<Trigger> (*make_gpio_trigger)(const DaemonOptions& options,
+                                                std::string& error) = nullptr;
+};
+
 /// The whole of mocapd: parse, check or start up, install SIGINT/SIGTERM handlers, run, print
 /// the counters to stderr as one JSON line. Returns the exit code (0 ok, 1 runtime error,
-/// 2 usage). `extra_readers` (not owned) add file formats to `--camera files:` beside PGM — the
-/// host's mocapd passes the EXR reader; the firmware build has none.
-int mocapd_main(int argc, const char* const* argv, FrameFileReader* const* extra_readers = nullptr,
-                int32_t extra_reader_count = 0);
+/// 2 usage).
+int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& extensions = {});
 
 }  // namespace mocap

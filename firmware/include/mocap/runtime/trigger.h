@@ -63,29 +63,44 @@ class Trigger {
   [[nodiscard]] virtual const char* error() const { return ""; }
 };
 
-/// The `soft` trigger: a CLOCK_MONOTONIC timer with absolute deadlines (clock_nanosleep
-/// TIMER_ABSTIME, so the rate does not drift with processing time), or, at rate 0, free-running
-/// "as fast as frames arrive" for host simulation.
-///
-/// At a rate, trigger j is due at start + j·period (start = the first wait()). When the caller
-/// comes back after one or more deadlines have passed, the latest passed deadline fires at once
-/// with its nominal timestamp and the skipped ones show as a sequence gap — as with a hardware
-/// pulse that arrived while the runtime was busy.
+/// A CLOCK_MONOTONIC schedule of absolute deadlines start + j·period (start = the first call),
+/// shared by the timer triggers (`soft`, `gpio-out`). When the caller comes back after one or more
+/// deadlines have passed, the latest passed one is returned at once and the skipped ones show as
+/// a sequence gap — as with a hardware pulse that arrived while the runtime was busy.
+class PeriodicSchedule {
+ public:
+  explicit PeriodicSchedule(uint64_t period_ns) : period_ns_(period_ns) {}
+  /// Sleeps (clock_nanosleep, TIMER_ABSTIME, so the rate does not drift with processing time)
+  /// until the next deadline and gives its index and time. kInterrupted on a signal (nothing
+  /// consumed: call again). period_ns must be > 0.
+  [[nodiscard]] PullResult next(uint64_t& index, uint64_t& deadline_ns);
+  [[nodiscard]] uint64_t period_ns() const { return period_ns_; }
+
+ private:
+  uint64_t period_ns_;
+  uint64_t start_ns_ = 0;
+  uint64_t next_index_ = 0;  ///< index of the next deadline not yet returned
+  bool started_ = false;
+};
+
+/// The period of a rate: round(1e9 / rate_hz) ns, at least 1; 0 for rate_hz <= 0.
+uint64_t period_ns_from_rate(double rate_hz);
+
+/// The `soft` trigger: a PeriodicSchedule at a rate, with the nominal deadline as the trigger
+/// time, or, at rate 0, free-running "as fast as frames arrive" for host simulation.
 class SoftTrigger final : public Trigger {
  public:
   /// rate_hz > 0: timer; rate_hz == 0: free-running (follows_frames() is true).
   /// Rates above 1 MHz are rejected by the option parser, not here.
-  explicit SoftTrigger(double rate_hz);
+  explicit SoftTrigger(double rate_hz) : schedule_(period_ns_from_rate(rate_hz)) {}
   [[nodiscard]] const char* name() const override { return "soft"; }
   [[nodiscard]] PullResult wait(TriggerEvent& out) override;
-  [[nodiscard]] bool follows_frames() const override { return period_ns_ == 0; }
-  [[nodiscard]] uint64_t period_ns() const { return period_ns_; }
+  [[nodiscard]] bool follows_frames() const override { return schedule_.period_ns() == 0; }
+  [[nodiscard]] uint64_t period_ns() const { return schedule_.period_ns(); }
 
  private:
-  uint64_t period_ns_ = 0;
-  uint64_t start_ns_ = 0;
-  uint64_t next_index_ = 0;  ///< index of the next deadline not yet fired
-  bool started_ = false;
+  PeriodicSchedule schedule_;
+  uint64_t free_run_sequence_ = 0;
 };
 
 }  // namespace mocap

@@ -1,0 +1,91 @@
+// GPIO triggers through libgpiod v1.6 (the v1 API, Debian 12), target mocap_runtime_gpio:
+//   gpio-in   slave: wait for rising edges of an external trigger generator; the trigger time is
+//             the kernel's event timestamp (CLOCK_MONOTONIC on Linux >= 5.7)
+//   gpio-out  master: drive a line high for a pulse width on a PeriodicSchedule; the cameras
+//             expose on the rising edge
+// Lines are given as CHIP:LINE (a chip by name, path or number as gpiod_chip_open_lookup takes
+// it; a line by offset or by its name on that chip) or as a bare line name searched on every chip.
+//
+// Set-up (open) may allocate inside libgpiod; wait() does not. Every trigger has a sequence
+// number: gpio-in counts the edges it reads, so edges that queued up while the runtime was busy
+// show as a gap (the newest edge is used). The v1 uAPI has no kernel sequence numbers, so edges
+// lost in the kernel's own event FIFO (16 deep) cannot be seen; do not run it that far behind.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "mocap/runtime/trigger.h"
+
+struct gpiod_chip;
+struct gpiod_line;
+
+namespace mocap {
+
+struct DaemonOptions;
+
+struct GpioLineSpec {
+  std::string chip;  ///< "" = search every chip for a line named `line`
+  std::string line;  ///< offset (digits) or line name
+};
+
+/// Parses "CHIP:LINE" or "NAME". False with `error` for an empty part or more than one ':'.
+[[nodiscard]] bool parse_gpio_line(const std::string& text, GpioLineSpec& out, std::string& error);
+
+/// Opens `spec`'s chip and line (start-up). Returns the line (its chip in `chip_out`, which the
+/// caller closes with gpiod_chip_close) or nullptr with `error` naming the chip and line.
+gpiod_line* open_gpio_line(const GpioLineSpec& spec, gpiod_chip*& chip_out, ErrorLine& error);
+
+class GpioInTrigger final : public Trigger {
+ public:
+  GpioInTrigger() = default;
+  ~GpioInTrigger() override;
+  GpioInTrigger(const GpioInTrigger&) = delete;
+  GpioInTrigger& operator=(const GpioInTrigger&) = delete;
+  /// Requests rising-edge events on the line (consumer "mocapd"). False with error(): missing
+  /// chip or line, line busy.
+  [[nodiscard]] bool open(const GpioLineSpec& spec);
+  [[nodiscard]] const char* name() const override { return "gpio-in"; }
+  /// Blocks until at least one rising edge is queued; takes the newest. kInterrupted on a signal.
+  [[nodiscard]] PullResult wait(TriggerEvent& out) override;
+  [[nodiscard]] const char* error() const override { return error_.text; }
+
+ private:
+  gpiod_chip* chip_ = nullptr;
+  gpiod_line* line_ = nullptr;
+  ErrorLine error_;
+  uint64_t edges_ = 0;  ///< rising edges read so far
+};
+
+class GpioOutTrigger final : public Trigger {
+ public:
+  /// rate_hz > 0; pulse_us < the period.
+  GpioOutTrigger(double rate_hz, uint32_t pulse_us)
+      : schedule_(period_ns_from_rate(rate_hz)), pulse_us_(pulse_us) {}
+  ~GpioOutTrigger() override;
+  GpioOutTrigger(const GpioOutTrigger&) = delete;
+  GpioOutTrigger& operator=(const GpioOutTrigger&) = delete;
+  /// Requests the line as an output, low. False with error().
+  [[nodiscard]] bool open(const GpioLineSpec& spec);
+  [[nodiscard]] const char* name() const override { return "gpio-out"; }
+  /// Sleeps to the next deadline, drives the line high, stamps the edge, holds it for the pulse
+  /// width and drives it low again (a signal never leaves it high). kInterrupted only while
+  /// waiting for the deadline; kError when setting the line fails.
+  [[nodiscard]] PullResult wait(TriggerEvent& out) override;
+  [[nodiscard]] const char* error() const override { return error_.text; }
+  [[nodiscard]] uint64_t pulses() const { return pulses_; }
+
+ private:
+  PeriodicSchedule schedule_;
+  uint32_t pulse_us_;
+  gpiod_chip* chip_ = nullptr;
+  gpiod_line* line_ = nullptr;
+  ErrorLine error_;
+  uint64_t pulses_ = 0;
+};
+
+/// mocapd's factory (MocapdExtensions::make_gpio_trigger): the gpio-in / gpio-out trigger of
+/// `options` (trigger_line, trigger_rate_hz, pulse_us), opened; null with `error` otherwise.
+std::unique_ptr<Trigger> make_gpio_trigger(const DaemonOptions& options, std::string& error);
+
+}  // namespace mocap
