@@ -112,7 +112,7 @@ for a in "${arches[@]}"; do
   cp "$HIL_ROOT/lib/modules/$abi-$a/kernel/fs/configfs/configfs.ko" "$out/"
   # Debug info is 80% of a built module and only bloats the initramfs (configfs.ko keeps its
   # Debian signature: it is copied untouched).
-  strip_tool=strip
+  strip_tool="strip"
   if [ "$a" = arm64 ]; then strip_tool=aarch64-linux-gnu-strip; fi
   "$strip_tool" --strip-debug "$out/gpio-sim.ko" "$out/irq_sim.ko"
   cp "$HIL_ROOT/boot/vmlinuz-$abi-$a" "$out/vmlinuz"

@@ -1,3 +1,4 @@
+# shellcheck shell=bash disable=SC2034  # sourced: the variables are used by the scripts
 # Sourced by every HIL script: the one place where the Debian kernel is pinned.
 # Debian keeps superseded kernels downloadable by exact version on the security mirror, so a pin
 # keeps CI reproducible; when the pinned one disappears, bump both lines together (ABI and the

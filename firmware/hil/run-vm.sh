@@ -18,7 +18,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 # shellcheck source=hil-env.sh
 . "$here/hil-env.sh"
 
-[ $# -ge 2 ] && [ $# -le 3 ] || hil_die "usage: run-vm.sh ARCH INITRAMFS [LOG]"
+if [ $# -lt 2 ] || [ $# -gt 3 ]; then hil_die "usage: run-vm.sh ARCH INITRAMFS [LOG]"; fi
 arch=$1 initramfs=$2 log=${3:-}
 hil_check_arch "$arch"
 [ -f "$initramfs" ] || hil_die "$initramfs: no such initramfs"

@@ -12,7 +12,7 @@ arches=("$@")
 [ "${#arches[@]}" -gt 0 ] || arches=(amd64 arm64)
 for a in "${arches[@]}"; do hil_check_arch "$a"; done
 
-need=(busybox-static cpio kmod file build-essential libgpiod-dev)
+need=(busybox-static cpio kmod file xz-utils python3 build-essential libgpiod-dev)
 for a in "${arches[@]}"; do
   case "$a" in
     amd64) need+=(qemu-system-x86) ;;
