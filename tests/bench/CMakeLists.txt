@@ -2,3 +2,9 @@
 # bench_estimator (fwcore): frame → pose latency of the firmware core, scan bandwidth.
 add_executable(bench_estimator bench_estimator.cpp)
 target_link_libraries(bench_estimator PRIVATE mocap_firmware_test_support mocap_warnings)
+
+# bench_lle* (offline): trainer numerics stage times; bench_lle_sklearn.sh: the sklearn speed run.
+if(NOT MOCAP_FIRMWARE_ONLY)
+  add_executable(bench_lle bench_lle.cpp)
+  target_link_libraries(bench_lle PRIVATE mocap_offline mocap_warnings)
+endif()
