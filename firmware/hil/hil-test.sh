@@ -5,7 +5,8 @@
 # Usage: hil-test.sh ARCH WORK_DIR
 # env:   HIL_PAYLOAD_EXTRA=DIR   copied over the payload (e.g. mocapd, a blob, frames, a run.sh
 #                                that replaces the default one; static binaries for ARCH)
-#        HIL_PULSES, HIL_RATE_HZ, HIL_WIDTH_MS, HIL_MASTER_WIDTH_MS   guest test parameters
+#        HIL_PULSES, HIL_RATE_HZ, HIL_WIDTH_MS, HIL_MASTER_WIDTH_MS, HIL_SAMPLE_SLEEP_S
+#                                                                 guest test parameters
 #        HIL_ICOUNT_SHIFT, HIL_VM_TIMEOUT_S, ...                   VM options (run-vm.sh)
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -39,9 +40,14 @@ payload="$work/payload"
 rm -rf "$payload" && mkdir -p "$payload"
 cp "$here/payloads/gpio-sim/run.sh" "$probe" "$payload/"
 : > "$payload/hil-params.env"
-for v in HIL_PULSES HIL_RATE_HZ HIL_WIDTH_MS HIL_MASTER_WIDTH_MS; do
+for v in HIL_PULSES HIL_RATE_HZ HIL_WIDTH_MS HIL_MASTER_WIDTH_MS HIL_SAMPLE_SLEEP_S; do
   if [ -n "${!v:-}" ]; then echo "$v=${!v}" >> "$payload/hil-params.env"; fi
 done
+# Plain TCG lets host load stall the guest for milliseconds: a sleeping sampler could then miss
+# a pulse, so it busy-loops there (README, "Guest clock").
+if [ "${HIL_ICOUNT_SHIFT:-3}" = off ] && [ -z "${HIL_SAMPLE_SLEEP_S:-}" ]; then
+  echo "HIL_SAMPLE_SLEEP_S=0" >> "$payload/hil-params.env"
+fi
 if [ -n "${HIL_PAYLOAD_EXTRA:-}" ]; then cp -a "$HIL_PAYLOAD_EXTRA/." "$payload/"; fi
 "$here/make-initramfs.sh" "$arch" "$payload" "$work/initramfs.cpio" > /dev/null
 t_image=$(date +%s.%N)
