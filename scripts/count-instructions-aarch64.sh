@@ -3,11 +3,13 @@
 # comparing changes (n = 1000, m = 2, 640x480 masks, the default EstimatorConfig).
 #
 # qemu-user-static 7.2 (Debian 12) is built without TCG plugin support (no -plugin, no libinsn.so),
-# so this counts with `-singlestep -d nochain,exec`: one "Trace" log line per executed guest
-# instruction. Two runs of `bench_estimator --count-frames F` differ only by the extra estimates;
-# their difference divided by the extra frames is the per-frame count, set-up excluded.
+# so this counts from qemu's own logs: `-d in_asm` gives the guest instructions of every translated
+# block, `-d exec,nochain` logs every execution of a block; their product summed is the number of
+# guest instructions executed. Two runs of `bench_estimator --count-frames F` differ only by the
+# extra estimates; the difference divided by the extra frames is the per-frame count, set-up excluded.
 #
 #   scripts/count-instructions-aarch64.sh [BUILD_DIR]   (default build/aarch64, the preset's)
+#   F1, F2: frame counts of the two runs (default 2 and 6)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${1:-build/aarch64}"
@@ -20,7 +22,33 @@ fi
 f1="${F1:-2}"
 f2="${F2:-6}"
 count() {
-  qemu-aarch64-static -L / -singlestep -d nochain,exec "$bench" --count-frames "$1" 2>&1 >/dev/null | grep -c '^Trace'
+  qemu-aarch64-static -L / -d in_asm,exec,nochain "$bench" --count-frames "$1" 2>&1 >/dev/null |
+    /usr/bin/python3 -c '
+import re, sys
+sizes = {}      # guest pc of a block -> its instruction count
+pc = None
+total = 0
+insn = re.compile(r"^0x([0-9a-f]+):\s")
+trace = re.compile(r"^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/")
+for line in sys.stdin:
+    if line.startswith("Trace"):
+        m = trace.match(line)
+        if m:
+            total += sizes.get(int(m.group(1), 16), 0)
+        pc = None
+    elif line.startswith("IN:"):
+        pc = -1
+    elif pc is not None:
+        m = insn.match(line)
+        if m:
+            if pc == -1:
+                pc = int(m.group(1), 16)
+                sizes[pc] = 0
+            sizes[pc] += 1
+        elif not line.strip():
+            pc = None
+print(total)
+'
 }
 c1=$(count "$f1")
 c2=$(count "$f2")

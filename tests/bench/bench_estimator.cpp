@@ -172,7 +172,17 @@ int main(int argc, char** argv) {
 
   if (count_frames >= 0) {
     const auto model = make_model(1000, 2, 1);
-    const auto scenes = make_scenes(2, 4);
+    // Rectangles, not the trigonometric bar drawing: under instruction logging the set-up must be
+    // cheap (it is subtracted, but it still has to be executed and logged).
+    std::vector<std::vector<test::Mask>> scenes;
+    for (int32_t i = 0; i < 4; ++i) {
+      std::vector<test::Mask> masks(2, test::blank_mask(640, 480));
+      for (auto& mask : masks) {
+        test::fill_rect(mask, 280, 100, 360, 420);             // body
+        test::fill_rect(mask, 360, 120, 400 + 40 * i, 140);  // arm, a different length per scene
+      }
+      scenes.push_back(std::move(masks));
+    }
     if (!g_estimator.init(model->view, EstimatorConfig{}).ok()) return 1;
     int ok = 0;
     for (int32_t f = 0; f < count_frames; ++f) {
