@@ -28,6 +28,11 @@ set(MOCAP_DATA_DIR "${PROJECT_SOURCE_DIR}/data")
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
+# Before any add_subdirectory: add_test() in a directory read before enable_testing() is dropped.
+if(MOCAP_BUILD_TESTS)
+  enable_testing()
+endif()
+
 add_subdirectory(firmware)
 if(NOT MOCAP_FIRMWARE_ONLY)
   add_subdirectory(sim)
@@ -35,6 +40,5 @@ if(NOT MOCAP_FIRMWARE_ONLY)
 endif()
 
 if(MOCAP_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()

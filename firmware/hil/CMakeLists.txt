@@ -4,18 +4,11 @@
 # `hil` (`ctest -L hil`; `ctest -LE hil` skips them). RUN_SERIAL: a VM wants a core to itself.
 option(MOCAP_HIL_TESTS "Register the qemu hardware-in-loop tests (label hil)" ON)
 
-function(mocap_hil_add_tests source_dir binary_dir)
-  foreach(arch amd64 arm64)
-    add_test(NAME hil_gpio_sim_${arch}
-      COMMAND "${source_dir}/hil-test.sh" ${arch} "${binary_dir}/${arch}")
-    set_tests_properties(hil_gpio_sim_${arch} PROPERTIES LABELS hil TIMEOUT 300 RUN_SERIAL TRUE)
-  endforeach()
-endfunction()
-
 if(MOCAP_HIL_TESTS AND MOCAP_BUILD_TESTS AND NOT CMAKE_CROSSCOMPILING
    AND CMAKE_HOST_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$")
-  # The top level calls enable_testing() only after firmware/ has been read, and add_test() in a
-  # directory without testing is dropped: register at the end of the top-level directory, with
-  # this directory's paths captured now (deferred arguments are otherwise evaluated late).
-  cmake_language(EVAL CODE "cmake_language(DEFER DIRECTORY [[${CMAKE_SOURCE_DIR}]] CALL mocap_hil_add_tests [[${CMAKE_CURRENT_SOURCE_DIR}]] [[${CMAKE_CURRENT_BINARY_DIR}]])")
+  foreach(arch amd64 arm64)
+    add_test(NAME hil_gpio_sim_${arch}
+      COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/hil-test.sh" ${arch} "${CMAKE_CURRENT_BINARY_DIR}/${arch}")
+    set_tests_properties(hil_gpio_sim_${arch} PROPERTIES LABELS hil TIMEOUT 300 RUN_SERIAL TRUE)
+  endforeach()
 endif()
