@@ -266,10 +266,11 @@ Body load_body(const std::string& path) {
     if (!inverse_bind.empty()) {
       for (int e = 0; e < 16; ++e) ibm(e % 4, e / 4) = inverse_bind[16 * i + static_cast<size_t>(e)];
     }
-    Eigen::Affine3d joint_from_mesh;
-    joint_from_mesh.matrix() = global * ibm;
-    joint_from_mesh.matrix().block<3, 1>(0, 3) -= heads[j];
-    body.joint_from_mesh.push_back(joint_from_mesh);
+    // T(head)^-1 * global * ibm: from the mesh into the joint's world-aligned rest frame.
+    Eigen::Matrix4d joint_from_mesh = Eigen::Matrix4d::Identity();
+    joint_from_mesh.noalias() = global * ibm;
+    joint_from_mesh.block<3, 1>(0, 3) -= heads[j];
+    body.joint_from_mesh.emplace_back(joint_from_mesh);
 
     Eigen::Vector3d tail = heads[j];
     const tinygltf::Value& extras = joint_node.extras;

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace mocap::sim {
@@ -328,6 +329,8 @@ void write_bvh(const std::string& path, const BvhClip& clip) {
   std::string temp = path + ".tmp.XXXXXX";
   const int fd = mkstemp(temp.data());
   if (fd < 0) throw error_at(path, 0, std::string("cannot create a temporary file: ") + std::strerror(errno));
+  // mkstemp makes the file private (0600); a motion file is an ordinary document.
+  ::fchmod(fd, 0644);
   size_t written = 0;
   while (written < text.size()) {
     const ssize_t n = ::write(fd, text.data() + written, text.size() - written);

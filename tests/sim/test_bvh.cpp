@@ -6,6 +6,7 @@
 #include <doctest/doctest.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <random>
@@ -163,6 +164,22 @@ TEST_SUITE("bvh") {
              "MOTION\nFrames: 3\nFrame Time: 0.04\n1 2 3\n4 5 6\n";
     }
     CHECK(error_message([&] { read_bvh(path); }) == path + ":15: truncated: 'Frames: 3' but 2 frame lines");
+  }
+
+  TEST_CASE("writing over an existing file replaces it whole and leaves no temporary file") {
+    TempDir dir;
+    const std::string path = dir.path + "/clip.bvh";
+    { std::ofstream(path) << "old contents\n"; }
+    const BvhClip clip = read_bvh(MOCAP_DATA_DIR "/bvh/train/cmu_02_01_from_amc.bvh");
+    write_bvh(path, clip);
+    CHECK(read_bvh(path).frame_count() == clip.frame_count());
+    int entries = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(dir.path)) {
+      CHECK(entry.path().filename() == "clip.bvh");
+      ++entries;
+    }
+    CHECK(entries == 1);
+    CHECK((std::filesystem::status(path).permissions() & std::filesystem::perms::others_read) != std::filesystem::perms::none);
   }
 
   TEST_CASE("writing into a missing directory fails naming the file and leaves nothing behind") {
