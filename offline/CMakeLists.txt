@@ -5,11 +5,10 @@ find_package(CLI11 CONFIG REQUIRED)
 
 add_library(mocap_offline STATIC
   src/align.cpp src/eigensolver.cpp src/kernel_weights.cpp src/knn_graph.cpp src/lle.cpp src/npy.cpp
-  src/progress.cpp src/resolve.cpp src/synthetic.cpp)
+  src/progress.cpp src/resolve.cpp src/synthetic.cpp src/training_set.cpp)
 target_include_directories(mocap_offline PUBLIC include)
-# mocap/sim/error.h is the host-side error type shared with the simulator (header only).
-target_include_directories(mocap_offline PUBLIC "${PROJECT_SOURCE_DIR}/sim/include")
-target_link_libraries(mocap_offline PUBLIC mocap_core Eigen3::Eigen Spectra::Spectra Threads::Threads mocap_warnings)
+# The simulator renders the training set; its Error is the host tools' error type.
+target_link_libraries(mocap_offline PUBLIC mocap_sim mocap_core Eigen3::Eigen Spectra::Spectra Threads::Threads mocap_warnings)
 # With AVX-512 code generation (MOCAP_CORE_ARCH_FLAGS=-march=native, which mocap_core passes on to
 # its users) GCC 12 reports -Wmaybe-uninitialized inside its own _mm512 intrinsics as inlined into
 # Eigen's and Spectra's reductions (GCC bug 105593); it is not about our code.
@@ -21,3 +20,8 @@ endif()
 # the scikit-learn peer check (offline/peer/sklearn_peer.py).
 add_executable(mocap-peer-export tools/mocap_peer_export.cpp)
 target_link_libraries(mocap-peer-export PRIVATE mocap_offline CLI11::CLI11 mocap_warnings)
+
+# The trainer: render (sim) → preprocess (firmware core) → aligned manifold → blob (firmware host writer).
+add_executable(mocap-train tools/mocap_train.cpp)
+target_link_libraries(mocap-train PRIVATE mocap_offline mocap_blob_writer CLI11::CLI11 mocap_warnings)
+target_compile_definitions(mocap-train PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")

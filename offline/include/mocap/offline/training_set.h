@@ -1,0 +1,36 @@
+// A training set rendered by the simulator and preprocessed by the firmware core (DESIGN §4.1):
+// packed images and pose vectors, one per pose of a pose set.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "mocap/sim/body.h"
+#include "mocap/sim/pose_set.h"
+#include "mocap/sim/rig.h"
+
+namespace mocap::offline {
+
+struct TrainingSet {
+  int32_t n = 0;
+  int32_t cameras = 0;
+  int32_t words_per_image = 0;
+  std::vector<uint64_t> images;       ///< n × words_per_image
+  Eigen::MatrixXd poses;              ///< n × 6·J: each active joint's local rotation, 6-D form
+  std::vector<int32_t> active_joints; ///< skeleton indices, in pose-vector order
+  double render_s = 0;                ///< wall time of rendering + preprocessing
+};
+
+/// The 6-D form of each active joint's local rotation (r00 r10 r20 r01 r11 r21, pose.h).
+Eigen::VectorXd pose_vector(const sim::Pose& pose, const std::vector<int32_t>& active_joints);
+
+/// Renders every pose of `pose_set` in every camera of `rig` (all cores, progress on stderr) and
+/// preprocesses the masks with the firmware's preprocess_frames. Throws mocap::sim::Error naming
+/// the pose and camera when a silhouette is empty or fills the frame.
+TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& pose_set,
+                                int32_t threads, bool progress);
+
+}  // namespace mocap::offline

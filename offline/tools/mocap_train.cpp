@@ -1,0 +1,222 @@
+// mocap-train: renders the training set with the simulator on all cores, preprocesses it with the
+// firmware core, learns the aligned manifold (DESIGN §4) and writes the model blob through the
+// firmware's host writer (§5). Reports each stage's time, the eigenvalues and the connectivity.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "blob_writer.h"
+#include "mocap/capacity.h"
+#include "mocap/offline/align.h"
+#include "mocap/offline/npy.h"
+#include "mocap/offline/training_set.h"
+#include "mocap/pose.h"
+#include "mocap/sim/error.h"
+#include "mocap/sim/skeleton.h"
+
+using namespace mocap;
+using namespace mocap::offline;
+
+namespace {
+
+constexpr const char* kToolVersion = "mocap-train 0.1.0";
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Mean geodesic angle (degrees) over the active joints between a shipped 6-D pose and the truth.
+PoseError geodesic_error_deg(int32_t joints) {
+  return [joints](const float* estimate, const double* truth) {
+    double sum = 0;
+    for (int32_t j = 0; j < joints; ++j) {
+      float t6[6], r_est[9], r_true[9];
+      for (int32_t c = 0; c < 6; ++c) t6[c] = static_cast<float>(truth[6 * j + c]);
+      if (!rotation_from_rot6d(estimate + 6 * j, r_est) || !rotation_from_rot6d(t6, r_true)) return 180.0;
+      sum += geodesic_angle_rad(r_est, r_true) * 180.0 / M_PI;
+    }
+    return sum / joints;
+  };
+}
+
+std::string values_text(const Eigen::VectorXd& v, double next) {
+  std::string s;
+  char buf[32];
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%s%.4g", i ? ", " : "", v(i));
+    s += buf;
+  }
+  std::snprintf(buf, sizeof buf, " (next %.4g)", next);
+  return s + buf;
+}
+
+BlobContents blob_contents(const TrainingSet& set, const sim::Rig& rig, const sim::Body& body,
+                           const TrainedManifold& t, int32_t k, int32_t k_out, double reg, const std::string& protocol,
+                           uint64_t seed) {
+  BlobContents b;
+  b.n = set.n;
+  b.m = set.cameras;
+  b.d = static_cast<int32_t>(t.kernel_weights.cols());
+  b.pose_dim = static_cast<int32_t>(set.poses.cols());
+  b.k = k;
+  b.k_out = k_out;
+  b.reg = reg;
+  b.pose_encoding = kPoseEncodingRot6d;
+  b.packed_images = set.images;
+  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> kf = t.kernel_weights.cast<float>();
+  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> pf = set.poses.cast<float>();
+  b.kernel_weights.assign(kf.data(), kf.data() + kf.size());
+  b.training_embedding = b.kernel_weights;  // the manifold search runs in the kernel-weight space
+  b.training_poses.assign(pf.data(), pf.data() + pf.size());
+  for (const sim::Camera& c : rig.cameras) {
+    double matrix[9], distortions[5], camera_from_world[12];
+    for (int r = 0; r < 3; ++r)
+      for (int col = 0; col < 3; ++col) matrix[r * 3 + col] = c.intrinsics(r, col);
+    for (int i = 0; i < 5; ++i) distortions[i] = c.distortion[static_cast<size_t>(i)];
+    const Eigen::Matrix<double, 3, 4> rt = c.camera_from_world.matrix().topRows<3>();
+    for (int r = 0; r < 3; ++r)
+      for (int col = 0; col < 4; ++col) camera_from_world[r * 4 + col] = rt(r, col);
+    b.cameras.push_back(make_blob_camera(c.name, static_cast<uint32_t>(c.width_px), static_cast<uint32_t>(c.height_px),
+                                         matrix, distortions, camera_from_world));
+  }
+  const std::vector<Eigen::Vector3d> heads = sim::rest_heads_m(body.skeleton);
+  for (int32_t j = 0; j < body.skeleton.joint_count(); ++j) {
+    const bool active = std::find(set.active_joints.begin(), set.active_joints.end(), j) != set.active_joints.end();
+    float offset[3], direction[3] = {0, 0, 0};
+    const Eigen::Vector3d bone = body.rest_tail_m[static_cast<size_t>(j)] - heads[static_cast<size_t>(j)];
+    for (int c = 0; c < 3; ++c) {
+      offset[c] = static_cast<float>(body.skeleton.rest_offset_m[static_cast<size_t>(j)][c]);
+      if (bone.norm() > 1e-9) direction[c] = static_cast<float>(bone[c] / bone.norm());
+    }
+    b.joints.push_back(make_blob_joint(body.skeleton.names[static_cast<size_t>(j)],
+                                       body.skeleton.parent[static_cast<size_t>(j)], active, offset, direction));
+  }
+  // Blob joints must list the active ones in pose-vector order; the skeleton order is parents
+  // first, and our active joints are taken in the pose set's order.
+  b.eigenvalues.assign(t.embedding.values.data(), t.embedding.values.data() + t.embedding.values.size());
+  b.metadata = make_blob_metadata(protocol, kToolVersion, seed, t.mu);
+  return b;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"mocap-train: render the training set, learn the aligned LLE manifold, write the model blob"};
+  std::string rig_path = MOCAP_DATA_DIR "/rigs/paper_2cam.toml", body_path = sim::default_body_path();
+  std::string poses_spec, out_path, protocol = "A", mu_text = "auto", export_dir;
+  int32_t k = 12, k_pose = 12, dim = 3, k_out = 0, threads = 0;
+  double reg = 1e-3;
+  uint64_t seed = 1;
+  bool quiet = false;
+  app.add_option("--rig", rig_path, "calibration.toml of the cameras")->capture_default_str();
+  app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
+  app.add_option("--poses", poses_spec, "training pose set: left-arm:N[:seed], upper-body:N[:seed], bvh:FILE[:stride]")
+      ->required();
+  app.add_option("--protocol", protocol, "experiment protocol; A = the paper's left-arm experiment (k = 12, d = 3, "
+                                         "k_out chosen in 8..12, paper rig)")->capture_default_str();
+  app.add_option("--k", k, "image neighbours")->check(CLI::Range(2, kMaxK))->capture_default_str();
+  app.add_option("--k-pose", k_pose, "pose neighbours")->check(CLI::Range(2, kMaxK))->capture_default_str();
+  app.add_option("--dim", dim, "embedding dimension d")->check(CLI::Range(1, kMaxDim))->capture_default_str();
+  app.add_option("--mu", mu_text, "alignment weight, or 'auto' (leave-out validation on the training set)")
+      ->capture_default_str();
+  app.add_option("--k-out", k_out, "manifold neighbours; 0 = chosen by validation in 8..12")->capture_default_str();
+  app.add_option("--reg", reg, "weight regularisation (times the Gram trace)")->capture_default_str();
+  app.add_option("--seed", seed, "seed of the validation split")->capture_default_str();
+  app.add_option("--threads", threads, "threads (0 = all cores)")->capture_default_str();
+  app.add_option("--out", out_path, "model blob to write")->required();
+  app.add_option("--export-npy", export_dir, "also write images.npy (uint8 n x D) and poses.npy to this directory");
+  app.add_flag("--quiet", quiet, "no progress lines");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    if (protocol != "A") throw sim::Error("--protocol: unknown protocol '" + protocol + "' (known: A)");
+    const auto t_total = std::chrono::steady_clock::now();
+    const sim::Rig rig = sim::load_rig(rig_path);
+    const sim::Body body = sim::load_body(body_path);
+    const sim::PoseSet pose_set = sim::make_pose_set(poses_spec, body);
+    std::printf("mocap-train: %zu poses (%s), %zu cameras (%s), body %s\n", pose_set.poses.size(), poses_spec.c_str(),
+                rig.cameras.size(), rig_path.c_str(), body_path.c_str());
+    if (static_cast<int64_t>(pose_set.poses.size()) > kMaxN)
+      throw sim::Error("--poses: n = " + std::to_string(pose_set.poses.size()) + " is above the compiled capacity " +
+                       std::to_string(kMaxN));
+    const TrainingSet set = render_training_set(rig, body, pose_set, threads, !quiet);
+    std::printf("  render + preprocess: %.2f s (%.2f ms per pose)\n", set.render_s, 1e3 * set.render_s / set.n);
+    if (!export_dir.empty()) {
+      const int32_t bits = set.cameras * kTileBits;
+      std::vector<uint8_t> unpacked(static_cast<size_t>(set.n) * bits);
+      for (int32_t i = 0; i < set.n; ++i)
+        for (int32_t b = 0; b < bits; ++b)
+          unpacked[static_cast<size_t>(i) * bits + b] =
+              static_cast<uint8_t>((set.images[static_cast<size_t>(i) * set.words_per_image + b / 64] >> (b % 64)) & 1u);
+      write_npy(export_dir + "/images.npy", NpyType::kUint8, unpacked.data(), set.n, bits);
+      const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> p = set.poses;
+      write_npy(export_dir + "/poses.npy", NpyType::kFloat64, p.data(), p.rows(), p.cols());
+    }
+
+    LleProblem problem;
+    problem.images = set.images.data();
+    problem.n = set.n;
+    problem.words_per_image = set.words_per_image;
+    problem.cameras = set.cameras;
+    problem.poses = set.poses;
+    problem.k = k;
+    problem.k_pose = k_pose;
+    problem.dim = dim;
+    problem.reg = reg;
+    problem.threads = threads;
+    problem.progress = !quiet;
+    const int32_t joints = static_cast<int32_t>(set.active_joints.size());
+
+    double mu = 0;
+    int32_t chosen_k_out = k_out;
+    if (mu_text == "auto" || k_out == 0) {
+      AlignmentSearch search;
+      search.seed = seed;
+      if (mu_text != "auto") search.mu_grid = {std::stod(mu_text)};
+      if (k_out != 0) search.k_out_min = search.k_out_max = k_out;
+      const auto t0 = std::chrono::steady_clock::now();
+      LleProblem quiet_problem = problem;
+      quiet_problem.progress = false;
+      const AlignmentChoice choice = choose_alignment(quiet_problem, search, EigenSolverOptions{}, geodesic_error_deg(joints));
+      std::printf("  validation (%d fit, %d held out, mean geodesic error in deg): %.2f s\n", choice.n_fit,
+                  choice.n_validation, seconds_since(t0));
+      for (const AlignmentCandidate& c : choice.table)
+        if (c.k_out == choice.k_out)
+          std::printf("    mu %-8g k_out %2d: mean %.3f  p95 %.3f  max %.3f\n", c.mu, c.k_out, c.mean_error,
+                      c.p95_error, c.max_error);
+      mu = choice.mu;
+      chosen_k_out = choice.k_out;
+      std::printf("  chosen: mu %g, k_out %d (validation mean %.3f deg)\n", mu, chosen_k_out, choice.mean_error);
+    } else {
+      mu = std::stod(mu_text);
+    }
+    if (!(mu >= 0)) throw sim::Error("--mu must be 'auto' or a number >= 0");
+
+    const TrainedManifold t = train_manifold(problem, mu, EigenSolverOptions{});
+    const Connectivity image_c = graph_connectivity(t.image_graph), pose_c = graph_connectivity(t.pose_graph);
+    std::printf("  k-NN graphs: %.3f s (image k = %d: %d component; pose k = %d: %d component)\n", t.knn_s, k,
+                image_c.components, k_pose, pose_c.components);
+    std::printf("  weights and M: %.3f s (nnz M^X %lld, M^p %lld)\n", t.weights_s,
+                static_cast<long long>(t.m_image.nonZeros()), static_cast<long long>(t.m_pose.nonZeros()));
+    std::printf("  eigenvalues M^X: %s\n", values_text(t.image_spectrum.values, t.image_spectrum.next_value).c_str());
+    std::printf("  eigenvalues M^p: %s\n", values_text(t.pose_spectrum.values, t.pose_spectrum.next_value).c_str());
+    std::printf("  scales: s_X %.4g, s_p %.4g (%.3f s)\n", t.scale_image, t.scale_pose, t.scales_s);
+    std::printf("  aligned (mu %g) eigenvalues: %s, eigengap %.3g (%.3f s, shift %.3g, %lld solves)\n", mu,
+                values_text(t.embedding.values, t.embedding.next_value).c_str(),
+                t.embedding.next_value / t.embedding.values(dim - 1), t.eigen_s, t.embedding.shift,
+                static_cast<long long>(t.embedding.operations));
+
+    const auto t0 = std::chrono::steady_clock::now();
+    save_blob(out_path, blob_contents(set, rig, body, t, k, chosen_k_out, reg, protocol, seed));
+    std::printf("  blob: %s (%.3f s)\n", out_path.c_str(), seconds_since(t0));
+    std::printf("mocap-train: done in %.2f s\n", seconds_since(t_total));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mocap-train: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
