@@ -6,7 +6,10 @@ doctest_discover_tests(test_sim)
 
 # Rig, camera, renderer, EXR and noise tests.
 target_sources(test_sim PRIVATE test_rig.cpp test_camera.cpp test_renderer.cpp test_exr.cpp test_noise.cpp
-  test_frame_stream_writer.cpp)
+  test_frame_stream_writer.cpp test_mocap_sim_cli.cpp)
+# The CLI test runs the real executable.
+add_dependencies(test_sim mocap-sim)
+target_compile_definitions(test_sim PRIVATE MOCAP_SIM_EXE="$<TARGET_FILE:mocap-sim>")
 
 # Renderer benchmark: JSON on stdout, not a test.
 add_executable(bench_renderer bench_renderer.cpp)

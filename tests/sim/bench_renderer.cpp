@@ -15,6 +15,7 @@
 #include <chrono>
 #include <ctime>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <string>
 
@@ -92,9 +93,15 @@ uint64_t bare_occluded1(const Renderer& renderer, int32_t camera, std::vector<ui
   return static_cast<uint64_t>(box.area());
 }
 
+double process_cpu_s() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 struct PoseRate {
-  double poses_per_s;
-  double wall_s;
+  double poses_per_s;     ///< wall clock, on whatever share of the cores the machine gives
+  double cpu_ms_per_pose;  ///< process CPU time per pose, all threads
 };
 
 PoseRate poses_per_second(const Rig& rig, const Body& body, const PoseSet& set, int32_t frames, int32_t threads,
@@ -104,13 +111,14 @@ PoseRate poses_per_second(const Rig& rig, const Body& body, const PoseSet& set, 
   RenderRunOptions run;
   run.threads = threads;
   run.progress = false;
+  const double cpu0 = process_cpu_s();
   const double wall_s = render_frames(
       rig, body.triangles, static_cast<uint32_t>(body.vertex_count()), body.triangle_part, options, frames,
       [&](int32_t frame, std::vector<Eigen::Vector3f>& out) {
         skin(body, set.poses[static_cast<size_t>(frame) % set.poses.size()], out);
       },
       {}, {}, run);
-  return {frames / wall_s, wall_s};
+  return {frames / wall_s, 1e3 * (process_cpu_s() - cpu0) / frames};
 }
 
 }  // namespace
@@ -171,7 +179,7 @@ int main() {
   std::printf("{\n");
   std::printf("  \"mesh\": {\"vertices\": %d, \"triangles\": %zu},\n", body.vertex_count(), body.triangles.size());
   std::printf("  \"rig\": \"paper_2cam 640x480\",\n");
-  std::printf("  \"rays_per_pose\": %.0f,\n", rays_per_pose);
+  std::printf("  \"box_pixels_per_pose\": %.0f,\n", rays_per_pose);
   // Two ratios: cast rays per second (packet efficiency alone), and box pixels resolved per second
   // (what a user gets: the renderer also skips tiles no triangle's projection touches).
   std::printf("  \"rays\": {\"renderer_cast_rays_per_pose\": %.0f, \"renderer_occluded16_mrays_per_s\": %.2f, "
@@ -179,11 +187,20 @@ int main() {
               "    \"renderer_box_mpixels_per_s\": %.2f, \"ratio_box_pixels\": %.3f, \"goal_ratio\": 0.8},\n",
               static_cast<double>(ours_rays) / (rounds * reps), ours_rate / 1e6, bare_rate / 1e6, ours_rate / bare_rate,
               ours_pixel_rate / 1e6, ours_pixel_rate / bare_rate);
-  std::printf("  \"poses\": {\"clip\": \"cmu_02_01_from_amc\", \"frames\": %d,\n", frames);
+  // The machine is shared: besides wall-clock rates, the CPU time per pose gives the rate two
+  // otherwise idle cores would reach (2 threads / CPU time per pose).
+  double load[3] = {0, 0, 0};
+  if (getloadavg(load, 3) < 1) load[0] = -1;
+  std::printf("  \"poses\": {\"clip\": \"cmu_02_01_from_amc\", \"frames\": %d, \"load_average_1min\": %.2f,\n", frames, load[0]);
   std::printf("    \"refit_2_threads_per_s\": %.1f, \"rebuild_low_2_threads_per_s\": %.1f,\n", refit2.poses_per_s,
               rebuild2.poses_per_s);
-  std::printf("    \"refit_1_thread_per_s\": %.1f, \"rebuild_low_1_thread_per_s\": %.1f, \"goal_2_threads_per_s\": 300},\n",
-              refit1.poses_per_s, rebuild1.poses_per_s);
+  std::printf("    \"refit_1_thread_per_s\": %.1f, \"rebuild_low_1_thread_per_s\": %.1f,\n", refit1.poses_per_s,
+              rebuild1.poses_per_s);
+  std::printf("    \"refit_2_threads_cpu_ms_per_pose\": %.3f, \"refit_2_threads_per_s_on_2_idle_cores\": %.1f,\n",
+              refit2.cpu_ms_per_pose, 2e3 / refit2.cpu_ms_per_pose);
+  std::printf("    \"rebuild_low_2_threads_cpu_ms_per_pose\": %.3f, \"rebuild_low_2_threads_per_s_on_2_idle_cores\": %.1f,\n",
+              rebuild2.cpu_ms_per_pose, 2e3 / rebuild2.cpu_ms_per_pose);
+  std::printf("    \"goal_2_threads_per_s\": 300},\n");
   std::printf("  \"cpu_ms_per_pose_1_thread\": {\"refit\": {\"skin\": %.3f, \"accel_update\": %.3f, \"rays\": %.3f},\n",
               refit_cost.skin_ms, refit_cost.update_ms, refit_cost.rays_ms);
   std::printf("    \"rebuild_low\": {\"skin\": %.3f, \"accel_update\": %.3f, \"rays\": %.3f}}\n", rebuild_cost.skin_ms,
