@@ -5,7 +5,7 @@ find_package(CLI11 CONFIG REQUIRED)
 
 add_library(mocap_offline STATIC
   src/align.cpp src/eigensolver.cpp src/kernel_weights.cpp src/knn_graph.cpp src/lle.cpp src/npy.cpp
-  src/progress.cpp src/resolve.cpp src/synthetic.cpp src/training_set.cpp)
+  src/progress.cpp src/resolve.cpp src/synthetic.cpp src/training_set.cpp src/evaluate.cpp)
 target_include_directories(mocap_offline PUBLIC include)
 # The simulator renders the training set; its Error is the host tools' error type.
 target_link_libraries(mocap_offline PUBLIC mocap_sim mocap_core Eigen3::Eigen Spectra::Spectra Threads::Threads mocap_warnings)
@@ -25,3 +25,7 @@ target_link_libraries(mocap-peer-export PRIVATE mocap_offline CLI11::CLI11 mocap
 add_executable(mocap-train tools/mocap_train.cpp)
 target_link_libraries(mocap-train PRIVATE mocap_offline mocap_blob_writer CLI11::CLI11 mocap_warnings)
 target_compile_definitions(mocap-train PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
+
+# The evaluator: render a test set, estimate through the firmware Estimator (or the eq. 7 re-solve).
+add_executable(mocap-eval tools/mocap_eval.cpp)
+target_link_libraries(mocap-eval PRIVATE mocap_offline CLI11::CLI11 mocap_warnings)

@@ -1,0 +1,36 @@
+// Evaluation of a trained blob on a rendered test set (the offline half of mocap-eval): every test
+// image is estimated through the firmware Estimator (oos, image-knn) or the paper's equation-7
+// re-solve (resolve.h), and compared with the true pose.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "mocap/blob.h"
+#include "mocap/offline/training_set.h"
+
+namespace mocap::offline {
+
+enum class EvalMethod { kOutOfSample, kResolve, kImageKnn };
+
+/// "oos", "resolve", "image-knn"; throws mocap::sim::Error for anything else.
+EvalMethod parse_eval_method(const std::string& text);
+const char* eval_method_name(EvalMethod method);
+
+struct EvaluationResult {
+  EvalMethod method = EvalMethod::kOutOfSample;
+  int32_t n_train = 0, n_test = 0;
+  std::vector<double> direction_error_deg;  ///< per test pose: mean over active joints of the angle
+                                            ///< between R·rest_bone_direction and the truth (eq. 9 × 90)
+  std::vector<double> geodesic_error_deg;   ///< per test pose: mean per-joint geodesic rotation error
+  double mean_deg = 0, p95_deg = 0, max_deg = 0;   ///< of direction_error_deg
+  double mean_geodesic_deg = 0;
+  double seconds_per_query = 0;
+};
+
+/// `k_out` = 0 uses the blob's. Resolve retrains the manifold from the blob's images and poses with
+/// its mu, k, reg (needs the n×n eigenproblem per query: slow).
+EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out = 0);
+
+}  // namespace mocap::offline

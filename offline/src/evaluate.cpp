@@ -1,0 +1,137 @@
+#include "mocap/offline/evaluate.h"
+
+#include <algorithm>
+#include <array>
+#include <memory>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include "mocap/estimator.h"
+#include "mocap/offline/align.h"
+#include "mocap/offline/kernel_weights.h"
+#include "mocap/offline/resolve.h"
+#include "mocap/pose.h"
+#include "mocap/sim/error.h"
+
+namespace mocap::offline {
+namespace {
+
+constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+
+double percentile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  const size_t at = static_cast<size_t>(std::ceil(p * static_cast<double>(v.size())));
+  return v[std::min(v.size() - 1, at > 0 ? at - 1 : 0)];
+}
+
+[[noreturn]] void fail(const char* what, int32_t q, const Status& status) {
+  char message[160];
+  throw sim::Error(std::string("evaluate: ") + what + " failed for test pose " + std::to_string(q) + ": " +
+                   status.format(message, sizeof message));
+}
+
+}  // namespace
+
+EvalMethod parse_eval_method(const std::string& text) {
+  if (text == "oos") return EvalMethod::kOutOfSample;
+  if (text == "resolve") return EvalMethod::kResolve;
+  if (text == "image-knn") return EvalMethod::kImageKnn;
+  throw sim::Error("--method: unknown method '" + text + "' (oos, resolve, image-knn)");
+}
+
+const char* eval_method_name(EvalMethod method) {
+  switch (method) {
+    case EvalMethod::kOutOfSample: return "oos";
+    case EvalMethod::kResolve: return "resolve";
+    case EvalMethod::kImageKnn: return "image-knn";
+  }
+  return "";
+}
+
+EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out) {
+  const ModelView& mv = blob.model;
+  if (test.words_per_image != mv.words_per_image || test.poses.cols() != mv.pose_dim)
+    throw sim::Error("evaluate: the test set (" + std::to_string(test.cameras) + " cameras, pose dim " +
+                     std::to_string(test.poses.cols()) + ") does not match the blob (m = " + std::to_string(mv.m) +
+                     ", pose dim " + std::to_string(mv.pose_dim) + ")");
+  // Rest bone directions of the active joints, in pose-vector order.
+  std::vector<std::array<float, 3>> rest;
+  for (int32_t j = 0; j < blob.joint_count; ++j)
+    if (blob.joints[j].active) rest.push_back({blob.joints[j].rest_bone_direction[0], blob.joints[j].rest_bone_direction[1],
+                                               blob.joints[j].rest_bone_direction[2]});
+  const int32_t joints = mv.pose_dim / 6;
+  if (static_cast<int32_t>(rest.size()) != joints) throw sim::Error("evaluate: blob active joints do not match pose_dim");
+
+  EstimatorConfig config;
+  config.filter = false;
+  config.k_out = k_out;
+  Estimator estimator;
+  if (const Status s = estimator.init(blob, config); !s.ok()) fail("Estimator::init", -1, s);
+
+  // Resolve: the manifold retrained from the blob (same images, poses, k, reg, mu).
+  LleProblem problem;
+  std::unique_ptr<TrainedManifold> trained;
+  std::unique_ptr<ShippedModel> model;
+  if (method == EvalMethod::kResolve) {
+    problem.images = mv.packed_images;
+    problem.n = mv.n;
+    problem.words_per_image = mv.words_per_image;
+    problem.cameras = mv.m;
+    problem.poses = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+                        mv.training_poses, mv.n, mv.pose_dim).cast<double>();
+    problem.k = mv.k;
+    problem.k_pose = mv.k;
+    problem.dim = mv.d;
+    problem.reg = mv.reg;
+    trained = std::make_unique<TrainedManifold>(train_manifold(problem, blob.metadata->mu, EigenSolverOptions{}));
+    model = std::make_unique<ShippedModel>(problem.images, problem.n, problem.cameras, problem.words_per_image,
+                                           trained->kernel_weights, problem.poses, problem.k,
+                                           k_out > 0 ? k_out : mv.k_out, problem.reg, mv.pose_encoding);
+  }
+
+  EvaluationResult r;
+  r.method = method;
+  r.n_train = mv.n;
+  r.n_test = test.n;
+  Estimate est;
+  std::vector<float> pose(static_cast<size_t>(mv.pose_dim));
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int32_t q = 0; q < test.n; ++q) {
+    const uint64_t* image = test.images.data() + static_cast<size_t>(q) * test.words_per_image;
+    if (method == EvalMethod::kResolve) {
+      const Eigen::VectorXf y = resolve_embedding(problem, *trained, image, EigenSolverOptions{}).cast<float>();
+      if (!pose_from_manifold(model->view, y.data(), model->view.k_out, -1, pose.data()))
+        throw sim::Error("evaluate: resolve pose synthesis failed for test pose " + std::to_string(q));
+    } else {
+      const EstimateMethod m = method == EvalMethod::kImageKnn ? EstimateMethod::kImageKnn : EstimateMethod::kOutOfSample;
+      if (const Status s = estimator.estimate_from_packed(image, test.words_per_image, m, -1, est); !s.ok())
+        fail("estimate", q, s);
+      std::copy(est.pose, est.pose + mv.pose_dim, pose.begin());
+    }
+    double direction_sum = 0, geodesic_sum = 0;
+    for (int32_t j = 0; j < joints; ++j) {
+      float truth6[6], r_est[9], r_true[9];
+      for (int32_t c = 0; c < 6; ++c) truth6[c] = static_cast<float>(test.poses(q, 6 * j + c));
+      if (!rotation_from_rot6d(pose.data() + 6 * j, r_est) || !rotation_from_rot6d(truth6, r_true))
+        throw sim::Error("evaluate: degenerate rotation at test pose " + std::to_string(q));
+      float d_est[3], d_true[3];
+      for (int32_t row = 0; row < 3; ++row) {
+        d_est[row] = r_est[3 * row] * rest[j][0] + r_est[3 * row + 1] * rest[j][1] + r_est[3 * row + 2] * rest[j][2];
+        d_true[row] = r_true[3 * row] * rest[j][0] + r_true[3 * row + 1] * rest[j][1] + r_true[3 * row + 2] * rest[j][2];
+      }
+      direction_sum += direction_angle_rad(d_est, d_true) * kDegPerRad;
+      geodesic_sum += geodesic_angle_rad(r_est, r_true) * kDegPerRad;
+    }
+    r.direction_error_deg.push_back(direction_sum / joints);
+    r.geodesic_error_deg.push_back(geodesic_sum / joints);
+  }
+  r.seconds_per_query = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / test.n;
+  r.mean_deg = std::accumulate(r.direction_error_deg.begin(), r.direction_error_deg.end(), 0.0) / test.n;
+  r.p95_deg = percentile(r.direction_error_deg, 0.95);
+  r.max_deg = *std::max_element(r.direction_error_deg.begin(), r.direction_error_deg.end());
+  r.mean_geodesic_deg = std::accumulate(r.geodesic_error_deg.begin(), r.geodesic_error_deg.end(), 0.0) / test.n;
+  return r;
+}
+
+}  // namespace mocap::offline
