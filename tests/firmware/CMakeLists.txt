@@ -71,3 +71,7 @@ if(TARGET mocap_runtime_gpio)
   target_sources(test_runtime PRIVATE test_runtime_gpio.cpp)
   target_link_libraries(test_runtime PRIVATE mocap_runtime_gpio)
 endif()
+
+# Daemon loop benchmark (JSON on stdout, not a test).
+add_executable(bench_runtime bench_runtime.cpp)
+target_link_libraries(bench_runtime PRIVATE mocap_runtime_test_support mocap_warnings)

@@ -63,6 +63,7 @@ class ScriptedSource final : public CameraSource {
   PullResult next_frames(const bool* advance, FrameSet& frames) override;
   const char* error() const override { return ""; }
   uint64_t frames_delivered() const override { return delivered_; }
+  bool frame_size(int32_t, int32_t&, int32_t&) const override { return false; }  // varies by entry
   /// Frames camera c has delivered.
   size_t position(int32_t camera) const { return cursor_[camera]; }
 

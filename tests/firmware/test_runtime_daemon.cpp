@@ -255,11 +255,17 @@ TEST_SUITE("runtime mocapd binary") {
                                         "--trigger", "soft:20", "--sync-window-ms", "1000"});
     CHECK(r.exit_code == 0);
     const std::vector<std::string> lines = split_lines(r.out);
-    REQUIRE(lines.size() == 5);
-    for (size_t i = 0; i < lines.size(); ++i) {
-      CAPTURE(lines[i]);
-      CHECK(json_string(lines[i], "status") == "ok");
-      CHECK(rotation_error_deg(json_array(lines[i], "q"), 0.3 + 0.2 * static_cast<double>(i)) < 3.0);
+    const std::vector<std::string> err = split_lines(r.err);
+    REQUIRE(!err.empty());
+    // A loaded machine (qemu, parallel tests) may miss a 50 ms deadline; the skipped trigger's
+    // frame set is then discarded as stale. Every frame set is accounted for either way.
+    CHECK(lines.size() + static_cast<size_t>(json_number(err.back(), "triggers_missed")) == 5);
+    REQUIRE(lines.size() >= 1);
+    for (const std::string& line : lines) {
+      CAPTURE(line);
+      CHECK(json_string(line, "status") == "ok");
+      const double frame = json_number(line, "frame_sequence");
+      CHECK(rotation_error_deg(json_array(line, "q"), 0.3 + 0.2 * frame) < 3.0);
     }
   }
 
@@ -275,6 +281,18 @@ TEST_SUITE("runtime mocapd binary") {
           std::string::npos);
   }
 
+  TEST_CASE("mocapd refuses frames of another size than the blob's rig at start-up") {
+    TempDir dir;
+    const BarBlob model;
+    const std::string path = dir.write("model.blob", model.bytes);
+    StreamRecord small = bar_record(0, 0.5);
+    small.masks = bar_scene(0.5, 100, 80);
+    const ProcessResult r = run_mocapd({"--blob", path}, frame_stream_bytes({small}));
+    CHECK(r.exit_code == 1);
+    CHECK(r.err == "mocapd: camera source stdin: camera 0 delivers 100x80 frames, the blob's rig camera "
+                   "cam_0 is 200x160\n");
+  }
+
   TEST_CASE("SIGINT stops a waiting mocapd cleanly and it prints its counters") {
     TempDir dir;
     const BarBlob model;
@@ -287,7 +305,9 @@ TEST_SUITE("runtime mocapd binary") {
     REQUIRE(::pipe(out) == 0);
     const std::string err_path = dir.file("stderr");
     std::vector<std::string> words = mocapd_command();
-    for (const char* a : {"--blob", path.c_str(), "--trigger", "soft:20"}) words.emplace_back(a);
+    // Free-running, so that no frame set can be skipped on a loaded machine: mocapd reads the
+    // three, then blocks reading stdin when the signal comes.
+    for (const char* a : {"--blob", path.c_str(), "--trigger", "soft"}) words.emplace_back(a);
     std::vector<char*> argv;
     for (std::string& w : words) argv.push_back(w.data());
     argv.push_back(nullptr);

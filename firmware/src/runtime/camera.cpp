@@ -141,6 +141,13 @@ PullResult StreamCameraSource::read_record() {
   return PullResult::kOk;
 }
 
+bool StreamCameraSource::frame_size(int32_t camera, int32_t& width, int32_t& height) const {
+  if (camera < 0 || camera >= camera_count_) return false;
+  width = width_[camera];
+  height = height_[camera];
+  return true;
+}
+
 PullResult StreamCameraSource::next_frames(const bool* advance, FrameSet& frames) {
   if (failed_) return PullResult::kError;
   bool any = false;
@@ -454,6 +461,13 @@ bool FileSequenceSource::open() {
     pixels_[c] = std::make_unique<uint8_t[]>(static_cast<size_t>(width_[c]) *
                                              static_cast<size_t>(height_[c]));
   }
+  return true;
+}
+
+bool FileSequenceSource::frame_size(int32_t camera, int32_t& width, int32_t& height) const {
+  if (camera < 0 || camera >= camera_count_) return false;
+  width = width_[camera];
+  height = height_[camera];
   return true;
 }
 

@@ -326,8 +326,8 @@ void Daemon::emit(const char* line, size_t length) {
   }
 }
 
-DaemonExit Daemon::handle_trigger(const TriggerEvent& trigger,
-                                  const volatile std::sig_atomic_t* stop) {
+bool Daemon::handle_trigger(const TriggerEvent& trigger, const volatile std::sig_atomic_t* stop,
+                            DaemonExit& exit) {
   if (has_last_trigger_ && trigger.sequence > last_trigger_sequence_ + 1)
     counters_.triggers_missed += trigger.sequence - last_trigger_sequence_ - 1;
   has_last_trigger_ = true;
@@ -338,14 +338,21 @@ DaemonExit Daemon::handle_trigger(const TriggerEvent& trigger,
   for (;;) {  // a signal interrupts a blocking read; retry unless asked to stop
     r = sync_.match(trigger, source_, frames_, verdict, counters_);
     if (r != PullResult::kInterrupted) break;
-    if (*stop != 0) return DaemonExit::kStopRequested;
+    if (*stop != 0) {
+      exit = DaemonExit::kStopRequested;
+      return false;
+    }
   }
   counters_.frames = source_.frames_delivered();
-  if (r == PullResult::kEnd) return DaemonExit::kInputEnded;
+  if (r == PullResult::kEnd) {  // the trigger came after the last frame: not counted
+    exit = DaemonExit::kInputEnded;
+    return false;
+  }
   if (r == PullResult::kError) {
     ++counters_.source_errors;
     error_.set("%s", source_.error());
-    return DaemonExit::kError;
+    exit = DaemonExit::kError;
+    return false;
   }
   ++counters_.triggers;
 
@@ -387,12 +394,17 @@ DaemonExit Daemon::handle_trigger(const TriggerEvent& trigger,
     }
   }
   emit(line_, length);
-  return output_failed_ ? DaemonExit::kError : DaemonExit::kFrameLimit;
+  if (output_failed_) {
+    exit = DaemonExit::kError;
+    return false;
+  }
+  return true;
 }
 
 DaemonExit Daemon::run(const volatile std::sig_atomic_t* stop) {
   for (;;) {
     if (*stop != 0) return DaemonExit::kStopRequested;
+    if (output_failed_) return DaemonExit::kError;  // a failed sink stays failed
     if (config_.max_triggers != 0 && counters_.triggers >= config_.max_triggers)
       return DaemonExit::kFrameLimit;
     if (trigger_.follows_frames()) {
@@ -414,9 +426,8 @@ DaemonExit Daemon::run(const volatile std::sig_atomic_t* stop) {
       error_.set("trigger %s: %s", trigger_.name(), trigger_.error());
       return DaemonExit::kError;
     }
-    // kFrameLimit from handle_trigger means "handled, carry on"; anything else ends the run.
-    const DaemonExit exit = handle_trigger(trigger, stop);
-    if (exit != DaemonExit::kFrameLimit) return exit;
+    DaemonExit exit = DaemonExit::kError;
+    if (!handle_trigger(trigger, stop, exit)) return exit;
   }
 }
 
@@ -564,6 +575,18 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
     std::fprintf(stderr, "mocapd: camera source %s has %d cameras, the blob %s was trained for %d\n",
                  source->name(), source->camera_count(), options.blob.c_str(), blob.model.m);
     return 1;
+  }
+
+  for (int32_t c = 0; c < blob.model.m; ++c) {
+    const int32_t rig_w = static_cast<int32_t>(blob.cameras[c].width_px);
+    const int32_t rig_h = static_cast<int32_t>(blob.cameras[c].height_px);
+    int32_t w = 0, h = 0;
+    if (rig_w > 0 && rig_h > 0 && source->frame_size(c, w, h) && (w != rig_w || h != rig_h)) {
+      std::fprintf(stderr, "mocapd: camera source %s: camera %d delivers %dx%d frames, the blob's "
+                   "rig camera %s is %dx%d\n", source->name(), c, w, h, blob.cameras[c].name, rig_w,
+                   rig_h);
+      return 1;
+    }
   }
 
   std::unique_ptr<Trigger> trigger;

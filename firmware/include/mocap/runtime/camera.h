@@ -56,6 +56,9 @@ class CameraSource {
   [[nodiscard]] virtual const char* error() const = 0;
   /// Frames delivered so far, all cameras.
   [[nodiscard]] virtual uint64_t frames_delivered() const = 0;
+  /// The size camera `camera` delivers, when the source knows it after start-up (so that a
+  /// mismatch with the model's rig is refused then, not found frame by frame). False if unknown.
+  [[nodiscard]] virtual bool frame_size(int32_t camera, int32_t& width, int32_t& height) const = 0;
 };
 
 /// Reads the frame stream of frame_stream.h from a file descriptor. open() reads and checks the
@@ -75,6 +78,7 @@ class StreamCameraSource final : public CameraSource {
   [[nodiscard]] PullResult next_frames(const bool* advance, FrameSet& frames) override;
   [[nodiscard]] const char* error() const override { return error_.text; }
   [[nodiscard]] uint64_t frames_delivered() const override { return frames_delivered_; }
+  [[nodiscard]] bool frame_size(int32_t camera, int32_t& width, int32_t& height) const override;
   /// The ground-truth pose of the last record (evaluation only; the estimator never sees it).
   [[nodiscard]] const float* ground_truth_pose() const { return pose_; }
   [[nodiscard]] uint32_t ground_truth_pose_floats() const { return pose_floats_; }
@@ -160,7 +164,8 @@ class FileSequenceSource final : public CameraSource {
   [[nodiscard]] PullResult next_frames(const bool* advance, FrameSet& frames) override;
   [[nodiscard]] const char* error() const override { return error_.text; }
   [[nodiscard]] uint64_t frames_delivered() const override { return frames_delivered_; }
-  /// Frame sets in the directory (the largest per-camera file count), for --help-style summaries.
+  [[nodiscard]] bool frame_size(int32_t camera, int32_t& width, int32_t& height) const override;
+  /// Files of camera `camera` in the directory.
   [[nodiscard]] size_t frame_count(int32_t camera) const { return indices_[camera].size(); }
 
  private:

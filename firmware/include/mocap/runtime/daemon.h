@@ -89,8 +89,9 @@ class Daemon {
 
  private:
   void emit(const char* line, size_t length);
-  [[nodiscard]] DaemonExit handle_trigger(const TriggerEvent& trigger,
-                                          const volatile std::sig_atomic_t* stop);
+  /// One trigger: sync, estimate, one line. False (with `exit`) when the run must end.
+  [[nodiscard]] bool handle_trigger(const TriggerEvent& trigger,
+                                    const volatile std::sig_atomic_t* stop, DaemonExit& exit);
 
   Trigger& trigger_;
   CameraSource& source_;
