@@ -71,7 +71,9 @@ TEST_SUITE("retarget") {
   TEST_CASE("a retargeted CMU frame puts the body's arms and legs along the clip's bones") {
     for (const char* name : {"cmu_02_05_from_amc.bvh", "cmu_13_29_cgspeed_60fps.bvh", "cmu_01_01_cgspeed.bvh"}) {
       CAPTURE(std::string(name));
-      CHECK(worst_limb_angle_deg(std::string(MOCAP_DATA_DIR "/bvh/train/") + name, {}, 25) < 2.0);
+      const double worst_deg = worst_limb_angle_deg(std::string(MOCAP_DATA_DIR "/bvh/train/") + name, {}, 25);
+      MESSAGE(std::string(name) << ": worst limb angle " << worst_deg << " deg");
+      CHECK(worst_deg < 2.0);
     }
   }
 

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace mocap::sim {
@@ -17,8 +18,11 @@ struct Body {
   std::vector<std::array<uint32_t, 3>> triangles;       ///< counter-clockwise vertex indices
   std::vector<std::array<uint16_t, 4>> skin_joints;     ///< skeleton joint indices per vertex
   std::vector<std::array<float, 4>> skin_weights;       ///< per vertex, sum to 1
-  std::vector<uint8_t> triangle_part;                   ///< body-part id per triangle (>= 1)
-  std::vector<std::string> part_names;                  ///< index = part id; [0] = "background"
+  /// Body-part id per triangle (>= 1): the part with the most skin weight over its vertices.
+  std::vector<uint8_t> triangle_part;
+  /// Index = part id; [0] = "background" (not a part). For MakeHuman's rig: head, torso (pelvis
+  /// included), upper_arm/forearm/hand/thigh/shin/foot each .L and .R — 14 parts.
+  std::vector<std::string> part_names;
   /// Per joint: mesh (bind) space -> the joint's rest frame, from the skin's inverse bind matrices.
   /// Skinning matrix of joint j = world_from_joint(pose)[j] * joint_from_mesh[j].
   std::vector<Eigen::Affine3d> joint_from_mesh;

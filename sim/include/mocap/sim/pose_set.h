@@ -12,18 +12,23 @@ struct PoseSet {
   std::vector<Pose> poses;
   std::vector<std::string> active_joints;  ///< joints whose rotation varies over the set
   double frame_time_s = 0;                 ///< > 0 only for clips
-  double kept_fraction = 1;                ///< sampled sets: candidates kept after rejection
+  double kept_fraction = 1;                ///< sampled sets: share of candidates that passed rejection
 };
 
 /// Builds a pose set from a spec:
 ///  - "left-arm:N[:seed]": the paper's §6. Left upper-arm directions uniform on the sphere, minus
-///    those whose arm axis (0.12–0.64 m from the shoulder) passes within 4.5 cm of a non-arm vertex;
+///    those whose arm axis (0.12–0.64 m from the shoulder) passes within 4.5 cm of a rest vertex that
+///    has no skin weight on the arm (about 68 % of the sphere is kept for the shipped body);
 ///    the shoulder swings from its rest direction (no twist), the elbow is straightened, the rest of
 ///    the body stays at rest. Active joint: upperarm01.L.
 ///  - "upper-body:N[:seed]": both shoulders 3-DOF (swing within a reachable cone, twist ±60°) and
 ///    both elbows flexed 0–145° about their hinge axes, with the same collision rejection against
-///    the non-arm body. Active joints: upperarm01.L/R, lowerarm01.L/R.
-///  - "bvh:FILE[:stride]": every stride-th frame of a clip retargeted onto the body, root pinned.
+///    the body without arms (arm against arm is not tested; about 29 % kept). Active joints:
+///    upperarm01.L, lowerarm01.L, upperarm01.R, lowerarm01.R.
+///  - "bvh:FILE[:stride]": every stride-th frame of a clip retargeted onto the body (Retargeter),
+///    root pinned: zero translation and identity rotation, so the body faces +Z as the rigs expect.
+///    Active joints: every mapped body joint but the root. Held-out clips are accepted here; the
+///    trainer is the one to refuse them.
 /// The seed defaults to 1. The same spec gives the same poses. Throws Error "spec 'S': what" on a
 /// bad spec, or the file error for a bad clip.
 PoseSet make_pose_set(const std::string& spec, const Body& body);
