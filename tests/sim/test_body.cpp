@@ -159,6 +159,10 @@ TEST_SUITE("body") {
     const std::string m1 = error_message([&] { load_body(not_gltf); });
     CHECK(m1.rfind(not_gltf + ": not a valid glTF 2.0 file", 0) == 0);
     CHECK(m1.find('\n') == std::string::npos);
+    const std::string truncated = MOCAP_TEST_CORPUS_DIR "/truncated.glb";
+    const std::string m2 = error_message([&] { load_body(truncated); });
+    CHECK(m2.rfind(truncated + ": not a valid glTF 2.0 file", 0) == 0);
+    CHECK(m2.find('\n') == std::string::npos);
     const std::string no_skin = MOCAP_TEST_CORPUS_DIR "/no_skin.gltf";
     CHECK(error_message([&] { load_body(no_skin); }) == no_skin + ": skins: no node has both a mesh and a skin");
   }
