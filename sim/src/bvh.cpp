@@ -2,6 +2,7 @@
 
 #include <mocap/sim/error.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -61,10 +62,6 @@ class Parser {
   size_t line_count() const { return lines_.size(); }
   const std::vector<std::string>& line_tokens(size_t i) const { return lines_[i]; }
 
-  bool at_end() {
-    skip_empty();
-    return line_ >= lines_.size();
-  }
   int line_number() const { return static_cast<int>(std::min(line_, lines_.size() == 0 ? 0 : lines_.size() - 1)) + 1; }
   size_t line_index() const { return line_; }
   // Moves to the start of the next line (used when switching to the line-based MOTION section).
@@ -86,10 +83,6 @@ class Parser {
       token_ = 0;
     }
     return t;
-  }
-  std::string peek() {
-    skip_empty();
-    return line_ < lines_.size() ? lines_[line_][token_] : std::string();
   }
   void expect(const char* keyword) {
     const Token t = next(keyword);
