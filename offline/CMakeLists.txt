@@ -5,10 +5,10 @@ find_package(CLI11 CONFIG REQUIRED)
 
 add_library(mocap_offline STATIC
   src/align.cpp src/eigensolver.cpp src/kernel_weights.cpp src/knn_graph.cpp src/lle.cpp src/npy.cpp
-  src/progress.cpp src/resolve.cpp src/synthetic.cpp src/training_set.cpp src/evaluate.cpp)
+  src/progress.cpp src/resolve.cpp src/synthetic.cpp src/training_set.cpp src/evaluate.cpp src/model_blob.cpp)
 target_include_directories(mocap_offline PUBLIC include)
 # The simulator renders the training set; its Error is the host tools' error type.
-target_link_libraries(mocap_offline PUBLIC mocap_sim mocap_core Eigen3::Eigen Spectra::Spectra Threads::Threads mocap_warnings)
+target_link_libraries(mocap_offline PUBLIC mocap_sim mocap_core mocap_blob_writer Eigen3::Eigen Spectra::Spectra Threads::Threads mocap_warnings)
 # With AVX-512 code generation (MOCAP_CORE_ARCH_FLAGS=-march=native, which mocap_core passes on to
 # its users) GCC 12 reports -Wmaybe-uninitialized inside its own _mm512 intrinsics as inlined into
 # Eigen's and Spectra's reductions (GCC bug 105593); it is not about our code.
@@ -23,7 +23,7 @@ target_link_libraries(mocap-peer-export PRIVATE mocap_offline CLI11::CLI11 mocap
 
 # The trainer: render (sim) → preprocess (firmware core) → aligned manifold → blob (firmware host writer).
 add_executable(mocap-train tools/mocap_train.cpp)
-target_link_libraries(mocap-train PRIVATE mocap_offline mocap_blob_writer CLI11::CLI11 mocap_warnings)
+target_link_libraries(mocap-train PRIVATE mocap_offline CLI11::CLI11 mocap_warnings)
 target_compile_definitions(mocap-train PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
 
 # The evaluator: render a test set, estimate through the firmware Estimator (or the eq. 7 re-solve).

@@ -9,9 +9,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include "blob_writer.h"
 #include "mocap/capacity.h"
 #include "mocap/offline/align.h"
+#include "mocap/offline/model_blob.h"
 #include "mocap/offline/npy.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/pose.h"
@@ -52,54 +52,6 @@ std::string values_text(const Eigen::VectorXd& v, double next) {
   }
   std::snprintf(buf, sizeof buf, " (next %.4g)", next);
   return s + buf;
-}
-
-BlobContents blob_contents(const TrainingSet& set, const sim::Rig& rig, const sim::Body& body,
-                           const TrainedManifold& t, int32_t k, int32_t k_out, double reg, const std::string& protocol,
-                           uint64_t seed) {
-  BlobContents b;
-  b.n = set.n;
-  b.m = set.cameras;
-  b.d = static_cast<int32_t>(t.kernel_weights.cols());
-  b.pose_dim = static_cast<int32_t>(set.poses.cols());
-  b.k = k;
-  b.k_out = k_out;
-  b.reg = reg;
-  b.pose_encoding = kPoseEncodingRot6d;
-  b.packed_images = set.images;
-  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> kf = t.kernel_weights.cast<float>();
-  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> pf = set.poses.cast<float>();
-  b.kernel_weights.assign(kf.data(), kf.data() + kf.size());
-  b.training_embedding = b.kernel_weights;  // the manifold search runs in the kernel-weight space
-  b.training_poses.assign(pf.data(), pf.data() + pf.size());
-  for (const sim::Camera& c : rig.cameras) {
-    double matrix[9], distortions[5], camera_from_world[12];
-    for (int r = 0; r < 3; ++r)
-      for (int col = 0; col < 3; ++col) matrix[r * 3 + col] = c.intrinsics(r, col);
-    for (int i = 0; i < 5; ++i) distortions[i] = c.distortion[static_cast<size_t>(i)];
-    const Eigen::Matrix<double, 3, 4> rt = c.camera_from_world.matrix().topRows<3>();
-    for (int r = 0; r < 3; ++r)
-      for (int col = 0; col < 4; ++col) camera_from_world[r * 4 + col] = rt(r, col);
-    b.cameras.push_back(make_blob_camera(c.name, static_cast<uint32_t>(c.width_px), static_cast<uint32_t>(c.height_px),
-                                         matrix, distortions, camera_from_world));
-  }
-  const std::vector<Eigen::Vector3d> heads = sim::rest_heads_m(body.skeleton);
-  for (int32_t j = 0; j < body.skeleton.joint_count(); ++j) {
-    const bool active = std::find(set.active_joints.begin(), set.active_joints.end(), j) != set.active_joints.end();
-    float offset[3], direction[3] = {0, 0, 0};
-    const Eigen::Vector3d bone = body.rest_tail_m[static_cast<size_t>(j)] - heads[static_cast<size_t>(j)];
-    for (int c = 0; c < 3; ++c) {
-      offset[c] = static_cast<float>(body.skeleton.rest_offset_m[static_cast<size_t>(j)][c]);
-      if (bone.norm() > 1e-9) direction[c] = static_cast<float>(bone[c] / bone.norm());
-    }
-    b.joints.push_back(make_blob_joint(body.skeleton.names[static_cast<size_t>(j)],
-                                       body.skeleton.parent[static_cast<size_t>(j)], active, offset, direction));
-  }
-  // Blob joints must list the active ones in pose-vector order; the skeleton order is parents
-  // first, and our active joints are taken in the pose set's order.
-  b.eigenvalues.assign(t.embedding.values.data(), t.embedding.values.data() + t.embedding.values.size());
-  b.metadata = make_blob_metadata(protocol, kToolVersion, seed, t.mu);
-  return b;
 }
 
 }  // namespace
@@ -211,7 +163,7 @@ int main(int argc, char** argv) {
                 static_cast<long long>(t.embedding.operations));
 
     const auto t0 = std::chrono::steady_clock::now();
-    save_blob(out_path, blob_contents(set, rig, body, t, k, chosen_k_out, reg, protocol, seed));
+    save_blob(out_path, make_blob_contents(set, rig, body, t, k, chosen_k_out, reg, protocol, seed, kToolVersion));
     std::printf("  blob: %s (%.3f s)\n", out_path.c_str(), seconds_since(t0));
     std::printf("mocap-train: done in %.2f s\n", seconds_since(t_total));
   } catch (const std::exception& e) {

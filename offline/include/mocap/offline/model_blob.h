@@ -1,0 +1,23 @@
+// The model blob's contents (DESIGN §5) from a trained manifold, for the firmware's host writer
+// (firmware/host/blob_writer.h): images, kernel weights (also stored as the training embedding, so
+// the manifold search runs where y lives), poses, the rig, the whole skeleton with the active
+// joints flagged, the aligned eigenvalues and the training metadata.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "blob_writer.h"
+#include "mocap/offline/align.h"
+#include "mocap/offline/training_set.h"
+#include "mocap/sim/body.h"
+#include "mocap/sim/rig.h"
+
+namespace mocap::offline {
+
+/// Pose encoding is the 6-D form (kPoseEncodingRot6d). Throws BlobWriteError on a name too long.
+BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, const sim::Body& body,
+                                const TrainedManifold& trained, int32_t k, int32_t k_out, double reg,
+                                const std::string& protocol, uint64_t seed, const std::string& tool_version);
+
+}  // namespace mocap::offline

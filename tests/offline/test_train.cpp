@@ -1,0 +1,56 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+#include "blob_writer.h"
+#include "mocap/offline/align.h"
+#include "mocap/offline/evaluate.h"
+#include "mocap/offline/model_blob.h"
+#include "mocap/offline/training_set.h"
+#include "mocap/sim/body.h"
+#include "mocap/sim/pose_set.h"
+#include "mocap/sim/rig.h"
+
+using namespace mocap::offline;
+
+TEST_SUITE("offline.train") {
+  TEST_CASE("a small left-arm model trained on rendered silhouettes estimates held-out poses far better than chance") {
+    // Given the paper's rig and body, 300 training and 40 test arm directions (different seeds)
+    const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/paper_2cam.toml");
+    const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
+    const mocap::sim::PoseSet train_poses = mocap::sim::make_pose_set("left-arm:300:5", body);
+    const mocap::sim::PoseSet test_poses = mocap::sim::make_pose_set("left-arm:40:6", body);
+    const TrainingSet train = render_training_set(rig, body, train_poses, 2, false);
+    const TrainingSet test = render_training_set(rig, body, test_poses, 2, false);
+    // When mu and k_out are validated on the training set and the blob is written and read back
+    LleProblem problem;
+    problem.images = train.images.data();
+    problem.n = train.n;
+    problem.words_per_image = train.words_per_image;
+    problem.cameras = train.cameras;
+    problem.poses = train.poses;
+    problem.threads = 2;
+    const AlignmentChoice choice = choose_alignment(problem, AlignmentSearch{}, EigenSolverOptions{});
+    const TrainedManifold t = train_manifold(problem, choice.mu, EigenSolverOptions{});
+    const std::vector<uint8_t> bytes = mocap::write_blob(
+        make_blob_contents(train, rig, body, t, problem.k, choice.k_out, problem.reg, "A", 5, "test"));
+    mocap::BlobView blob;
+    REQUIRE(mocap::open_blob(bytes.data(), bytes.size(), blob).ok());
+    const EvaluationResult oos = evaluate_blob(blob, test, EvalMethod::kOutOfSample);
+    // Then the out-of-sample error is a few degrees, while a random training pose is tens of degrees off
+    std::mt19937_64 rng(3);
+    double chance_sum = 0;
+    for (int32_t q = 0; q < test.n; ++q) {
+      const auto& guess = train_poses.poses[rng() % train_poses.poses.size()];
+      const Eigen::Vector3d a = mocap::sim::left_upper_arm_direction(body, guess);
+      const Eigen::Vector3d b = mocap::sim::left_upper_arm_direction(body, test_poses.poses[static_cast<size_t>(q)]);
+      chance_sum += std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180.0 / M_PI;
+    }
+    const double chance = chance_sum / test.n;
+    INFO("mu " << choice.mu << ", k_out " << choice.k_out << ": oos mean " << oos.mean_deg << " p95 " << oos.p95_deg
+               << " max " << oos.max_deg << " deg; chance " << chance << " deg");
+    CHECK(oos.mean_deg < 12.0);
+    CHECK(chance > 40.0);
+  }
+}
