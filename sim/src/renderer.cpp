@@ -41,8 +41,9 @@ struct Renderer::Impl {
   std::vector<std::vector<uint8_t>> tiles;
   std::vector<std::vector<std::array<int16_t, 4>>> vertex_tiles;  // per vertex: tile x0 x1 y0 y1
   std::vector<bool> has_distortion;
-  // App-owned buffers shared with Embree: 16-byte vertices plus one spare vertex, because Embree
-  // may load 16 bytes from the last vertex's address with SIMD.
+  // App-owned buffers shared with Embree. Embree loads each vertex as 16 bytes with SIMD, so a
+  // FLOAT3 buffer must stay readable 4 bytes past its last vertex: vertices are x y z + unused w
+  // (16-byte stride), plus one spare vertex at the end.
   std::vector<float> vertices;
   std::vector<uint32_t> indices;
   RTCDevice device = nullptr;
