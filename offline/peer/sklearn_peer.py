@@ -38,21 +38,26 @@ def main():
     ap.add_argument("--dim", type=int, default=3)
     ap.add_argument("--reg", type=float, default=1e-3)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--images", help="rendered images from mocap-train --export-npy (instead of synthetic ones)")
+    ap.add_argument("--poses", help="their pose vectors (with --images)")
     ap.add_argument("--skip-speed", action="store_true", help="do not time sklearn's arpack LLE on the images")
     args = ap.parse_args()
     os.makedirs(args.dir, exist_ok=True)
 
     t0 = time.perf_counter()
-    subprocess.run([args.export, "--n", str(args.n), "--cameras", str(args.cameras), "--k", str(args.k),
-                    "--dim", str(args.dim), "--reg", repr(args.reg), "--seed", str(args.seed), "--out", args.dir],
-                   check=True)
+    command = [args.export, "--n", str(args.n), "--cameras", str(args.cameras), "--k", str(args.k),
+               "--dim", str(args.dim), "--reg", repr(args.reg), "--seed", str(args.seed), "--out", args.dir]
+    if args.images:
+        command += ["--images", args.images, "--poses", args.poses]
+    subprocess.run(command, check=True)
     export_wall_s = time.perf_counter() - t0
     load = lambda name: np.load(os.path.join(args.dir, name))
     with open(os.path.join(args.dir, "ours.json")) as f:
         ours = json.load(f)
-    images, poses = load("images.npy"), load("poses.npy")
+    images = np.load(args.images) if args.images else load("images.npy")
+    poses = np.load(args.poses) if args.images else load("poses.npy")
     n, k, d = images.shape[0], args.k, args.dim
-    report = {"n": n, "bits": int(images.shape[1]), "k": k, "dim": d, "reg": args.reg, "seed": args.seed}
+    report = {"data": args.images or "synthetic", "n": n, "bits": int(images.shape[1]), "k": k, "dim": d, "reg": args.reg, "seed": args.seed}
     failures = []
 
     # k-NN distances, self excluded (kneighbors() without X does not return a point as its own neighbour).
