@@ -1,7 +1,7 @@
 // The host-only EXR source: files in mocap-sim's layout (sim/include/mocap/sim/exr.h: scanline,
 // ZIP, a HALF "mask" channel with 1 = person) read back exactly, bad files give one line, and
 // mocapd turns a directory of them into poses. When the simulator library is part of the build,
-// files from its own writer (sim::write_exr) are read as well.
+// files from its own writers (sim::write_exr, sim::FrameStreamWriter) are read as well.
 #include <doctest/doctest.h>
 
 #include <OpenEXR/ImfChannelList.h>
@@ -14,7 +14,13 @@
 #include <string>
 
 #ifdef MOCAP_TEST_WITH_SIM
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cstring>
+
 #include <mocap/sim/exr.h>
+#include <mocap/sim/frame_stream_writer.h>
 #endif
 
 #include "blob_writer.h"
@@ -144,6 +150,47 @@ TEST_SUITE("runtime exr source") {
     std::vector<uint8_t> pixels(mask.pixels.size());
     REQUIRE_MESSAGE(reader.read_mask(path.c_str(), mask.width, mask.height, pixels.data(), error), error.text);
     CHECK(pixels == mask.pixels);
+  }
+
+  TEST_CASE("a frame stream from mocap-sim's own writer reads back record for record") {
+    TempDir dir;
+    std::vector<sim::Camera> cameras(2);
+    for (sim::Camera& camera : cameras) {
+      camera.width_px = 200;
+      camera.height_px = 160;
+    }
+    const std::string path = dir.file("sim.stream");
+    {
+      sim::FrameStreamWriter writer(path, cameras);
+      for (uint64_t s = 0; s < 3; ++s) {
+        const std::vector<Mask> masks = bar_scene(0.4 + 0.3 * static_cast<double>(s));
+        std::vector<sim::CameraImage> images(2);
+        for (size_t c = 0; c < 2; ++c) {
+          images[c].width_px = 200;
+          images[c].height_px = 160;
+          images[c].mask = masks[c].pixels;
+        }
+        writer.write(10 + s, 1000 * s, {1.0f, 2.0f, static_cast<float>(s)}, images);
+      }
+      writer.finish();
+    }
+    const int fd = ::open(path.c_str(), O_RDONLY);
+    REQUIRE(fd >= 0);
+    StreamCameraSource source(fd, "sim.stream");
+    REQUIRE_MESSAGE(source.open(), source.error());
+    FrameSet frames;
+    const bool all[kMaxCameras] = {true, true, true, true};
+    for (uint64_t s = 0; s < 3; ++s) {
+      REQUIRE(source.next_frames(all, frames) == PullResult::kOk);
+      const std::vector<Mask> masks = bar_scene(0.4 + 0.3 * static_cast<double>(s));
+      CHECK(frames.frames[0].sequence == 10 + s);
+      CHECK(frames.frames[1].source_timestamp_ns == 1000 * s);
+      CHECK(std::memcmp(frames.frames[1].pixels, masks[1].pixels.data(), masks[1].pixels.size()) == 0);
+      REQUIRE(source.ground_truth_pose_floats() == 3);
+      CHECK(source.ground_truth_pose()[2] == static_cast<float>(s));
+    }
+    CHECK(source.next_frames(all, frames) == PullResult::kEnd);
+    ::close(fd);
   }
 #endif
 }
