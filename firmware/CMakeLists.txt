@@ -81,8 +81,14 @@ endif()
 
 # GPIO triggers (gpio-in, gpio-out) through libgpiod v1.6, which has no CMake package. Built for
 # the host and the cross targets alike wherever the (multiarch) libgpiod-dev is installed.
+# MOCAP_STATIC_MOCAPD links mocapd fully static (the HIL guest has no libc besides busybox);
+# libgpiod's imported target must then resolve to libgpiod.a.
+option(MOCAP_STATIC_MOCAPD "Link mocapd fully static (-static, libgpiod.a)" OFF)
 find_package(PkgConfig QUIET)
 if(PkgConfig_FOUND)
+  if(MOCAP_STATIC_MOCAPD)
+    set(CMAKE_FIND_LIBRARY_SUFFIXES .a)
+  endif()
   pkg_check_modules(GPIOD QUIET IMPORTED_TARGET libgpiod)
 endif()
 if(TARGET PkgConfig::GPIOD)
@@ -100,6 +106,9 @@ endif()
 if(TARGET mocap_runtime_gpio)
   target_link_libraries(mocapd PRIVATE mocap_runtime_gpio)
   target_compile_definitions(mocapd PRIVATE MOCAP_HAVE_GPIOD=1)
+endif()
+if(MOCAP_STATIC_MOCAPD)
+  target_link_options(mocapd PRIVATE -static)
 endif()
 
 if(NOT MOCAP_FIRMWARE_ONLY)
