@@ -22,6 +22,41 @@ constexpr double k_elbow_flexion_max_rad = 145.0 * k_pi / 180.0;
 // arms up, down, forward and across the chest, excluding directions straight behind the back.
 constexpr double k_swing_cone_half_angle_rad = 120.0 * k_pi / 180.0;
 constexpr int32_t k_max_set_size = 10'000'000;
+// Two arm axes closer than this would put one limb inside the other (about two forearm radii).
+constexpr double k_arm_arm_clearance_m = 0.08;
+
+struct Segment {
+  Eigen::Vector3d a = Eigen::Vector3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+};
+
+// Closest distance between two segments (Ericson, Real-Time Collision Detection, 5.1.9).
+double segment_distance_m(const Segment& p, const Segment& q) {
+  const Eigen::Vector3d d1 = p.b - p.a, d2 = q.b - q.a, r = p.a - q.a;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  double s = 0, t = 0;
+  if (a <= 1e-18 && e <= 1e-18) return r.norm();
+  if (a <= 1e-18) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= 1e-18) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2), denom = a * e - b * b;
+      s = denom > 1e-18 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0) {
+        t = 0;
+        s = std::clamp(-c / a, 0.0, 1.0);
+      } else if (t > 1) {
+        t = 1;
+        s = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  return ((p.a + s * d1) - (q.a + t * d2)).norm();
+}
 
 // Uniform doubles from the raw 64-bit engine output (not std::uniform_real_distribution, whose
 // algorithm the standard leaves open), so a seed gives the same set with any standard library.
@@ -102,6 +137,7 @@ struct Arm {
   int32_t elbow = -1;      // lowerarm01.X
   Eigen::Vector3d shoulder_m, elbow_m;
   Eigen::Vector3d upper_direction;   // rest, unit
+  Eigen::Vector3d fore_direction;    // rest, unit (bent by rest_flexion_rad)
   Eigen::Vector3d hinge_axis;        // unit, upper × forearm at rest: +angle flexes the elbow
   double rest_flexion_rad = 0;
   double upper_length_m = 0;
@@ -118,6 +154,7 @@ Arm rest_arm(const Body& body, const std::vector<Eigen::Vector3d>& heads, const 
   const Eigen::Vector3d fore = heads[static_cast<size_t>(wrist)] - arm.elbow_m;
   arm.upper_length_m = upper.norm();
   arm.upper_direction = upper.normalized();
+  arm.fore_direction = fore.normalized();
   arm.hinge_axis = upper.cross(fore).normalized();
   arm.rest_flexion_rad = std::atan2(upper.cross(fore).norm(), upper.dot(fore));
   return arm;
@@ -213,8 +250,6 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
   const Arm arms[2] = {rest_arm(body, heads, "L", context), rest_arm(body, heads, "R", context)};
-  // Arm-against-arm contact is not tested: both arms move, and the torso is what matters for the
-  // silhouettes' validity.
   const ClearanceGrid grid(obstacle_vertices(body, {arms[0].shoulder, arms[1].shoulder}), k_arm_clearance_m);
 
   PoseSet set;
@@ -228,7 +263,9 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
     if (attempt >= attempt_limit(size.count)) throw Error("spec '" + spec + "': too few collision-free arm poses");
     Pose pose = rest_pose(body.skeleton);
     bool ok = true;
-    for (const Arm& arm : arms) {
+    Segment axes[2][2];  // per arm: upper arm, forearm + hand
+    for (int side = 0; side < 2; ++side) {
+      const Arm& arm = arms[side];
       // The same number of draws per arm whatever is rejected, so poses depend only on the seed.
       const Eigen::Vector3d d = random.direction();
       const double twist = random.uniform(-k_twist_limit_rad, k_twist_limit_rad);
@@ -243,7 +280,7 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
                                           Eigen::Quaterniond(Eigen::AngleAxisd(twist, arm.upper_direction));
       const Eigen::Quaterniond elbow = elbow_rotation(arm, flexion);
       const Eigen::Vector3d elbow_m = arm.shoulder_m + arm.upper_length_m * d;
-      const Eigen::Vector3d fore_direction = shoulder * (elbow * arm.upper_direction);
+      const Eigen::Vector3d fore_direction = shoulder * (elbow * arm.fore_direction);
       const Eigen::Vector3d hand_end_m = elbow_m + (k_arm_axis_end_m - arm.upper_length_m) * fore_direction;
       if (!grid.clear_segment(arm.shoulder_m + k_arm_axis_start_m * d, elbow_m) || !grid.clear_segment(elbow_m, hand_end_m)) {
         ok = false;
@@ -251,6 +288,12 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
       }
       pose.local_rotation[static_cast<size_t>(arm.shoulder)] = shoulder;
       pose.local_rotation[static_cast<size_t>(arm.elbow)] = elbow;
+      axes[side][0] = {arm.shoulder_m, elbow_m};
+      axes[side][1] = {elbow_m, hand_end_m};
+    }
+    // The arms must not pass through each other (hands may meet: clearance between axes only).
+    for (int a = 0; a < 2 && ok; ++a) {
+      for (int b = 0; b < 2 && ok; ++b) ok = segment_distance_m(axes[0][a], axes[1][b]) >= k_arm_arm_clearance_m;
     }
     if (ok) {
       set.poses.push_back(std::move(pose));

@@ -156,6 +156,25 @@ TEST_SUITE("pose_set") {
       CHECK(twist.angle() * 180 / M_PI <= 60.0 + 1e-6);
       if (twist.angle() > 1e-6) CHECK(std::abs(twist.axis().dot(axis)) == doctest::Approx(1.0));
     }
+    // The arms do not pass through each other: the arm axes (shoulder, elbow, then along the
+    // forearm to 0.64 m of arm length, the hand included) stay 8 cm apart (sampled, which can only
+    // overestimate the true distance).
+    double closest_arms_m = 1e9;
+    for (const Pose& pose : set.poses) {
+      const std::vector<Eigen::Isometry3d> world = world_from_joint(body.skeleton, pose);
+      std::vector<Eigen::Vector3d> points[2];
+      for (int side = 0; side < 2; ++side) {
+        const std::string x = side == 0 ? "L" : "R";
+        const Eigen::Vector3d s = head(body, world, ("upperarm01." + x).c_str());
+        const Eigen::Vector3d e = head(body, world, ("lowerarm01." + x).c_str());
+        const Eigen::Vector3d w = e + (head(body, world, ("wrist." + x).c_str()) - e).normalized() * (0.64 - (e - s).norm());
+        for (int i = 0; i <= 60; ++i) points[side].push_back(i <= 30 ? s + (e - s) * (i / 30.0) : e + (w - e) * ((i - 30) / 30.0));
+      }
+      for (const auto& p : points[0]) {
+        for (const auto& q : points[1]) closest_arms_m = std::min(closest_arms_m, (p - q).norm());
+      }
+    }
+    CHECK(closest_arms_m >= 0.08);
     // The limits are used, not just respected.
     CHECK(max_flexion_deg > 130);
     CHECK(min_flexion_deg < 15);

@@ -23,7 +23,7 @@ struct PoseSet {
 ///    the body stays at rest. Active joint: upperarm01.L.
 ///  - "upper-body:N[:seed]": both shoulders 3-DOF (swing within a reachable cone, twist ±60°) and
 ///    both elbows flexed 0–145° about their hinge axes, with the same collision rejection against
-///    the body without arms (arm against arm is not tested; about 29 % kept). Active joints:
+///    the body without arms, and the two arms' axes kept 8 cm apart (about 25 % kept). Active joints:
 ///    upperarm01.L, lowerarm01.L, upperarm01.R, lowerarm01.R.
 ///  - "bvh:FILE[:stride]": every stride-th frame of a clip retargeted onto the body (Retargeter),
 ///    root pinned: zero translation and identity rotation, so the body faces +Z as the rigs expect.
