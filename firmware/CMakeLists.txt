@@ -64,7 +64,13 @@ add_library(mocap_runtime STATIC
   src/runtime/output.cpp
   src/runtime/daemon.cpp)
 target_link_libraries(mocap_runtime PUBLIC mocap_core mocap_warnings)
-target_compile_options(mocap_runtime PRIVATE -fno-exceptions -fno-rtti)
+target_compile_options(mocap_runtime PRIVATE -fno-exceptions)
+# -fno-rtti proves that no dynamic_cast/typeid is used, except under UBSan: its vptr check, in
+# code that implements or holds the runtime's interfaces, needs the typeinfo of classes whose key
+# functions live here (the debug-asan preset would not link).
+if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*undefined")
+  target_compile_options(mocap_runtime PRIVATE -fno-rtti)
+endif()
 # 64-bit file offsets and inode numbers on 32-bit targets (armhf): without them readdir() fails
 # with EOVERFLOW on file systems with large inode numbers or directory offsets.
 target_compile_definitions(mocap_runtime PUBLIC _FILE_OFFSET_BITS=64)
@@ -94,7 +100,10 @@ endif()
 if(TARGET PkgConfig::GPIOD)
   add_library(mocap_runtime_gpio STATIC src/runtime/trigger_gpio.cpp)
   target_link_libraries(mocap_runtime_gpio PUBLIC mocap_runtime PkgConfig::GPIOD mocap_warnings)
-  target_compile_options(mocap_runtime_gpio PRIVATE -fno-exceptions -fno-rtti)
+  target_compile_options(mocap_runtime_gpio PRIVATE -fno-exceptions)
+  if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*undefined")
+    target_compile_options(mocap_runtime_gpio PRIVATE -fno-rtti)
+  endif()
 endif()
 
 add_executable(mocapd tools/mocapd.cpp)
