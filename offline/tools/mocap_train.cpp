@@ -37,7 +37,7 @@ PoseError geodesic_error_deg(int32_t joints) {
       float t6[6], r_est[9], r_true[9];
       for (int32_t c = 0; c < 6; ++c) t6[c] = static_cast<float>(truth[6 * j + c]);
       if (!rotation_from_rot6d(estimate + 6 * j, r_est) || !rotation_from_rot6d(t6, r_true)) return 180.0;
-      sum += geodesic_angle_rad(r_est, r_true) * 180.0 / M_PI;
+      sum += geodesic_angle_rad(r_est, r_true) * (180.0 / 3.14159265358979323846);
     }
     return sum / joints;
   };

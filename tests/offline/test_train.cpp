@@ -45,7 +45,7 @@ TEST_SUITE("offline.train") {
       const auto& guess = train_poses.poses[rng() % train_poses.poses.size()];
       const Eigen::Vector3d a = mocap::sim::left_upper_arm_direction(body, guess);
       const Eigen::Vector3d b = mocap::sim::left_upper_arm_direction(body, test_poses.poses[static_cast<size_t>(q)]);
-      chance_sum += std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180.0 / M_PI;
+      chance_sum += std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * (180.0 / 3.14159265358979323846);
     }
     const double chance = chance_sum / test.n;
     INFO("mu " << choice.mu << ", k_out " << choice.k_out << ": oos mean " << oos.mean_deg << " p95 " << oos.p95_deg
