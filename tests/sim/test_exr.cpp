@@ -6,6 +6,8 @@
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfMatrixAttribute.h>
 #include <OpenEXR/ImfOutputFile.h>
 #include <cstdio>
 #include <filesystem>
@@ -86,9 +88,18 @@ TEST_SUITE("exr") {
     const ExrFrame frame = sample_frame(false);
     const std::string path = temp_path("convention.exr");
     write_exr(path, frame);
-    const ExrFrame back = read_exr(path);
+    Imf::InputFile file(path.c_str());
+    const Imath::M44d& m = file.header().typedAttribute<Imf::M44dAttribute>("camera_from_world").value();
+    const Imath::M33d& k = file.header().typedAttribute<Imf::M33dAttribute>("intrinsics").value();
     const Eigen::Vector3d p(0.3, 1.1, -0.4);
-    CHECK((back.camera.camera_from_world * p - frame.camera.camera_from_world * p).norm() < 1e-12);
+    const Eigen::Vector3d expected = frame.camera.camera_from_world * p;
+    Imath::V3d q;
+    m.multVecMatrix(Imath::V3d(p.x(), p.y(), p.z()), q);
+    CHECK((Eigen::Vector3d(q.x, q.y, q.z) - expected).norm() < 1e-12);
+    // K the same way: (x, y, 1) · M = (u, v, 1) for a point on the z = 1 plane.
+    const Imath::V3d uv = Imath::V3d(0.1, -0.05, 1.0) * k;
+    CHECK(uv.x == doctest::Approx(600 * 0.1 + 0.5 * -0.05 + 31.5).epsilon(1e-12));
+    CHECK(uv.y == doctest::Approx(601 * -0.05 + 23.5).epsilon(1e-12));
     std::remove(path.c_str());
   }
 
