@@ -7,7 +7,11 @@
 #include <cmath>
 #include <numeric>
 
+#include <random>
+#include <unordered_set>
+
 #include "mocap/estimator.h"
+#include "mocap/knn.h"
 #include "mocap/offline/align.h"
 #include "mocap/offline/kernel_weights.h"
 #include "mocap/offline/resolve.h"
@@ -132,6 +136,41 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   r.max_deg = *std::max_element(r.direction_error_deg.begin(), r.direction_error_deg.end());
   r.mean_geodesic_deg = std::accumulate(r.geodesic_error_deg.begin(), r.geodesic_error_deg.end(), 0.0) / test.n;
   return r;
+}
+
+NeighbourPrecision neighbour_precision(const ModelView& mv, int32_t queries, int32_t found, int32_t truth,
+                                       uint64_t seed) {
+  if (found < 1 || truth < found || truth >= mv.n || queries < 1)
+    throw sim::Error("neighbour_precision: need 1 <= found <= truth < n and queries >= 1");
+  NeighbourPrecision p;
+  p.queries = queries;
+  p.found = found;
+  p.truth = truth;
+  p.chance = static_cast<double>(truth) / (mv.n - 1);
+  std::vector<HammingNeighbour> image_nn(static_cast<size_t>(found));
+  std::vector<EuclideanNeighbour> manifold_nn(static_cast<size_t>(found)), pose_nn(static_cast<size_t>(truth));
+  std::mt19937_64 rng(seed);
+  for (int32_t q = 0; q < queries; ++q) {
+    const int32_t i = static_cast<int32_t>(rng() % static_cast<uint64_t>(mv.n));
+    knn_euclidean(mv.training_poses + static_cast<size_t>(i) * mv.pose_dim, mv.training_poses, mv.n, mv.pose_dim, truth, i,
+                  pose_nn.data());
+    std::unordered_set<int32_t> near;
+    for (const EuclideanNeighbour& e : pose_nn) near.insert(e.index);
+    knn_euclidean(mv.training_embedding + static_cast<size_t>(i) * mv.d, mv.training_embedding, mv.n, mv.d, found, i,
+                  manifold_nn.data());
+    knn_hamming(mv.packed_images + static_cast<size_t>(i) * mv.words_per_image, mv.packed_images, mv.n,
+                mv.words_per_image, found, i, image_nn.data());
+    int32_t hits_manifold = 0, hits_image = 0;
+    for (int32_t j = 0; j < found; ++j) {
+      hits_manifold += near.count(manifold_nn[static_cast<size_t>(j)].index) ? 1 : 0;
+      hits_image += near.count(image_nn[static_cast<size_t>(j)].index) ? 1 : 0;
+    }
+    p.manifold += static_cast<double>(hits_manifold) / found;
+    p.image += static_cast<double>(hits_image) / found;
+  }
+  p.manifold /= queries;
+  p.image /= queries;
+  return p;
 }
 
 }  // namespace mocap::offline

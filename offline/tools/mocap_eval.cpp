@@ -1,6 +1,7 @@
 // mocap-eval: renders a test pose set with the rig the blob was trained for (unless --rig is given)
 // and estimates it through the firmware Estimator (oos, image-knn) or the equation-7 re-solve, then
 // reports mean / p95 / max error (degrees) per method, as text and optionally as JSON.
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -72,6 +73,8 @@ int main(int argc, char** argv) {
     const sim::Body body = sim::load_body(body_path);
     const sim::PoseSet pose_set = sim::make_pose_set(test_spec, body);
     const TrainingSet test = render_training_set(rig, body, pose_set, threads, !quiet);
+    const NeighbourPrecision precision = neighbour_precision(blob.model, std::min(200, blob.model.n - 1), 150,
+                                                             std::min(300, blob.model.n - 1));
     std::string json = "[";
     std::printf("mocap-eval: %s on %d test poses (%s), n_train %d, protocol %s, mu %g\n", blob_path.c_str(), test.n,
                 test_spec.c_str(), blob.model.n, blob.metadata->protocol, blob.metadata->mu);
@@ -83,12 +86,17 @@ int main(int argc, char** argv) {
       char buf[512];
       std::snprintf(buf, sizeof buf,
                     "%s{\"protocol\": \"%s\", \"method\": \"%s\", \"n_train\": %d, \"n_test\": %d, \"mean_deg\": %.6g, "
-                    "\"p95_deg\": %.6g, \"max_deg\": %.6g, \"mean_geodesic_deg\": %.6g, \"seconds_per_query\": %.6g}",
+                    "\"p95_deg\": %.6g, \"max_deg\": %.6g, \"mean_geodesic_deg\": %.6g, \"seconds_per_query\": %.6g, "
+                    "\"precision150_manifold\": %.4f, \"precision150_image\": %.4f, \"precision150_chance\": %.4f}",
                     i ? ", " : "", blob.metadata->protocol, eval_method_name(r.method), r.n_train, r.n_test, r.mean_deg,
-                    r.p95_deg, r.max_deg, r.mean_geodesic_deg, r.seconds_per_query);
+                    r.p95_deg, r.max_deg, r.mean_geodesic_deg, r.seconds_per_query, precision.manifold, precision.image,
+                    precision.chance);
       json += buf;
     }
     json += "]\n";
+    std::printf("  precision@%d (among the %d nearest poses, %d training queries): manifold %.3f, image %.3f, "
+                "chance %.3f\n", precision.found, precision.truth, precision.queries, precision.manifold, precision.image,
+                precision.chance);
     if (!json_path.empty()) {
       std::ofstream out(json_path);
       out << json;

@@ -33,4 +33,15 @@ struct EvaluationResult {
 /// its mu, k, reg (needs the n×n eigenproblem per query: slow).
 EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out = 0);
 
+/// Neighbour precision (PROTOTYPE-FINDINGS 6): for `queries` random training points (seeded), the
+/// fraction of their `found` nearest neighbours on the manifold (the blob's training embedding), and
+/// in image space (Hamming), that are among their `truth` nearest in pose space (Euclidean on the
+/// pose vectors); self excluded everywhere. Chance is truth / (n − 1).
+struct NeighbourPrecision {
+  double manifold = 0, image = 0, chance = 0;
+  int32_t queries = 0, found = 0, truth = 0;
+};
+NeighbourPrecision neighbour_precision(const ModelView& model, int32_t queries, int32_t found = 150,
+                                       int32_t truth = 300, uint64_t seed = 1);
+
 }  // namespace mocap::offline
