@@ -120,6 +120,15 @@ if(MOCAP_STATIC_MOCAPD)
   target_link_options(mocapd PRIVATE -static)
 endif()
 
+# mocapd with an allocation counter for the hardware-in-loop guest (hil/mocapd_alloc_count.cpp):
+# only in the fully static build, where --wrap reaches libc's own allocation calls too.
+if(MOCAP_STATIC_MOCAPD AND TARGET mocap_runtime_gpio)
+  add_executable(mocapd_alloc_count hil/mocapd_alloc_count.cpp)
+  target_link_libraries(mocapd_alloc_count PRIVATE mocap_runtime_gpio mocap_warnings)
+  target_link_options(mocapd_alloc_count PRIVATE -static
+    "LINKER:--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=memalign,--wrap=aligned_alloc,--wrap=posix_memalign,--wrap=write")
+endif()
+
 if(NOT MOCAP_FIRMWARE_ONLY)
   add_subdirectory(hil)  # qemu hardware-in-loop tests, label hil (firmware/hil/README.md)
 endif()

@@ -126,19 +126,35 @@ PullResult GpioInTrigger::wait(TriggerEvent& out) {
       return PullResult::kError;
     }
     int newest = -1;
+    uint64_t rising = 0;
     for (int i = 0; i < n; ++i) {
       if (events[i].event_type != GPIOD_LINE_EVENT_RISING_EDGE) continue;
-      ++edges_;
+      ++rising;
       newest = i;
     }
     if (newest < 0) continue;
+    edges_ += rising;
     const uint64_t stamp_ns = ns_from_timespec(events[newest].ts);
     // Kernels before 5.7 stamp v1 events with CLOCK_REALTIME: far in the monotonic future.
     if (stamp_ns > monotonic_now_ns() + 1000000000ull) {
       error_.set("GPIO event timestamps are not CLOCK_MONOTONIC (a kernel older than 5.7?)");
       return PullResult::kError;
     }
-    out.sequence = edges_ - 1;
+    uint64_t step = rising;  // edges since the last trigger returned
+    if (has_last_ && period_ns_ > 0 && stamp_ns > last_stamp_ns_) {
+      const uint64_t interval_ns = stamp_ns - last_stamp_ns_;
+      if (2 * interval_ns > 3 * period_ns_) {
+        const uint64_t by_time = (interval_ns + period_ns_ / 2) / period_ns_;
+        if (by_time > step) {
+          edges_inferred_ += by_time - step;
+          step = by_time;
+        }
+      }
+    }
+    sequence_ = has_last_ ? sequence_ + step : step - 1;
+    has_last_ = true;
+    last_stamp_ns_ = stamp_ns;
+    out.sequence = sequence_;
     out.timestamp_ns = stamp_ns;
     return PullResult::kOk;
   }
@@ -202,7 +218,8 @@ std::unique_ptr<Trigger> make_gpio_trigger(const DaemonOptions& options, std::st
   GpioLineSpec spec;
   if (!parse_gpio_line(options.trigger_line, spec, error)) return nullptr;
   if (options.trigger_kind == TriggerKind::kGpioIn) {
-    auto trigger = std::make_unique<GpioInTrigger>();
+    // --trigger-rate-hz with gpio-in: the generator's nominal rate, for counting gaps by time.
+    auto trigger = std::make_unique<GpioInTrigger>(options.trigger_rate_hz);
     if (!trigger->open(spec)) {
       error = trigger->error();
       return nullptr;

@@ -9,7 +9,10 @@
 // Set-up (open) may allocate inside libgpiod; wait() does not. Every trigger has a sequence
 // number: gpio-in counts the edges it reads, so edges that queued up while the runtime was busy
 // show as a gap (the newest edge is used). The v1 uAPI has no kernel sequence numbers, so edges
-// lost in the kernel's own event FIFO (16 deep) cannot be seen; do not run it that far behind.
+// lost in the kernel's own event FIFO (16 deep) cannot be counted from the events alone: when the
+// generator's rate is known (--trigger-rate-hz with gpio-in), two edges stamped more than 1.5
+// periods apart advance the sequence by round(interval / period) instead, so lost edges and a
+// generator that stopped for a while show as missed triggers too.
 #pragma once
 #include <cstdint>
 #include <memory>
@@ -38,7 +41,9 @@ gpiod_line* open_gpio_line(const GpioLineSpec& spec, gpiod_chip*& chip_out, Erro
 
 class GpioInTrigger final : public Trigger {
  public:
-  GpioInTrigger() = default;
+  /// expected_rate_hz > 0: the generator's nominal rate, for counting gaps by time (above);
+  /// 0: gaps are counted from the edges read only.
+  explicit GpioInTrigger(double expected_rate_hz = 0) : period_ns_(period_ns_from_rate(expected_rate_hz)) {}
   ~GpioInTrigger() override;
   GpioInTrigger(const GpioInTrigger&) = delete;
   GpioInTrigger& operator=(const GpioInTrigger&) = delete;
@@ -49,12 +54,21 @@ class GpioInTrigger final : public Trigger {
   /// Blocks until at least one rising edge is queued; takes the newest. kInterrupted on a signal.
   [[nodiscard]] PullResult wait(TriggerEvent& out) override;
   [[nodiscard]] const char* error() const override { return error_.text; }
+  /// Rising edges read from the kernel so far.
+  [[nodiscard]] uint64_t edges() const { return edges_; }
+  /// Triggers inferred from edge timestamps beyond the edges read (lost or never sent).
+  [[nodiscard]] uint64_t edges_inferred() const { return edges_inferred_; }
 
  private:
+  uint64_t period_ns_;
   gpiod_chip* chip_ = nullptr;
   gpiod_line* line_ = nullptr;
   ErrorLine error_;
-  uint64_t edges_ = 0;  ///< rising edges read so far
+  uint64_t edges_ = 0;           ///< rising edges read so far
+  uint64_t edges_inferred_ = 0;  ///< sequence steps beyond the edges read, from timestamps
+  uint64_t sequence_ = 0;        ///< of the last trigger returned
+  uint64_t last_stamp_ns_ = 0;   ///< of the last trigger returned
+  bool has_last_ = false;
 };
 
 class GpioOutTrigger final : public Trigger {
