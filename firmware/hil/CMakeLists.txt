@@ -12,3 +12,19 @@ if(MOCAP_HIL_TESTS AND MOCAP_BUILD_TESTS AND NOT CMAKE_CROSSCOMPILING
     set_tests_properties(hil_gpio_sim_${arch} PROPERTIES LABELS hil TIMEOUT 300 RUN_SERIAL TRUE)
   endforeach()
 endif()
+
+# mocapd itself in the VM (hil-mocapd.sh, payloads/mocapd/run.sh, check-mocapd.py): gpio-in with
+# PGM frames and poses checked against ground truth, gpio-out counted through gpio-sim, a trigger
+# storm, a stopped and resumed generator, a missing chip and a busy line, and the allocation
+# count after start-up. The host tool writes the fixture; each test builds its static mocapd.
+if(MOCAP_HIL_TESTS AND MOCAP_BUILD_TESTS AND NOT CMAKE_CROSSCOMPILING
+   AND CMAKE_HOST_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$")
+  add_executable(hil_mocapd_fixture hil_mocapd_fixture.cpp)
+  target_link_libraries(hil_mocapd_fixture PRIVATE mocap_runtime_test_support mocap_warnings)
+  foreach(arch amd64 arm64)
+    add_test(NAME hil_mocapd_${arch}
+      COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/hil-mocapd.sh" ${arch}
+              "${CMAKE_CURRENT_BINARY_DIR}/mocapd-${arch}" $<TARGET_FILE:hil_mocapd_fixture>)
+    set_tests_properties(hil_mocapd_${arch} PROPERTIES LABELS hil TIMEOUT 400 RUN_SERIAL TRUE)
+  endforeach()
+endif()

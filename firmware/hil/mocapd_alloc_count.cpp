@@ -9,7 +9,7 @@
 //
 // Counting starts right after the first write to stdout — the first JSON line, i.e. once
 // start-up and the first trigger are done — and the total goes to stderr at exit as one JSON line
-//   {"allocations_after_first_line":N,"lines":L}
+//   {"allocations_after_first_line":N,"allocations_total":T,"stdout_writes":L}
 // after mocapd's own counters line.
 #include <unistd.h>
 
@@ -22,9 +22,11 @@
 
 namespace {
 std::atomic<bool> g_counting{false};
-std::atomic<uint64_t> g_allocations{0};
+std::atomic<uint64_t> g_allocations{0};  ///< after the first stdout line
+std::atomic<uint64_t> g_allocations_total{0};  ///< all, start-up included: shows the hook works
 std::atomic<uint64_t> g_stdout_writes{0};
 inline void count_allocation() {
+  g_allocations_total.fetch_add(1, std::memory_order_relaxed);
   if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
 }
 }  // namespace
@@ -77,9 +79,12 @@ int main(int argc, char** argv) {
   extensions.make_gpio_trigger = mocap::make_gpio_trigger;
   const int code = mocap::mocapd_main(argc, argv, extensions);
   g_counting.store(false);
-  char line[128];
-  const int n = std::snprintf(line, sizeof line, "{\"allocations_after_first_line\":%llu,\"lines\":%llu}\n",
+  char line[160];
+  const int n = std::snprintf(line, sizeof line,
+                              "{\"allocations_after_first_line\":%llu,\"allocations_total\":%llu,"
+                              "\"stdout_writes\":%llu}\n",
                               static_cast<unsigned long long>(g_allocations.load()),
+                              static_cast<unsigned long long>(g_allocations_total.load()),
                               static_cast<unsigned long long>(g_stdout_writes.load()));
   if (n > 0) (void)__real_write(STDERR_FILENO, line, static_cast<size_t>(n));
   return code;

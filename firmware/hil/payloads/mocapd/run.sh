@@ -1,0 +1,137 @@
+#!/bin/sh
+# Guest payload of the mocapd hardware-in-loop test (hil-mocapd.sh builds it): mocapd, static for
+# the guest arch and built with an allocation counter (mocapd_alloc_count), runs on a PGM frame
+# sequence of the synthetic bar scene (model.blob, frames/) with a GPIO trigger through gpio-sim:
+#   slave   gpio-in on "trigger", hil_gpio_probe pulses it at 30 Hz (HIL_PULSES pulses)
+#   master  gpio-out on "trigger_out" at 30 Hz, 10 ms pulses; this script counts the rising
+#           transitions in gpio-sim's value attribute, as a camera input would see them
+#   storm   gpio-in, pulses at HIL_STORM_RATE_HZ (faster than mocapd handles them), then
+#           HIL_RECOVER_PULSES at 30 Hz: counted missed triggers, then every trigger a pose
+#   resume  gpio-in with --trigger-rate-hz 30: a burst, a pause of HIL_PAUSE_S, a burst: the pause
+#           is counted as missed triggers by time, and poses resume
+#   errors  a missing chip and a busy line: exit 1 with one line, no output
+# Every mocapd stdout line, its counters line and its allocation count go to the console as
+# HIL-JSON lines tagged with the phase; the host (check-mocapd.py) judges them.
+. /hil/lib.sh
+if [ -f ./hil-params.env ]; then . ./hil-params.env; fi
+pulses=${HIL_PULSES:-300}
+storm_pulses=${HIL_STORM_PULSES:-200}
+storm_rate_hz=${HIL_STORM_RATE_HZ:-500}
+recover_pulses=${HIL_RECOVER_PULSES:-60}
+burst_pulses=${HIL_BURST_PULSES:-45}
+pause_s=${HIL_PAUSE_S:-2}
+probe=./hil_gpio_probe
+mocapd=./mocapd_alloc_count
+common="--blob ./model.blob --camera files:./frames --filter off"
+pull=$(hil_sim_attr trigger pull) || exit 1
+
+tag() { # PHASE KIND FILE: every JSON line of FILE with "phase" and "kind" added, as HIL-JSON
+  while IFS= read -r l; do
+    case "$l" in
+      '{'*) echo "HIL-JSON {\"phase\":\"$1\",\"kind\":\"$2\",${l#\{}" ;;
+    esac
+  done < "$3"
+}
+
+stamps() { # PHASE FILE: a stamp file (one ns value per line) as one HIL-JSON line
+  printf 'HIL-JSON {"phase":"%s","kind":"pulse_stamps","ns":[' "$1"
+  sep=
+  while IFS= read -r t; do printf '%s%s' "$sep" "$t"; sep=,; done < "$2"
+  echo ']}'
+}
+
+start_mocapd() { # PHASE ARGS...: mocapd in the background, waits for its start-up line
+  phase=$1
+  shift
+  # shellcheck disable=SC2086 # $common is a word list on purpose
+  "$mocapd" $common "$@" > "/tmp/$phase.out" 2> "/tmp/$phase.err" &
+  mocapd_pid=$!
+  hil_wait_for "/tmp/$phase.err" "mocapd: blob" 30 || { cat "/tmp/$phase.err"; exit 1; }
+}
+
+stop_mocapd() { # PHASE: SIGINT, wait, report its lines
+  usleep 300000  # the last trigger's pose is out well before this
+  kill -INT "$mocapd_pid"
+  wait "$mocapd_pid"
+  rc=$?
+  echo "HIL-JSON {\"phase\":\"$1\",\"kind\":\"exit\",\"code\":$rc}"
+  tag "$1" line "/tmp/$1.out"
+  tag "$1" stderr "/tmp/$1.err"
+  grep -v '^{' "/tmp/$1.err" | sed 's/^/mocapd: /'
+}
+
+# --- slave ----------------------------------------------------------------------------------
+start_mocapd slave --trigger gpio-in:trigger
+"$probe" pulse "$pull" 30 "$pulses" 5 /tmp/slave.pulses > /tmp/slave.pulse.json || exit 1
+stop_mocapd slave
+stamps slave /tmp/slave.pulses
+
+# --- master ---------------------------------------------------------------------------------
+value=$(hil_sim_attr trigger_out value) || exit 1
+rm -f /tmp/master.done
+mkfifo /tmp/sampler.tick || exit 1
+(
+  exec 3<> /tmp/sampler.tick
+  prev=0 seen=0 samples=0
+  while [ ! -e /tmp/master.done ]; do
+    read -r v < "$value"
+    if [ "$v" = 1 ] && [ "$prev" = 0 ]; then seen=$((seen + 1)); fi
+    prev=$v
+    samples=$((samples + 1))
+    # shellcheck disable=SC3045 # busybox ash has read -t with fractions
+    read -r -t 0.001 -u 3 _
+  done
+  echo "{\"pulses_seen\":$seen,\"samples\":$samples}" > /tmp/master.sample
+) &
+sampler=$!
+usleep 200000
+# shellcheck disable=SC2086
+"$mocapd" $common --trigger gpio-out:trigger_out --trigger-rate-hz 30 --pulse-us 10000 \
+  --frames "$pulses" > /tmp/master.out 2> /tmp/master.err
+rc=$?
+usleep 100000
+touch /tmp/master.done
+wait "$sampler"
+echo "HIL-JSON {\"phase\":\"master\",\"kind\":\"exit\",\"code\":$rc}"
+tag master sample /tmp/master.sample
+tag master line /tmp/master.out
+tag master stderr /tmp/master.err
+
+# --- storm, then recovery at 30 Hz ----------------------------------------------------------
+start_mocapd storm --trigger gpio-in:trigger
+"$probe" pulse "$pull" "$storm_rate_hz" "$storm_pulses" 1 /tmp/storm.pulses > /dev/null || exit 1
+usleep 300000
+"$probe" pulse "$pull" 30 "$recover_pulses" 5 /tmp/recover.pulses > /dev/null || exit 1
+stop_mocapd storm
+stamps storm /tmp/storm.pulses
+stamps recover /tmp/recover.pulses
+
+# --- a generator that stops and resumes -----------------------------------------------------
+start_mocapd resume --trigger gpio-in:trigger --trigger-rate-hz 30
+"$probe" pulse "$pull" 30 "$burst_pulses" 5 /tmp/resume1.pulses > /dev/null || exit 1
+sleep "$pause_s"
+"$probe" pulse "$pull" 30 "$burst_pulses" 5 /tmp/resume2.pulses > /dev/null || exit 1
+stop_mocapd resume
+stamps resume1 /tmp/resume1.pulses
+stamps resume2 /tmp/resume2.pulses
+
+# --- errors: a missing chip, a busy line ----------------------------------------------------
+for spec in gpiochip-none:0 busy; do
+  if [ "$spec" = busy ]; then
+    start_mocapd holder --trigger gpio-in:trigger
+    line=trigger
+  else
+    line=$spec
+  fi
+  # shellcheck disable=SC2086
+  "$mocapd" $common --trigger "gpio-in:$line" > /tmp/error.out 2> /tmp/error.err
+  rc=$?
+  lines=$(wc -l < /tmp/error.out)
+  msg=$(grep -v '^{' /tmp/error.err | head -n 1 | sed 's/\\/\\\\/g; s/"/\\"/g')
+  echo "HIL-JSON {\"phase\":\"errors\",\"kind\":\"error\",\"case\":\"$spec\",\"code\":$rc,\"stdout_lines\":$lines,\"message\":\"$msg\"}"
+  if [ "$spec" = busy ]; then
+    kill -INT "$mocapd_pid"
+    wait "$mocapd_pid"
+  fi
+done
+exit 0
