@@ -160,6 +160,61 @@ bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::stri
   return true;
 }
 
+bool load_daemon_config(const std::string& path, DaemonOptions& options, std::string& error) {
+  std::FILE* f = std::fopen(path.c_str(), "r");
+  if (f == nullptr) {
+    error = path + ": cannot open config file: " + std::strerror(errno);
+    return false;
+  }
+  char buf[4096];
+  int line_no = 0;
+  bool ok = true;
+  while (ok && std::fgets(buf, sizeof buf, f) != nullptr) {
+    ++line_no;
+    const std::string where = path + ":" + std::to_string(line_no) + ": ";
+    std::string line = buf;
+    if (!line.empty() && line.back() != '\n' && !std::feof(f)) {
+      error = where + "line longer than " + std::to_string(sizeof buf - 2) + " characters";
+      ok = false;
+      break;
+    }
+    // '#' starts a comment only at the start of a line (after blanks): values such as
+    // files:DIR:frame_%06d_cam%d.pgm may contain any character but a newline.
+    auto trim = [](std::string s) {
+      const size_t b = s.find_first_not_of(" \t\r\n");
+      if (b == std::string::npos) return std::string();
+      const size_t e = s.find_last_not_of(" \t\r\n");
+      return s.substr(b, e - b + 1);
+    };
+    line = trim(line);
+    if (line.empty() || line[0] == '#') continue;
+    const size_t eq = line.find('=');
+    if (eq == std::string::npos) {
+      error = where + "expected key = value, got \"" + line + "\"";
+      ok = false;
+      break;
+    }
+    const std::string key = trim(line.substr(0, eq));
+    const std::string value = trim(line.substr(eq + 1));
+    if (key.empty()) {
+      error = where + "missing key before '='";
+      ok = false;
+    } else if (key == "config") {
+      error = where + "config: a config file cannot include another";
+      ok = false;
+    } else if (!set_daemon_option(options, key, value, error)) {
+      error = where + error;
+      ok = false;
+    }
+  }
+  if (ok && std::ferror(f)) {
+    error = path + ": read error";
+    ok = false;
+  }
+  std::fclose(f);
+  return ok;
+}
+
 bool parse_daemon_args(int argc, const char* const* argv, DaemonOptions& options,
                        std::string& error) {
   for (int i = 1; i < argc; ++i) {
@@ -181,6 +236,11 @@ bool parse_daemon_args(int argc, const char* const* argv, DaemonOptions& options
     } else {
       error = "--" + key + ": needs a value";
       return false;
+    }
+    // --config FILE: its keys apply at this point, so later options override the file's.
+    if (key == "config") {
+      if (!load_daemon_config(value, options, error)) return false;
+      continue;
     }
     if (!set_daemon_option(options, key, value, error)) return false;
   }
@@ -224,6 +284,9 @@ std::string daemon_usage() {
          "                         (default: one trigger period; 100 ms for gpio-in; no time\n"
          "                         check when free-running)\n"
          "  --output stdout        where the JSON lines go (default stdout)\n"
+         "  --config FILE          options from FILE, one \"key = value\" per line (the long\n"
+         "                         option without --; blank lines and #-comment lines ignored);\n"
+         "                         applied where --config stands: later options override it\n"
          "  --help                 this text\n"
          "\n"
          "Every option may also be written --key=value; the keys are those of a config file.\n"

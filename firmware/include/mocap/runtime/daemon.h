@@ -49,7 +49,12 @@ struct DaemonOptions {
 /// Sets one option by key. False with a one-line `error` naming the key and the value.
 [[nodiscard]] bool set_daemon_option(DaemonOptions& options, const std::string& key,
                                      const std::string& value, std::string& error);
-/// Parses argv ("--key value", "--key=value", flags "--check" / "--help"). False with `error`.
+/// Reads a config file: "key = value" lines with the keys of set_daemon_option (blank lines and
+/// lines starting with '#' are skipped), applied in order. False with `error` = "FILE:LINE: ...".
+[[nodiscard]] bool load_daemon_config(const std::string& path, DaemonOptions& options,
+                                      std::string& error);
+/// Parses argv ("--key value", "--key=value", flags "--check" / "--help"; "--config FILE" loads
+/// FILE at that point). False with `error`.
 [[nodiscard]] bool parse_daemon_args(int argc, const char* const* argv, DaemonOptions& options,
                                      std::string& error);
 /// The --help text: every option, its values and default.

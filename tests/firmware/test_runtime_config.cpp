@@ -1,0 +1,84 @@
+// mocapd's config file (--config FILE): "key = value" lines with the long options' keys, errors
+// naming file:line, and the order rule (later command-line options override the file).
+#include <doctest/doctest.h>
+
+#include <string>
+#include <vector>
+
+#include "mocap/runtime/daemon.h"
+#include "runtime_test_support.h"
+
+using namespace mocap;
+using namespace mocap::test;
+
+namespace {
+std::string write_text(const TempDir& dir, const std::string& name, const std::string& text) {
+  return dir.write(name, std::vector<uint8_t>(text.begin(), text.end()));
+}
+}  // namespace
+
+TEST_SUITE("runtime config file") {
+  TEST_CASE("a config file sets the same options as the command line, with comments and blanks") {
+    TempDir dir;
+    const std::string path = write_text(dir, "mocapd.conf",
+                                        "# the bench rig\n"
+                                        "\n"
+                                        "blob = /opt/model.blob\n"
+                                        "  trigger=gpio-in:gpiochip1:trigger  \n"
+                                        "trigger-rate-hz = 30\n"
+                                        "camera = files:/data/run:f_%04d_c%d.pgm\n"
+                                        "filter = off\n"
+                                        "sync-window-ms = 12.5\n");
+    DaemonOptions options;
+    std::string error;
+    REQUIRE_MESSAGE(load_daemon_config(path, options, error), error);
+    CHECK(options.blob == "/opt/model.blob");
+    CHECK(options.trigger_kind == TriggerKind::kGpioIn);
+    CHECK(options.trigger_line == "gpiochip1:trigger");
+    CHECK(options.trigger_rate_hz == 30.0);
+    CHECK(options.camera_directory == "/data/run");
+    CHECK(options.camera_pattern == "f_%04d_c%d.pgm");
+    CHECK_FALSE(options.filter);
+    CHECK(options.sync_window_ms == 12.5);
+  }
+
+  TEST_CASE("options after --config override the file and options before it are overridden") {
+    TempDir dir;
+    const std::string path = write_text(dir, "a.conf", "blob = from-file\nframes = 7\n");
+    const char* argv[] = {"mocapd", "--frames", "3", "--config", path.c_str(), "--blob", "from-args"};
+    DaemonOptions options;
+    std::string error;
+    REQUIRE_MESSAGE(parse_daemon_args(7, argv, options, error), error);
+    CHECK(options.blob == "from-args");
+    CHECK(options.frames == 7);
+  }
+
+  TEST_CASE("a bad config line is a one-line error naming the file and the line") {
+    TempDir dir;
+    DaemonOptions options;
+    std::string error;
+    const std::string unknown = write_text(dir, "u.conf", "blob = x\n# ok\nbogus = 1\n");
+    CHECK_FALSE(load_daemon_config(unknown, options, error));
+    CHECK(error == unknown + ":3: --bogus: unknown option (see mocapd --help)");
+    const std::string no_eq = write_text(dir, "n.conf", "\nfilter off\n");
+    CHECK_FALSE(load_daemon_config(no_eq, options, error));
+    CHECK(error == no_eq + ":2: expected key = value, got \"filter off\"");
+    const std::string bad_value = write_text(dir, "v.conf", "trigger-rate-hz = fast\n");
+    CHECK_FALSE(load_daemon_config(bad_value, options, error));
+    CHECK(error == bad_value + ":1: --trigger-rate-hz fast: expected a rate in (0, 1000000]");
+    const std::string nested = write_text(dir, "c.conf", "config = other.conf\n");
+    CHECK_FALSE(load_daemon_config(nested, options, error));
+    CHECK(error.find(nested + ":1: config:") == 0);
+    CHECK_FALSE(load_daemon_config(dir.file("absent.conf"), options, error));
+    CHECK(error.find(dir.file("absent.conf") + ": cannot open config file: ") == 0);
+  }
+
+  TEST_CASE("mocapd --config with a bad line exits 2 with the file:line message") {
+    TempDir dir;
+    const std::string path = write_text(dir, "bad.conf", "blob = m.blob\nmethod = magic\n");
+    const ProcessResult r = run_mocapd({"--config", path});
+    CHECK(r.exit_code == 2);
+    CHECK(r.out.empty());
+    CHECK(r.err == "mocapd: " + path + ":2: --method magic: expected out-of-sample or image-knn\n");
+  }
+}
