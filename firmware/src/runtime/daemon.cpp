@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "mocap/blob.h"
+#include "mocap/runtime/udp_output.h"
 
 namespace mocap {
 
@@ -135,8 +136,15 @@ bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::stri
   } else if (key == "filter") {
     return parse_on_off(key, value, o.filter, error);
   } else if (key == "output") {
-    if (value != "stdout") {
-      error = "--output " + value + ": unknown output (this build has: stdout)";
+    if (value.rfind("udp:", 0) == 0) {
+      std::string host;
+      uint16_t port = 0;
+      if (!parse_udp_destination(value.substr(4), host, port, error)) {
+        error = "--output " + error;
+        return false;
+      }
+    } else if (value != "stdout") {
+      error = "--output " + value + ": unknown output (stdout | udp:HOST:PORT)";
       return false;
     }
     o.output = value;
@@ -283,7 +291,9 @@ std::string daemon_usage() {
          "  --sync-window-ms MS    a frame arriving more than MS after its trigger is late\n"
          "                         (default: one trigger period; 100 ms for gpio-in; no time\n"
          "                         check when free-running)\n"
-         "  --output stdout        where the JSON lines go (default stdout)\n"
+         "  --output stdout|udp:HOST:PORT\n"
+         "                         where the JSON lines go: stdout, or one UDP datagram per line\n"
+         "                         (lines sent while nobody listens are lost) (default stdout)\n"
          "  --config FILE          options from FILE, one \"key = value\" per line (the long\n"
          "                         option without --; blank lines and #-comment lines ignored);\n"
          "                         applied where --config stands: later options override it\n"
@@ -682,8 +692,21 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
     loop.sync.width[c] = static_cast<int32_t>(blob.cameras[c].width_px);
     loop.sync.height[c] = static_cast<int32_t>(blob.cameras[c].height_px);
   }
-  FdPoseOutput output(STDOUT_FILENO);
-  auto daemon = std::make_unique<Daemon>(*trigger, *source, *estimator, layout, output, loop);
+  FdPoseOutput stdout_output(STDOUT_FILENO);
+  UdpPoseOutput udp_output;
+  PoseOutput* output = &stdout_output;
+  if (options.output.rfind("udp:", 0) == 0) {
+    std::string host;
+    uint16_t port = 0;
+    error.clear();
+    if (!parse_udp_destination(options.output.substr(4), host, port, error) ||
+        !udp_output.open(host, port)) {
+      std::fprintf(stderr, "mocapd: %s\n", error.empty() ? udp_output.error() : error.c_str());
+      return 1;
+    }
+    output = &udp_output;
+  }
+  auto daemon = std::make_unique<Daemon>(*trigger, *source, *estimator, layout, *output, loop);
   std::fprintf(stderr,
                "mocapd: blob %s (n=%d m=%d d=%d P=%d k=%d k_out=%d), camera %s, trigger %s, "
                "filter %s\n",

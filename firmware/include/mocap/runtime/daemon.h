@@ -38,7 +38,7 @@ struct DaemonOptions {
   std::string camera_pattern;      ///< parsed from camera; "" = detect frame_%06d_cam%d.{pgm,exr}
   uint64_t frames = 0;             ///< key "frames": stop after N triggers; 0 = until input ends
   bool filter = true;              ///< key "filter": on | off
-  std::string output = "stdout";   ///< key "output": stdout
+  std::string output = "stdout";   ///< key "output": stdout | udp:HOST:PORT
   double sync_window_ms = -1;      ///< key "sync-window-ms": late-frame window; <0 = auto
                                    ///< (one trigger period; 100 ms for gpio-in; no time check
                                    ///< when free-running)
