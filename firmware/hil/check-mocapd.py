@@ -189,6 +189,15 @@ def main():
               f"errors: {case}: {r}")
     summary["errors"] = {k: v.get("message") for k, v in errors.items()}
 
+    # --list while a mocapd holds "trigger": the gpio-sim chip's named lines and that consumer.
+    text = [r["line"] for r in pick("list", "text")]
+    check(one("list", "exit").get("code") == 0, "list: mocapd --list did not exit 0")
+    held = [l for l in text if " trigger " in l]
+    check(len(held) == 1 and "input" in held[0] and "used by mocapd" in held[0],
+          f"list: the trigger line is not listed as an input used by mocapd: {held}")
+    check(any(" strobe0 " in l and "unused" in l for l in text), "list: strobe0 not listed as unused")
+    summary["list"] = held
+
     host = [r for r in records if r.get("phase") == "host"]
     if host:
         summary["host"] = host[-1]

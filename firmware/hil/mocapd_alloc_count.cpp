@@ -18,6 +18,7 @@
 #include <cstdio>
 
 #include "mocap/runtime/daemon.h"
+#include "mocap/runtime/device_list.h"
 #include "mocap/runtime/trigger_gpio.h"
 
 namespace {
@@ -77,6 +78,7 @@ ssize_t __wrap_write(int fd, const void* buf, size_t n) {
 int main(int argc, char** argv) {
   mocap::MocapdExtensions extensions;
   extensions.make_gpio_trigger = mocap::make_gpio_trigger;
+  extensions.list_devices = mocap::list_devices;
   const int code = mocap::mocapd_main(argc, argv, extensions);
   g_counting.store(false);
   char line[160];

@@ -6,6 +6,7 @@
 #include "mocap/runtime/camera_exr.h"
 #endif
 #ifdef MOCAP_HAVE_GPIOD
+#include "mocap/runtime/device_list.h"
 #include "mocap/runtime/trigger_gpio.h"
 #endif
 
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
 #endif
 #ifdef MOCAP_HAVE_GPIOD
   extensions.make_gpio_trigger = mocap::make_gpio_trigger;
+  extensions.list_devices = mocap::list_devices;
 #endif
   return mocap::mocapd_main(argc, argv, extensions);
 }

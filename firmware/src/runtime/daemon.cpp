@@ -65,6 +65,8 @@ bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::stri
     o.blob = value;
   } else if (key == "check") {
     return parse_on_off(key, value, o.check, error);
+  } else if (key == "list") {
+    return parse_on_off(key, value, o.list, error);
   } else if (key == "help") {
     return parse_on_off(key, value, o.help, error);
   } else if (key == "trigger") {
@@ -237,7 +239,7 @@ bool parse_daemon_args(int argc, const char* const* argv, DaemonOptions& options
     if (eq != std::string::npos) {
       value = key.substr(eq + 1);
       key = key.substr(0, eq);
-    } else if (key == "check" || key == "help") {
+    } else if (key == "check" || key == "help" || key == "list") {
       value = "on";
     } else if (i + 1 < argc) {
       value = argv[++i];
@@ -264,7 +266,8 @@ std::string daemon_usage() {
          "stderr as one JSON line.\n"
          "\n"
          "  --blob FILE            model blob (required)\n"
-         "  --check                validate the blob, print its summary, exit 0 (valid) or 1\n"
+         "  --check                validate the blob, print its summary, exit 0 (valid) or 1\n"         "  --list                 print the GPIO chips and lines (offset, name, direction,\n"
+         "                         consumer) and the V4L2 devices found, exit (no --blob needed)\n"
          "  --trigger soft[:RATE_HZ]\n"
          "                         soft timer at RATE_HZ (CLOCK_MONOTONIC, absolute deadlines);\n"
          "                         soft or soft:0 = free-run, one trigger per frame set as fast\n"
@@ -553,6 +556,13 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
   if (options.help) {
     std::fputs(daemon_usage().c_str(), stdout);
     return 0;
+  }
+  if (options.list) {
+    if (extensions.list_devices == nullptr) {
+      std::fprintf(stderr, "mocapd: --list: this mocapd was built without libgpiod\n");
+      return 1;
+    }
+    return extensions.list_devices(stdout, stderr);
   }
   if (options.blob.empty()) {
     std::fprintf(stderr, "mocapd: --blob FILE is required (see mocapd --help)\n");

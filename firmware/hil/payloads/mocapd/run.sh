@@ -130,6 +130,14 @@ for spec in gpiochip-none:0 busy; do
   msg=$(grep -v '^{' /tmp/error.err | head -n 1 | sed 's/\\/\\\\/g; s/"/\\"/g')
   echo "HIL-JSON {\"phase\":\"errors\",\"kind\":\"error\",\"case\":\"$spec\",\"code\":$rc,\"stdout_lines\":$lines,\"message\":\"$msg\"}"
   if [ "$spec" = busy ]; then
+    # --list while the holder has the line: names, directions and the consumer.
+    "$mocapd" --list > /tmp/list.out 2> /tmp/list.err
+    rc=$?
+    echo "HIL-JSON {\"phase\":\"list\",\"kind\":\"exit\",\"code\":$rc}"
+    while IFS= read -r l; do
+      l=$(echo "$l" | sed 's/\\/\\\\/g; s/"/\\"/g')
+      echo "HIL-JSON {\"phase\":\"list\",\"kind\":\"text\",\"line\":\"$l\"}"
+    done < /tmp/list.out
     kill -INT "$mocapd_pid"
     wait "$mocapd_pid"
   fi

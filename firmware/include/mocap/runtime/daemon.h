@@ -44,6 +44,7 @@ struct DaemonOptions {
                                    ///< when free-running)
   std::string method = "out-of-sample";  ///< key "method": out-of-sample | image-knn
   bool help = false;               ///< key "help"
+  bool list = false;               ///< key "list": print GPIO chips/lines and video devices, exit
 };
 
 /// Sets one option by key. False with a one-line `error` naming the key and the value.
@@ -124,6 +125,8 @@ struct MocapdExtensions {
   /// Returns null with `error` set when the trigger cannot be set up.
   std::unique_ptr<Trigger> (*make_gpio_trigger)(const DaemonOptions& options,
                                                 std::string& error) = nullptr;
+  /// `--list` (mocap_runtime_gpio: mocap/runtime/device_list.h); null where libgpiod is absent.
+  int (*list_devices)(std::FILE* out, std::FILE* err) = nullptr;
 };
 
 /// The whole of mocapd: parse, check or start up, install SIGINT/SIGTERM handlers, run, print
