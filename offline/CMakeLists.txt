@@ -29,3 +29,9 @@ target_compile_definitions(mocap-train PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}
 # The evaluator: render a test set, estimate through the firmware Estimator (or the eq. 7 re-solve).
 add_executable(mocap-eval tools/mocap_eval.cpp)
 target_link_libraries(mocap-eval PRIVATE mocap_offline CLI11::CLI11 mocap_warnings)
+target_compile_definitions(mocap-eval PRIVATE MOCAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The protocol A study by stage (mu, projection k, k_out; leave-one-out and test; JSON lines).
+add_executable(mocap-study tools/mocap_study.cpp)
+target_link_libraries(mocap-study PRIVATE mocap_offline CLI11::CLI11 mocap_warnings)
+target_compile_definitions(mocap-study PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")

@@ -127,6 +127,7 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
       direction_sum += direction_angle_rad(d_est, d_true) * kDegPerRad;
       geodesic_sum += geodesic_angle_rad(r_est, r_true) * kDegPerRad;
     }
+    r.estimates.insert(r.estimates.end(), pose.begin(), pose.end());
     r.direction_error_deg.push_back(direction_sum / joints);
     r.geodesic_error_deg.push_back(geodesic_sum / joints);
   }
@@ -136,6 +137,40 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   r.max_deg = *std::max_element(r.direction_error_deg.begin(), r.direction_error_deg.end());
   r.mean_geodesic_deg = std::accumulate(r.geodesic_error_deg.begin(), r.geodesic_error_deg.end(), 0.0) / test.n;
   return r;
+}
+
+double mpjpe_mm(const sim::Body& body, const std::vector<sim::Pose>& truth, const std::vector<int32_t>& active_joints,
+                const EvaluationResult& result) {
+  const size_t pose_dim = 6 * active_joints.size();
+  if (truth.size() != static_cast<size_t>(result.n_test) || result.estimates.size() != truth.size() * pose_dim)
+    throw sim::Error("mpjpe: " + std::to_string(truth.size()) + " true poses for " + std::to_string(result.n_test) +
+                     " estimates of dimension " + std::to_string(pose_dim));
+  // Each active joint's bone end in its own frame, from the rest pose.
+  const std::vector<Eigen::Isometry3d> rest = sim::world_from_joint(body.skeleton, sim::rest_pose(body.skeleton));
+  std::vector<Eigen::Vector3d> tail_in_joint;
+  for (int32_t j : active_joints)
+    tail_in_joint.push_back(rest[static_cast<size_t>(j)].inverse() * body.rest_tail_m[static_cast<size_t>(j)]);
+  double sum_m = 0;
+  std::vector<Eigen::Isometry3d> world_true, world_est;
+  for (size_t q = 0; q < truth.size(); ++q) {
+    sim::Pose estimate = truth[q];
+    for (size_t a = 0; a < active_joints.size(); ++a) {
+      float r[9];
+      if (!rotation_from_rot6d(result.estimates.data() + q * pose_dim + 6 * a, r))
+        throw sim::Error("mpjpe: degenerate estimate at test pose " + std::to_string(q));
+      Eigen::Matrix3d m;
+      for (int row = 0; row < 3; ++row)
+        for (int col = 0; col < 3; ++col) m(row, col) = r[3 * row + col];
+      estimate.local_rotation[static_cast<size_t>(active_joints[a])] = Eigen::Quaterniond(m).normalized();
+    }
+    sim::world_from_joint(body.skeleton, truth[q], world_true);
+    sim::world_from_joint(body.skeleton, estimate, world_est);
+    for (size_t a = 0; a < active_joints.size(); ++a) {
+      const size_t j = static_cast<size_t>(active_joints[a]);
+      sum_m += (world_est[j] * tail_in_joint[a] - world_true[j] * tail_in_joint[a]).norm();
+    }
+  }
+  return 1e3 * sum_m / static_cast<double>(truth.size() * active_joints.size());
 }
 
 NeighbourPrecision neighbour_precision(const ModelView& mv, int32_t queries, int32_t found, int32_t truth,

@@ -2,6 +2,10 @@
 // and estimates it through the firmware Estimator (oos, image-knn) or the equation-7 re-solve, then
 // reports mean / p95 / max error (degrees) per method, as text and optionally as JSON.
 #include <algorithm>
+#include <array>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -10,8 +14,12 @@
 #include <CLI/CLI.hpp>
 
 #include "mocap/blob.h"
+#include "mocap/knn.h"
+#include "mocap/offline/align.h"
 #include "mocap/offline/evaluate.h"
+#include "mocap/pose.h"
 #include "mocap/sim/error.h"
+#include "mocap/sim/noise.h"
 
 using namespace mocap;
 using namespace mocap::offline;
@@ -40,11 +48,99 @@ sim::Rig rig_from_blob(const BlobView& blob, const std::string& path) {
   return rig;
 }
 
+// Unit direction of the first active joint's bone for a 6-D pose row (R · rest bone direction).
+std::array<double, 3> arm_direction(const BlobView& blob, const float* rot6d) {
+  int32_t j = 0;
+  while (j < blob.joint_count && !blob.joints[j].active) ++j;
+  float r[9];
+  if (j == blob.joint_count || !rotation_from_rot6d(rot6d, r)) throw sim::Error("plots: no active joint or bad rotation");
+  const float* rest = blob.joints[j].rest_bone_direction;
+  std::array<double, 3> d{};
+  for (int row = 0; row < 3; ++row) d[static_cast<size_t>(row)] = r[3 * row] * rest[0] + r[3 * row + 1] * rest[1] + r[3 * row + 2] * rest[2];
+  return d;
+}
+
+std::ofstream open_csv(const std::string& path, const char* header) {
+  std::ofstream out(path);
+  if (!out) throw sim::error_at(path, 0, "cannot write");
+  out << header << "\n";
+  return out;
+}
+
+// The CSV files of offline/plots/plot_eval.py (see its docstring), then the script itself.
+void write_plots(const std::string& dir, const BlobView& blob, const TrainingSet& test,
+                 const std::vector<EvaluationResult>& results, const std::string& label) {
+  const ModelView& mv = blob.model;
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw sim::error_at(dir, 0, "cannot create the plots directory: " + ec.message());
+  std::vector<std::array<double, 3>> dirs(static_cast<size_t>(mv.n));
+  for (int32_t i = 0; i < mv.n; ++i) dirs[static_cast<size_t>(i)] = arm_direction(blob, mv.training_poses + static_cast<size_t>(i) * mv.pose_dim);
+  auto manifold_csv = [&](const std::string& name, const Eigen::MatrixXd& y) {
+    std::ofstream out = open_csv(dir + "/" + name, "y0,y1,y2,dx,dy,dz");
+    for (int32_t i = 0; i < mv.n; ++i) {
+      for (int32_t c = 0; c < 3; ++c) out << (c < y.cols() ? y(i, c) : 0.0) << ",";
+      out << dirs[static_cast<size_t>(i)][0] << "," << dirs[static_cast<size_t>(i)][1] << "," << dirs[static_cast<size_t>(i)][2] << "\n";
+    }
+  };
+  // Figure 5: plain image LLE (mu = 0) of the blob's own training images, same k, reg, d.
+  LleProblem problem;
+  problem.images = mv.packed_images;
+  problem.n = mv.n;
+  problem.words_per_image = mv.words_per_image;
+  problem.cameras = mv.m;
+  problem.poses = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+                      mv.training_poses, mv.n, mv.pose_dim).cast<double>();
+  problem.k = mv.k;
+  problem.k_pose = mv.k;
+  problem.dim = std::max<int32_t>(3, mv.d);
+  problem.reg = mv.reg;
+  manifold_csv("manifold_before.csv", train_manifold(problem, 0.0, EigenSolverOptions{}).kernel_weights);
+  manifold_csv("manifold_after.csv", Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+                                         mv.training_embedding, mv.n, mv.d).cast<double>());
+  // Figures 8, 9: one training point (the first; a fixed, documented choice) and its 150 nearest.
+  const int32_t query = 0, found = std::min(150, mv.n - 1);
+  std::vector<EuclideanNeighbour> on_manifold(static_cast<size_t>(found));
+  std::vector<HammingNeighbour> in_image(static_cast<size_t>(found));
+  knn_euclidean(mv.training_embedding + static_cast<size_t>(query) * mv.d, mv.training_embedding, mv.n, mv.d, found,
+                query, on_manifold.data());
+  knn_hamming(mv.packed_images + static_cast<size_t>(query) * mv.words_per_image, mv.packed_images, mv.n,
+              mv.words_per_image, found, query, in_image.data());
+  {
+    std::ofstream out = open_csv(dir + "/neighbours.csv", "kind,dx,dy,dz");
+    auto row = [&](const char* kind, int32_t i) {
+      out << kind << "," << dirs[static_cast<size_t>(i)][0] << "," << dirs[static_cast<size_t>(i)][1] << ","
+          << dirs[static_cast<size_t>(i)][2] << "\n";
+    };
+    row("query", query);
+    for (const EuclideanNeighbour& e : on_manifold) row("manifold", e.index);
+    for (const HammingNeighbour& e : in_image) row("image", e.index);
+  }
+  {
+    std::string header = "index,dx,dy,dz";
+    for (const EvaluationResult& r : results) header += std::string(",") + eval_method_name(r.method) + "_deg";
+    std::ofstream out = open_csv(dir + "/test_errors.csv", header.c_str());
+    const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> truth = test.poses.cast<float>();
+    for (int32_t q = 0; q < test.n; ++q) {
+      const std::array<double, 3> d = arm_direction(blob, truth.row(q).data());
+      out << q << "," << d[0] << "," << d[1] << "," << d[2];
+      for (const EvaluationResult& r : results) out << "," << r.direction_error_deg[static_cast<size_t>(q)];
+      out << "\n";
+    }
+  }
+  {
+    std::ofstream out(dir + "/label.txt");
+    out << label << "\n";
+  }
+  const std::string command = "/usr/bin/python3 '" MOCAP_SOURCE_DIR "/offline/plots/plot_eval.py' '" + dir + "'";
+  if (std::system(command.c_str()) != 0) throw sim::Error("--plots: " + command + " failed");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"mocap-eval: estimate a rendered test set with a trained blob and report the pose error"};
-  std::string blob_path, test_spec, rig_path, body_path = sim::default_body_path(), json_path;
+  std::string blob_path, test_spec, rig_path, body_path = sim::default_body_path(), json_path, plots_dir, noise_text;
   std::vector<std::string> methods{"oos"};
   int32_t k_out = 0, threads = 0;
   bool quiet = false;
@@ -56,6 +152,9 @@ int main(int argc, char** argv) {
   app.add_option("--k-out", k_out, "manifold neighbours (0 = the blob's)")->capture_default_str();
   app.add_option("--json", json_path, "write the summary as JSON to FILE");
   app.add_option("--threads", threads, "render threads (0 = all cores)")->capture_default_str();
+  app.add_option("--plots", plots_dir, "write the paper's figures (PNG, with their CSV data) to DIR");
+  app.add_option("--noise", noise_text, "noise on the test images/cameras, e.g. flips=0.05,seed=3 (sim/noise.h); "
+                                        "image noise is applied inside the person's bounding box");
   app.add_flag("--quiet", quiet, "no progress lines");
   CLI11_PARSE(app, argc, argv);
   try {
@@ -69,34 +168,56 @@ int main(int argc, char** argv) {
       char m[160];
       throw sim::error_at(blob_path, 0, s.format(m, sizeof m));
     }
-    const sim::Rig rig = rig_path.empty() ? rig_from_blob(blob, blob_path) : sim::load_rig(rig_path);
+    sim::Rig rig = rig_path.empty() ? rig_from_blob(blob, blob_path) : sim::load_rig(rig_path);
+    const sim::NoiseSpec noise = sim::parse_noise_spec(noise_text);
+    if (noise.jitter_rotation_deg > 0 || noise.jitter_translation_mm > 0)
+      for (size_t c = 0; c < rig.cameras.size(); ++c) {
+        std::mt19937_64 rng = sim::noise_rng(noise.seed, ~uint64_t{0}, c);
+        rig.cameras[c] = sim::jitter_camera(rig.cameras[c], noise.jitter_rotation_deg, noise.jitter_translation_mm, rng);
+      }
     const sim::Body body = sim::load_body(body_path);
     const sim::PoseSet pose_set = sim::make_pose_set(test_spec, body);
-    const TrainingSet test = render_training_set(rig, body, pose_set, threads, !quiet);
+    const TrainingSet test = render_training_set(rig, body, pose_set, threads, !quiet, &noise);
     const NeighbourPrecision precision = neighbour_precision(blob.model, std::min(200, blob.model.n - 1), 150,
                                                              std::min(300, blob.model.n - 1));
     std::string json = "[";
-    std::printf("mocap-eval: %s on %d test poses (%s), n_train %d, protocol %s, mu %g\n", blob_path.c_str(), test.n,
-                test_spec.c_str(), blob.model.n, blob.metadata->protocol, blob.metadata->mu);
+    std::printf("mocap-eval: %s on %d test poses (%s), n_train %d, protocol %s, mu %g, k %d, k_out %d, noise '%s'\n",
+                blob_path.c_str(), test.n, test_spec.c_str(), blob.model.n, blob.metadata->protocol, blob.metadata->mu,
+                blob.model.k, blob.model.k_out, noise_text.c_str());
+    std::vector<EvaluationResult> results;
     std::printf("  %-10s %9s %9s %9s %12s %12s\n", "method", "mean_deg", "p95_deg", "max_deg", "geodesic_deg", "ms/query");
     for (size_t i = 0; i < methods.size(); ++i) {
-      const EvaluationResult r = evaluate_blob(blob, test, parse_eval_method(methods[i]), k_out);
+      results.push_back(evaluate_blob(blob, test, parse_eval_method(methods[i]), k_out));
+      const EvaluationResult& r = results.back();
+      // MPJPE only where it says more than the angle: sets with several joints (elbows, wrists).
+      const bool multi_joint = test.active_joints.size() > 1;
+      const double mpjpe = multi_joint ? mpjpe_mm(body, pose_set.poses, test.active_joints, r) : 0.0;
+      if (multi_joint) std::printf("  %-10s mpjpe %.1f mm\n", eval_method_name(r.method), mpjpe);
       std::printf("  %-10s %9.3f %9.3f %9.3f %12.3f %12.3f\n", eval_method_name(r.method), r.mean_deg, r.p95_deg,
                   r.max_deg, r.mean_geodesic_deg, 1e3 * r.seconds_per_query);
       char buf[512];
       std::snprintf(buf, sizeof buf,
                     "%s{\"protocol\": \"%s\", \"method\": \"%s\", \"n_train\": %d, \"n_test\": %d, \"mean_deg\": %.6g, "
                     "\"p95_deg\": %.6g, \"max_deg\": %.6g, \"mean_geodesic_deg\": %.6g, \"seconds_per_query\": %.6g, "
-                    "\"precision150_manifold\": %.4f, \"precision150_image\": %.4f, \"precision150_chance\": %.4f}",
+                    "\"precision150_manifold\": %.4f, \"precision150_image\": %.4f, \"precision150_chance\": %.4f, "
+                    "\"noise\": \"%s\"%s}",
                     i ? ", " : "", blob.metadata->protocol, eval_method_name(r.method), r.n_train, r.n_test, r.mean_deg,
                     r.p95_deg, r.max_deg, r.mean_geodesic_deg, r.seconds_per_query, precision.manifold, precision.image,
-                    precision.chance);
+                    precision.chance, noise_text.c_str(),
+                    multi_joint ? (", \"mpjpe_mm\": " + std::to_string(mpjpe)).c_str() : "");
       json += buf;
     }
     json += "]\n";
     std::printf("  precision@%d (among the %d nearest poses, %d training queries): manifold %.3f, image %.3f, "
                 "chance %.3f\n", precision.found, precision.truth, precision.queries, precision.manifold, precision.image,
                 precision.chance);
+    if (!plots_dir.empty()) {
+      char label[200];
+      std::snprintf(label, sizeof label, "protocol %s, n = %d, mu = %g, k = %d, k_out = %d, test %s", blob.metadata->protocol,
+                    blob.model.n, blob.metadata->mu, blob.model.k, blob.model.k_out, test_spec.c_str());
+      write_plots(plots_dir, blob, test, results, label);
+      std::printf("  plots: %s\n", plots_dir.c_str());
+    }
     if (!json_path.empty()) {
       std::ofstream out(json_path);
       out << json;

@@ -23,7 +23,21 @@ using namespace mocap::offline;
 
 namespace {
 
-constexpr const char* kToolVersion = "mocap-train 0.1.0";
+constexpr const char* kToolVersion = "mocap-train 0.2.0";
+
+// What --protocol sets beyond the shared defaults (k = 12, k_pose = 12, d = 3, reg = 1e-3, k_out
+// validated in 8..12, the paper rig and the shipped body). Chosen by the protocol A study
+// (docs/protocol_a.md), on training-set validation only.
+struct ProtocolDefaults {
+  std::string poses;
+  int32_t k_project = 12;
+  std::string criterion = "mean";
+};
+
+ProtocolDefaults protocol_defaults(const std::string& protocol) {
+  if (protocol == "A") return ProtocolDefaults{"left-arm:2000:1", 12, "mean"};
+  throw sim::Error("--protocol: unknown protocol '" + protocol + "' (known: A)");
+}
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -64,18 +78,25 @@ int main(int argc, char** argv) {
   double reg = 1e-3;
   uint64_t seed = 1;
   bool quiet = false;
+  int32_t k_project = 0;
+  std::string criterion_text;
   app.add_option("--rig", rig_path, "calibration.toml of the cameras")->capture_default_str();
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
-  app.add_option("--poses", poses_spec, "training pose set: left-arm:N[:seed], upper-body:N[:seed], bvh:FILE[:stride]")
-      ->required();
-  app.add_option("--protocol", protocol, "experiment protocol; A = the paper's left-arm experiment (k = 12, d = 3, "
-                                         "k_out chosen in 8..12, paper rig)")->capture_default_str();
-  app.add_option("--k", k, "image neighbours")->check(CLI::Range(2, kMaxK))->capture_default_str();
+  app.add_option("--poses", poses_spec, "training pose set: left-arm:N[:seed], upper-body:N[:seed], bvh:FILE[:stride] "
+                                        "(default: the protocol's set)");
+  app.add_option("--protocol", protocol, "experiment protocol; A = the paper's left-arm experiment: poses "
+                                         "left-arm:2000:1, k = 12, k_pose = 12, d = 3, k_out validated in 8..12, "
+                                         "paper rig and shipped body")->capture_default_str();
+  app.add_option("--k", k, "image neighbours of the training graph")->check(CLI::Range(2, kMaxK))->capture_default_str();
+  app.add_option("--k-project", k_project, "image neighbours of the shipped projection (blob k); 0 = the protocol's")
+      ->check(CLI::Range(0, kMaxK))->capture_default_str();
   app.add_option("--k-pose", k_pose, "pose neighbours")->check(CLI::Range(2, kMaxK))->capture_default_str();
   app.add_option("--dim", dim, "embedding dimension d")->check(CLI::Range(1, kMaxDim))->capture_default_str();
   app.add_option("--mu", mu_text, "alignment weight, or 'auto' (leave-out validation on the training set)")
       ->capture_default_str();
   app.add_option("--k-out", k_out, "manifold neighbours; 0 = chosen by validation in 8..12")->capture_default_str();
+  app.add_option("--validate", criterion_text, "validation criterion: mean, p95, max, mean+p95 (default: the "
+                                               "protocol's)");
   app.add_option("--reg", reg, "weight regularisation (times the Gram trace)")->capture_default_str();
   app.add_option("--seed", seed, "seed of the validation split")->capture_default_str();
   app.add_option("--threads", threads, "threads (0 = all cores)")->capture_default_str();
@@ -86,6 +107,11 @@ int main(int argc, char** argv) {
 
   try {
     if (protocol != "A") throw sim::Error("--protocol: unknown protocol '" + protocol + "' (known: A)");
+    const ProtocolDefaults defaults = protocol_defaults(protocol);
+    if (poses_spec.empty()) poses_spec = defaults.poses;
+    if (k_project == 0) k_project = defaults.k_project;
+    if (criterion_text.empty()) criterion_text = defaults.criterion;
+    const ValidationCriterion criterion = parse_validation_criterion(criterion_text);
     const auto t_total = std::chrono::steady_clock::now();
     const sim::Rig rig = sim::load_rig(rig_path);
     const sim::Body body = sim::load_body(body_path);
@@ -116,6 +142,7 @@ int main(int argc, char** argv) {
     problem.cameras = set.cameras;
     problem.poses = set.poses;
     problem.k = k;
+    problem.k_project = k_project;
     problem.k_pose = k_pose;
     problem.dim = dim;
     problem.reg = reg;
@@ -128,6 +155,7 @@ int main(int argc, char** argv) {
     if (mu_text == "auto" || k_out == 0) {
       AlignmentSearch search;
       search.seed = seed;
+      search.criterion = criterion;
       if (mu_text != "auto") search.mu_grid = {std::stod(mu_text)};
       if (k_out != 0) search.k_out_min = search.k_out_max = k_out;
       const auto t0 = std::chrono::steady_clock::now();
@@ -142,7 +170,8 @@ int main(int argc, char** argv) {
                       c.p95_error, c.max_error);
       mu = choice.mu;
       chosen_k_out = choice.k_out;
-      std::printf("  chosen: mu %g, k_out %d (validation mean %.3f deg)\n", mu, chosen_k_out, choice.mean_error);
+      std::printf("  chosen by %s: mu %g, k_out %d (validation mean %.3f deg, criterion %.3f deg)\n",
+                  validation_criterion_name(criterion), mu, chosen_k_out, choice.mean_error, choice.score);
     } else {
       mu = std::stod(mu_text);
     }
@@ -163,7 +192,7 @@ int main(int argc, char** argv) {
                 static_cast<long long>(t.embedding.operations));
 
     const auto t0 = std::chrono::steady_clock::now();
-    save_blob(out_path, make_blob_contents(set, rig, body, t, k, chosen_k_out, reg, protocol, seed, kToolVersion));
+    save_blob(out_path, make_blob_contents(set, rig, body, t, problem.k_project, chosen_k_out, reg, protocol, seed, kToolVersion));
     std::printf("  blob: %s (%.3f s)\n", out_path.c_str(), seconds_since(t0));
     std::printf("mocap-train: done in %.2f s\n", seconds_since(t_total));
   } catch (const std::exception& e) {

@@ -9,6 +9,8 @@
 
 #include "mocap/blob.h"
 #include "mocap/offline/training_set.h"
+#include "mocap/sim/body.h"
+#include "mocap/sim/skeleton.h"
 
 namespace mocap::offline {
 
@@ -27,7 +29,16 @@ struct EvaluationResult {
   double mean_deg = 0, p95_deg = 0, max_deg = 0;   ///< of direction_error_deg
   double mean_geodesic_deg = 0;
   double seconds_per_query = 0;
+  std::vector<float> estimates;             ///< n_test × pose_dim: the shipped pose vectors
 };
+
+/// MPJPE (mm): for every test pose, the true pose with each active joint's local rotation replaced
+/// by the estimate's, forward kinematics on the body's skeleton, and the distance of each active
+/// joint's bone end (its rest tail carried by the joint: the elbow for an upper arm, the wrist for a
+/// forearm) from where the true pose puts it; the mean over joints and poses. `active_joints` are
+/// skeleton indices in pose-vector order (TrainingSet::active_joints).
+double mpjpe_mm(const sim::Body& body, const std::vector<sim::Pose>& truth, const std::vector<int32_t>& active_joints,
+                const EvaluationResult& result);
 
 /// `k_out` = 0 uses the blob's. Resolve retrains the manifold from the blob's images and poses with
 /// its mu, k, reg (needs the n×n eigenproblem per query: slow).

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "mocap/sim/body.h"
+#include "mocap/sim/noise.h"
 #include "mocap/sim/pose_set.h"
 #include "mocap/sim/rig.h"
 
@@ -30,7 +31,20 @@ Eigen::VectorXd pose_vector(const sim::Pose& pose, const std::vector<int32_t>& a
 /// Renders every pose of `pose_set` in every camera of `rig` (all cores, progress on stderr) and
 /// preprocesses the masks with the firmware's preprocess_frames. Throws mocap::sim::Error naming
 /// the pose and camera when a silhouette is empty or fills the frame.
+///
+/// With `noise` (image models only; cameras are jittered by the caller), each mask is corrupted
+/// before preprocessing, seeded per (noise.seed, pose, camera). Where: i.i.d. flips over the whole
+/// 640×480 frame would put foreground pixels everywhere and make the preprocessing's bounding box
+/// the whole frame, which no segmenter does; so the noise is applied inside the person's bounding
+/// box only: blobs, erosion and dilation on the box grown by dilate_px (so a dilation is not
+/// clipped), flips inside the clean box itself (so they can neither grow nor move the box, and the
+/// tile's scale stays that of the clean silhouette). A segmenter's misclassifications lie near the
+/// person; this is the tile-local version of the prototype's 5 % flips on the test tiles.
 TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& pose_set,
-                                int32_t threads, bool progress);
+                                int32_t threads, bool progress, const sim::NoiseSpec* noise = nullptr);
+
+/// The silhouette-local noise described above, on one 0/255 mask of width × height.
+void apply_silhouette_noise(const sim::NoiseSpec& noise, std::vector<uint8_t>& mask, int32_t width, int32_t height,
+                            std::mt19937_64& rng);
 
 }  // namespace mocap::offline
