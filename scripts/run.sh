@@ -1,16 +1,44 @@
 #!/usr/bin/env bash
-# The main job on the shipped defaults: render the paper's two-camera rig's silhouettes of a CMU
-# clip with the simulator and say where the files are.
+# The main job on the shipped defaults (paper rig, MakeHuman body, protocol A):
+#  1. render the two-camera silhouettes of a CMU clip (EXR + a PNG);
+#  2. train protocol A (the paper's left-arm experiment) into a blob;
+#  3. evaluate it on 200 held-out arm directions (oos and the image-knn baseline);
+#  4. simulate a fresh 10 s arm motion, run mocapd on it through the soft trigger at 30 Hz, and
+#     score its poses against the ground truth: accuracy and latency.
+# Usage: scripts/run.sh [OUT_DIR]   (default out/run)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out/run}
+n_train=${MOCAP_RUN_N_TRAIN:-2000}
 
 bash scripts/setup-debian.sh
 cmake --preset release >/dev/null
-cmake --build --preset release -j "$(nproc)" --target mocap-sim
+cmake --build --preset release -j "$(nproc)" --target mocap-sim mocap-train mocap-eval mocapd
+bin=build/release
+mkdir -p "${out}"
 
 clip=data/bvh/train/cmu_02_01_from_amc.bvh
+echo "== 1. silhouettes of ${clip} (every 20th frame), paper rig (two cameras at ±45°)"
 rm -rf "${out}/silhouettes"
-./build/release/sim/mocap-sim --rig data/rigs/paper_2cam.toml --poses "bvh:${clip}:20" \
-  --out "${out}/silhouettes" --png
-echo "silhouettes of ${clip} (every 20th frame, two cameras at ±45°): ${out}/silhouettes"
+"${bin}/sim/mocap-sim" --rig data/rigs/paper_2cam.toml --poses "bvh:${clip}:20" \
+  --out "${out}/silhouettes" --png "${out}/silhouettes.png"
+
+echo "== 2. train protocol A: left-arm:${n_train}:1"
+"${bin}/offline/mocap-train" --protocol A --poses "left-arm:${n_train}:1" --out "${out}/protocol_a.blob"
+"${bin}/firmware/mocapd" --blob "${out}/protocol_a.blob" --check
+
+echo "== 3. accuracy on 200 test directions (seed disjoint from training)"
+"${bin}/offline/mocap-eval" --blob "${out}/protocol_a.blob" --test left-arm:200:99 \
+  --method oos --method image-knn --json "${out}/protocol_a_eval.json"
+
+echo "== 4. mocapd on a fresh simulated motion (300 frames, soft trigger at 30 Hz)"
+"${bin}/sim/mocap-sim" --rig data/rigs/paper_2cam.toml --poses left-arm-motion:300:7 \
+  --stream "${out}/motion.stream" --quiet
+"${bin}/firmware/mocapd" --blob "${out}/protocol_a.blob" --trigger soft:30 --camera stdin \
+  < "${out}/motion.stream" > "${out}/motion_poses.jsonl" 2> "${out}/mocapd_counters.json"
+cat "${out}/mocapd_counters.json"
+/usr/bin/python3 offline/tools/score_live.py "${out}/motion.stream" "${out}/motion_poses.jsonl" \
+  data/mesh/makehuman_body_default_rig_joints.json --json "${out}/motion_score.json"
+
+echo "results in ${out}/: silhouettes/ (EXR per frame and camera), silhouettes.png, protocol_a.blob,"
+echo "  protocol_a_eval.json, motion.stream, motion_poses.jsonl (mocapd's output), motion_score.json"

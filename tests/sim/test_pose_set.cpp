@@ -145,6 +145,32 @@ TEST_SUITE("pose_set") {
     }
   }
 
+  TEST_CASE("the left-arm motion moves the arm smoothly, clear of the body, at 30 Hz") {
+    const Body& body = default_body();
+    const PoseSet motion = make_pose_set("left-arm-motion:600:4", body);
+    REQUIRE(motion.poses.size() == 600);
+    CHECK(motion.frame_time_s == doctest::Approx(1.0 / 30.0));
+    CHECK(motion.active_joints == std::vector<std::string>{"upperarm01.L"});
+    CHECK(same_poses(motion, make_pose_set("left-arm-motion:600:4", body)));
+    // Every frame is a pose of the left-arm kind (only the shoulder differs from a left-arm set's
+    // pose), and consecutive frames are the fixed 1.5° apart.
+    const int32_t shoulder = body.skeleton.find("upperarm01.L");
+    const PoseSet reference = make_pose_set("left-arm:1:1", body);
+    double covered_deg = 0;
+    for (size_t f = 0; f < motion.poses.size(); ++f) {
+      for (int32_t j = 0; j < body.skeleton.joint_count(); ++j) {
+        if (j == shoulder) continue;
+        CHECK(motion.poses[f].local_rotation[static_cast<size_t>(j)].angularDistance(reference.poses[0].local_rotation[static_cast<size_t>(j)]) < 1e-12);
+      }
+      if (f == 0) continue;
+      const double step_deg = std::acos(std::clamp(left_upper_arm_direction(body, motion.poses[f]).dot(left_upper_arm_direction(body, motion.poses[f - 1])), -1.0, 1.0)) * 180 / M_PI;
+      CHECK(step_deg == doctest::Approx(1.5).epsilon(0.01));
+      covered_deg += step_deg;
+    }
+    // 20 s of motion travels about 900° of arc: a real sweep, not a jitter in place.
+    CHECK(covered_deg > 850);
+  }
+
   TEST_CASE("the left-arm set covers the sphere except where the arm would enter the body") {
     const Body& body = default_body();
     const PoseSet set = make_pose_set("left-arm:4000:11", body);
@@ -252,7 +278,7 @@ TEST_SUITE("pose_set") {
   TEST_CASE("bad specs are rejected with a message that names the spec and the problem") {
     const Body& body = default_body();
     CHECK(error_message([&] { make_pose_set("full-body:10", body); }) ==
-          "spec 'full-body:10': unknown kind 'full-body' (expected left-arm:N[:seed], upper-body:N[:seed] or bvh:FILE[:stride])");
+          "spec 'full-body:10': unknown kind 'full-body' (expected left-arm:N[:seed], left-arm-motion:N[:seed], upper-body:N[:seed] or bvh:FILE[:stride])");
     CHECK(error_message([&] { make_pose_set("left-arm:abc", body); }) ==
           "spec 'left-arm:abc': N must be an integer in 1..10000000, got 'abc'");
     CHECK(error_message([&] { make_pose_set("left-arm:0", body); }) == "spec 'left-arm:0': N must be an integer in 1..10000000, got '0'");

@@ -21,6 +21,9 @@ struct PoseSet {
 ///    has no skin weight on the arm (about 68 % of the sphere is kept for the shipped body);
 ///    the shoulder swings from its rest direction (no twist), the elbow is straightened, the rest of
 ///    the body stays at rest. Active joint: upperarm01.L.
+///  - "left-arm-motion:N[:seed]": N frames at 30 Hz of a smooth left-arm motion over the same
+///    collision-free directions as "left-arm" (about 45°/s, gentle random turns, turning away from
+///    the body): a live-looking sequence for mocapd runs. Active joint: upperarm01.L.
 ///  - "upper-body:N[:seed]": both shoulders 3-DOF (swing within a reachable cone, twist ±60°) and
 ///    both elbows flexed 0–145° about their hinge axes, with the same collision rejection against
 ///    the body without arms, and the two arms' axes kept 8 cm apart (about 25 % kept). Active joints:
