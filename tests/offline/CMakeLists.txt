@@ -6,6 +6,15 @@ target_link_libraries(test_offline PRIVATE mocap_offline doctest::doctest mocap_
 target_compile_definitions(test_offline PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
 doctest_discover_tests(test_offline)
 
+# The command-line tools end to end (mocap-train on protocol A defaults, mocap-eval JSON and --plots)
+# and the silhouette-local noise.
+add_executable(test_offline_tools test_tools.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_offline_tools PRIVATE mocap_offline doctest::doctest mocap_warnings)
+target_compile_definitions(test_offline_tools PRIVATE MOCAP_TRAIN_EXE="$<TARGET_FILE:mocap-train>"
+                                                      MOCAP_EVAL_EXE="$<TARGET_FILE:mocap-eval>")
+add_dependencies(test_offline_tools mocap-train mocap-eval)
+doctest_discover_tests(test_offline_tools)
+
 # The scikit-learn peer check at small n: our C++ export, then sklearn on the same data; fails on
 # any disagreement. /usr/bin/python3: Debian's python3-sklearn (a pyenv shim on PATH cannot see it).
 add_test(NAME offline.sklearn_peer_small

@@ -1,0 +1,102 @@
+#include <doctest/doctest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include "mocap/offline/training_set.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A 0/255 mask with one filled rectangle [x0, x1] × [y0, y1].
+std::vector<uint8_t> rectangle(int32_t w, int32_t h, int32_t x0, int32_t y0, int32_t x1, int32_t y1) {
+  std::vector<uint8_t> m(static_cast<size_t>(w) * h, 0);
+  for (int32_t y = y0; y <= y1; ++y)
+    for (int32_t x = x0; x <= x1; ++x) m[static_cast<size_t>(y) * w + x] = 255;
+  return m;
+}
+
+}  // namespace
+
+TEST_SUITE("offline.tools") {
+  TEST_CASE("silhouette-local pixel flips stay inside the person's bounding box and flip about the asked fraction") {
+    // Given a 640×480 mask with a 100×200 person box
+    std::vector<uint8_t> mask = rectangle(640, 480, 300, 100, 399, 299);
+    // When 5 % flips are applied the silhouette-local way
+    mocap::sim::NoiseSpec noise;
+    noise.flip_fraction = 0.05;
+    std::mt19937_64 rng(7);
+    mocap::offline::apply_silhouette_noise(noise, mask, 640, 480, rng);
+    // Then nothing outside the box changed (so the preprocessing's crop is the clean one), and inside
+    // about 5 % of the 20000 pixels are background now
+    int32_t outside = 0, cleared = 0;
+    for (int32_t y = 0; y < 480; ++y)
+      for (int32_t x = 0; x < 640; ++x) {
+        const bool in_box = x >= 300 && x <= 399 && y >= 100 && y <= 299;
+        const uint8_t v = mask[static_cast<size_t>(y) * 640 + x];
+        if (!in_box && v) ++outside;
+        if (in_box && !v) ++cleared;
+      }
+    CHECK(outside == 0);
+    CHECK(cleared > 800);   // 5 % of 20000 = 1000, ± 6.5 sigma
+    CHECK(cleared < 1200);
+  }
+
+  TEST_CASE("dilation noise grows the silhouette past its box instead of being clipped to it") {
+    std::vector<uint8_t> mask = rectangle(200, 200, 80, 80, 119, 119);
+    mocap::sim::NoiseSpec noise;
+    noise.dilate_px = 3;
+    std::mt19937_64 rng(1);
+    mocap::offline::apply_silhouette_noise(noise, mask, 200, 200, rng);
+    CHECK(mask[static_cast<size_t>(100) * 200 + 77] == 255);  // 3 px left of the box
+    CHECK(mask[static_cast<size_t>(100) * 200 + 76] == 0);    // 4 px: outside the disc
+  }
+
+  TEST_CASE("mocap-train on protocol A defaults and mocap-eval write a blob, the JSON summary and the paper's figures") {
+    // Given a scratch directory
+    const fs::path dir = fs::temp_directory_path() / ("mocap_tools_test_" + std::to_string(std::random_device{}()));
+    fs::create_directories(dir);
+    const std::string blob = (dir / "a.blob").string(), json = (dir / "a.json").string(), plots = (dir / "plots").string();
+    // When a small protocol A model is trained (every other default from --protocol A) and evaluated
+    const std::string train = std::string("'") + MOCAP_TRAIN_EXE + "' --poses left-arm:300:5 --threads 2 --quiet --out '" +
+                              blob + "' > '" + (dir / "train.log").string() + "' 2>&1";
+    REQUIRE(std::system(train.c_str()) == 0);
+    const std::string eval = std::string("'") + MOCAP_EVAL_EXE + "' --blob '" + blob +
+                             "' --test left-arm:40:6 --method oos --method image-knn --threads 2 --quiet --json '" +
+                             json + "' --plots '" + plots + "' > '" + (dir / "eval.log").string() + "' 2>&1";
+    REQUIRE(std::system(eval.c_str()) == 0);
+    // Then the trainer logged the protocol's k, d and validated k_out, and the JSON has every field
+    const std::string log = read_text(dir / "train.log");
+    INFO(log);
+    CHECK(log.find("image k = 12") != std::string::npos);
+    CHECK(log.find("chosen by mean") != std::string::npos);
+    const std::string summary = read_text(json);
+    INFO(summary);
+    for (const char* field : {"\"protocol\": \"A\"", "\"method\": \"oos\"", "\"method\": \"image-knn\"", "\"n_train\": 300",
+                              "\"n_test\": 40", "\"mean_deg\"", "\"p95_deg\"", "\"max_deg\"", "\"precision150_manifold\"",
+                              "\"precision150_image\""})
+      CHECK(summary.find(field) != std::string::npos);
+    // And the five figures are non-trivial PNG files
+    for (const char* png : {"fig5_manifold_image_only.png", "fig7_manifold_aligned.png", "fig8_neighbours_manifold.png",
+                            "fig9_neighbours_image.png", "fig10_error_per_test_pose.png"}) {
+      const fs::path p = fs::path(plots) / png;
+      REQUIRE(fs::exists(p));
+      CHECK(fs::file_size(p) > 10000);
+      CHECK(read_text(p).substr(1, 3) == "PNG");
+    }
+    fs::remove_all(dir);
+  }
+}
