@@ -63,6 +63,7 @@ add_library(mocap_runtime STATIC
   src/runtime/sync.cpp
   src/runtime/output.cpp
   src/runtime/udp_output.cpp
+  src/runtime/bvh_recorder.cpp
   src/runtime/daemon.cpp)
 target_link_libraries(mocap_runtime PUBLIC mocap_core mocap_warnings)
 target_compile_options(mocap_runtime PRIVATE -fno-exceptions)

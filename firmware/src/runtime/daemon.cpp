@@ -157,6 +157,12 @@ bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::stri
       return false;
     }
     o.sync_window_ms = ms;
+  } else if (key == "bvh") {
+    if (value.empty()) {
+      error = "--bvh: needs a file name";
+      return false;
+    }
+    o.bvh = value;
   } else if (key == "method") {
     if (value != "out-of-sample" && value != "image-knn") {
       error = "--method " + value + ": expected out-of-sample or image-knn";
@@ -294,7 +300,9 @@ std::string daemon_usage() {
          "  --sync-window-ms MS    a frame arriving more than MS after its trigger is late\n"
          "                         (default: one trigger period; 100 ms for gpio-in; no time\n"
          "                         check when free-running)\n"
-         "  --output stdout|udp:HOST:PORT\n"
+         "  --bvh FILE             also record the poses as a BVH file (Blender imports it;\n"
+         "                         offsets in cm, ZXY rotations; frame time = the trigger period\n"
+         "                         or 1/30 s), its frame count written when mocapd stops\n"         "  --output stdout|udp:HOST:PORT\n"
          "                         where the JSON lines go: stdout, or one UDP datagram per line\n"
          "                         (lines sent while nobody listens are lost) (default stdout)\n"
          "  --config FILE          options from FILE, one \"key = value\" per line (the long\n"
@@ -461,6 +469,10 @@ bool Daemon::handle_trigger(const TriggerEvent& trigger, const volatile std::sig
     if (status.ok()) {
       ++counters_.poses;
       counters_.latency.record(latency_us);
+      if (recorder_ != nullptr && !recorder_->record(estimate_)) {
+        ++counters_.output_errors;
+        recorder_ = nullptr;  // its error() says why; mocapd reports it at exit
+      }
       length = format_pose_line(trigger, sync_.frame_sequence_of(trigger.sequence), estimate_,
                                 layout_, latency_us, line_, sizeof line_);
     } else {
@@ -717,6 +729,15 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
     output = &udp_output;
   }
   auto daemon = std::make_unique<Daemon>(*trigger, *source, *estimator, layout, *output, loop);
+  BvhRecorder bvh;
+  if (!options.bvh.empty()) {
+    const double frame_time_s = options.trigger_rate_hz > 0 ? 1.0 / options.trigger_rate_hz : 1.0 / 30;
+    if (!bvh.open(options.bvh.c_str(), blob, frame_time_s)) {
+      std::fprintf(stderr, "mocapd: %s\n", bvh.error());
+      return 1;
+    }
+    daemon->set_pose_recorder(&bvh);
+  }
   std::fprintf(stderr,
                "mocapd: blob %s (n=%d m=%d d=%d P=%d k=%d k_out=%d), camera %s, trigger %s, "
                "filter %s\n",
@@ -732,6 +753,11 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
     const int n = std::snprintf(reason, sizeof reason, "mocapd: %s\n", daemon->error());
     if (n > 0) write_all(STDERR_FILENO, reason, static_cast<size_t>(n) < sizeof reason
                                                     ? static_cast<size_t>(n) : sizeof reason - 1);
+  }
+  if (!options.bvh.empty()) {
+    const bool recorded = bvh.error()[0] == '\0';
+    const bool closed = bvh.close();
+    if (!recorded || !closed) std::fprintf(stderr, "mocapd: %s\n", bvh.error());
   }
   char counters_line[1024];
   const size_t length = format_counters_json(daemon->counters(), counters_line,

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "mocap/estimator.h"
+#include "mocap/runtime/bvh_recorder.h"
 #include "mocap/runtime/camera.h"
 #include "mocap/runtime/counters.h"
 #include "mocap/runtime/output.h"
@@ -43,6 +44,7 @@ struct DaemonOptions {
                                    ///< (one trigger period; 100 ms for gpio-in; no time check
                                    ///< when free-running)
   std::string method = "out-of-sample";  ///< key "method": out-of-sample | image-knn
+  std::string bvh;                 ///< key "bvh": record the poses as a BVH file; "" = none
   bool help = false;               ///< key "help"
   bool list = false;               ///< key "list": print GPIO chips/lines and video devices, exit
 };
@@ -90,6 +92,9 @@ class Daemon {
   /// `*stop` becomes nonzero (checked between triggers and whenever a blocking call is
   /// interrupted), or something fails. May be called again to continue. Never allocates.
   [[nodiscard]] DaemonExit run(const volatile std::sig_atomic_t* stop);
+  /// Every pose is also handed to `recorder` (not owned; null = none), e.g. the BVH file. A
+  /// recorder that fails is counted in output_errors and not called again; the JSON lines go on.
+  void set_pose_recorder(PoseRecorder* recorder) { recorder_ = recorder; }
   [[nodiscard]] const RuntimeCounters& counters() const { return counters_; }
   [[nodiscard]] const char* error() const { return error_.text; }
 
@@ -113,6 +118,7 @@ class Daemon {
   bool has_last_trigger_ = false;
   uint64_t last_trigger_sequence_ = 0;
   bool output_failed_ = false;
+  PoseRecorder* recorder_ = nullptr;
   char line_[kPoseLineCapacity] = {};
 };
 
