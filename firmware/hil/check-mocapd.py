@@ -131,6 +131,10 @@ def main():
                         "allocations_after_first_line": alloc.get("allocations_after_first_line"),
                         "allocations_total": alloc.get("allocations_total")}
     check(c.get("poses") == len(stamps), f"slave: {c.get('poses')} poses of {len(stamps)} pulses at 30 Hz")
+    bvh = one("slave", "bvh")
+    check(bvh.get("frames") == c.get("poses") and bvh.get("motion_lines") == c.get("poses"),
+          f"slave: BVH has {bvh} for {c.get('poses')} poses")
+    summary["slave"]["bvh_frames"] = bvh.get("frames")
 
     # Master: mocapd drove the line; gpio-sim's value attribute saw every pulse, at 30 Hz.
     sample = one("master", "sample")
@@ -179,6 +183,22 @@ def main():
           f"resume: {c.get('triggers_missed')} missed, expected {expected_missed} from the pause")
     summary["resume"] = {"pulses": len(b1) + len(b2), "poses": c.get("poses"),
                          "missed": c.get("triggers_missed"), "expected_missed": expected_missed}
+
+    # Strobes: a trigger without camera 1's exposure strobe is dropped as no_strobe, no pose.
+    plan = one("strobe", "plan")
+    c = counters_of("strobe")
+    lines, worst = judge_lines("strobe")
+    allocations_of("strobe")
+    no_strobe = [l for l in lines if l["status"] == "no_strobe"]
+    check(c.get("poses") == plan.get("pulses", 0) - plan.get("without_strobe1", 0),
+          f"strobe: {c.get('poses')} poses, expected {plan.get('pulses', 0) - plan.get('without_strobe1', 0)}")
+    check(c.get("drops", {}).get("strobe") == plan.get("without_strobe1")
+          and len(no_strobe) == plan.get("without_strobe1")
+          and all(l.get("reason", "").startswith("camera 1:") for l in no_strobe),
+          f"strobe: drops {c.get('drops')}, no_strobe lines {no_strobe[:2]}")
+    check(all(l["sequence"] % 10 == 9 for l in no_strobe), "strobe: dropped the wrong triggers")
+    summary["strobe"] = {"pulses": plan.get("pulses"), "poses": c.get("poses"),
+                         "drops_strobe": c.get("drops", {}).get("strobe")}
 
     # Errors: exit 1, one line naming the cause, no output.
     errors = {r["case"]: r for r in pick("errors", "error")}

@@ -19,6 +19,7 @@
 
 #include "mocap/runtime/daemon.h"
 #include "mocap/runtime/device_list.h"
+#include "mocap/runtime/strobe_gpio.h"
 #include "mocap/runtime/trigger_gpio.h"
 
 namespace {
@@ -79,6 +80,7 @@ int main(int argc, char** argv) {
   mocap::MocapdExtensions extensions;
   extensions.make_gpio_trigger = mocap::make_gpio_trigger;
   extensions.list_devices = mocap::list_devices;
+  extensions.make_strobe_check = mocap::make_strobe_check;
   const int code = mocap::mocapd_main(argc, argv, extensions);
   g_counting.store(false);
   char line[160];

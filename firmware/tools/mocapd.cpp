@@ -7,6 +7,7 @@
 #endif
 #ifdef MOCAP_HAVE_GPIOD
 #include "mocap/runtime/device_list.h"
+#include "mocap/runtime/strobe_gpio.h"
 #include "mocap/runtime/trigger_gpio.h"
 #endif
 
@@ -21,6 +22,7 @@ int main(int argc, char** argv) {
 #ifdef MOCAP_HAVE_GPIOD
   extensions.make_gpio_trigger = mocap::make_gpio_trigger;
   extensions.list_devices = mocap::list_devices;
+  extensions.make_strobe_check = mocap::make_strobe_check;
 #endif
   return mocap::mocapd_main(argc, argv, extensions);
 }

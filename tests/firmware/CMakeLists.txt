@@ -71,7 +71,8 @@ endif()
 
 # The GPIO triggers' set-up and errors (edges through a real kernel: firmware/hil, label hil).
 if(TARGET mocap_runtime_gpio)
-  target_sources(test_runtime PRIVATE test_runtime_gpio.cpp test_runtime_list.cpp)
+  target_sources(test_runtime PRIVATE test_runtime_gpio.cpp test_runtime_list.cpp
+    test_runtime_strobe.cpp)
   target_link_libraries(test_runtime PRIVATE mocap_runtime_gpio)
 endif()
 

@@ -57,11 +57,11 @@ size_t format_counters_json(const RuntimeCounters& c, char* buf, size_t capacity
       "{\"counters\":{\"frames\":%" PRIu64 ",\"frames_stale\":%" PRIu64 ",\"triggers\":%" PRIu64
       ",\"triggers_missed\":%" PRIu64 ",\"poses\":%" PRIu64 ",\"drops\":{\"missing\":%" PRIu64
       ",\"late\":%" PRIu64 ",\"mismatched\":%" PRIu64 ",\"estimate\":%" PRIu64
-      "},\"source_errors\":%" PRIu64 ",\"output_errors\":%" PRIu64
+      ",\"strobe\":%" PRIu64 "},\"source_errors\":%" PRIu64 ",\"output_errors\":%" PRIu64
       ",\"latency_us\":{\"count\":%" PRIu64 ",\"p50\":%" PRIu64 ",\"p99\":%" PRIu64
       ",\"max\":%" PRIu64 "}}}\n",
       c.frames, c.frames_stale, c.triggers, c.triggers_missed, c.poses, c.drops_missing,
-      c.drops_late, c.drops_mismatched, c.drops_estimate, c.source_errors, c.output_errors,
+      c.drops_late, c.drops_mismatched, c.drops_estimate, c.drops_strobe, c.source_errors, c.output_errors,
       c.latency.count(), c.latency.percentile_us(0.50), c.latency.percentile_us(0.99),
       c.latency.max_us());
   if (n < 0 || static_cast<size_t>(n) >= capacity) {

@@ -157,6 +157,12 @@ bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::stri
       return false;
     }
     o.sync_window_ms = ms;
+  } else if (key == "strobe-lines") {
+    if (value.empty()) {
+      error = "--strobe-lines: needs one GPIO line per camera, comma-separated";
+      return false;
+    }
+    o.strobe_lines = value;
   } else if (key == "bvh") {
     if (value.empty()) {
       error = "--bvh: needs a file name";
@@ -300,6 +306,10 @@ std::string daemon_usage() {
          "  --sync-window-ms MS    a frame arriving more than MS after its trigger is late\n"
          "                         (default: one trigger period; 100 ms for gpio-in; no time\n"
          "                         check when free-running)\n"
+         "  --strobe-lines L0,L1,...\n"
+         "                         exposure (strobe) input per camera, CHIP:LINE or NAME: a\n"
+         "                         trigger where a camera's strobe did not rise between 1 ms\n"
+         "                         before it and the sync window after is dropped (no_strobe)\n"
          "  --bvh FILE             also record the poses as a BVH file (Blender imports it;\n"
          "                         offsets in cm, ZXY rotations; frame time = the trigger period\n"
          "                         or 1/30 s), its frame count written when mocapd stops\n"         "  --output stdout|udp:HOST:PORT\n"
@@ -443,7 +453,21 @@ bool Daemon::handle_trigger(const TriggerEvent& trigger, const volatile std::sig
   ++counters_.triggers;
 
   size_t length = 0;
-  if (verdict != SyncVerdict::kMatched) {
+  int32_t no_strobe_camera = -1;
+  if (verdict == SyncVerdict::kMatched && exposure_ != nullptr &&
+      !exposure_->check(trigger, no_strobe_camera)) {
+    ++counters_.drops_strobe;
+    char reason[448];
+    if (exposure_->error()[0] != '\0')
+      std::snprintf(reason, sizeof reason, "%s", exposure_->error());
+    else
+      std::snprintf(reason, sizeof reason, "camera %d: no exposure strobe for this trigger",
+                    no_strobe_camera);
+    const uint64_t now_ns = monotonic_now_ns();
+    const uint64_t latency_us =
+        now_ns > trigger.timestamp_ns ? (now_ns - trigger.timestamp_ns) / 1000 : 0;
+    length = format_drop_line(trigger, "no_strobe", reason, latency_us, line_, sizeof line_);
+  } else if (verdict != SyncVerdict::kMatched) {
     if (verdict == SyncVerdict::kMissing) ++counters_.drops_missing;
     if (verdict == SyncVerdict::kLate) ++counters_.drops_late;
     if (verdict == SyncVerdict::kMismatched) ++counters_.drops_mismatched;
@@ -729,6 +753,20 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
     output = &udp_output;
   }
   auto daemon = std::make_unique<Daemon>(*trigger, *source, *estimator, layout, *output, loop);
+  std::unique_ptr<ExposureCheck> strobes;
+  if (!options.strobe_lines.empty()) {
+    if (extensions.make_strobe_check == nullptr) {
+      std::fprintf(stderr, "mocapd: --strobe-lines: this mocapd was built without libgpiod\n");
+      return 1;
+    }
+    const uint64_t window_ns = loop.sync.window_ns > 0 ? loop.sync.window_ns : 100'000'000;
+    strobes = extensions.make_strobe_check(options, blob.model.m, window_ns, error);
+    if (!strobes) {
+      std::fprintf(stderr, "mocapd: %s\n", error.c_str());
+      return 1;
+    }
+    daemon->set_exposure_check(strobes.get());
+  }
   BvhRecorder bvh;
   if (!options.bvh.empty()) {
     const double frame_time_s = options.trigger_rate_hz > 0 ? 1.0 / options.trigger_rate_hz : 1.0 / 30;

@@ -2,7 +2,9 @@
 # Guest payload of the mocapd hardware-in-loop test (hil-mocapd.sh builds it): mocapd, static for
 # the guest arch and built with an allocation counter (mocapd_alloc_count), runs on a PGM frame
 # sequence of the synthetic bar scene (model.blob, frames/) with a GPIO trigger through gpio-sim:
-#   slave   gpio-in on "trigger", hil_gpio_probe pulses it at 30 Hz (HIL_PULSES pulses)
+#   slave   gpio-in on "trigger", hil_gpio_probe pulses it at 30 Hz (HIL_PULSES pulses), the
+#           poses also recorded with --bvh
+#   strobe  gpio-in with --strobe-lines strobe0,strobe1; every 10th trigger lacks strobe1
 #   master  gpio-out on "trigger_out" at 30 Hz, 10 ms pulses; this script counts the rising
 #           transitions in gpio-sim's value attribute, as a camera input would see them
 #   storm   gpio-in, pulses at HIL_STORM_RATE_HZ (faster than mocapd handles them), then
@@ -61,10 +63,13 @@ stop_mocapd() { # PHASE: SIGINT, wait, report its lines
 }
 
 # --- slave ----------------------------------------------------------------------------------
-start_mocapd slave --trigger gpio-in:trigger
+start_mocapd slave --trigger gpio-in:trigger --bvh /tmp/slave.bvh
 "$probe" pulse "$pull" 30 "$pulses" 5 /tmp/slave.pulses > /tmp/slave.pulse.json || exit 1
 stop_mocapd slave
 stamps slave /tmp/slave.pulses
+bvh_frames=$(sed -n 's/^Frames: *\([0-9]*\).*/\1/p' /tmp/slave.bvh)
+bvh_motion=$(($(sed -n '/^Frame Time/,$p' /tmp/slave.bvh | wc -l) - 1))
+echo "HIL-JSON {\"phase\":\"slave\",\"kind\":\"bvh\",\"frames\":${bvh_frames:-0},\"motion_lines\":$bvh_motion}"
 
 # --- master ---------------------------------------------------------------------------------
 value=$(hil_sim_attr trigger_out value) || exit 1
@@ -114,6 +119,33 @@ sleep "$pause_s"
 stop_mocapd resume
 stamps resume1 /tmp/resume1.pulses
 stamps resume2 /tmp/resume2.pulses
+
+# --- exposure strobes: every 10th trigger without camera 1's strobe ------------------------
+# The generator is this shell (builtins only, timed by read -t on an idle fifo): both strobes
+# rise just before the trigger (within the check's 1 ms), as a camera's strobe precedes its frame.
+strobe_pulses=${HIL_STROBE_PULSES:-60}
+start_mocapd strobe --trigger gpio-in:trigger --strobe-lines strobe0,strobe1
+s0=$(hil_sim_attr strobe0 pull) || exit 1
+s1=$(hil_sim_attr strobe1 pull) || exit 1
+mkfifo /tmp/strobe.tick || exit 1
+exec 4<> /tmp/strobe.tick
+i=0
+while [ "$i" -lt "$strobe_pulses" ]; do
+  echo pull-up > "$s0"
+  if [ $((i % 10)) -ne 9 ]; then echo pull-up > "$s1"; fi
+  echo pull-up > "$pull"
+  # shellcheck disable=SC3045 # busybox ash has read -t with fractions
+  read -r -t 0.005 -u 4 _
+  echo pull-down > "$pull"
+  echo pull-down > "$s0"
+  echo pull-down > "$s1"
+  # shellcheck disable=SC3045
+  read -r -t 0.028 -u 4 _
+  i=$((i + 1))
+done
+exec 4<&-
+stop_mocapd strobe
+echo "HIL-JSON {\"phase\":\"strobe\",\"kind\":\"plan\",\"pulses\":$strobe_pulses,\"without_strobe1\":$((strobe_pulses / 10))}"
 
 # --- errors: a missing chip, a busy line ----------------------------------------------------
 for spec in gpiochip-none:0 busy; do

@@ -31,7 +31,8 @@ class LatencyHistogram {
 
 /// Every counter the daemon keeps. Drops are per trigger; a trigger is counted exactly once as
 /// either a pose (`poses`) or one of the drop causes, so
-///   triggers == poses + drops_missing + drops_late + drops_mismatched + drops_estimate.
+///   triggers == poses + drops_missing + drops_late + drops_mismatched + drops_estimate
+///               + drops_strobe.
 struct RuntimeCounters {
   uint64_t frames = 0;            ///< frames delivered by the camera source (all cameras)
   uint64_t frames_stale = 0;      ///< frames older than the trigger they were read for, discarded
@@ -42,6 +43,7 @@ struct RuntimeCounters {
   uint64_t drops_late = 0;        ///< a frame outside the trigger's time window
   uint64_t drops_mismatched = 0;  ///< frames of one trigger that do not belong together
   uint64_t drops_estimate = 0;    ///< the estimator returned a non-ok status (e.g. empty silhouette)
+  uint64_t drops_strobe = 0;      ///< a camera's exposure (strobe) input did not fire (strobe_gpio.h)
   uint64_t source_errors = 0;     ///< malformed/truncated input or a failing device
   uint64_t output_errors = 0;     ///< a JSON line that could not be written
   LatencyHistogram latency;       ///< trigger → pose, poses only

@@ -15,6 +15,7 @@
 #include "mocap/runtime/camera.h"
 #include "mocap/runtime/counters.h"
 #include "mocap/runtime/output.h"
+#include "mocap/runtime/strobe_gpio.h"
 #include "mocap/runtime/sync.h"
 #include "mocap/runtime/trigger.h"
 
@@ -45,6 +46,8 @@ struct DaemonOptions {
                                    ///< when free-running)
   std::string method = "out-of-sample";  ///< key "method": out-of-sample | image-knn
   std::string bvh;                 ///< key "bvh": record the poses as a BVH file; "" = none
+  std::string strobe_lines;        ///< key "strobe-lines": exposure inputs L0,L1,... one per
+                                   ///< camera (strobe_gpio.h); "" = not checked
   bool help = false;               ///< key "help"
   bool list = false;               ///< key "list": print GPIO chips/lines and video devices, exit
 };
@@ -95,6 +98,9 @@ class Daemon {
   /// Every pose is also handed to `recorder` (not owned; null = none), e.g. the BVH file. A
   /// recorder that fails is counted in output_errors and not called again; the JSON lines go on.
   void set_pose_recorder(PoseRecorder* recorder) { recorder_ = recorder; }
+  /// Before estimating, every matched trigger is checked by `check` (not owned; null = none):
+  /// a camera whose exposure did not fire drops the trigger as "no_strobe".
+  void set_exposure_check(ExposureCheck* check) { exposure_ = check; }
   [[nodiscard]] const RuntimeCounters& counters() const { return counters_; }
   [[nodiscard]] const char* error() const { return error_.text; }
 
@@ -119,6 +125,7 @@ class Daemon {
   uint64_t last_trigger_sequence_ = 0;
   bool output_failed_ = false;
   PoseRecorder* recorder_ = nullptr;
+  ExposureCheck* exposure_ = nullptr;
   char line_[kPoseLineCapacity] = {};
 };
 
@@ -133,6 +140,10 @@ struct MocapdExtensions {
                                                 std::string& error) = nullptr;
   /// `--list` (mocap_runtime_gpio: mocap/runtime/device_list.h); null where libgpiod is absent.
   int (*list_devices)(std::FILE* out, std::FILE* err) = nullptr;
+  /// `--strobe-lines` (mocap_runtime_gpio): opened for `camera_count` cameras; null with `error`.
+  std::unique_ptr<ExposureCheck> (*make_strobe_check)(const DaemonOptions& options,
+                                                      int32_t camera_count, uint64_t window_ns,
+                                                      std::string& error) = nullptr;
 };
 
 /// The whole of mocapd: parse, check or start up, install SIGINT/SIGTERM handlers, run, print
