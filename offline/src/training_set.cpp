@@ -67,8 +67,14 @@ void apply_silhouette_noise(const sim::NoiseSpec& noise, std::vector<uint8_t>& m
     });
 }
 
+void flip_tile_bits(uint64_t* packed, int32_t bits, double fraction, std::mt19937_64& rng) {
+  std::bernoulli_distribution flip(fraction);
+  for (int32_t b = 0; b < bits; ++b)
+    if (flip(rng)) packed[b / 64] ^= uint64_t{1} << (b % 64);
+}
+
 TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& pose_set,
-                                int32_t threads, bool progress, const sim::NoiseSpec* noise) {
+                                int32_t threads, bool progress, const sim::NoiseSpec* noise, NoiseTarget flips_on) {
   TrainingSet set;
   set.n = static_cast<int32_t>(pose_set.poses.size());
   set.cameras = static_cast<int32_t>(rig.cameras.size());
@@ -90,11 +96,13 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
   };
   const sim::FrameFn preprocess = [&](int32_t frame, std::vector<sim::CameraImage>& images) {
     FrameView views[kMaxCameras];
-    if (noise && noise->any_image_noise())
+    sim::NoiseSpec frame_noise = noise ? *noise : sim::NoiseSpec{};
+    if (flips_on == NoiseTarget::kTile) frame_noise.flip_fraction = 0;
+    if (frame_noise.any_image_noise())
       for (int32_t c = 0; c < set.cameras; ++c) {
-        std::mt19937_64 rng = sim::noise_rng(noise->seed, static_cast<uint64_t>(frame), static_cast<uint64_t>(c));
+        std::mt19937_64 rng = sim::noise_rng(frame_noise.seed, static_cast<uint64_t>(frame), static_cast<uint64_t>(c));
         sim::CameraImage& im = images[static_cast<size_t>(c)];
-        apply_silhouette_noise(*noise, im.mask, im.width_px, im.height_px, rng);
+        apply_silhouette_noise(frame_noise, im.mask, im.width_px, im.height_px, rng);
       }
     for (int32_t c = 0; c < set.cameras; ++c)
       views[c] = FrameView{images[static_cast<size_t>(c)].mask.data(), images[static_cast<size_t>(c)].width_px,
@@ -105,6 +113,12 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
       char message[160];
       throw sim::Error("pose " + std::to_string(frame) + " of '" + pose_set.spec +
                        "': preprocessing failed: " + status.format(message, sizeof message));
+    }
+    if (noise && flips_on == NoiseTarget::kTile && noise->flip_fraction > 0) {
+      // A stream of its own (camera index m), so box noise and tile flips never share draws.
+      std::mt19937_64 rng = sim::noise_rng(noise->seed, static_cast<uint64_t>(frame), static_cast<uint64_t>(set.cameras));
+      flip_tile_bits(set.images.data() + static_cast<size_t>(frame) * set.words_per_image, set.cameras * kTileBits,
+                     noise->flip_fraction, rng);
     }
   };
   sim::RenderRunOptions run;

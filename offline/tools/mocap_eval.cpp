@@ -155,6 +155,9 @@ int main(int argc, char** argv) {
   app.add_option("--plots", plots_dir, "write the paper's figures (PNG, with their CSV data) to DIR");
   app.add_option("--noise", noise_text, "noise on the test images/cameras, e.g. flips=0.05,seed=3 (sim/noise.h); "
                                         "image noise is applied inside the person's bounding box");
+  std::string noise_on = "box";
+  app.add_option("--noise-on", noise_on, "where flips go: box (frame pixels inside the person's bounding box) or "
+                                         "tile (bits of the preprocessed 60x60 tiles)")->capture_default_str();
   app.add_flag("--quiet", quiet, "no progress lines");
   CLI11_PARSE(app, argc, argv);
   try {
@@ -168,6 +171,7 @@ int main(int argc, char** argv) {
       char m[160];
       throw sim::error_at(blob_path, 0, s.format(m, sizeof m));
     }
+    if (noise_on != "box" && noise_on != "tile") throw sim::Error("--noise-on: '" + noise_on + "' (box or tile)");
     sim::Rig rig = rig_path.empty() ? rig_from_blob(blob, blob_path) : sim::load_rig(rig_path);
     const sim::NoiseSpec noise = sim::parse_noise_spec(noise_text);
     if (noise.jitter_rotation_deg > 0 || noise.jitter_translation_mm > 0)
@@ -177,13 +181,14 @@ int main(int argc, char** argv) {
       }
     const sim::Body body = sim::load_body(body_path);
     const sim::PoseSet pose_set = sim::make_pose_set(test_spec, body);
-    const TrainingSet test = render_training_set(rig, body, pose_set, threads, !quiet, &noise);
+    const TrainingSet test = render_training_set(
+        rig, body, pose_set, threads, !quiet, &noise, noise_on == "tile" ? NoiseTarget::kTile : NoiseTarget::kSilhouetteBox);
     const NeighbourPrecision precision = neighbour_precision(blob.model, std::min(200, blob.model.n - 1), 150,
                                                              std::min(300, blob.model.n - 1));
     std::string json = "[";
     std::printf("mocap-eval: %s on %d test poses (%s), n_train %d, protocol %s, mu %g, k %d, k_out %d, noise '%s'\n",
                 blob_path.c_str(), test.n, test_spec.c_str(), blob.model.n, blob.metadata->protocol, blob.metadata->mu,
-                blob.model.k, blob.model.k_out, noise_text.c_str());
+                blob.model.k, blob.model.k_out, (noise_text + (noise_text.empty() ? "" : " on " + noise_on)).c_str());
     std::vector<EvaluationResult> results;
     std::printf("  %-10s %9s %9s %9s %12s %12s\n", "method", "mean_deg", "p95_deg", "max_deg", "geodesic_deg", "ms/query");
     for (size_t i = 0; i < methods.size(); ++i) {
@@ -203,7 +208,7 @@ int main(int argc, char** argv) {
                     "\"noise\": \"%s\"%s}",
                     i ? ", " : "", blob.metadata->protocol, eval_method_name(r.method), r.n_train, r.n_test, r.mean_deg,
                     r.p95_deg, r.max_deg, r.mean_geodesic_deg, r.seconds_per_query, precision.manifold, precision.image,
-                    precision.chance, noise_text.c_str(),
+                    precision.chance, (noise_text + (noise_text.empty() ? "" : " on " + noise_on)).c_str(),
                     multi_joint ? (", \"mpjpe_mm\": " + std::to_string(mpjpe)).c_str() : "");
       json += buf;
     }

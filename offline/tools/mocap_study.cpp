@@ -67,6 +67,7 @@ int main(int argc, char** argv) {
   std::string reg_text = "0.001";
   int32_t k = 12, dim = 3, threads = 0;
   bool validation = true;
+  std::string scale_text = "uniform";
   app.add_option("--rig", rig_path)->capture_default_str();
   app.add_option("--body", body_path)->capture_default_str();
   app.add_option("--train", train_spec)->capture_default_str();
@@ -80,6 +81,9 @@ int main(int argc, char** argv) {
   app.add_option("--reg-project", reg_text, "comma list of shipped reg (image and manifold weights at run time)")
       ->capture_default_str();
   app.add_flag("!--no-validation", validation, "skip the validation rows");
+  app.add_option("--dim-scale", scale_text, "kernel weight scale per dimension: uniform (sqrt n) or inv-sqrt-eig "
+                                            "(sqrt n · sqrt(lambda_1 / lambda_i): smoother coordinates weigh more)")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
     const sim::Rig rig = sim::load_rig(rig_path);
@@ -124,6 +128,14 @@ int main(int argc, char** argv) {
     TrainedManifold t = train_manifold(problem, mus.front(), EigenSolverOptions{});
     for (size_t g = 0; g < mus.size(); ++g) {
       if (g > 0) retrain_for_mu(t, mus[g], EigenSolverOptions{});
+      if (scale_text == "inv-sqrt-eig") {
+        const Eigen::VectorXd& l = t.embedding.values;
+        Eigen::VectorXd scale(l.size());
+        for (Eigen::Index i = 0; i < l.size(); ++i) scale(i) = std::sqrt(static_cast<double>(train.n) * l(0) / l(i));
+        t.kernel_weights = kernel_weights(t.embedding, scale);
+      } else if (scale_text != "uniform") {
+        throw sim::Error("--dim-scale: unknown '" + scale_text + "'");
+      }
       for (double kp : k_projs)
       for (double reg : parse_list(reg_text)) {
         const ShippedModel model(train.images.data(), train.n, train.cameras, train.words_per_image, t.kernel_weights,
@@ -151,6 +163,38 @@ int main(int argc, char** argv) {
           if (!open_blob(bytes.data(), bytes.size(), blob).ok()) throw sim::Error("blob does not open");
           const EvaluationResult oos = evaluate_blob(blob, test, EvalMethod::kOutOfSample);
           const EvaluationResult knn = evaluate_blob(blob, test, EvalMethod::kImageKnn);
+          {
+            // The five worst oos test poses: their image-knn error and the widest pose spread among
+            // their k image neighbours (are the silhouettes ambiguous there?).
+            std::vector<int32_t> order(static_cast<size_t>(test.n));
+            std::iota(order.begin(), order.end(), 0);
+            std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) {
+              return oos.direction_error_deg[static_cast<size_t>(a)] > oos.direction_error_deg[static_cast<size_t>(b)];
+            });
+            std::vector<double> spreads(static_cast<size_t>(test.n));
+            for (int32_t q = 0; q < test.n; ++q) {
+              ImageStep step;
+              if (!image_step(model.view, test.images.data() + static_cast<size_t>(q) * test.words_per_image, -1, step))
+                throw sim::Error("image step failed");
+              double spread = 0;
+              for (int32_t a = 0; a < step.k; ++a)
+                for (int32_t b = a + 1; b < step.k; ++b) {
+                  std::vector<float> pa(model.poses.begin() + static_cast<ptrdiff_t>(step.neighbours[a]) * truth.cols(),
+                                        model.poses.begin() + static_cast<ptrdiff_t>(step.neighbours[a] + 1) * truth.cols());
+                  const Eigen::VectorXd pb = truth.row(step.neighbours[b]).transpose();
+                  spread = std::max(spread, geodesic_deg(pa.data(), pb.data(), joints));
+                }
+              spreads[static_cast<size_t>(q)] = spread;
+            }
+            std::printf("{\"row\": \"worst\", \"mu\": %g, \"k_out\": %d, \"spread_median\": %.2f, \"spread_p95\": %.2f, "
+                        "\"cases\": [", mus[g], k_out, percentile(spreads, 0.5), percentile(spreads, 0.95));
+            for (int32_t w = 0; w < 5; ++w) {
+              const size_t q = static_cast<size_t>(order[static_cast<size_t>(w)]);
+              std::printf("%s[%zu, %.2f, %.2f, %.2f]", w ? ", " : "", q, oos.direction_error_deg[q],
+                          knn.direction_error_deg[q], spreads[q]);
+            }
+            std::printf("]}\n");
+          }
           std::printf("{\"row\": \"test\", \"n\": %d, \"dim\": %d, \"k_project\": %d, \"reg\": %g, \"mu\": %g, \"k_out\": %d, "
                       "\"loo_embedding_mean\": %.4f, \"loo_embedding_max\": %.4f, \"loo_oos_mean\": %.4f, "
                       "\"loo_oos_p95\": %.4f, \"loo_oos_max\": %.4f, \"oos\": [%.3f, %.3f, %.3f], "

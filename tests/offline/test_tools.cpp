@@ -55,6 +55,19 @@ TEST_SUITE("offline.tools") {
     CHECK(cleared < 1200);
   }
 
+  TEST_CASE("tile flips change about the asked fraction of the image bits and never the padding bits") {
+    // Given two cameras' tiles packed into 113 words (7200 bits + 32 padding bits), all zero
+    const int32_t bits = 2 * 3600, words = (bits + 63) / 64;
+    std::vector<uint64_t> packed(static_cast<size_t>(words), 0);
+    std::mt19937_64 rng(11);
+    mocap::offline::flip_tile_bits(packed.data(), bits, 0.05, rng);
+    int32_t set_bits = 0;
+    for (uint64_t w : packed) set_bits += __builtin_popcountll(w);
+    CHECK(set_bits > 290);  // 5 % of 7200 = 360, ± 3.8 sigma
+    CHECK(set_bits < 430);
+    CHECK((packed.back() >> (bits % 64)) == 0);
+  }
+
   TEST_CASE("dilation noise grows the silhouette past its box instead of being clipped to it") {
     std::vector<uint8_t> mask = rectangle(200, 200, 80, 80, 119, 119);
     mocap::sim::NoiseSpec noise;

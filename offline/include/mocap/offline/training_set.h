@@ -39,9 +39,18 @@ Eigen::VectorXd pose_vector(const sim::Pose& pose, const std::vector<int32_t>& a
 /// box only: blobs, erosion and dilation on the box grown by dilate_px (so a dilation is not
 /// clipped), flips inside the clean box itself (so they can neither grow nor move the box, and the
 /// tile's scale stays that of the clean silhouette). A segmenter's misclassifications lie near the
-/// person; this is the tile-local version of the prototype's 5 % flips on the test tiles.
+/// person. Measured (docs/protocol_a.md): 5 % flips in the box are almost entirely absorbed by the
+/// 5–6× area-average downsampling to the 60×60 tile (each tile pixel averages ~30 frame pixels
+/// before the 0.5 threshold), so `NoiseTarget::kTile` instead flips each bit of the preprocessed
+/// tiles with probability flip_fraction: the prototype's "5 % i.i.d. flips on the test tiles".
+enum class NoiseTarget { kSilhouetteBox, kTile };
+
 TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& pose_set,
-                                int32_t threads, bool progress, const sim::NoiseSpec* noise = nullptr);
+                                int32_t threads, bool progress, const sim::NoiseSpec* noise = nullptr,
+                                NoiseTarget flips_on = NoiseTarget::kSilhouetteBox);
+
+/// Flips each of the `bits` bits of one packed image with probability `fraction`.
+void flip_tile_bits(uint64_t* packed, int32_t bits, double fraction, std::mt19937_64& rng);
 
 /// The silhouette-local noise described above, on one 0/255 mask of width × height.
 void apply_silhouette_noise(const sim::NoiseSpec& noise, std::vector<uint8_t>& mask, int32_t width, int32_t height,
