@@ -218,6 +218,20 @@ def main():
     check(any(" strobe0 " in l and "unused" in l for l in text), "list: strobe0 not listed as unused")
     summary["list"] = held
 
+    # The chip vanishes under a running mocapd: within the 1 s idle check it stops with exit 1
+    # and one line naming it (no crash, no hang); the poses before it are all there.
+    v = one("vanish", "exit")
+    c = counters_of("vanish")
+    lines, worst = judge_lines("vanish")
+    check(v.get("code") == 1 and not v.get("running_3s_after"),
+          f"vanish: mocapd exit {v.get('code')}, still running 3 s after: {v.get('running_3s_after')}")
+    check("GPIO chip of the trigger line is gone" in one("vanish", "message").get("text", ""),
+          "vanish: no message naming the vanished chip")
+    check(c.get("poses") == 10, f"vanish: {c.get('poses')} poses of the 10 pulses before the chip went")
+    summary["vanish"] = {"exit": v.get("code"), "live_write_rc": v.get("live_write_rc"),
+                         "running_3s_after": v.get("running_3s_after"),
+                         "message": one("vanish", "message").get("text"), "poses": c.get("poses")}
+
     host = [r for r in records if r.get("phase") == "host"]
     if host:
         summary["host"] = host[-1]

@@ -111,18 +111,34 @@ bool GpioInTrigger::open(const GpioLineSpec& spec) {
 
 PullResult GpioInTrigger::wait(TriggerEvent& out) {
   gpiod_line_event events[kEventBatch];
-  for (;;) {  // each pass blocks in the kernel until an event or a signal
-    const int ready = gpiod_line_event_wait(line_, nullptr);
+  // Linux 6.1 does not wake a poller when the chip goes away (unbind, a hot-unplugged expander);
+  // a new poll() sees it (POLLERR, then read gives ENODEV). So an idle wait returns to poll once
+  // a second and checks the line: a vanished chip is an error, not a hang (seen in the VM).
+  const timespec idle_check{1, 0};
+  for (;;) {  // each pass blocks in the kernel until an event, a signal or the idle check
+    const int ready = gpiod_line_event_wait(line_, &idle_check);
     if (ready < 0) {
       if (errno == EINTR) return PullResult::kInterrupted;
-      error_.set("waiting for GPIO events failed: %s", std::strerror(errno));
+      if (errno == ENODEV)
+        error_.set("the GPIO chip of the trigger line is gone: %s", std::strerror(errno));
+      else
+        error_.set("waiting for GPIO events failed: %s", std::strerror(errno));
       return PullResult::kError;
     }
-    if (ready == 0) continue;
+    if (ready == 0) {
+      if (gpiod_line_update(line_) != 0 && errno != EINTR) {
+        error_.set("the GPIO chip of the trigger line is gone: %s", std::strerror(errno));
+        return PullResult::kError;
+      }
+      continue;
+    }
     const int n = gpiod_line_event_read_multiple(line_, events, kEventBatch);
     if (n < 0) {
       if (errno == EINTR) return PullResult::kInterrupted;
-      error_.set("reading GPIO events failed: %s", std::strerror(errno));
+      if (errno == ENODEV)
+        error_.set("the GPIO chip of the trigger line is gone: %s", std::strerror(errno));
+      else
+        error_.set("reading GPIO events failed: %s", std::strerror(errno));
       return PullResult::kError;
     }
     int newest = -1;

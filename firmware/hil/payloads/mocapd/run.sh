@@ -174,4 +174,25 @@ for spec in gpiochip-none:0 busy; do
     wait "$mocapd_pid"
   fi
 done
+# --- the GPIO chip vanishes mid-run (last: it takes the simulated chip away) ----------------
+start_mocapd vanish --trigger gpio-in:trigger
+"$probe" pulse "$pull" 30 10 5 /tmp/vanish.pulses > /dev/null || exit 1
+usleep 200000
+echo 0 > /sys/kernel/config/gpio-sim/hil/live
+live_rc=$?
+n=0
+while kill -0 "$mocapd_pid" 2> /dev/null && [ "$n" -lt 30 ]; do usleep 100000; n=$((n + 1)); done
+if kill -0 "$mocapd_pid" 2> /dev/null; then
+  still_running=true
+  kill -INT "$mocapd_pid"
+else
+  still_running=false
+fi
+wait "$mocapd_pid"
+rc=$?
+echo "HIL-JSON {\"phase\":\"vanish\",\"kind\":\"exit\",\"code\":$rc,\"live_write_rc\":$live_rc,\"running_3s_after\":$still_running}"
+tag vanish line /tmp/vanish.out
+tag vanish stderr /tmp/vanish.err
+msg=$(grep -v '^{' /tmp/vanish.err | grep -v '^mocapd: blob' | head -n 1 | sed 's/\\/\\\\/g; s/"/\\"/g')
+echo "HIL-JSON {\"phase\":\"vanish\",\"kind\":\"message\",\"text\":\"$msg\"}"
 exit 0
