@@ -6,6 +6,7 @@
 #include "blob_writer.h"
 #include "mocap/offline/align.h"
 #include "mocap/offline/evaluate.h"
+#include "mocap/offline/kernel_weights.h"
 #include "mocap/offline/model_blob.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/sim/body.h"
@@ -52,5 +53,32 @@ TEST_SUITE("offline.train") {
                << " max " << oos.max_deg << " deg; chance " << chance << " deg");
     CHECK(oos.mean_deg < 12.0);
     CHECK(chance > 40.0);
+  }
+
+  TEST_CASE("neighbours on the aligned manifold are far more often true pose neighbours than image-space neighbours") {
+    // Where the paper shows image space failing (its Figures 8 and 9): silhouettes are ambiguous,
+    // so many of an image's nearest images belong to distant poses; the aligned manifold keeps
+    // pose neighbourhoods. Given a small protocol A model (300 poses, validated mu and k_out)
+    const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/paper_2cam.toml");
+    const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
+    const TrainingSet train = render_training_set(rig, body, mocap::sim::make_pose_set("left-arm:300:5", body), 2, false);
+    LleProblem problem;
+    problem.images = train.images.data();
+    problem.n = train.n;
+    problem.words_per_image = train.words_per_image;
+    problem.cameras = train.cameras;
+    problem.poses = train.poses;
+    problem.threads = 2;
+    const AlignmentChoice choice = choose_alignment(problem, AlignmentSearch{}, EigenSolverOptions{});
+    const TrainedManifold t = train_manifold(problem, choice.mu, EigenSolverOptions{});
+    const ShippedModel model(train.images.data(), train.n, train.cameras, train.words_per_image, t.kernel_weights,
+                             train.poses, problem.k, choice.k_out, problem.reg, mocap::kPoseEncodingRot6d);
+    // When the 30 nearest of 150 training points are compared with their 60 nearest poses
+    const NeighbourPrecision p = neighbour_precision(model.view, 150, 30, 60);
+    INFO("precision@30 among the 60 nearest poses: manifold " << p.manifold << ", image " << p.image << ", chance "
+                                                               << p.chance);
+    // Then the manifold's neighbourhoods are much purer than image space's, and both beat chance
+    CHECK(p.manifold > p.image + 0.1);
+    CHECK(p.image > 2 * p.chance);
   }
 }
