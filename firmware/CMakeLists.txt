@@ -64,6 +64,7 @@ add_library(mocap_runtime STATIC
   src/runtime/output.cpp
   src/runtime/udp_output.cpp
   src/runtime/bvh_recorder.cpp
+  src/runtime/v4l2_camera.cpp
   src/runtime/daemon.cpp)
 target_link_libraries(mocap_runtime PUBLIC mocap_core mocap_warnings)
 target_compile_options(mocap_runtime PRIVATE -fno-exceptions)

@@ -11,6 +11,7 @@
 
 #include "mocap/blob.h"
 #include "mocap/runtime/udp_output.h"
+#include "mocap/runtime/v4l2_camera.h"
 
 namespace mocap {
 
@@ -108,9 +109,18 @@ bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::stri
     }
     o.pulse_us = static_cast<uint32_t>(pulse);
   } else if (key == "camera") {
+    o.camera_devices.clear();
     if (value == "stdin") {
       o.camera_directory.clear();
       o.camera_pattern.clear();
+    } else if (value.rfind("v4l2:", 0) == 0) {
+      if (value.size() == 5 || value.back() == ',' || value.find(",,") != std::string::npos) {
+        error = "--camera " + value + ": v4l2:DEV[,DEV...] needs one device per camera";
+        return false;
+      }
+      o.camera_directory.clear();
+      o.camera_pattern.clear();
+      o.camera_devices = value.substr(5);
     } else if (value.rfind("files:", 0) == 0) {
       std::string rest = value.substr(6);
       std::string pattern;
@@ -126,7 +136,7 @@ bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::stri
       o.camera_directory = rest;
       o.camera_pattern = pattern;
     } else {
-      error = "--camera " + value + ": unknown camera source (stdin | files:DIR[:PATTERN])";
+      error = "--camera " + value + ": unknown camera source (stdin | files:DIR[:PATTERN] | v4l2:DEV,...)";
       return false;
     }
     o.camera = value;
@@ -157,6 +167,19 @@ bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::stri
       return false;
     }
     o.sync_window_ms = ms;
+  } else if (key == "background-threshold" || key == "background-frames" ||
+             key == "camera-timeout-ms") {
+    uint64_t v = 0;
+    const uint64_t hi = key == "background-threshold" ? 254 : key == "background-frames" ? 1000 : 600000;
+    const uint64_t lo = key == "background-threshold" ? 0 : 1;
+    if (!parse_u64(value, v) || v < lo || v > hi) {
+      error = "--" + key + " " + value + ": expected an integer in " + std::to_string(lo) + ".." +
+              std::to_string(hi);
+      return false;
+    }
+    (key == "background-threshold" ? o.background_threshold
+     : key == "background-frames"  ? o.background_frames
+                                   : o.camera_timeout_ms) = static_cast<uint32_t>(v);
   } else if (key == "strobe-lines") {
     if (value.empty()) {
       error = "--strobe-lines: needs one GPIO line per camera, comma-separated";
@@ -299,6 +322,13 @@ std::string daemon_usage() {
          "                         mask files DIR/PATTERN, PATTERN with the frame index then the\n"
          "                         camera index (default: frame_%06d_cam%d.pgm, else .exr when\n"
          "                         this build has OpenEXR); PGM is binary P5, 8 bit\n"
+         "  --camera v4l2:DEV[,DEV...]\n"
+         "                         V4L2 cameras, one device per camera (GREY or YUYV at the\n"
+         "                         rig's size, mmap streaming); the first --background-frames\n"
+         "                         (default 10) of the empty scene are the background, a pixel\n"
+         "                         differing by more than --background-threshold (default 30)\n"
+         "                         is person; no frame for --camera-timeout-ms (default 1000)\n"
+         "                         stops mocapd with an error\n"
          "  --frames N             stop after N triggers (default 0 = until the input ends)\n"
          "  --filter on|off        constant-velocity Kalman filter on the pose (default on)\n"
          "  --method out-of-sample|image-knn\n"
@@ -641,9 +671,41 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
 
   std::unique_ptr<StreamCameraSource> stream;
   std::unique_ptr<FileSequenceSource> files;
+  std::unique_ptr<V4l2CameraSource> v4l2;
   PgmFrameReader pgm_reader;
   CameraSource* source = nullptr;
-  if (options.camera_directory.empty()) {
+  if (!options.camera_devices.empty()) {
+    std::string devices[kMaxCameras];
+    int32_t count = 0;
+    std::string rest = options.camera_devices;
+    for (;;) {
+      const size_t comma = rest.find(',');
+      if (count == kMaxCameras) {
+        std::fprintf(stderr, "mocapd: --camera %s: more than %d devices\n", options.camera.c_str(), kMaxCameras);
+        return 1;
+      }
+      devices[count++] = rest.substr(0, comma);
+      if (comma == std::string::npos) break;
+      rest = rest.substr(comma + 1);
+    }
+    if (count != blob.model.m) {
+      std::fprintf(stderr, "mocapd: --camera %s: %d devices, the blob %s was trained for %d cameras\n",
+                   options.camera.c_str(), count, options.blob.c_str(), blob.model.m);
+      return 1;
+    }
+    V4l2Config config;
+    config.width = static_cast<int32_t>(blob.cameras[0].width_px);
+    config.height = static_cast<int32_t>(blob.cameras[0].height_px);
+    config.threshold = static_cast<uint8_t>(options.background_threshold);
+    config.background_frames = static_cast<int32_t>(options.background_frames);
+    config.stall_timeout_ms = static_cast<int32_t>(options.camera_timeout_ms);
+    v4l2 = std::make_unique<V4l2CameraSource>(devices, count, config);
+    if (!v4l2->open()) {
+      std::fprintf(stderr, "mocapd: %s\n", v4l2->error());
+      return 1;
+    }
+    source = v4l2.get();
+  } else if (options.camera_directory.empty()) {
     stream = std::make_unique<StreamCameraSource>(STDIN_FILENO, "stdin");
     if (!stream->open()) {
       std::fprintf(stderr, "mocapd: %s\n", stream->error());

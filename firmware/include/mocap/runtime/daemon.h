@@ -38,6 +38,10 @@ struct DaemonOptions {
   std::string camera = "stdin";    ///< key "camera": stdin | files:DIR[:PATTERN]
   std::string camera_directory;    ///< parsed from camera "files:DIR"
   std::string camera_pattern;      ///< parsed from camera; "" = detect frame_%06d_cam%d.{pgm,exr}
+  std::string camera_devices;      ///< parsed from camera "v4l2:DEV0,DEV1,..." (v4l2_camera.h)
+  uint32_t background_threshold = 30;  ///< key "background-threshold": v4l2 luminance difference
+  uint32_t background_frames = 10;     ///< key "background-frames": v4l2 frames averaged at start
+  uint32_t camera_timeout_ms = 1000;   ///< key "camera-timeout-ms": v4l2 stall = camera stopped
   uint64_t frames = 0;             ///< key "frames": stop after N triggers; 0 = until input ends
   bool filter = true;              ///< key "filter": on | off
   std::string output = "stdout";   ///< key "output": stdout | udp:HOST:PORT
