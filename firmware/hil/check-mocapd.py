@@ -218,6 +218,26 @@ def main():
     check(any(" strobe0 " in l and "unused" in l for l in text), "list: strobe0 not listed as unused")
     summary["list"] = held
 
+    # V4L2 through vivid: 60 triggers from two capture devices, no source error, every trigger
+    # one line, consecutive frame sequences, no allocation after the first line.
+    vivid_load = one("vivid", "load")
+    c = counters_of("vivid")
+    lines = pick("vivid", "line")
+    allocations_of("vivid")
+    check(vivid_load.get("loaded") is True, f"vivid: modules did not load: {vivid_load}")
+    check(one("vivid", "exit").get("code") == 0, "vivid: mocapd did not exit 0")
+    check(c.get("triggers") == 60 and c.get("source_errors") == 0 and len(lines) == 60,
+          f"vivid: counters {c}, {len(lines)} lines")
+    check(accounted(c) == c.get("triggers"), "vivid: a trigger neither a pose nor a counted drop")
+    fseq = [l.get("frame_sequence") for l in lines if "frame_sequence" in l]
+    check(all(b == a + 1 for a, b in zip(fseq, fseq[1:])), f"vivid: frame sequences not consecutive {fseq[:8]}")
+    statuses = {}
+    for l in lines:
+        statuses[l["status"]] = statuses.get(l["status"], 0) + 1
+    summary["vivid"] = {"devices": vivid_load.get("devices"), "triggers": c.get("triggers"),
+                        "frames": c.get("frames"), "statuses": statuses,
+                        "latency_us": c.get("latency_us")}
+
     # The chip vanishes under a running mocapd: within the 1 s idle check it stops with exit 1
     # and one line naming it (no crash, no hang); the poses before it are all there.
     v = one("vanish", "exit")

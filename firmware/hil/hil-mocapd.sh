@@ -48,7 +48,25 @@ fi
 payload="$work/payload"
 rm -rf "$payload" && mkdir -p "$payload"
 # Frames: slave + storm + recovery + both bursts + their pause, with margin (~8 kB per PGM).
-"$fixture_tool" "$payload" "${HIL_FIXTURE_FRAMES:-420}" > /dev/null
+"$fixture_tool" "$payload" "${HIL_FIXTURE_FRAMES:-420}" 320x180 > /dev/null
+# vivid (virtual V4L2 capture) and what it needs, from the pinned kernel image: insmod'ed by
+# run.sh in dependency order. Extracted once into WORK_DIR.
+kver="$HIL_KERNEL_ABI-$arch"
+media="$work/vivid/lib/modules/$kver/kernel/drivers/media"
+if [ ! -f "$media/test-drivers/vivid/vivid.ko" ]; then
+  deb="$HIL_CACHE/debs/linux-image-$kver-unsigned_${HIL_KERNEL_VERSION}_$arch.deb"
+  [ -f "$deb" ] || hil_die "$deb missing (setup-hil.sh should have downloaded it)"
+  rm -rf "$work/vivid" && mkdir -p "$work/vivid"
+  dpkg-deb --fsys-tarfile "$deb" | tar -x -C "$work/vivid" --wildcards "./lib/modules/$kver/kernel/drivers/media/*"
+fi
+mkdir -p "$payload/vivid"
+for m in mc/mc v4l2-core/videodev rc/rc-core cec/core/cec v4l2-core/v4l2-dv-timings \
+         common/v4l2-tpg/v4l2-tpg common/videobuf2/videobuf2-common common/videobuf2/videobuf2-v4l2 \
+         common/videobuf2/videobuf2-memops common/videobuf2/videobuf2-vmalloc \
+         common/videobuf2/videobuf2-dma-contig test-drivers/vivid/vivid; do
+  cp "$media/$m.ko" "$payload/vivid/"
+  echo "${m##*/}" >> "$payload/vivid/order"
+done
 cp "$here/payloads/mocapd/run.sh" "$probe" "$build/firmware/mocapd_alloc_count" "$payload/"
 : > "$payload/hil-params.env"
 for v in HIL_PULSES HIL_STORM_PULSES HIL_STORM_RATE_HZ HIL_RECOVER_PULSES HIL_BURST_PULSES HIL_PAUSE_S; do

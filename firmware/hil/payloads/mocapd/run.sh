@@ -174,6 +174,28 @@ for spec in gpiochip-none:0 busy; do
     wait "$mocapd_pid"
   fi
 done
+# --- V4L2 through vivid: two virtual capture devices, mmap streaming, background model ------
+# vivid's webcam input draws a test pattern (colour bars, a changing text overlay), not the bar
+# scene: this checks the capture path (formats, buffers, sequences, timestamps, sync, no
+# allocation), not pose accuracy.
+vivid_loaded=true
+while IFS= read -r m; do
+  if [ "$m" = vivid ]; then
+    insmod "./vivid/$m.ko" n_devs=2 node_types=0x1,0x1 num_inputs=1,1 || vivid_loaded=false
+  else
+    insmod "./vivid/$m.ko" || vivid_loaded=false
+  fi
+done < ./vivid/order
+echo "HIL-JSON {\"phase\":\"vivid\",\"kind\":\"load\",\"loaded\":$vivid_loaded,\"devices\":\"$(echo /dev/video*)\"}"
+# shellcheck disable=SC2086
+"$mocapd" --blob ./rig-320x180.blob --camera v4l2:/dev/video0,/dev/video1 --frames 60 --filter off \
+  > /tmp/vivid.out 2> /tmp/vivid.err
+rc=$?
+echo "HIL-JSON {\"phase\":\"vivid\",\"kind\":\"exit\",\"code\":$rc}"
+tag vivid line /tmp/vivid.out
+tag vivid stderr /tmp/vivid.err
+grep -v '^{' /tmp/vivid.err | sed 's/^/vivid: /'
+
 # --- the GPIO chip vanishes mid-run (last: it takes the simulated chip away) ----------------
 start_mocapd vanish --trigger gpio-in:trigger
 "$probe" pulse "$pull" 30 10 5 /tmp/vanish.pulses > /dev/null || exit 1
