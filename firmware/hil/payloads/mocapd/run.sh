@@ -200,8 +200,7 @@ grep -v '^{' /tmp/vivid.err | sed 's/^/vivid: /'
 start_mocapd vanish --trigger gpio-in:trigger
 "$probe" pulse "$pull" 30 10 5 /tmp/vanish.pulses > /dev/null || exit 1
 usleep 200000
-echo 0 > /sys/kernel/config/gpio-sim/hil/live
-live_rc=$?
+if echo 0 > /sys/kernel/config/gpio-sim/hil/live; then live_rc=0; else live_rc=1; fi
 n=0
 while kill -0 "$mocapd_pid" 2> /dev/null && [ "$n" -lt 30 ]; do usleep 100000; n=$((n + 1)); done
 if kill -0 "$mocapd_pid" 2> /dev/null; then
