@@ -147,9 +147,28 @@ double mpjpe_mm(const sim::Body& body, const std::vector<sim::Pose>& truth, cons
                      " estimates of dimension " + std::to_string(pose_dim));
   // Each active joint's bone end in its own frame, from the rest pose.
   const std::vector<Eigen::Isometry3d> rest = sim::world_from_joint(body.skeleton, sim::rest_pose(body.skeleton));
+  // The segment end of an active joint: down its first-child chain, the head of the first joint
+  // that is active or starts a new segment (a name stem other than the joint's: MakeHuman splits a
+  // limb into twist bones, upperarm01 → upperarm02 → lowerarm01, so the elbow is lowerarm01's head
+  // and the wrist is wrist's head), or the chain's last rest tail.
+  const auto stem = [](const std::string& name) { return name.substr(0, name.find_first_of("0123456789.")); };
+  const auto first_child = [&](int32_t j) {
+    for (int32_t c = 0; c < body.skeleton.joint_count(); ++c)
+      if (body.skeleton.parent[static_cast<size_t>(c)] == j) return c;
+    return int32_t{-1};
+  };
   std::vector<Eigen::Vector3d> tail_in_joint;
-  for (int32_t j : active_joints)
-    tail_in_joint.push_back(rest[static_cast<size_t>(j)].inverse() * body.rest_tail_m[static_cast<size_t>(j)]);
+  for (int32_t j : active_joints) {
+    const std::string own = stem(body.skeleton.names[static_cast<size_t>(j)]);
+    Eigen::Vector3d end_m = body.rest_tail_m[static_cast<size_t>(j)];
+    for (int32_t c = first_child(j); c >= 0; c = first_child(c)) {
+      const bool active = std::find(active_joints.begin(), active_joints.end(), c) != active_joints.end();
+      end_m = rest[static_cast<size_t>(c)].translation();
+      if (active || stem(body.skeleton.names[static_cast<size_t>(c)]) != own) break;
+      end_m = body.rest_tail_m[static_cast<size_t>(c)];  // a leaf of the same stem ends at its tail
+    }
+    tail_in_joint.push_back(rest[static_cast<size_t>(j)].inverse() * end_m);
+  }
   double sum_m = 0;
   std::vector<Eigen::Isometry3d> world_true, world_est;
   for (size_t q = 0; q < truth.size(); ++q) {

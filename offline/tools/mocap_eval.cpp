@@ -197,9 +197,9 @@ int main(int argc, char** argv) {
       // MPJPE only where it says more than the angle: sets with several joints (elbows, wrists).
       const bool multi_joint = test.active_joints.size() > 1;
       const double mpjpe = multi_joint ? mpjpe_mm(body, pose_set.poses, test.active_joints, r) : 0.0;
-      if (multi_joint) std::printf("  %-10s mpjpe %.1f mm\n", eval_method_name(r.method), mpjpe);
       std::printf("  %-10s %9.3f %9.3f %9.3f %12.3f %12.3f\n", eval_method_name(r.method), r.mean_deg, r.p95_deg,
                   r.max_deg, r.mean_geodesic_deg, 1e3 * r.seconds_per_query);
+      if (multi_joint) std::printf("  %-10s mpjpe %.1f mm (elbows and wrists)\n", eval_method_name(r.method), mpjpe);
       char buf[512];
       std::snprintf(buf, sizeof buf,
                     "%s{\"protocol\": \"%s\", \"method\": \"%s\", \"n_train\": %d, \"n_test\": %d, \"mean_deg\": %.6g, "

@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -8,7 +10,9 @@
 #include <sstream>
 #include <string>
 
+#include "mocap/offline/evaluate.h"
 #include "mocap/offline/training_set.h"
+#include "mocap/sim/pose_set.h"
 
 namespace fs = std::filesystem;
 
@@ -66,6 +70,33 @@ TEST_SUITE("offline.tools") {
     CHECK(set_bits > 290);  // 5 % of 7200 = 360, ± 3.8 sigma
     CHECK(set_bits < 430);
     CHECK((packed.back() >> (bits % 64)) == 0);
+  }
+
+  TEST_CASE("MPJPE of an upper-arm estimate is the elbow's chord 2 L sin(angle / 2) about the fixed shoulder (L: shoulder to elbow)") {
+    // Given two left-arm poses and the body's upper-arm length L
+    const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
+    const mocap::sim::PoseSet set = mocap::sim::make_pose_set("left-arm:2:4", body);
+    const std::vector<int32_t> active{body.skeleton.require("upperarm01.L", "test")};
+    const int32_t j = active[0];
+    const std::vector<Eigen::Vector3d> heads = mocap::sim::rest_heads_m(body.skeleton);
+    const double length_m =
+        (heads[static_cast<size_t>(body.skeleton.require("lowerarm01.L", "test"))] - heads[static_cast<size_t>(j)]).norm();
+    mocap::offline::EvaluationResult r;
+    r.n_test = 2;
+    // When the estimate of each pose is the other pose
+    for (int32_t q : {1, 0}) {
+      const Eigen::VectorXd v = mocap::offline::pose_vector(set.poses[static_cast<size_t>(q)], active);
+      for (Eigen::Index c = 0; c < v.size(); ++c) r.estimates.push_back(static_cast<float>(v(c)));
+    }
+    const double mpjpe = mocap::offline::mpjpe_mm(body, set.poses, active, r);
+    // Then it equals the chord between the two elbow positions (float rotations: 0.1 mm)
+    const double angle = std::acos(std::clamp(mocap::sim::left_upper_arm_direction(body, set.poses[0])
+                                                  .dot(mocap::sim::left_upper_arm_direction(body, set.poses[1])), -1.0, 1.0));
+    CHECK(mpjpe == doctest::Approx(1e3 * 2 * length_m * std::sin(angle / 2)).epsilon(1e-3));
+    // And an exact estimate has zero error
+    mocap::offline::EvaluationResult exact = r;
+    std::swap_ranges(exact.estimates.begin(), exact.estimates.begin() + 6, exact.estimates.begin() + 6);
+    CHECK(mocap::offline::mpjpe_mm(body, set.poses, active, exact) < 0.1);
   }
 
   TEST_CASE("dilation noise grows the silhouette past its box instead of being clipped to it") {
