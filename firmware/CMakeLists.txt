@@ -130,7 +130,7 @@ if(MOCAP_STATIC_MOCAPD AND TARGET mocap_runtime_gpio)
   add_executable(mocapd_alloc_count hil/mocapd_alloc_count.cpp)
   target_link_libraries(mocapd_alloc_count PRIVATE mocap_runtime_gpio mocap_warnings)
   target_link_options(mocapd_alloc_count PRIVATE -static
-    "LINKER:--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=memalign,--wrap=aligned_alloc,--wrap=posix_memalign,--wrap=write")
+    "LINKER:--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=memalign,--wrap=aligned_alloc,--wrap=posix_memalign,--wrap=write,--wrap=send")
 endif()
 
 if(NOT MOCAP_FIRMWARE_ONLY)

@@ -218,6 +218,18 @@ def main():
     check(any(" strobe0 " in l and "unused" in l for l in text), "list: strobe0 not listed as unused")
     summary["list"] = held
 
+    # UDP on the loopback: 50 triggers, 50 datagrams of one line each, right poses, no stdout.
+    c = counters_of("udp")
+    lines, worst = judge_lines("udp")
+    rx = one("udp", "received")
+    u = one("udp", "exit")
+    allocations_of("udp")
+    check(u.get("code") == 0 and u.get("stdout_lines") == 0, f"udp: mocapd exit {u}")
+    check(rx.get("datagrams") == 50 and rx.get("without_newline") == 0 and c.get("poses") == 50
+          and len(lines) == 50, f"udp: received {rx}, poses {c.get('poses')}, lines {len(lines)}")
+    summary["udp"] = {"datagrams": rx.get("datagrams"), "poses": c.get("poses"),
+                      "worst_error_deg": round(worst, 3)}
+
     # V4L2 through vivid: 60 triggers from two capture devices, no source error, every trigger
     # one line, consecutive frame sequences, no allocation after the first line.
     vivid_load = one("vivid", "load")

@@ -45,6 +45,12 @@ if [ ! -x "$probe" ] || [ "$here/hil_gpio_probe.cpp" -nt "$probe" ]; then
   mv "$probe.tmp" "$probe"
 fi
 
+listener="$work/hil_udp_listen"
+if [ ! -x "$listener" ] || [ "$here/hil_udp_listen.cpp" -nt "$listener" ]; then
+  "$cxx" -std=c++17 -O2 -Wall -Wextra -Wpedantic -Werror -static -o "$listener.tmp" "$here/hil_udp_listen.cpp"
+  mv "$listener.tmp" "$listener"
+fi
+
 payload="$work/payload"
 rm -rf "$payload" && mkdir -p "$payload"
 # Frames: slave + storm + recovery + both bursts + their pause, with margin (~8 kB per PGM).
@@ -67,7 +73,7 @@ for m in mc/mc v4l2-core/videodev rc/rc-core cec/core/cec v4l2-core/v4l2-dv-timi
   cp "$media/$m.ko" "$payload/vivid/"
   echo "${m##*/}" >> "$payload/vivid/order"
 done
-cp "$here/payloads/mocapd/run.sh" "$probe" "$build/firmware/mocapd_alloc_count" "$payload/"
+cp "$here/payloads/mocapd/run.sh" "$probe" "$listener" "$build/firmware/mocapd_alloc_count" "$payload/"
 : > "$payload/hil-params.env"
 for v in HIL_PULSES HIL_STORM_PULSES HIL_STORM_RATE_HZ HIL_RECOVER_PULSES HIL_BURST_PULSES HIL_PAUSE_S; do
   if [ -n "${!v:-}" ]; then echo "$v=${!v}" >> "$payload/hil-params.env"; fi

@@ -1,15 +1,16 @@
 // mocapd with an allocation counter, for the hardware-in-loop guest (firmware/hil/payloads/mocapd):
 // the same mocapd_main as tools/mocapd.cpp, linked fully static with
 //   -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=memalign,--wrap=aligned_alloc,
-//   --wrap=posix_memalign,--wrap=write
+//   --wrap=posix_memalign,--wrap=write,--wrap=send
 // In a static link --wrap redirects every reference to these symbols from any other object —
 // ours, libstdc++'s operator new, libgpiod's, and libc's own (stdio, strerror, ...) — so every
 // heap allocation of the process passes through here (test_runtime_alloc.cpp replaces the
 // allocator instead, which a static glibc does not allow).
 //
-// Counting starts right after the first write to stdout — the first JSON line, i.e. once
-// start-up and the first trigger are done — and the total goes to stderr at exit as one JSON line
-//   {"allocations_after_first_line":N,"allocations_total":T,"stdout_writes":L}
+// Counting starts right after the first write to stdout (or send(), for --output udp:) — the
+// first JSON line, i.e. once start-up and the first trigger are done — and the total goes to
+// stderr at exit as one JSON line
+//   {"allocations_after_first_line":N,"allocations_total":T,"line_writes":L}
 // after mocapd's own counters line.
 #include <unistd.h>
 
@@ -26,7 +27,7 @@ namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<uint64_t> g_allocations{0};  ///< after the first stdout line
 std::atomic<uint64_t> g_allocations_total{0};  ///< all, start-up included: shows the hook works
-std::atomic<uint64_t> g_stdout_writes{0};
+std::atomic<uint64_t> g_line_writes{0};
 inline void count_allocation() {
   g_allocations_total.fetch_add(1, std::memory_order_relaxed);
   if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
@@ -41,6 +42,7 @@ void* __real_memalign(size_t alignment, size_t size);
 void* __real_aligned_alloc(size_t alignment, size_t size);
 int __real_posix_memalign(void** out, size_t alignment, size_t size);
 ssize_t __real_write(int fd, const void* buf, size_t n);
+ssize_t __real_send(int fd, const void* buf, size_t n, int flags);
 
 void* __wrap_malloc(size_t size) {
   count_allocation();
@@ -69,7 +71,16 @@ int __wrap_posix_memalign(void** out, size_t alignment, size_t size) {
 ssize_t __wrap_write(int fd, const void* buf, size_t n) {
   const ssize_t r = __real_write(fd, buf, n);
   if (fd == STDOUT_FILENO && r > 0) {
-    g_stdout_writes.fetch_add(1, std::memory_order_relaxed);
+    g_line_writes.fetch_add(1, std::memory_order_relaxed);
+    g_counting.store(true, std::memory_order_relaxed);
+  }
+  return r;
+}
+// The UDP output's lines (--output udp:...) start the count the same way.
+ssize_t __wrap_send(int fd, const void* buf, size_t n, int flags) {
+  const ssize_t r = __real_send(fd, buf, n, flags);
+  if (r > 0) {
+    g_line_writes.fetch_add(1, std::memory_order_relaxed);
     g_counting.store(true, std::memory_order_relaxed);
   }
   return r;
@@ -86,10 +97,10 @@ int main(int argc, char** argv) {
   char line[160];
   const int n = std::snprintf(line, sizeof line,
                               "{\"allocations_after_first_line\":%llu,\"allocations_total\":%llu,"
-                              "\"stdout_writes\":%llu}\n",
+                              "\"line_writes\":%llu}\n",
                               static_cast<unsigned long long>(g_allocations.load()),
                               static_cast<unsigned long long>(g_allocations_total.load()),
-                              static_cast<unsigned long long>(g_stdout_writes.load()));
+                              static_cast<unsigned long long>(g_line_writes.load()));
   if (n > 0) (void)__real_write(STDERR_FILENO, line, static_cast<size_t>(n));
   return code;
 }

@@ -174,6 +174,20 @@ for spec in gpiochip-none:0 busy; do
     wait "$mocapd_pid"
   fi
 done
+# --- UDP output on the guest's loopback ----------------------------------------------------
+ip link set lo up || ifconfig lo 127.0.0.1 up
+./hil_udp_listen 9000 1500 /tmp/udp.out > /tmp/udp.json 2> /tmp/udp.err &
+listener=$!
+hil_wait_for /tmp/udp.err listening 20 || { cat /tmp/udp.err; exit 1; }
+# shellcheck disable=SC2086
+"$mocapd" $common --trigger soft:100 --frames 50 --output udp:127.0.0.1:9000 > /tmp/udp.stdout 2> /tmp/udp.mocapd.err
+rc=$?
+wait "$listener"
+echo "HIL-JSON {\"phase\":\"udp\",\"kind\":\"exit\",\"code\":$rc,\"stdout_lines\":$(wc -l < /tmp/udp.stdout)}"
+tag udp received /tmp/udp.json
+tag udp line /tmp/udp.out
+tag udp stderr /tmp/udp.mocapd.err
+
 # --- V4L2 through vivid: two virtual capture devices, mmap streaming, background model ------
 # vivid's webcam input draws a test pattern (colour bars, a changing text overlay), not the bar
 # scene: this checks the capture path (formats, buffers, sequences, timestamps, sync, no
