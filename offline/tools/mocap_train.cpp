@@ -25,17 +25,19 @@ namespace {
 
 constexpr const char* kToolVersion = "mocap-train 0.2.0";
 
-// What --protocol sets beyond the shared defaults (k = 12, k_pose = 12, d = 3, reg = 1e-3, k_out
-// validated in 8..12, the paper rig and the shipped body). Chosen by the protocol A study
-// (docs/protocol_a.md), on training-set validation only.
+// Everything --protocol sets that the command line does not (the rig and body defaults are the
+// paper rig and the shipped body for every protocol). Protocol A is the paper's §6 experiment;
+// the projection k and the validation criterion were measured in the protocol A study
+// (docs/protocol_a.md) on training-set validation only: a projection k other than the graph's,
+// larger mu or a p95/max criterion did not help.
 struct ProtocolDefaults {
   std::string poses;
-  int32_t k_project = 12;
+  int32_t k = 12, k_pose = 12, dim = 3, k_out_min = 8, k_out_max = 12;  // projection k = graph k
   std::string criterion = "mean";
 };
 
 ProtocolDefaults protocol_defaults(const std::string& protocol) {
-  if (protocol == "A") return ProtocolDefaults{"left-arm:2000:1", 12, "mean"};
+  if (protocol == "A") return ProtocolDefaults{"left-arm:2000:1", 12, 12, 3, 8, 12, "mean"};
   throw sim::Error("--protocol: unknown protocol '" + protocol + "' (known: A)");
 }
 
@@ -88,7 +90,7 @@ int main(int argc, char** argv) {
                                          "left-arm:2000:1, k = 12, k_pose = 12, d = 3, k_out validated in 8..12, "
                                          "paper rig and shipped body")->capture_default_str();
   app.add_option("--k", k, "image neighbours of the training graph")->check(CLI::Range(2, kMaxK))->capture_default_str();
-  app.add_option("--k-project", k_project, "image neighbours of the shipped projection (blob k); 0 = the protocol's")
+  app.add_option("--k-project", k_project, "image neighbours of the shipped projection (blob k); 0 = --k")
       ->check(CLI::Range(0, kMaxK))->capture_default_str();
   app.add_option("--k-pose", k_pose, "pose neighbours")->check(CLI::Range(2, kMaxK))->capture_default_str();
   app.add_option("--dim", dim, "embedding dimension d")->check(CLI::Range(1, kMaxDim))->capture_default_str();
@@ -106,10 +108,12 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   try {
-    if (protocol != "A") throw sim::Error("--protocol: unknown protocol '" + protocol + "' (known: A)");
     const ProtocolDefaults defaults = protocol_defaults(protocol);
     if (poses_spec.empty()) poses_spec = defaults.poses;
-    if (k_project == 0) k_project = defaults.k_project;
+    if (app.count("--k") == 0) k = defaults.k;
+    if (app.count("--k-pose") == 0) k_pose = defaults.k_pose;
+    if (app.count("--dim") == 0) dim = defaults.dim;
+    if (k_project == 0) k_project = k;
     if (criterion_text.empty()) criterion_text = defaults.criterion;
     const ValidationCriterion criterion = parse_validation_criterion(criterion_text);
     const auto t_total = std::chrono::steady_clock::now();
@@ -157,6 +161,8 @@ int main(int argc, char** argv) {
       search.seed = seed;
       search.criterion = criterion;
       if (mu_text != "auto") search.mu_grid = {std::stod(mu_text)};
+      search.k_out_min = defaults.k_out_min;
+      search.k_out_max = defaults.k_out_max;
       if (k_out != 0) search.k_out_min = search.k_out_max = k_out;
       const auto t0 = std::chrono::steady_clock::now();
       LleProblem quiet_problem = problem;
