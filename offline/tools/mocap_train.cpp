@@ -116,6 +116,11 @@ int main(int argc, char** argv) {
     if (k_project == 0) k_project = k;
     if (criterion_text.empty()) criterion_text = defaults.criterion;
     const ValidationCriterion criterion = parse_validation_criterion(criterion_text);
+    // The held-out CMU clips are evaluation-only (data/bvh/heldout/README.md): training on them would
+    // make every held-out figure meaningless.
+    if (poses_spec.rfind("bvh:", 0) == 0 && poses_spec.find("heldout/") != std::string::npos) {
+      throw std::runtime_error("--poses '" + poses_spec + "': clips under heldout/ are evaluation-only; train on data/bvh/train/");
+    }
     const auto t_total = std::chrono::steady_clock::now();
     const sim::Rig rig = sim::load_rig(rig_path);
     const sim::Body body = sim::load_body(body_path);

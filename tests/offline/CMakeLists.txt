@@ -10,7 +10,7 @@ doctest_discover_tests(test_offline)
 # and the silhouette-local noise.
 add_executable(test_offline_tools test_tools.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
 target_link_libraries(test_offline_tools PRIVATE mocap_offline doctest::doctest mocap_warnings)
-target_compile_definitions(test_offline_tools PRIVATE MOCAP_TRAIN_EXE="$<TARGET_FILE:mocap-train>"
+target_compile_definitions(test_offline_tools PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}" MOCAP_TRAIN_EXE="$<TARGET_FILE:mocap-train>"
                                                       MOCAP_EVAL_EXE="$<TARGET_FILE:mocap-eval>")
 add_dependencies(test_offline_tools mocap-train mocap-eval)
 doctest_discover_tests(test_offline_tools)

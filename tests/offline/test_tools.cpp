@@ -143,4 +143,19 @@ TEST_SUITE("offline.tools") {
     }
     fs::remove_all(dir);
   }
+
+  TEST_CASE("mocap-train refuses a held-out clip and writes no blob") {
+    const fs::path dir = fs::temp_directory_path() / ("mocap_heldout_test_" + std::to_string(std::random_device{}()));
+    fs::create_directories(dir);
+    const fs::path blob = dir / "h.blob", log = dir / "train.log";
+    const std::string train = std::string("'") + MOCAP_TRAIN_EXE + "' --poses bvh:" + MOCAP_DATA_DIR +
+                              "/bvh/heldout/cmu_07_05_from_amc.bvh:10 --quiet --out '" + blob.string() + "' > '" +
+                              log.string() + "' 2>&1";
+    CHECK(std::system(train.c_str()) != 0);
+    const std::string text = read_text(log);
+    CHECK(text.find("clips under heldout/ are evaluation-only") != std::string::npos);
+    CHECK(std::count(text.begin(), text.end(), '\n') == 1);
+    CHECK_FALSE(fs::exists(blob));
+    fs::remove_all(dir);
+  }
 }
