@@ -124,13 +124,35 @@ if(MOCAP_STATIC_MOCAPD)
   target_link_options(mocapd PRIVATE -static)
 endif()
 
+# The allocation counter (testing/alloc_counter.h) of the zero-allocation tests and the HIL mocapd.
+# OBJECT libraries: the hooks replace symbols, so they must be linked in whole, not picked from an
+# archive only if something happens to reference them. mocap_alloc_counter replaces the C
+# allocator (dynamic links); under AddressSanitizer, whose allocator that is, and for a fully
+# static link (mocap_alloc_counter_static) it hooks it with --wrap instead (alloc_counter.cpp).
+set(MOCAP_ALLOC_COUNTER_WRAP_FLAGS
+  "LINKER:--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=memalign,--wrap=aligned_alloc,--wrap=posix_memalign")
+function(mocap_add_alloc_counter name wrap)
+  add_library(${name} OBJECT testing/alloc_counter.cpp)
+  target_include_directories(${name} PUBLIC testing)
+  target_link_libraries(${name} PRIVATE mocap_warnings)
+  if(wrap)
+    target_compile_definitions(${name} PRIVATE MOCAP_ALLOC_COUNTER_WRAP=1)
+    target_link_options(${name} INTERFACE ${MOCAP_ALLOC_COUNTER_WRAP_FLAGS})
+  endif()
+endfunction()
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*address")
+  mocap_add_alloc_counter(mocap_alloc_counter ON)
+else()
+  mocap_add_alloc_counter(mocap_alloc_counter OFF)
+endif()
+
 # mocapd with an allocation counter for the hardware-in-loop guest (hil/mocapd_alloc_count.cpp):
 # only in the fully static build, where --wrap reaches libc's own allocation calls too.
 if(MOCAP_STATIC_MOCAPD AND TARGET mocap_runtime_gpio)
+  mocap_add_alloc_counter(mocap_alloc_counter_static ON)
   add_executable(mocapd_alloc_count hil/mocapd_alloc_count.cpp)
-  target_link_libraries(mocapd_alloc_count PRIVATE mocap_runtime_gpio mocap_warnings)
-  target_link_options(mocapd_alloc_count PRIVATE -static
-    "LINKER:--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=memalign,--wrap=aligned_alloc,--wrap=posix_memalign,--wrap=write,--wrap=send")
+  target_link_libraries(mocapd_alloc_count PRIVATE mocap_runtime_gpio mocap_alloc_counter_static mocap_warnings)
+  target_link_options(mocapd_alloc_count PRIVATE -static "LINKER:--wrap=write,--wrap=send")
 endif()
 
 if(NOT MOCAP_FIRMWARE_ONLY)

@@ -15,12 +15,11 @@ add_executable(test_firmware
 target_link_libraries(test_firmware PRIVATE mocap_firmware_test_support doctest::doctest mocap_warnings)
 doctest_discover_tests(test_firmware)
 
-# A binary of its own: it replaces operator new/delete and wraps the C allocator, so every
+# A binary of its own: it links the allocation counter (firmware/testing/alloc_counter.h), so every
 # allocation made while it runs the estimator is counted.
 add_executable(test_firmware_zero_alloc test_zero_allocation.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
-target_link_libraries(test_firmware_zero_alloc PRIVATE mocap_firmware_test_support doctest::doctest mocap_warnings)
-target_link_options(test_firmware_zero_alloc PRIVATE
-  -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc -Wl,--wrap=aligned_alloc -Wl,--wrap=posix_memalign)
+target_link_libraries(test_firmware_zero_alloc PRIVATE mocap_firmware_test_support mocap_alloc_counter
+                      doctest::doctest mocap_warnings)
 doctest_discover_tests(test_firmware_zero_alloc)
 
 # ---- mocapd tests (fwd) go below this line ----
@@ -51,9 +50,10 @@ target_link_libraries(test_runtime PRIVATE mocap_runtime_test_support doctest::d
 add_dependencies(test_runtime mocapd)
 doctest_discover_tests(test_runtime)
 
-# Its own binary: it replaces the C allocator and operator new for the whole process.
+# Its own binary: the allocation counter replaces the C allocator and operator new for the whole process.
 add_executable(test_runtime_alloc test_runtime_alloc.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
-target_link_libraries(test_runtime_alloc PRIVATE mocap_runtime_test_support doctest::doctest mocap_warnings)
+target_link_libraries(test_runtime_alloc PRIVATE mocap_runtime_test_support mocap_alloc_counter doctest::doctest
+                      mocap_warnings)
 doctest_discover_tests(test_runtime_alloc)
 
 # The EXR source, host only: files in mocap-sim's layout, and from its own writer when the

@@ -1,25 +1,24 @@
 // Proves DESIGN §6 for the daemon: after start-up, the per-frame path allocates nothing.
 //
-// This binary replaces the C allocator itself (malloc, calloc, realloc, memalign, aligned_alloc,
-// posix_memalign, valloc, pvalloc forward to glibc's __libc_* entry points) and operator new, so
-// every allocation in the process is seen — also those made inside libc (stdio, strerror, ...),
-// which a -Wl,--wrap hook on our own objects would miss. Counting starts when the daemon writes
-// its first JSON line, i.e. once start-up and the first frame are done, and covers every later
-// trigger: frames read, synced, estimated, formatted and written, drops included.
+// Every allocation in the process is counted by the hooks of firmware/testing/alloc_counter.h,
+// which replace the C allocator itself and operator new, so also those made inside libc (stdio,
+// strerror, ...) are seen. Counting starts when the daemon writes its first JSON line, i.e. once
+// start-up and the first frame are done, and covers every later trigger: frames read, synced,
+// estimated, formatted and written, drops included.
 //
-// Under AddressSanitizer the allocator belongs to ASan, so the hooks are left out and the tests
-// are skipped (the release and cross builds run them).
+// Under AddressSanitizer the allocator belongs to ASan and the hooks wrap our own objects only,
+// missing libc's allocations, so the tests are skipped (the release and cross builds run them).
 #include <doctest/doctest.h>
 #include <fcntl.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <new>
 
+#include "alloc_counter.h"
 #include "blob_writer.h"
 #include "mocap/runtime/daemon.h"
 #include "runtime_test_support.h"
@@ -35,93 +34,11 @@
 #define MOCAP_ALLOC_HOOKS 1
 #endif
 
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<uint64_t> g_allocations{0};
-inline void count_allocation() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-#if MOCAP_ALLOC_HOOKS
-extern "C" {
-void* __libc_malloc(size_t size);
-void* __libc_calloc(size_t n, size_t size);
-void* __libc_realloc(void* p, size_t size);
-void* __libc_memalign(size_t alignment, size_t size);
-void* __libc_valloc(size_t size);
-void* __libc_pvalloc(size_t size);
-void __libc_free(void* p);
-
-void* malloc(size_t size) {
-  count_allocation();
-  return __libc_malloc(size);
-}
-void* calloc(size_t n, size_t size) {
-  count_allocation();
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, size_t size) {
-  count_allocation();
-  return __libc_realloc(p, size);
-}
-void free(void* p) { __libc_free(p); }
-void* memalign(size_t alignment, size_t size) {
-  count_allocation();
-  return __libc_memalign(alignment, size);
-}
-void* aligned_alloc(size_t alignment, size_t size) {
-  count_allocation();
-  return __libc_memalign(alignment, size);
-}
-int posix_memalign(void** p, size_t alignment, size_t size) {
-  count_allocation();
-  void* q = __libc_memalign(alignment, size);
-  if (q == nullptr) return ENOMEM;
-  *p = q;
-  return 0;
-}
-void* valloc(size_t size) {
-  count_allocation();
-  return __libc_valloc(size);
-}
-void* pvalloc(size_t size) {
-  count_allocation();
-  return __libc_pvalloc(size);
-}
-}
-
-namespace {
-void* counted_new(size_t size) {
-  void* p = std::malloc(size == 0 ? 1 : size);  // counted by malloc above
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-void* counted_new_aligned(size_t size, std::align_val_t al) {
-  void* p = aligned_alloc(static_cast<size_t>(al), size == 0 ? static_cast<size_t>(al) : size);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-}  // namespace
-
-void* operator new(size_t size) { return counted_new(size); }
-void* operator new[](size_t size) { return counted_new(size); }
-void* operator new(size_t size, const std::nothrow_t&) noexcept { return std::malloc(size == 0 ? 1 : size); }
-void* operator new[](size_t size, const std::nothrow_t&) noexcept { return std::malloc(size == 0 ? 1 : size); }
-void* operator new(size_t size, std::align_val_t al) { return counted_new_aligned(size, al); }
-void* operator new[](size_t size, std::align_val_t al) { return counted_new_aligned(size, al); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, size_t) noexcept { std::free(p); }
-void operator delete[](void* p, size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, size_t, std::align_val_t) noexcept { std::free(p); }
-#endif
-
 using namespace mocap;
 using namespace mocap::test;
+using mocap::testing::allocation_count;
+using mocap::testing::reset_allocation_count;
+using mocap::testing::set_allocation_counting;
 
 namespace {
 
@@ -131,7 +48,7 @@ class CountingOutput final : public PoseOutput {
   CountingOutput() : fd_(::open("/dev/null", O_WRONLY)) {}
   ~CountingOutput() override { ::close(fd_); }
   bool write_line(const char* line, size_t length) override {
-    if (lines_ == 0) g_counting = true;
+    if (lines_ == 0) set_allocation_counting(true);
     ++lines_;
     if (std::strncmp(line, "{\"sequence\":", 12) != 0) ++malformed_;
     return ::write(fd_, line, length) == static_cast<ssize_t>(length);
@@ -172,15 +89,15 @@ AllocationRun run_counted(Trigger& trigger, CameraSource& source, Model& model, 
   loop.sync.camera_count = m;
   auto daemon = std::make_unique<Daemon>(trigger, source, *model.estimator, model.layout, output, loop);
   const volatile std::sig_atomic_t stop = 0;
-  g_allocations = 0;
+  reset_allocation_count();
   const DaemonExit exit = daemon->run(&stop);
-  g_counting = false;
+  set_allocation_counting(false);
   AllocationRun r;
   r.exit = exit;
   r.counters = daemon->counters();
   r.lines = output.lines();
   r.malformed = output.malformed();
-  r.allocations = g_allocations.load();
+  r.allocations = allocation_count();
   return r;
 }
 
@@ -188,14 +105,14 @@ AllocationRun run_counted(Trigger& trigger, CameraSource& source, Model& model, 
 
 TEST_SUITE("runtime zero allocation") {
   TEST_CASE("the allocation hooks see operator new and allocations made inside libc" * doctest::skip(!MOCAP_ALLOC_HOOKS)) {
-    g_allocations = 0;
-    g_counting = true;
+    reset_allocation_count();
+    set_allocation_counting(true);
     auto p = std::make_unique<int>(3);
     char* copy = strdup("allocated by libc itself");
-    g_counting = false;
+    set_allocation_counting(false);
     std::free(copy);
     CHECK(*p == 3);
-    CHECK(g_allocations.load() == 2);
+    CHECK(allocation_count() == 2);
   }
 
   TEST_CASE("the daemon loop over a stream allocates nothing after the first frame, drops included" * doctest::skip(!MOCAP_ALLOC_HOOKS)) {
