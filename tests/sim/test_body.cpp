@@ -12,6 +12,8 @@
 #include <functional>
 #include <new>
 
+#include "sim_test_support.h"
+
 // Counts heap allocations so the test can prove skin() allocates nothing once sized. It only
 // counts and forwards to malloc, so it is transparent to the other suites in this executable.
 namespace {
@@ -32,19 +34,8 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 namespace mocap::sim {
 namespace {
 
-const Body& default_body() {
-  static const Body body = load_body(default_body_path());
-  return body;
-}
-
-std::string error_message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using test::default_body;
+using test::error_message;
 
 TEST_SUITE("body") {
   TEST_CASE("the shipped body loads with its 163 joints, 13380 vertices and 26756 triangles") {

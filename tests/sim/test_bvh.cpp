@@ -12,17 +12,12 @@
 #include <random>
 #include <unistd.h>
 
+#include "sim_test_support.h"
+
 namespace mocap::sim {
 namespace {
 
-std::string error_message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using test::error_message;
 
 // A path in a fresh temporary directory, removed with its contents at scope exit.
 struct TempDir {

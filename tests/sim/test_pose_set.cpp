@@ -9,26 +9,14 @@
 #include <cmath>
 #include <functional>
 
+#include "sim_test_support.h"
+
 namespace mocap::sim {
 namespace {
 
-const Body& default_body() {
-  static const Body body = load_body(default_body_path());
-  return body;
-}
-
-double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
-}
-
-std::string error_message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+using test::default_body;
+using test::angle_deg;
+using test::error_message;
 
 bool same_poses(const PoseSet& a, const PoseSet& b) {
   if (a.poses.size() != b.poses.size()) return false;
