@@ -187,6 +187,11 @@ class ScopedFd {
   ScopedFd(const ScopedFd&) = delete;
   ScopedFd& operator=(const ScopedFd&) = delete;
   [[nodiscard]] int get() const { return fd_; }
+  /// Takes `fd`, closing the one held before.
+  void reset(int fd) {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = fd;
+  }
 
  private:
   int fd_;
@@ -269,54 +274,58 @@ bool parse_pgm_header(const uint8_t* buf, size_t len, const char* path, PgmHeade
   return true;
 }
 
-}  // namespace
+// A PGM file opened and its header parsed: `buf` holds the first `buffered` bytes (the header
+// and maybe the first pixels), `fd` is positioned after them.
+struct PgmFile {
+  ScopedFd fd{-1};
+  uint8_t buf[kPgmHeaderMax];
+  size_t buffered = 0;
+  PgmHeader header;
+};
 
-bool PgmFrameReader::read_size(const char* path, int32_t& width, int32_t& height,
-                               ErrorLine& error) {
-  const ScopedFd fd(::open(path, O_RDONLY | O_CLOEXEC));
-  if (fd.get() < 0) {
+// False with `error` set when `path` cannot be opened or read, or its header is malformed.
+bool open_pgm(const char* path, PgmFile& file, ErrorLine& error) {
+  file.fd.reset(::open(path, O_RDONLY | O_CLOEXEC));
+  if (file.fd.get() < 0) {
     error.set("%s: cannot open: %s", path, std::strerror(errno));
     return false;
   }
-  uint8_t buf[kPgmHeaderMax];
-  const ssize_t n = read_up_to(fd.get(), buf, sizeof buf);
+  const ssize_t n = read_up_to(file.fd.get(), file.buf, sizeof file.buf);
   if (n < 0) {
     error.set("%s: read failed: %s", path, std::strerror(errno));
     return false;
   }
-  PgmHeader header;
-  if (!parse_pgm_header(buf, static_cast<size_t>(n), path, header, error)) return false;
-  width = header.width;
-  height = header.height;
+  file.buffered = static_cast<size_t>(n);
+  return parse_pgm_header(file.buf, file.buffered, path, file.header, error);
+}
+
+}  // namespace
+
+bool PgmFrameReader::read_size(const char* path, int32_t& width, int32_t& height,
+                               ErrorLine& error) {
+  PgmFile file;
+  if (!open_pgm(path, file, error)) return false;
+  width = file.header.width;
+  height = file.header.height;
   return true;
 }
 
 bool PgmFrameReader::read_mask(const char* path, int32_t width, int32_t height, uint8_t* pixels,
                                ErrorLine& error) {
-  const ScopedFd fd(::open(path, O_RDONLY | O_CLOEXEC));
-  if (fd.get() < 0) {
-    error.set("%s: cannot open: %s", path, std::strerror(errno));
-    return false;
-  }
-  uint8_t buf[kPgmHeaderMax];
-  const ssize_t n = read_up_to(fd.get(), buf, sizeof buf);
-  if (n < 0) {
-    error.set("%s: read failed: %s", path, std::strerror(errno));
-    return false;
-  }
-  PgmHeader header;
-  if (!parse_pgm_header(buf, static_cast<size_t>(n), path, header, error)) return false;
+  PgmFile file;
+  if (!open_pgm(path, file, error)) return false;
+  const PgmHeader& header = file.header;
   if (header.width != width || header.height != height) {
     error.set("%s: size %dx%d differs from this camera's %dx%d", path, header.width,
               header.height, width, height);
     return false;
   }
   const size_t want = static_cast<size_t>(width) * static_cast<size_t>(height);
-  const size_t in_header = std::min(static_cast<size_t>(n) - header.data_offset, want);
-  std::memcpy(pixels, buf + header.data_offset, in_header);
+  const size_t in_header = std::min(file.buffered - header.data_offset, want);
+  std::memcpy(pixels, file.buf + header.data_offset, in_header);
   size_t have = in_header;
   if (have < want) {
-    const ssize_t r = read_up_to(fd.get(), pixels + have, want - have);
+    const ssize_t r = read_up_to(file.fd.get(), pixels + have, want - have);
     if (r < 0) {
       error.set("%s: read failed: %s", path, std::strerror(errno));
       return false;
@@ -328,7 +337,7 @@ bool PgmFrameReader::read_mask(const char* path, int32_t width, int32_t height, 
     return false;
   }
   uint8_t extra = 0;
-  if (static_cast<size_t>(n) - header.data_offset > want || read_up_to(fd.get(), &extra, 1) > 0) {
+  if (file.buffered - header.data_offset > want || read_up_to(file.fd.get(), &extra, 1) > 0) {
     error.set("%s: PGM has bytes after its %zu pixel bytes", path, want);
     return false;
   }
