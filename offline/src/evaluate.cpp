@@ -53,6 +53,21 @@ const char* eval_method_name(EvalMethod method) {
   return "";
 }
 
+LleProblem lle_problem_from_model(const ModelView& mv) {
+  LleProblem problem;
+  problem.images = mv.packed_images;
+  problem.n = mv.n;
+  problem.words_per_image = mv.words_per_image;
+  problem.cameras = mv.m;
+  problem.poses = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+                      mv.training_poses, mv.n, mv.pose_dim).cast<double>();
+  problem.k = mv.k;
+  problem.k_pose = mv.k;
+  problem.dim = mv.d;
+  problem.reg = mv.reg;
+  return problem;
+}
+
 EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out) {
   const ModelView& mv = blob.model;
   if (test.words_per_image != mv.words_per_image || test.poses.cols() != mv.pose_dim)
@@ -78,16 +93,7 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   std::unique_ptr<TrainedManifold> trained;
   std::unique_ptr<ShippedModel> model;
   if (method == EvalMethod::kResolve) {
-    problem.images = mv.packed_images;
-    problem.n = mv.n;
-    problem.words_per_image = mv.words_per_image;
-    problem.cameras = mv.m;
-    problem.poses = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-                        mv.training_poses, mv.n, mv.pose_dim).cast<double>();
-    problem.k = mv.k;
-    problem.k_pose = mv.k;
-    problem.dim = mv.d;
-    problem.reg = mv.reg;
+    problem = lle_problem_from_model(mv);
     trained = std::make_unique<TrainedManifold>(train_manifold(problem, blob.metadata->mu, EigenSolverOptions{}));
     model = std::make_unique<ShippedModel>(problem.images, problem.n, problem.cameras, problem.words_per_image,
                                            trained->kernel_weights, problem.poses, problem.k,

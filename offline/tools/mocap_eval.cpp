@@ -84,17 +84,8 @@ void write_plots(const std::string& dir, const BlobView& blob, const TrainingSet
     }
   };
   // Figure 5: plain image LLE (mu = 0) of the blob's own training images, same k, reg, d.
-  LleProblem problem;
-  problem.images = mv.packed_images;
-  problem.n = mv.n;
-  problem.words_per_image = mv.words_per_image;
-  problem.cameras = mv.m;
-  problem.poses = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-                      mv.training_poses, mv.n, mv.pose_dim).cast<double>();
-  problem.k = mv.k;
-  problem.k_pose = mv.k;
+  LleProblem problem = lle_problem_from_model(mv);
   problem.dim = std::max<int32_t>(3, mv.d);
-  problem.reg = mv.reg;
   manifold_csv("manifold_before.csv", train_manifold(problem, 0.0, EigenSolverOptions{}).kernel_weights);
   manifold_csv("manifold_after.csv", Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
                                          mv.training_embedding, mv.n, mv.d).cast<double>());

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "mocap/blob.h"
+#include "mocap/offline/align.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/sim/body.h"
 #include "mocap/sim/skeleton.h"
@@ -42,6 +43,11 @@ double mpjpe_mm(const sim::Body& body, const std::vector<sim::Pose>& truth, cons
 
 /// `k_out` = 0 uses the blob's. Resolve retrains the manifold from the blob's images and poses with
 /// its mu, k, reg (needs the n×n eigenproblem per query: slow).
+/// The LLE problem a blob was trained from (its images, poses, k, reg, d; k_pose = k), for
+/// retraining from a blob (the eq. 7 re-solve, the unaligned manifold of the figures). The images
+/// point into the blob, which must outlive the problem.
+LleProblem lle_problem_from_model(const ModelView& mv);
+
 EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out = 0);
 
 /// Neighbour precision (PROTOTYPE-FINDINGS 6): for `queries` random training points (seeded), the
