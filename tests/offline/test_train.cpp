@@ -1,13 +1,18 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <random>
+#include <vector>
 
 #include "blob_writer.h"
 #include "mocap/offline/align.h"
 #include "mocap/offline/evaluate.h"
 #include "mocap/offline/kernel_weights.h"
 #include "mocap/offline/model_blob.h"
+#include "mocap/knn.h"
+#include "mocap/popcount.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/sim/body.h"
 #include "mocap/sim/pose_set.h"
@@ -16,6 +21,36 @@
 using namespace mocap::offline;
 
 TEST_SUITE("offline.train") {
+  TEST_CASE("the firmware's Hamming k-NN over rendered silhouettes equals a stable full sort, with and without pruning") {
+    // Given simulator frames of the paper's rig, preprocessed by the firmware core (the firmware's
+    // own tests may not depend on sim/, so this check on real silhouettes lives here)
+    const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/paper_2cam.toml");
+    const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
+    const TrainingSet set = render_training_set(rig, body, mocap::sim::make_pose_set("left-arm:400:21", body), 2, false);
+    const int32_t words = set.words_per_image, k = 12;
+    std::vector<uint32_t> popcounts(static_cast<size_t>(set.n));
+    for (int32_t j = 0; j < set.n; ++j) popcounts[static_cast<size_t>(j)] = mocap::image_popcount(&set.images[static_cast<size_t>(j) * words], words);
+    for (int32_t q = 0; q < set.n; q += 7) {
+      const uint64_t* query = &set.images[static_cast<size_t>(q) * words];
+      // When the k nearest are found by the scan (leave-one-out) and by sorting every distance
+      std::vector<std::pair<uint32_t, int32_t>> all;
+      for (int32_t j = 0; j < set.n; ++j) {
+        if (j != q) all.push_back({mocap::hamming(query, &set.images[static_cast<size_t>(j) * words], words), j});
+      }
+      std::stable_sort(all.begin(), all.end());
+      mocap::HammingNeighbour plain[k], pruned[k];
+      REQUIRE(mocap::knn_hamming(query, set.images.data(), set.n, words, k, q, plain) == k);
+      REQUIRE(mocap::knn_hamming(query, set.images.data(), set.n, words, k, q, pruned, popcounts.data()) == k);
+      // Then the distances agree exactly, and the indices too (ties broken by index)
+      for (int32_t i = 0; i < k; ++i) {
+        CHECK(plain[i].distance == all[static_cast<size_t>(i)].first);
+        CHECK(plain[i].index == all[static_cast<size_t>(i)].second);
+        CHECK(pruned[i].distance == plain[i].distance);
+        CHECK(pruned[i].index == plain[i].index);
+      }
+    }
+  }
+
   TEST_CASE("a small left-arm model trained on rendered silhouettes estimates held-out poses far better than chance") {
     // Given the paper's rig and body, 300 training and 40 test arm directions (different seeds)
     const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/paper_2cam.toml");
