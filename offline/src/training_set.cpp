@@ -130,4 +130,14 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
   return set;
 }
 
+LleProblem lle_problem(const TrainingSet& set) {
+  LleProblem problem;
+  problem.images = set.images.data();
+  problem.n = set.n;
+  problem.words_per_image = set.words_per_image;
+  problem.cameras = set.cameras;
+  problem.poses = set.poses;
+  return problem;
+}
+
 }  // namespace mocap::offline

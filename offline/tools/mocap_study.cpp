@@ -93,12 +93,7 @@ int main(int argc, char** argv) {
     const std::vector<double> mus = parse_list(mu_text), k_projs = parse_list(k_proj_text),
                               k_outs = parse_list(k_out_text);
     const int32_t joints = static_cast<int32_t>(train.active_joints.size());
-    LleProblem problem;
-    problem.images = train.images.data();
-    problem.n = train.n;
-    problem.words_per_image = train.words_per_image;
-    problem.cameras = train.cameras;
-    problem.poses = train.poses;
+    LleProblem problem = lle_problem(train);
     problem.k = k;
     problem.k_pose = k;
     problem.dim = dim;

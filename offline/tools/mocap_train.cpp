@@ -144,12 +144,7 @@ int main(int argc, char** argv) {
       write_npy(export_dir + "/poses.npy", NpyType::kFloat64, p.data(), p.rows(), p.cols());
     }
 
-    LleProblem problem;
-    problem.images = set.images.data();
-    problem.n = set.n;
-    problem.words_per_image = set.words_per_image;
-    problem.cameras = set.cameras;
-    problem.poses = set.poses;
+    LleProblem problem = lle_problem(set);
     problem.k = k;
     problem.k_project = k_project;
     problem.k_pose = k_pose;

@@ -60,12 +60,7 @@ TEST_SUITE("offline.train") {
     const TrainingSet train = render_training_set(rig, body, train_poses, 2, false);
     const TrainingSet test = render_training_set(rig, body, test_poses, 2, false);
     // When mu and k_out are validated on the training set and the blob is written and read back
-    LleProblem problem;
-    problem.images = train.images.data();
-    problem.n = train.n;
-    problem.words_per_image = train.words_per_image;
-    problem.cameras = train.cameras;
-    problem.poses = train.poses;
+    LleProblem problem = lle_problem(train);
     problem.threads = 2;
     const AlignmentChoice choice = choose_alignment(problem, AlignmentSearch{}, EigenSolverOptions{});
     const TrainedManifold t = train_manifold(problem, choice.mu, EigenSolverOptions{});
@@ -97,12 +92,7 @@ TEST_SUITE("offline.train") {
     const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/paper_2cam.toml");
     const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
     const TrainingSet train = render_training_set(rig, body, mocap::sim::make_pose_set("left-arm:300:5", body), 2, false);
-    LleProblem problem;
-    problem.images = train.images.data();
-    problem.n = train.n;
-    problem.words_per_image = train.words_per_image;
-    problem.cameras = train.cameras;
-    problem.poses = train.poses;
+    LleProblem problem = lle_problem(train);
     problem.threads = 2;
     const AlignmentChoice choice = choose_alignment(problem, AlignmentSearch{}, EigenSolverOptions{});
     const TrainedManifold t = train_manifold(problem, choice.mu, EigenSolverOptions{});

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "mocap/offline/align.h"
 #include "mocap/sim/body.h"
 #include "mocap/sim/noise.h"
 #include "mocap/sim/pose_set.h"
@@ -48,6 +49,10 @@ enum class NoiseTarget { kSilhouetteBox, kTile };
 TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& pose_set,
                                 int32_t threads, bool progress, const sim::NoiseSpec* noise = nullptr,
                                 NoiseTarget flips_on = NoiseTarget::kSilhouetteBox);
+
+/// The LLE problem over a training set's images and poses, with LleProblem's defaults for the
+/// rest. It points into `set`, which must outlive it.
+LleProblem lle_problem(const TrainingSet& set);
 
 /// Flips each of the `bits` bits of one packed image with probability `fraction`.
 void flip_tile_bits(uint64_t* packed, int32_t bits, double fraction, std::mt19937_64& rng);
