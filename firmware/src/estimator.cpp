@@ -85,8 +85,8 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
       filter_.reset();
       out.filter_reset = filter_.update(out.unfiltered_pose, sequence, timestamp_ns, out.pose);
     }
-    fill_joints(out);
   }
+  fill_joints(out);
   return out.status;
 }
 
@@ -101,7 +101,9 @@ Status Estimator::estimate_from_packed(const uint64_t* packed, int32_t words, Es
     return out.status = make_status(StatusCode::kAboveCapacity, "exclude_index", exclude_index, model_.n - 1);
   if (method != EstimateMethod::kOutOfSample && method != EstimateMethod::kImageKnn)
     return out.status = make_status(StatusCode::kBadValue, "method", static_cast<int64_t>(method), 0);
-  return run(packed, method, exclude_index, out);
+  const Status st = run(packed, method, exclude_index, out);
+  if (st.ok()) fill_joints(out);
+  return st;
 }
 
 Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exclude_index, Estimate& out) {
@@ -162,7 +164,7 @@ Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exc
     return out.status = make_status(StatusCode::kNumericalFailure, "pose projection", mv.pose_dim);
   for (int32_t c = 0; c < mv.pose_dim; ++c) out.pose[c] = out.unfiltered_pose[c];
   out.joint_count = joint_count_;
-  fill_joints(out);
+  // The joint rotations are filled by the callers, once, from the pose they output.
   return out.status = ok_status();
 }
 
