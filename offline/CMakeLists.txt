@@ -5,7 +5,7 @@ find_package(CLI11 CONFIG REQUIRED)
 
 add_library(mocap_offline STATIC
   src/align.cpp src/eigensolver.cpp src/kernel_weights.cpp src/knn_graph.cpp src/lle.cpp src/npy.cpp
-  src/progress.cpp src/resolve.cpp src/synthetic.cpp src/training_set.cpp src/evaluate.cpp src/model_blob.cpp)
+  src/progress.cpp src/resolve.cpp src/synthetic.cpp src/training_set.cpp src/evaluate.cpp src/model_blob.cpp src/temporal.cpp)
 target_include_directories(mocap_offline PUBLIC include)
 # The simulator renders the training set; its Error is the host tools' error type.
 target_link_libraries(mocap_offline PUBLIC mocap_sim mocap_core mocap_blob_writer Eigen3::Eigen Spectra::Spectra Threads::Threads mocap_warnings)
@@ -35,3 +35,8 @@ target_compile_definitions(mocap-eval PRIVATE MOCAP_SOURCE_DIR="${PROJECT_SOURCE
 add_executable(mocap-study tools/mocap_study.cpp)
 target_link_libraries(mocap-study PRIVATE mocap_offline CLI11::CLI11 mocap_warnings)
 target_compile_definitions(mocap-study PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
+
+# The temporal filter on whole clips (issue 6): jitter and error with and without it, a grid that
+# chooses its config on the train clips.
+add_executable(mocap-tune-filter tools/mocap_tune_filter.cpp)
+target_link_libraries(mocap-tune-filter PRIVATE mocap_offline CLI11::CLI11 mocap_warnings)

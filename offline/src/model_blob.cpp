@@ -53,4 +53,25 @@ BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, con
   return b;
 }
 
+sim::Rig rig_from_blob(const BlobView& blob, const std::string& source_path) {
+  sim::Rig rig;
+  rig.source_path = source_path;
+  for (int32_t c = 0; c < blob.model.m; ++c) {
+    const BlobCamera& b = blob.cameras[c];
+    sim::Camera cam;
+    cam.name = b.name;
+    cam.width_px = static_cast<int32_t>(b.width_px);
+    cam.height_px = static_cast<int32_t>(b.height_px);
+    for (int r = 0; r < 3; ++r)
+      for (int col = 0; col < 3; ++col) cam.intrinsics(r, col) = b.matrix[r * 3 + col];
+    for (int i = 0; i < 5; ++i) cam.distortion[static_cast<size_t>(i)] = b.distortions[i];
+    Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
+    for (int r = 0; r < 3; ++r)
+      for (int col = 0; col < 4; ++col) t(r, col) = b.camera_from_world[r * 4 + col];
+    cam.camera_from_world = Eigen::Isometry3d(t);
+    rig.cameras.push_back(cam);
+  }
+  return rig;
+}
+
 }  // namespace mocap::offline

@@ -17,6 +17,7 @@
 #include "mocap/knn.h"
 #include "mocap/offline/align.h"
 #include "mocap/offline/evaluate.h"
+#include "mocap/offline/model_blob.h"
 #include "mocap/pose.h"
 #include "mocap/sim/error.h"
 #include "mocap/sim/noise.h"
@@ -25,28 +26,6 @@ using namespace mocap;
 using namespace mocap::offline;
 
 namespace {
-
-// The cameras stored in the blob, as a simulator rig.
-sim::Rig rig_from_blob(const BlobView& blob, const std::string& path) {
-  sim::Rig rig;
-  rig.source_path = path;
-  for (int32_t c = 0; c < blob.model.m; ++c) {
-    const BlobCamera& b = blob.cameras[c];
-    sim::Camera cam;
-    cam.name = b.name;
-    cam.width_px = static_cast<int32_t>(b.width_px);
-    cam.height_px = static_cast<int32_t>(b.height_px);
-    for (int r = 0; r < 3; ++r)
-      for (int col = 0; col < 3; ++col) cam.intrinsics(r, col) = b.matrix[r * 3 + col];
-    for (int i = 0; i < 5; ++i) cam.distortion[static_cast<size_t>(i)] = b.distortions[i];
-    Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
-    for (int r = 0; r < 3; ++r)
-      for (int col = 0; col < 4; ++col) t(r, col) = b.camera_from_world[r * 4 + col];
-    cam.camera_from_world = Eigen::Isometry3d(t);
-    rig.cameras.push_back(cam);
-  }
-  return rig;
-}
 
 // Unit direction of the first active joint's bone for a 6-D pose row (R · rest bone direction).
 std::array<double, 3> arm_direction(const BlobView& blob, const float* rot6d) {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "blob_writer.h"
+#include "mocap/blob.h"
 #include "mocap/offline/align.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/sim/body.h"
@@ -19,5 +20,9 @@ namespace mocap::offline {
 BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, const sim::Body& body,
                                 const TrainedManifold& trained, int32_t k, int32_t k_out, double reg,
                                 const std::string& protocol, uint64_t seed, const std::string& tool_version);
+
+/// The cameras stored in a blob (its rig section) as a simulator rig, for rendering test sets
+/// with the rig the blob was trained for. `source_path` names the blob in the rig's messages.
+sim::Rig rig_from_blob(const BlobView& blob, const std::string& source_path);
 
 }  // namespace mocap::offline

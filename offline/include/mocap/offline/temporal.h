@@ -1,0 +1,85 @@
+// Temporal filtering of a clip's per-frame estimates (issue 6): the firmware's constant-velocity
+// Kalman filter run offline over the unfiltered poses that evaluate_blob returns, the jitter metric
+// (mean frame-to-frame joint angular acceleration), and the per-clip report with and without the
+// filter that mocap-eval --filter and mocap-tune-filter print.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "mocap/blob.h"
+#include "mocap/kalman.h"
+#include "mocap/offline/evaluate.h"
+#include "mocap/offline/training_set.h"
+#include "mocap/sim/body.h"
+#include "mocap/sim/pose_set.h"
+
+namespace mocap::offline {
+
+/// Jitter of a pose track: for each active joint the angular velocity ω_t = log(R_t⁻¹ R_{t+1}) (a
+/// rotation vector in the joint's frame, degrees per frame) and the acceleration |ω_{t+1} − ω_t|;
+/// the mean over joints and frame triples. A rotation at constant angular velocity has jitter 0.
+struct Jitter {
+  double deg_per_frame2 = 0;
+  double deg_per_s2 = 0;  ///< deg_per_frame2 / frame_time_s²
+  int64_t terms = 0;      ///< joint × triple terms in the mean; 0 when no three frames are consecutive
+};
+
+/// `poses`: frames × 6·J, each row the 6-D forms of J joint rotations (pose.h), in clip order.
+/// `sequence` (empty: 0, 1, 2, ...) is each row's trigger number: only triples of consecutive
+/// numbers count, so a dropped frame never shows up as a jump. Throws mocap::sim::Error for a
+/// degenerate 6-D vector, a bad frame time or a sequence of the wrong length.
+Jitter pose_jitter(const Eigen::MatrixXd& poses, double frame_time_s, const std::vector<uint64_t>& sequence = {});
+
+/// Runs per-frame estimates (frames × pose_dim, row-major, rot6d, clip order) through a
+/// ConstantVelocityFilter with `config` at `frame_time_s` per trigger, projecting each output onto
+/// rotations and restarting from the measurement when the projection fails, as Estimator::estimate
+/// does. `sequence` (empty: 0, 1, 2, ...) gives the trigger numbers; a gap restarts the track, as
+/// in the firmware. Returns the filtered rows; `resets` (optional) counts the restarts, the first
+/// frame included. Throws mocap::sim::Error for a configuration the filter refuses.
+std::vector<float> filter_clip(const std::vector<float>& estimates, int32_t pose_dim, double frame_time_s,
+                               const KalmanConfig& config, const std::vector<uint64_t>& sequence = {},
+                               int32_t* resets = nullptr);
+
+/// Mean errors of a pose track (frames × pose_dim, row-major) against `truth` (frames × pose_dim),
+/// with the metrics of evaluate_blob: the bone-direction angle (mean_deg) and the geodesic angle.
+struct TrackError {
+  double mean_deg = 0;
+  double mean_geodesic_deg = 0;
+};
+TrackError track_error(const BlobView& blob, const std::vector<float>& poses, const Eigen::MatrixXd& truth);
+
+/// "measurement_std=X,acceleration_psd=Y[,max_gap_ms=Z]" over the KalmanConfig defaults; throws
+/// mocap::sim::Error naming the field for an unknown field or a bad value.
+KalmanConfig parse_kalman_config(const std::string& text);
+/// The same form back ("measurement_std=0.05,acceleration_psd=50,max_gap_ms=100").
+std::string format_kalman_config(const KalmanConfig& config);
+
+/// One clip with and without the filter.
+struct ClipFilterReport {
+  int32_t frames = 0;
+  double frame_time_s = 0;
+  TrackError unfiltered, filtered;
+  Jitter jitter_unfiltered, jitter_filtered, jitter_truth;
+  int32_t filter_resets = 0;
+  std::vector<float> filtered_poses;  ///< frames × pose_dim
+};
+
+/// Filters `unfiltered.estimates` (evaluate_blob on `test`, a clip rendered in order at
+/// `frame_time_s` per frame) and measures both tracks and the truth.
+ClipFilterReport filter_report(const BlobView& blob, const TrainingSet& test, double frame_time_s,
+                               const EvaluationResult& unfiltered, const KalmanConfig& config);
+
+/// A clip's poses with every joint but the blob's active ones at rest, and the blob's active joints
+/// (skeleton order, the pose-vector order of the blob) as the active joints: the upper-body poses of
+/// a full-body clip for an upper-body blob. Throws mocap::sim::Error when a blob joint is not in
+/// the body or not among the set's active joints.
+sim::PoseSet restrict_to_blob_joints(const BlobView& blob, const sim::PoseSet& set, const sim::Body& body);
+
+/// The stride that brings a clip of `frame_time_s` nearest to `rate_hz` (>= 1).
+int32_t stride_for_rate(double frame_time_s, double rate_hz);
+
+}  // namespace mocap::offline

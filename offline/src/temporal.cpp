@@ -1,0 +1,229 @@
+#include "mocap/offline/temporal.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+
+#include <Eigen/Geometry>
+
+#include "mocap/pose.h"
+#include "mocap/sim/error.h"
+#include "mocap/sim/skeleton.h"
+
+namespace mocap::offline {
+namespace {
+
+constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+
+// Gram–Schmidt in double (pose.h does it in float): the jitter of an exact constant-velocity track
+// must come out as 0 to rounding, not to float's 1e-5°.
+Eigen::Matrix3d rotation_of(const Eigen::MatrixXd& poses, Eigen::Index row, Eigen::Index joint) {
+  const Eigen::Vector3d a1 = poses.row(row).segment<3>(6 * joint).transpose();
+  const Eigen::Vector3d a2 = poses.row(row).segment<3>(6 * joint + 3).transpose();
+  const double n1 = a1.norm();
+  if (!(n1 > 1e-9)) throw sim::Error("jitter: degenerate 6-D vector at frame " + std::to_string(row));
+  const Eigen::Vector3d b1 = a1 / n1;
+  const Eigen::Vector3d o2 = a2 - b1.dot(a2) * b1;
+  const double n2 = o2.norm();
+  if (!(n2 > 1e-9)) throw sim::Error("jitter: degenerate 6-D vector at frame " + std::to_string(row));
+  Eigen::Matrix3d r;
+  r.col(0) = b1;
+  r.col(1) = o2 / n2;
+  r.col(2) = b1.cross(r.col(1));
+  return r;
+}
+
+// log(R) as a rotation vector (radians).
+Eigen::Vector3d rotation_log(const Eigen::Matrix3d& r) {
+  const Eigen::AngleAxisd aa(Eigen::Quaterniond(r).normalized());
+  return aa.angle() * aa.axis();
+}
+
+std::vector<uint64_t> sequence_or_default(const std::vector<uint64_t>& sequence, size_t frames) {
+  if (sequence.empty()) {
+    std::vector<uint64_t> s(frames);
+    for (size_t i = 0; i < frames; ++i) s[i] = i;
+    return s;
+  }
+  if (sequence.size() != frames)
+    throw sim::Error("temporal: sequence has " + std::to_string(sequence.size()) + " entries for " +
+                     std::to_string(frames) + " frames");
+  return sequence;
+}
+
+}  // namespace
+
+Jitter pose_jitter(const Eigen::MatrixXd& poses, double frame_time_s, const std::vector<uint64_t>& sequence) {
+  if (!(frame_time_s > 0) || !std::isfinite(frame_time_s))
+    throw sim::Error("jitter: frame time must be positive, got " + std::to_string(frame_time_s));
+  if (poses.cols() % 6 != 0 || poses.cols() == 0)
+    throw sim::Error("jitter: pose dim " + std::to_string(poses.cols()) + " is not a multiple of 6");
+  const std::vector<uint64_t> seq = sequence_or_default(sequence, static_cast<size_t>(poses.rows()));
+  const Eigen::Index joints = poses.cols() / 6;
+  double sum_rad = 0;
+  Jitter j;
+  for (Eigen::Index t = 0; t + 2 < poses.rows(); ++t) {
+    const size_t s = static_cast<size_t>(t);
+    if (seq[s + 1] != seq[s] + 1 || seq[s + 2] != seq[s + 1] + 1) continue;
+    for (Eigen::Index a = 0; a < joints; ++a) {
+      const Eigen::Matrix3d r0 = rotation_of(poses, t, a), r1 = rotation_of(poses, t + 1, a),
+                            r2 = rotation_of(poses, t + 2, a);
+      const Eigen::Vector3d w0 = rotation_log(r0.transpose() * r1);
+      const Eigen::Vector3d w1 = rotation_log(r1.transpose() * r2);
+      sum_rad += (w1 - w0).norm();
+      ++j.terms;
+    }
+  }
+  if (j.terms > 0) {
+    j.deg_per_frame2 = kDegPerRad * sum_rad / static_cast<double>(j.terms);
+    j.deg_per_s2 = j.deg_per_frame2 / (frame_time_s * frame_time_s);
+  }
+  return j;
+}
+
+std::vector<float> filter_clip(const std::vector<float>& estimates, int32_t pose_dim, double frame_time_s,
+                               const KalmanConfig& config, const std::vector<uint64_t>& sequence, int32_t* resets) {
+  if (pose_dim < 1 || estimates.size() % static_cast<size_t>(pose_dim) != 0)
+    throw sim::Error("filter: " + std::to_string(estimates.size()) + " values are not rows of pose dim " +
+                     std::to_string(pose_dim));
+  if (!(frame_time_s > 0) || !std::isfinite(frame_time_s))
+    throw sim::Error("filter: frame time must be positive, got " + std::to_string(frame_time_s));
+  const size_t frames = estimates.size() / static_cast<size_t>(pose_dim);
+  const std::vector<uint64_t> seq = sequence_or_default(sequence, frames);
+  ConstantVelocityFilter filter;
+  if (!filter.configure(config, pose_dim))
+    throw sim::Error("filter: configuration refused (" + format_kalman_config(config) + ", pose dim " +
+                     std::to_string(pose_dim) + ")");
+  std::vector<float> out(estimates.size());
+  int32_t restarts = 0;
+  // Timestamps as the trigger would stamp them: one frame period per sequence number, from 1 s.
+  const uint64_t base_ns = 1'000'000'000;
+  for (size_t f = 0; f < frames; ++f) {
+    const float* z = estimates.data() + f * static_cast<size_t>(pose_dim);
+    float* y = out.data() + f * static_cast<size_t>(pose_dim);
+    const uint64_t t_ns = base_ns + static_cast<uint64_t>(std::llround(static_cast<double>(seq[f]) * frame_time_s * 1e9));
+    bool reset = filter.update(z, seq[f], t_ns, y);
+    if (!project_pose(kPoseEncodingRot6d, pose_dim, y)) {
+      filter.reset();
+      reset = filter.update(z, seq[f], t_ns, y);
+    }
+    restarts += reset ? 1 : 0;
+  }
+  if (resets != nullptr) *resets = restarts;
+  return out;
+}
+
+TrackError track_error(const BlobView& blob, const std::vector<float>& poses, const Eigen::MatrixXd& truth) {
+  const int32_t pose_dim = blob.model.pose_dim;
+  if (truth.cols() != pose_dim || poses.size() != static_cast<size_t>(truth.rows()) * static_cast<size_t>(pose_dim))
+    throw sim::Error("track error: the track and the truth do not match the blob's pose dim " + std::to_string(pose_dim));
+  std::vector<const float*> rest;
+  for (int32_t j = 0; j < blob.joint_count; ++j)
+    if (blob.joints[j].active) rest.push_back(blob.joints[j].rest_bone_direction);
+  const int32_t joints = pose_dim / 6;
+  if (static_cast<int32_t>(rest.size()) != joints) throw sim::Error("track error: blob active joints do not match pose_dim");
+  TrackError e;
+  if (truth.rows() == 0) return e;
+  for (Eigen::Index q = 0; q < truth.rows(); ++q) {
+    double direction_sum = 0, geodesic_sum = 0;
+    for (int32_t j = 0; j < joints; ++j) {
+      float truth6[6], r_est[9], r_true[9];
+      for (int32_t c = 0; c < 6; ++c) truth6[c] = static_cast<float>(truth(q, 6 * j + c));
+      if (!rotation_from_rot6d(poses.data() + q * pose_dim + 6 * j, r_est) || !rotation_from_rot6d(truth6, r_true))
+        throw sim::Error("track error: degenerate rotation at frame " + std::to_string(q));
+      float d_est[3], d_true[3];
+      const float* r0 = rest[static_cast<size_t>(j)];
+      for (int32_t row = 0; row < 3; ++row) {
+        d_est[row] = r_est[3 * row] * r0[0] + r_est[3 * row + 1] * r0[1] + r_est[3 * row + 2] * r0[2];
+        d_true[row] = r_true[3 * row] * r0[0] + r_true[3 * row + 1] * r0[1] + r_true[3 * row + 2] * r0[2];
+      }
+      direction_sum += direction_angle_rad(d_est, d_true) * kDegPerRad;
+      geodesic_sum += geodesic_angle_rad(r_est, r_true) * kDegPerRad;
+    }
+    e.mean_deg += direction_sum / joints;
+    e.mean_geodesic_deg += geodesic_sum / joints;
+  }
+  e.mean_deg /= static_cast<double>(truth.rows());
+  e.mean_geodesic_deg /= static_cast<double>(truth.rows());
+  return e;
+}
+
+KalmanConfig parse_kalman_config(const std::string& text) {
+  KalmanConfig c;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (item.empty()) continue;
+    const size_t eq = item.find('=');
+    const std::string key = item.substr(0, eq);
+    const std::string value = eq == std::string::npos ? std::string() : item.substr(eq + 1);
+    char* end = nullptr;
+    const double v = std::strtod(value.c_str(), &end);
+    if (value.empty() || end == nullptr || *end != '\0' || !std::isfinite(v) || !(v > 0))
+      throw sim::Error("filter config: " + key + " = '" + value + "' (expected a positive number)");
+    if (key == "measurement_std") c.measurement_std = static_cast<float>(v);
+    else if (key == "acceleration_psd") c.acceleration_psd = static_cast<float>(v);
+    else if (key == "max_gap_ms") c.max_gap_ns = static_cast<uint64_t>(std::llround(v * 1e6));
+    else throw sim::Error("filter config: unknown field '" + key + "' (measurement_std, acceleration_psd, max_gap_ms)");
+  }
+  return c;
+}
+
+std::string format_kalman_config(const KalmanConfig& config) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "measurement_std=%g,acceleration_psd=%g,max_gap_ms=%g",
+                static_cast<double>(config.measurement_std), static_cast<double>(config.acceleration_psd),
+                static_cast<double>(config.max_gap_ns) * 1e-6);
+  return buf;
+}
+
+ClipFilterReport filter_report(const BlobView& blob, const TrainingSet& test, double frame_time_s,
+                               const EvaluationResult& unfiltered, const KalmanConfig& config) {
+  const int32_t pose_dim = blob.model.pose_dim;
+  if (unfiltered.estimates.size() != static_cast<size_t>(test.n) * static_cast<size_t>(pose_dim))
+    throw sim::Error("filter report: the estimates do not match the test set (" + std::to_string(test.n) + " frames)");
+  ClipFilterReport r;
+  r.frames = test.n;
+  r.frame_time_s = frame_time_s;
+  r.filtered_poses = filter_clip(unfiltered.estimates, pose_dim, frame_time_s, config, {}, &r.filter_resets);
+  r.unfiltered = track_error(blob, unfiltered.estimates, test.poses);
+  r.filtered = track_error(blob, r.filtered_poses, test.poses);
+  using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  r.jitter_unfiltered = pose_jitter(Eigen::Map<const RowMajor>(unfiltered.estimates.data(), test.n, pose_dim).cast<double>(),
+                                    frame_time_s);
+  r.jitter_filtered = pose_jitter(Eigen::Map<const RowMajor>(r.filtered_poses.data(), test.n, pose_dim).cast<double>(),
+                                  frame_time_s);
+  r.jitter_truth = pose_jitter(test.poses, frame_time_s);
+  return r;
+}
+
+sim::PoseSet restrict_to_blob_joints(const BlobView& blob, const sim::PoseSet& set, const sim::Body& body) {
+  sim::PoseSet out;
+  out.spec = set.spec;
+  out.frame_time_s = set.frame_time_s;
+  out.kept_fraction = set.kept_fraction;
+  std::vector<int32_t> keep;
+  for (int32_t j = 0; j < blob.joint_count; ++j) {
+    if (!blob.joints[j].active) continue;
+    const std::string name = blob.joints[j].name;
+    if (std::find(set.active_joints.begin(), set.active_joints.end(), name) == set.active_joints.end())
+      throw sim::Error("pose set '" + set.spec + "': the blob's joint '" + name + "' is not among its active joints");
+    keep.push_back(body.skeleton.require(name, set.spec));
+    out.active_joints.push_back(name);
+  }
+  for (const sim::Pose& p : set.poses) {
+    sim::Pose q = sim::rest_pose(body.skeleton);
+    for (int32_t j : keep) q.local_rotation[static_cast<size_t>(j)] = p.local_rotation[static_cast<size_t>(j)];
+    out.poses.push_back(std::move(q));
+  }
+  return out;
+}
+
+int32_t stride_for_rate(double frame_time_s, double rate_hz) {
+  if (!(frame_time_s > 0) || !(rate_hz > 0)) throw sim::Error("stride: frame time and rate must be positive");
+  return std::max<int32_t>(1, static_cast<int32_t>(std::lround(1.0 / (frame_time_s * rate_hz))));
+}
+
+}  // namespace mocap::offline

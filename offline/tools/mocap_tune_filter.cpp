@@ -1,0 +1,286 @@
+// mocap-tune-filter: the temporal filter (issue 6) on whole clips. Renders each clip at about
+// --rate-hz (every stride-th frame) in the blob's rig, on the blob's joints, estimates every frame
+// once (unfiltered, through the firmware Estimator), then runs the firmware's constant-velocity
+// filter over the estimates for each configuration of a grid and reports mean error and jitter with
+// and without it, per clip and over all clips.
+//
+// With a grid (--measurement-std / --acceleration-psd lists) it chooses: the least filtered jitter
+// whose mean geodesic error is at most the unfiltered one + --max-error-increase-deg. Choosing is
+// training, so the held-out clips are refused there; with one --config it only reports (any clip).
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "mocap/blob.h"
+#include "mocap/offline/evaluate.h"
+#include "mocap/offline/model_blob.h"
+#include "mocap/offline/temporal.h"
+#include "mocap/pose.h"
+#include "mocap/sim/bvh.h"
+#include "mocap/sim/error.h"
+#include "mocap/sim/pose_set.h"
+
+using namespace mocap;
+using namespace mocap::offline;
+
+namespace {
+
+std::vector<std::string> split(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+std::vector<double> parse_list(const std::string& flag, const std::string& text) {
+  std::vector<double> out;
+  for (const std::string& item : split(text)) {
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    if (end == nullptr || *end != '\0' || !(v > 0)) throw sim::Error(flag + ": '" + item + "' is not a positive number");
+    out.push_back(v);
+  }
+  if (out.empty()) throw sim::Error(flag + ": empty list");
+  return out;
+}
+
+struct Clip {
+  std::string path;
+  TrainingSet test;
+  double frame_time_s = 0;
+  int32_t stride = 1;
+  EvaluationResult unfiltered;
+};
+
+// Totals over clips: errors weighted by frames, jitter by its terms (all clips run at the same
+// rate, so deg/s² and deg/frame² weigh alike).
+struct Totals {
+  double frames = 0, error_deg = 0, error_geodesic_deg = 0, error_filtered_deg = 0, error_filtered_geodesic_deg = 0;
+  double terms = 0, jitter = 0, jitter_filtered = 0, jitter_truth = 0;
+  void add(const ClipFilterReport& r) {
+    frames += r.frames;
+    error_deg += r.frames * r.unfiltered.mean_deg;
+    error_geodesic_deg += r.frames * r.unfiltered.mean_geodesic_deg;
+    error_filtered_deg += r.frames * r.filtered.mean_deg;
+    error_filtered_geodesic_deg += r.frames * r.filtered.mean_geodesic_deg;
+    const double t = static_cast<double>(r.jitter_unfiltered.terms);
+    terms += t;
+    jitter += t * r.jitter_unfiltered.deg_per_s2;
+    jitter_filtered += t * r.jitter_filtered.deg_per_s2;
+    jitter_truth += t * r.jitter_truth.deg_per_s2;
+  }
+};
+
+std::string base_name(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+// Per frame: each joint's rotation angle from rest (deg) for truth, unfiltered and filtered.
+void write_trace(const std::string& path, const BlobView& blob, const Clip& clip, const ClipFilterReport& r) {
+  std::ofstream out(path);
+  if (!out) throw sim::error_at(path, 0, "cannot write");
+  std::vector<std::string> names;
+  for (int32_t j = 0; j < blob.joint_count; ++j)
+    if (blob.joints[j].active) names.push_back(blob.joints[j].name);
+  out << "frame,t_s";
+  for (const std::string& n : names) out << "," << n << "_truth_deg," << n << "_unfiltered_deg," << n << "_filtered_deg";
+  out << "\n";
+  const float identity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  const int32_t p = blob.model.pose_dim;
+  auto angle_deg = [&](const float* six) {
+    float rot[9];
+    if (!rotation_from_rot6d(six, rot)) throw sim::Error("trace: degenerate rotation");
+    return geodesic_angle_rad(rot, identity) * 57.29577951308232;
+  };
+  for (int32_t f = 0; f < clip.test.n; ++f) {
+    out << f << "," << f * clip.frame_time_s;
+    for (size_t j = 0; j < names.size(); ++j) {
+      float truth[6];
+      for (int c = 0; c < 6; ++c) truth[c] = static_cast<float>(clip.test.poses(f, static_cast<Eigen::Index>(6 * j) + c));
+      out << "," << angle_deg(truth) << "," << angle_deg(clip.unfiltered.estimates.data() + f * p + 6 * j) << ","
+          << angle_deg(r.filtered_poses.data() + f * p + 6 * j);
+    }
+    out << "\n";
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"mocap-tune-filter: jitter and error of clips with and without the temporal filter; a grid chooses its config"};
+  std::string blob_path, clips_text, body_path = sim::default_body_path(), std_text, psd_text, config_text, json_path,
+                                     csv_path, trace_dir;
+  double rate_hz = 30, max_increase_deg = 0.5;
+  int32_t threads = 2;
+  app.add_option("--blob", blob_path, "model blob from mocap-train")->required();
+  app.add_option("--clips", clips_text, "comma list of BVH files (data/bvh/train/... to tune)")->required();
+  app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
+  app.add_option("--rate-hz", rate_hz, "frame rate to run the clips at (stride = nearest whole ratio)")->capture_default_str();
+  app.add_option("--measurement-std", std_text, "grid: comma list of KalmanConfig::measurement_std");
+  app.add_option("--acceleration-psd", psd_text, "grid: comma list of KalmanConfig::acceleration_psd");
+  app.add_option("--config", config_text, "one filter config, e.g. measurement_std=0.05,acceleration_psd=50 "
+                                          "(default: the firmware defaults); no grid, report only");
+  app.add_option("--max-error-increase-deg", max_increase_deg, "grid: allowed rise of the mean geodesic error")
+      ->capture_default_str();
+  app.add_option("--json", json_path, "write the grid (or the report) and the per-clip rows as JSON to FILE");
+  app.add_option("--csv", csv_path, "write the grid rows as CSV to FILE (for plot_temporal.py)");
+  app.add_option("--trace-dir", trace_dir, "write per-frame joint angles (truth, unfiltered, filtered) per clip, "
+                                           "at the chosen (or given) config, to DIR/CLIP.csv");
+  app.add_option("--threads", threads, "render threads")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const bool grid = !std_text.empty() || !psd_text.empty();
+    if (grid && !config_text.empty()) throw sim::Error("--config: give either a grid or one config, not both");
+    const std::vector<std::string> paths = split(clips_text);
+    if (paths.empty()) throw sim::Error("--clips: no file named");
+    // Choosing filter parameters on a held-out clip would make its figures meaningless
+    // (data/bvh/heldout/README.md).
+    for (const std::string& p : paths)
+      if (grid && p.find("heldout/") != std::string::npos)
+        throw sim::Error("--clips '" + p + "': clips under heldout/ are evaluation-only; tune on data/bvh/train/");
+    MappedFile file;
+    if (const Status s = file.open(blob_path.c_str()); !s.ok()) {
+      char m[160];
+      throw sim::error_at(blob_path, 0, s.format(m, sizeof m));
+    }
+    BlobView blob;
+    if (const Status s = open_blob(file.data(), file.size(), blob); !s.ok()) {
+      char m[160];
+      throw sim::error_at(blob_path, 0, s.format(m, sizeof m));
+    }
+    const sim::Rig rig = rig_from_blob(blob, blob_path);
+    const sim::Body body = sim::load_body(body_path);
+
+    std::vector<Clip> clips;
+    for (const std::string& p : paths) {
+      Clip c;
+      c.path = p;
+      c.stride = stride_for_rate(sim::read_bvh(p).frame_time_s, rate_hz);
+      const sim::PoseSet set = restrict_to_blob_joints(blob, sim::make_pose_set("bvh:" + p + ":" + std::to_string(c.stride), body), body);
+      c.frame_time_s = set.frame_time_s;
+      c.test = render_training_set(rig, body, set, threads, false);
+      c.unfiltered = evaluate_blob(blob, c.test, EvalMethod::kOutOfSample);
+      std::fprintf(stderr, "mocap-tune-filter: %s: %d frames at %.1f Hz (stride %d)\n", p.c_str(), c.test.n,
+                   1.0 / c.frame_time_s, c.stride);
+      clips.push_back(std::move(c));
+    }
+
+    std::vector<KalmanConfig> configs;
+    if (grid) {
+      const KalmanConfig defaults;
+      const std::vector<double> stds =
+          std_text.empty() ? std::vector<double>{defaults.measurement_std} : parse_list("--measurement-std", std_text);
+      const std::vector<double> psds =
+          psd_text.empty() ? std::vector<double>{defaults.acceleration_psd} : parse_list("--acceleration-psd", psd_text);
+      for (double s : stds)
+        for (double q : psds) {
+          KalmanConfig c;
+          c.measurement_std = static_cast<float>(s);
+          c.acceleration_psd = static_cast<float>(q);
+          configs.push_back(c);
+        }
+    } else {
+      configs.push_back(parse_kalman_config(config_text));
+    }
+
+    std::printf("mocap-tune-filter: %s, %zu clips, %.0f Hz, protocol %s, n_train %d\n", blob_path.c_str(), clips.size(),
+                rate_hz, blob.metadata->protocol, blob.model.n);
+    std::printf("  %-15s %-16s %11s %11s %14s %14s %12s %8s\n", "measurement_std", "acceleration_psd", "geodesic_deg",
+                "filtered", "jitter_deg/s2", "filtered", "truth", "ratio");
+    std::string json = "{\"rate_hz\": " + std::to_string(rate_hz) + ", \"grid\": [";
+    std::ofstream csv;
+    if (!csv_path.empty()) {
+      csv.open(csv_path);
+      if (!csv) throw sim::error_at(csv_path, 0, "cannot write");
+      csv << "measurement_std,acceleration_psd,mean_geodesic_deg,mean_geodesic_deg_filtered,mean_deg,mean_deg_filtered,"
+             "jitter_deg_per_s2,jitter_filtered_deg_per_s2,jitter_truth_deg_per_s2,admissible\n";
+    }
+    int32_t chosen = -1;
+    double chosen_jitter = 0;
+    std::vector<Totals> totals(configs.size());
+    for (size_t g = 0; g < configs.size(); ++g) {
+      Totals& t = totals[g];
+      for (const Clip& c : clips) t.add(filter_report(blob, c.test, c.frame_time_s, c.unfiltered, configs[g]));
+      const double e = t.error_geodesic_deg / t.frames, ef = t.error_filtered_geodesic_deg / t.frames;
+      const double j = t.jitter / t.terms, jf = t.jitter_filtered / t.terms, jt = t.jitter_truth / t.terms;
+      const bool admissible = ef <= e + max_increase_deg;
+      if (admissible && (chosen < 0 || jf < chosen_jitter)) {
+        chosen = static_cast<int32_t>(g);
+        chosen_jitter = jf;
+      }
+      std::printf("  %-15g %-16g %11.3f %11.3f %14.0f %14.0f %12.0f %8.3f%s\n", static_cast<double>(configs[g].measurement_std),
+                  static_cast<double>(configs[g].acceleration_psd), e, ef, j, jf, jt, jf / j, admissible ? "" : "  (error)");
+      char buf[512];
+      std::snprintf(buf, sizeof buf,
+                    "%s{\"measurement_std\": %g, \"acceleration_psd\": %g, \"mean_geodesic_deg\": %.6g, "
+                    "\"mean_geodesic_deg_filtered\": %.6g, \"mean_deg\": %.6g, \"mean_deg_filtered\": %.6g, "
+                    "\"jitter_deg_per_s2\": %.6g, \"jitter_filtered_deg_per_s2\": %.6g, \"jitter_truth_deg_per_s2\": %.6g, "
+                    "\"admissible\": %s}",
+                    g ? ", " : "", static_cast<double>(configs[g].measurement_std),
+                    static_cast<double>(configs[g].acceleration_psd), e, ef, t.error_deg / t.frames,
+                    t.error_filtered_deg / t.frames, j, jf, jt, admissible ? "true" : "false");
+      json += buf;
+      if (csv.is_open())
+        csv << configs[g].measurement_std << "," << configs[g].acceleration_psd << "," << e << "," << ef << ","
+            << t.error_deg / t.frames << "," << t.error_filtered_deg / t.frames << "," << j << "," << jf << "," << jt
+            << "," << (admissible ? 1 : 0) << "\n";
+    }
+    json += "]";
+    const int32_t shown = grid ? chosen : 0;
+    if (grid && chosen < 0) std::printf("  no configuration keeps the mean error within +%.2f deg\n", max_increase_deg);
+    if (shown >= 0) {
+      const KalmanConfig& c = configs[static_cast<size_t>(shown)];
+      if (grid) std::printf("  chosen: %s\n", format_kalman_config(c).c_str());
+      json += ", \"config\": \"" + format_kalman_config(c) + "\", \"clips\": [";
+      std::printf("  per clip at %s:\n  %-34s %6s %11s %11s %9s %9s %14s %14s %12s\n", format_kalman_config(c).c_str(),
+                  "clip", "frames", "geodesic", "filtered", "mean_deg", "filtered", "jitter_deg/s2", "filtered", "truth");
+      for (size_t i = 0; i < clips.size(); ++i) {
+        const Clip& clip = clips[i];
+        const ClipFilterReport r = filter_report(blob, clip.test, clip.frame_time_s, clip.unfiltered, c);
+        std::printf("  %-34s %6d %11.3f %11.3f %9.3f %9.3f %14.0f %14.0f %12.0f\n", base_name(clip.path).c_str(), r.frames,
+                    r.unfiltered.mean_geodesic_deg, r.filtered.mean_geodesic_deg, r.unfiltered.mean_deg, r.filtered.mean_deg,
+                    r.jitter_unfiltered.deg_per_s2, r.jitter_filtered.deg_per_s2, r.jitter_truth.deg_per_s2);
+        char buf[768];
+        std::snprintf(buf, sizeof buf,
+                      "%s{\"clip\": \"%s\", \"frames\": %d, \"frame_time_s\": %.6g, \"mean_geodesic_deg\": %.6g, "
+                      "\"mean_geodesic_deg_filtered\": %.6g, \"mean_deg\": %.6g, \"mean_deg_filtered\": %.6g, "
+                      "\"jitter_deg_per_frame2\": %.6g, \"jitter_filtered_deg_per_frame2\": %.6g, "
+                      "\"jitter_truth_deg_per_frame2\": %.6g, \"jitter_deg_per_s2\": %.6g, "
+                      "\"jitter_filtered_deg_per_s2\": %.6g, \"jitter_truth_deg_per_s2\": %.6g, \"filter_resets\": %d}",
+                      i ? ", " : "", base_name(clip.path).c_str(), r.frames, r.frame_time_s, r.unfiltered.mean_geodesic_deg,
+                      r.filtered.mean_geodesic_deg, r.unfiltered.mean_deg, r.filtered.mean_deg,
+                      r.jitter_unfiltered.deg_per_frame2, r.jitter_filtered.deg_per_frame2, r.jitter_truth.deg_per_frame2,
+                      r.jitter_unfiltered.deg_per_s2, r.jitter_filtered.deg_per_s2, r.jitter_truth.deg_per_s2, r.filter_resets);
+        json += buf;
+        if (!trace_dir.empty()) {
+          std::string name = base_name(clip.path);
+          name = name.substr(0, name.find_last_of('.'));
+          write_trace(trace_dir + "/" + name + ".csv", blob, clip, r);
+        }
+      }
+      json += "]";
+      const Totals& t = totals[static_cast<size_t>(shown)];
+      std::printf("  %-34s %6.0f %11.3f %11.3f %9.3f %9.3f %14.0f %14.0f %12.0f\n", "all", t.frames,
+                  t.error_geodesic_deg / t.frames, t.error_filtered_geodesic_deg / t.frames, t.error_deg / t.frames,
+                  t.error_filtered_deg / t.frames, t.jitter / t.terms, t.jitter_filtered / t.terms, t.jitter_truth / t.terms);
+    }
+    json += "}\n";
+    if (!json_path.empty()) {
+      std::ofstream out(json_path);
+      out << json;
+      if (!out) throw sim::error_at(json_path, 0, "write failed");
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mocap-tune-filter: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
