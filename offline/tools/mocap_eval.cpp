@@ -18,6 +18,7 @@
 #include "mocap/offline/align.h"
 #include "mocap/offline/evaluate.h"
 #include "mocap/offline/model_blob.h"
+#include "mocap/offline/temporal.h"
 #include "mocap/pose.h"
 #include "mocap/sim/error.h"
 #include "mocap/sim/noise.h"
@@ -128,6 +129,12 @@ int main(int argc, char** argv) {
   std::string noise_on = "box";
   app.add_option("--noise-on", noise_on, "where flips go: box (frame pixels inside the person's bounding box) or "
                                          "tile (bits of the preprocessed 60x60 tiles)")->capture_default_str();
+  bool filter = false;
+  std::string filter_config_text;
+  app.add_flag("--filter", filter, "clips only (bvh:..., left-arm-motion:...): also run the estimates, in clip order, "
+                                   "through the firmware's temporal filter and report jitter and error with and without it");
+  app.add_option("--filter-config", filter_config_text, "measurement_std=X,acceleration_psd=Y[,max_gap_ms=Z] "
+                                                        "(default: the firmware's KalmanConfig)");
   app.add_flag("--quiet", quiet, "no progress lines");
   CLI11_PARSE(app, argc, argv);
   try {
@@ -151,6 +158,10 @@ int main(int argc, char** argv) {
       }
     const sim::Body body = sim::load_body(body_path);
     const sim::PoseSet pose_set = sim::make_pose_set(test_spec, body);
+    if (!filter_config_text.empty()) filter = true;
+    const KalmanConfig filter_config = parse_kalman_config(filter_config_text);
+    if (filter && !(pose_set.frame_time_s > 0))
+      throw sim::Error("--filter: test set '" + test_spec + "' is not a clip (no frame time); use bvh:FILE[:stride]");
     const TrainingSet test = render_training_set(
         rig, body, pose_set, threads, !quiet, &noise, noise_on == "tile" ? NoiseTarget::kTile : NoiseTarget::kSilhouetteBox);
     const NeighbourPrecision precision = neighbour_precision(blob.model, std::min(200, blob.model.n - 1), 150,
@@ -170,6 +181,28 @@ int main(int argc, char** argv) {
       std::printf("  %-10s %9.3f %9.3f %9.3f %12.3f %12.3f\n", eval_method_name(r.method), r.mean_deg, r.p95_deg,
                   r.max_deg, r.mean_geodesic_deg, 1e3 * r.seconds_per_query);
       if (multi_joint) std::printf("  %-10s mpjpe %.1f mm (elbows and wrists)\n", eval_method_name(r.method), mpjpe);
+      // With --filter: the same estimates through the temporal filter (temporal.h).
+      std::string filter_json;
+      if (filter) {
+        const ClipFilterReport f = filter_report(blob, test, pose_set.frame_time_s, r, filter_config);
+        std::printf("  %-10s filter %s: mean_deg %.3f -> %.3f, geodesic_deg %.3f -> %.3f, jitter %.4g -> %.4g deg/frame^2 "
+                    "(%.0f -> %.0f deg/s^2; truth %.4g deg/frame^2, %.0f deg/s^2)\n",
+                    eval_method_name(r.method), format_kalman_config(filter_config).c_str(), f.unfiltered.mean_deg,
+                    f.filtered.mean_deg, f.unfiltered.mean_geodesic_deg, f.filtered.mean_geodesic_deg,
+                    f.jitter_unfiltered.deg_per_frame2, f.jitter_filtered.deg_per_frame2, f.jitter_unfiltered.deg_per_s2,
+                    f.jitter_filtered.deg_per_s2, f.jitter_truth.deg_per_frame2, f.jitter_truth.deg_per_s2);
+        char fb[640];
+        std::snprintf(fb, sizeof fb,
+                      ", \"filter_config\": \"%s\", \"frame_time_s\": %.6g, \"mean_deg_filtered\": %.6g, "
+                      "\"mean_geodesic_deg_filtered\": %.6g, \"jitter_deg_per_frame2\": %.6g, \"jitter_deg_per_s2\": %.6g, "
+                      "\"jitter_filtered_deg_per_frame2\": %.6g, \"jitter_filtered_deg_per_s2\": %.6g, "
+                      "\"jitter_truth_deg_per_frame2\": %.6g, \"jitter_truth_deg_per_s2\": %.6g, \"filter_resets\": %d",
+                      format_kalman_config(filter_config).c_str(), pose_set.frame_time_s, f.filtered.mean_deg,
+                      f.filtered.mean_geodesic_deg, f.jitter_unfiltered.deg_per_frame2, f.jitter_unfiltered.deg_per_s2,
+                      f.jitter_filtered.deg_per_frame2, f.jitter_filtered.deg_per_s2, f.jitter_truth.deg_per_frame2,
+                      f.jitter_truth.deg_per_s2, f.filter_resets);
+        filter_json = fb;
+      }
       char buf[512];
       std::snprintf(buf, sizeof buf,
                     "%s{\"protocol\": \"%s\", \"method\": \"%s\", \"n_train\": %d, \"n_test\": %d, \"mean_deg\": %.6g, "
@@ -181,6 +214,7 @@ int main(int argc, char** argv) {
                     precision.chance, (noise_text + (noise_text.empty() ? "" : " on " + noise_on)).c_str(),
                     multi_joint ? (", \"mpjpe_mm\": " + std::to_string(mpjpe)).c_str() : "");
       json += buf;
+      if (filter) json.insert(json.size() - 1, filter_json);  // inside the method's object
     }
     json += "]\n";
     std::printf("  precision@%d (among the %d nearest poses, %d training queries): manifold %.3f, image %.3f, "
