@@ -60,8 +60,36 @@ struct Estimate {
   float manifold_weights[kMaxKOut] = {};
   float image_residual_bits = 0;  ///< |x − Σ w_j a_j|² = wᵀGw (unregularised G), bits
   float manifold_distance = 0;    ///< |y − nearest Y^tr_j|, embedding units (out-of-sample only)
-  float confidence = 0;           ///< 1 − image_residual_bits / D, in [0, 1]
+  /// How far this frame lies from the training manifold, in units of what held-out training
+  /// frames show: the mean over the distances (image_residual_bits, neighbour_hamming[0] and, for
+  /// out-of-sample, manifold_distance) of each divided by its median over the calibration frames
+  /// (ConfidenceCalibration). About 1 for a typical frame, larger the further away.
+  float distance_score = 0;
+  /// 1 / (1 + r⁴) with r = distance_score / (2 · score_p95 of the method, ConfidenceCalibration),
+  /// in (0, 1]: 1 on a training image, above 0.94 up to the distance score that 95 % of held-out
+  /// training frames stay below, 0.5 at twice that, 0.06 at four times. It falls as the frame moves
+  /// away from the manifold (segmentation errors, a moved camera, a pose unlike any trained).
+  float confidence = 0;
   bool filter_reset = false;      ///< the filter (re)started at this estimate
+};
+
+/// Frames of the model scored at Estimator::init to normalise the confidence: a fixed subsample
+/// of the training images, each estimated leave-one-out (it is not its own neighbour), so their
+/// distances are those of a new frame from the training distribution.
+inline constexpr int32_t kConfidenceCalibrationFrames = 64;
+
+/// The typical distances of held-out training frames (medians over the calibration frames; the
+/// two in bits at least 1 bit, so that a model of repeated images cannot divide by zero) and the
+/// 95th percentile of their distance_score, per method (image-knn has no manifold distance).
+/// Computed by Estimator::init; deterministic for a model. With no calibration frame (a model
+/// whose n is not above k) everything stays 1.
+struct ConfidenceCalibration {
+  int32_t frames = 0;                  ///< calibration frames that gave an estimate
+  float typical_residual_bits = 1;     ///< median image_residual_bits
+  float typical_hamming_bits = 1;      ///< median neighbour_hamming[0]
+  float typical_manifold_distance = 1; ///< median manifold_distance (embedding units)
+  float score_p95_out_of_sample = 1;   ///< 95th percentile of distance_score, out-of-sample
+  float score_p95_image_knn = 1;       ///< the same without the manifold distance
 };
 
 class Estimator {
@@ -96,12 +124,18 @@ class Estimator {
   const EstimatorConfig& config() const { return config_; }
   /// The packed image of the last estimate() that got past preprocessing.
   const uint64_t* packed() const { return packed_; }
+  /// The normalisation of Estimate::confidence found by init.
+  const ConfidenceCalibration& confidence_calibration() const { return calibration_; }
 
  private:
   [[nodiscard]] Status run(const uint64_t* packed, EstimateMethod method, int32_t exclude_index,
                            Estimate& out);
   /// Joint rotations and directions of out.pose.
   void fill_joints(Estimate& out) const;
+  /// out.distance_score and out.confidence from out's distances and calibration_.
+  void score_confidence(Estimate& out) const;
+  /// calibration_ from leave-one-out estimates of kConfidenceCalibrationFrames training images.
+  void calibrate_confidence();
 
   ModelView model_;
   EstimatorConfig config_;
@@ -112,6 +146,7 @@ class Estimator {
   bool has_rest_directions_ = false;
   float rest_bone_directions_[kMaxActiveJoints][3] = {};
   ConstantVelocityFilter filter_;
+  ConfidenceCalibration calibration_;
   alignas(64) uint64_t packed_[kMaxWordsPerImage] = {};
   uint32_t image_popcounts_[kMaxN] = {};  ///< set bits of each training image, computed by init
   alignas(64) uint8_t tiles_[kMaxCameras][kTileBits] = {};
