@@ -67,7 +67,10 @@ TrainedManifold train_manifold(const LleProblem& problem, double mu, const Eigen
   t.image_graph = knn_graph_binary(problem.images, problem.n, problem.words_per_image, problem.k, problem.threads,
                                    problem.progress);
   require_connected(t.image_graph, "image k-NN graph");
-  const RowMajorMatrix poses = problem.poses;
+  if (problem.pose_features.size() != 0 && problem.pose_features.rows() != problem.n)
+    throw sim::Error("train_manifold: " + std::to_string(problem.pose_features.rows()) + " pose feature rows for " +
+                     std::to_string(problem.n) + " images");
+  const RowMajorMatrix poses = problem.pose_features.size() != 0 ? problem.pose_features : problem.poses;
   t.pose_graph = knn_graph_euclidean(poses.data(), problem.n, static_cast<int32_t>(poses.cols()), problem.k_pose,
                                      problem.threads);
   require_connected(t.pose_graph, "pose k-NN graph");
@@ -125,9 +128,12 @@ AlignmentChoice choose_alignment(const LleProblem& problem, const AlignmentSearc
   LleProblem sub = problem;
   sub.n = static_cast<int32_t>(fit.size());
   sub.poses.resize(sub.n, problem.poses.cols());
+  if (problem.pose_features.size() != 0) sub.pose_features.resize(sub.n, problem.pose_features.cols());
   for (size_t i = 0; i < fit.size(); ++i) {
     std::copy_n(problem.images + static_cast<size_t>(fit[i]) * words, words, fit_images.begin() + static_cast<ptrdiff_t>(i * words));
     sub.poses.row(static_cast<Eigen::Index>(i)) = problem.poses.row(fit[i]);
+    if (problem.pose_features.size() != 0)
+      sub.pose_features.row(static_cast<Eigen::Index>(i)) = problem.pose_features.row(fit[i]);
   }
   sub.images = fit_images.data();
 

@@ -75,17 +75,20 @@ std::string values_text(const Eigen::VectorXd& v, double next) {
 int main(int argc, char** argv) {
   CLI::App app{"mocap-train: render the training set, learn the aligned LLE manifold, write the model blob"};
   std::string rig_path = MOCAP_DATA_DIR "/rigs/paper_2cam.toml", body_path = sim::default_body_path();
-  std::string poses_spec, out_path, protocol = "A", mu_text = "auto", export_dir;
+  std::string poses_spec, out_path, protocol = "A", mu_text = "auto", export_dir, frames_dir;
   int32_t k = 12, k_pose = 12, dim = 3, k_out = 0, threads = 0;
   double reg = 1e-3;
   uint64_t seed = 1;
   bool quiet = false;
   int32_t k_project = 0;
-  std::string criterion_text;
+  std::string criterion_text, pose_space = "segment-ends";
   app.add_option("--rig", rig_path, "calibration.toml of the cameras")->capture_default_str();
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
   app.add_option("--poses", poses_spec, "training pose set: left-arm:N[:seed], upper-body:N[:seed], bvh:FILE[:stride] "
                                         "(default: the protocol's set)");
+  app.add_option("--frames", frames_dir, "train on frames rendered elsewhere: DIR/frame_NNNNNN_camC.exr (sim/exr.h; "
+                                         "mocap-sim --out writes them); the cameras come from the files, the poses "
+                                         "from their headers or from --poses (frame i = pose i)");
   app.add_option("--protocol", protocol, "experiment protocol; A = the paper's left-arm experiment: poses "
                                          "left-arm:2000:1, k = 12, k_pose = 12, d = 3, k_out validated in 8..12, "
                                          "paper rig and shipped body")->capture_default_str();
@@ -99,6 +102,8 @@ int main(int argc, char** argv) {
   app.add_option("--k-out", k_out, "manifold neighbours; 0 = chosen by validation in 8..12")->capture_default_str();
   app.add_option("--validate", criterion_text, "validation criterion: mean, p95, max, mean+p95 (default: the "
                                                "protocol's)");
+  app.add_option("--pose-space", pose_space, "space of the pose graph and M^p: segment-ends (elbow and wrist "
+                                             "positions) or rot6d (the output's 6-D rotations)")->capture_default_str();
   app.add_option("--reg", reg, "weight regularisation (times the Gram trace)")->capture_default_str();
   app.add_option("--seed", seed, "seed of the validation split")->capture_default_str();
   app.add_option("--threads", threads, "threads (0 = all cores)")->capture_default_str();
@@ -109,7 +114,12 @@ int main(int argc, char** argv) {
 
   try {
     const ProtocolDefaults defaults = protocol_defaults(protocol);
-    if (poses_spec.empty()) poses_spec = defaults.poses;
+    if (!frames_dir.empty() && app.count("--rig") > 0)
+      throw sim::Error("--rig with --frames: the cameras come from the EXR headers in " + frames_dir);
+    if (pose_space != "segment-ends" && pose_space != "rot6d")
+      throw sim::Error("--pose-space: '" + pose_space + "' (segment-ends or rot6d)");
+    const bool poses_from_headers = !frames_dir.empty() && poses_spec.empty();
+    if (poses_spec.empty() && frames_dir.empty()) poses_spec = defaults.poses;
     if (app.count("--k") == 0) k = defaults.k;
     if (app.count("--k-pose") == 0) k_pose = defaults.k_pose;
     if (app.count("--dim") == 0) dim = defaults.dim;
@@ -122,16 +132,28 @@ int main(int argc, char** argv) {
       throw std::runtime_error("--poses '" + poses_spec + "': clips under heldout/ are evaluation-only; train on data/bvh/train/");
     }
     const auto t_total = std::chrono::steady_clock::now();
-    const sim::Rig rig = sim::load_rig(rig_path);
     const sim::Body body = sim::load_body(body_path);
-    const sim::PoseSet pose_set = sim::make_pose_set(poses_spec, body);
-    std::printf("mocap-train: %zu poses (%s), %zu cameras (%s), body %s\n", pose_set.poses.size(), poses_spec.c_str(),
-                rig.cameras.size(), rig_path.c_str(), body_path.c_str());
-    if (static_cast<int64_t>(pose_set.poses.size()) > kMaxN)
-      throw sim::Error("--poses: n = " + std::to_string(pose_set.poses.size()) + " is above the compiled capacity " +
-                       std::to_string(kMaxN));
-    const TrainingSet set = render_training_set(rig, body, pose_set, threads, !quiet);
-    std::printf("  render + preprocess: %.2f s (%.2f ms per pose)\n", set.render_s, 1e3 * set.render_s / set.n);
+    sim::PoseSet pose_set;
+    if (!poses_from_headers) pose_set = sim::make_pose_set(poses_spec, body);
+    sim::Rig rig;
+    TrainingSet set;
+    if (!frames_dir.empty()) {
+      set = load_training_set(frames_dir, body, poses_from_headers ? nullptr : &pose_set, threads, !quiet, rig);
+      std::printf("mocap-train: %d frames x %d cameras from %s (poses: %s), body %s\n", set.n, set.cameras,
+                  frames_dir.c_str(), poses_from_headers ? "EXR headers" : poses_spec.c_str(), body_path.c_str());
+      std::printf("  read + preprocess: %.2f s (%.2f ms per frame)\n", set.render_s, 1e3 * set.render_s / set.n);
+    } else {
+      rig = sim::load_rig(rig_path);
+      std::printf("mocap-train: %zu poses (%s), %zu cameras (%s), body %s\n", pose_set.poses.size(), poses_spec.c_str(),
+                  rig.cameras.size(), rig_path.c_str(), body_path.c_str());
+      if (static_cast<int64_t>(pose_set.poses.size()) > kMaxN)
+        throw sim::Error("--poses: n = " + std::to_string(pose_set.poses.size()) + " is above the compiled capacity " +
+                         std::to_string(kMaxN));
+      set = render_training_set(rig, body, pose_set, threads, !quiet);
+      std::printf("  render + preprocess: %.2f s (%.2f ms per pose)\n", set.render_s, 1e3 * set.render_s / set.n);
+    }
+    if (set.n > kMaxN)
+      throw sim::Error("n = " + std::to_string(set.n) + " is above the compiled capacity " + std::to_string(kMaxN));
     if (!export_dir.empty()) {
       const int32_t bits = set.cameras * kTileBits;
       std::vector<uint8_t> unpacked(static_cast<size_t>(set.n) * bits);
@@ -145,6 +167,7 @@ int main(int argc, char** argv) {
     }
 
     LleProblem problem = lle_problem(set);
+    if (pose_space == "rot6d") problem.pose_features.resize(0, 0);
     problem.k = k;
     problem.k_project = k_project;
     problem.k_pose = k_pose;

@@ -15,6 +15,7 @@
 #include <OpenEXR/ImfStringVectorAttribute.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 namespace mocap::sim {
@@ -177,6 +178,12 @@ ExrFrame read_exr(const std::string& path) {
     throw error_at(path, 0, "cannot read EXR: " + what);
   }
   return frame;
+}
+
+std::string exr_frame_path(const std::string& dir, int32_t frame, size_t camera) {
+  char name[64];
+  std::snprintf(name, sizeof name, "frame_%06d_cam%zu.exr", frame, camera);
+  return (std::filesystem::path(dir) / name).string();
 }
 
 }  // namespace mocap::sim

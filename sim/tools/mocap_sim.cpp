@@ -25,12 +25,6 @@ namespace {
 
 using namespace mocap::sim;
 
-std::string frame_path(const std::string& dir, int32_t frame, size_t camera) {
-  char name[64];
-  std::snprintf(name, sizeof name, "frame_%06d_cam%zu.exr", frame, camera);
-  return (std::filesystem::path(dir) / name).string();
-}
-
 // The cameras' silhouettes side by side (camera order), separated by a 4 px grey bar.
 void write_png(const std::string& path, const std::vector<CameraImage>& images) {
   constexpr int32_t kGap = 4;
@@ -169,7 +163,7 @@ int main(int argc, char** argv) {
           exr.pose_joints = pose_set.active_joints;
           if (parts) exr.part_names = body.part_names;
           exr.image = images[c];
-          write_exr(frame_path(out_dir, frame, c), exr);
+          write_exr(exr_frame_path(out_dir, frame, c), exr);
         }
       }
       if (!png_path.empty() && frame == png_frame) {
@@ -198,7 +192,7 @@ int main(int argc, char** argv) {
     report << "mocap-sim: rendered " << frame_count << " poses x " << rig.cameras.size() << " cameras in " << wall_s
            << " s\n";
     if (!out_dir.empty()) {
-      report << "  EXR files: " << frame_path(out_dir, 0, 0) << " .. " << frame_path(out_dir, frame_count - 1, rig.cameras.size() - 1)
+      report << "  EXR files: " << exr_frame_path(out_dir, 0, 0) << " .. " << exr_frame_path(out_dir, frame_count - 1, rig.cameras.size() - 1)
              << "\n";
     }
     if (stream && stream_path != "-") report << "  frame stream: " << stream_path << "\n";

@@ -11,8 +11,9 @@ doctest_discover_tests(test_offline)
 add_executable(test_offline_tools test_tools.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
 target_link_libraries(test_offline_tools PRIVATE mocap_offline doctest::doctest mocap_warnings)
 target_compile_definitions(test_offline_tools PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}" MOCAP_TRAIN_EXE="$<TARGET_FILE:mocap-train>"
-                                                      MOCAP_EVAL_EXE="$<TARGET_FILE:mocap-eval>")
-add_dependencies(test_offline_tools mocap-train mocap-eval)
+                                                      MOCAP_EVAL_EXE="$<TARGET_FILE:mocap-eval>"
+                                                      MOCAP_SIM_EXE="$<TARGET_FILE:mocap-sim>")
+add_dependencies(test_offline_tools mocap-train mocap-eval mocap-sim)
 doctest_discover_tests(test_offline_tools)
 
 # The scikit-learn peer check at small n: our C++ export, then sklearn on the same data; fails on

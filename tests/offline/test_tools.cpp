@@ -4,12 +4,15 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
 
+#include "mocap/blob.h"
+#include "mocap/estimator.h"
 #include "mocap/offline/evaluate.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/sim/pose_set.h"
@@ -156,6 +159,74 @@ TEST_SUITE("offline.tools") {
     CHECK(text.find("clips under heldout/ are evaluation-only") != std::string::npos);
     CHECK(std::count(text.begin(), text.end(), '\n') == 1);
     CHECK_FALSE(fs::exists(blob));
+    fs::remove_all(dir);
+  }
+
+  TEST_CASE("a model trained from EXR frames on disk equals the model trained from the same poses rendered in memory") {
+    // Given mocap-sim's EXR frames of a small left-arm set in a scratch directory
+    const fs::path dir = fs::temp_directory_path() / ("mocap_frames_test_" + std::to_string(std::random_device{}()));
+    const fs::path frames = dir / "frames";
+    fs::create_directories(frames);
+    const std::string sim = std::string("'") + MOCAP_SIM_EXE + "' --rig '" + MOCAP_DATA_DIR +
+                            "/rigs/paper_2cam.toml' --poses left-arm:150:5 --threads 2 --quiet --out '" + frames.string() +
+                            "' > '" + (dir / "sim.log").string() + "' 2>&1";
+    REQUIRE(std::system(sim.c_str()) == 0);
+    // When one model is trained from the files (cameras and poses from their headers) and one from
+    // the pose spec, with the same fixed mu and k_out
+    const auto train = [&](const std::string& source, const std::string& name) {
+      const std::string cmd = std::string("'") + MOCAP_TRAIN_EXE + "' " + source +
+                              " --mu 0.1 --k-out 10 --threads 2 --quiet --out '" + (dir / name).string() + "' > '" +
+                              (dir / (name + ".log")).string() + "' 2>&1";
+      return std::system(cmd.c_str());
+    };
+    REQUIRE(train("--frames '" + frames.string() + "'", "disk.blob") == 0);
+    REQUIRE(train("--poses left-arm:150:5", "memory.blob") == 0);
+    // Then the images are the same bits and the poses the same up to the float quaternions of the
+    // EXR header
+    mocap::MappedFile disk_file, memory_file;
+    REQUIRE(disk_file.open((dir / "disk.blob").string().c_str()).ok());
+    REQUIRE(memory_file.open((dir / "memory.blob").string().c_str()).ok());
+    mocap::BlobView disk, memory;
+    REQUIRE(mocap::open_blob(disk_file.data(), disk_file.size(), disk).ok());
+    REQUIRE(mocap::open_blob(memory_file.data(), memory_file.size(), memory).ok());
+    REQUIRE(disk.model.n == 150);
+    REQUIRE(memory.model.n == 150);
+    REQUIRE(disk.model.m == memory.model.m);
+    const auto same = [](const void* a, const void* b, size_t bytes) { return std::memcmp(a, b, bytes) == 0; };
+    const mocap::ModelView& d = disk.model;
+    CHECK(same(d.packed_images, memory.model.packed_images, sizeof(uint64_t) * size_t(d.n) * d.words_per_image));
+    float pose_difference = 0;
+    for (int64_t i = 0; i < int64_t(d.n) * d.pose_dim; ++i)
+      pose_difference = std::max(pose_difference, std::fabs(d.training_poses[i] - memory.model.training_poses[i]));
+    CHECK(pose_difference < 1e-6f);
+    for (int32_t c = 0; c < d.m; ++c) CHECK(std::string(disk.cameras[c].name) == memory.cameras[c].name);
+    // And both models estimate every training image, left out, as the same pose
+    static mocap::Estimator from_disk, from_memory;  // ~100 kB each: not on the stack
+    mocap::EstimatorConfig config;
+    config.filter = false;
+    REQUIRE(from_disk.init(disk, config).ok());
+    REQUIRE(from_memory.init(memory, config).ok());
+    float estimate_difference = 0;
+    for (int32_t i = 0; i < d.n; ++i) {
+      mocap::Estimate a, b;
+      const uint64_t* image = d.packed_images + size_t(i) * d.words_per_image;
+      REQUIRE(from_disk.estimate_from_packed(image, d.words_per_image, mocap::EstimateMethod::kOutOfSample, i, a).ok());
+      REQUIRE(from_memory.estimate_from_packed(image, d.words_per_image, mocap::EstimateMethod::kOutOfSample, i, b).ok());
+      for (int32_t c = 0; c < d.pose_dim; ++c) estimate_difference = std::max(estimate_difference, std::fabs(a.pose[c] - b.pose[c]));
+    }
+    CHECK(estimate_difference < 1e-3f);
+
+    // And a missing file or a camera that changes mid-set is a one-line error naming the file
+    fs::remove(frames / "frame_000042_cam1.exr");
+    CHECK(train("--frames '" + frames.string() + "'", "broken.blob") != 0);
+    const std::string missing = read_text(dir / "broken.blob.log");
+    CHECK(missing.find("frame_000042_cam1.exr: missing") != std::string::npos);
+    CHECK(std::count(missing.begin(), missing.end(), '\n') == 1);
+    fs::copy_file(frames / "frame_000042_cam0.exr", frames / "frame_000042_cam1.exr");
+    CHECK(train("--frames '" + frames.string() + "'", "broken.blob") != 0);
+    const std::string moved = read_text(dir / "broken.blob.log");
+    CHECK(moved.find("frame_000042_cam1.exr: camera_name") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "broken.blob"));
     fs::remove_all(dir);
   }
 }

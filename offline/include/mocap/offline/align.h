@@ -36,7 +36,9 @@ struct LleProblem {
   int32_t n = 0;
   int32_t words_per_image = 0;
   int32_t cameras = 1;    ///< m (the blob's camera count)
-  Eigen::MatrixXd poses;  ///< n × P
+  Eigen::MatrixXd poses;  ///< n × P: what the model outputs (the blob's training poses)
+  /// n × F: the space of the pose graph and M^p (segment_end_features: elbows, wrists); empty = poses.
+  Eigen::MatrixXd pose_features;
   uint32_t pose_encoding = kPoseEncodingRot6d;
   int32_t k = 12;         ///< image neighbours of the training graph (M^X)
   int32_t k_project = 0;  ///< image neighbours of the shipped out-of-sample projection (blob k); 0 = k

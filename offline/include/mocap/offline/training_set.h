@@ -23,11 +23,27 @@ struct TrainingSet {
   std::vector<uint64_t> images;       ///< n × words_per_image
   Eigen::MatrixXd poses;              ///< n × 6·J: each active joint's local rotation, 6-D form
   std::vector<int32_t> active_joints; ///< skeleton indices, in pose-vector order
+  Eigen::MatrixXd pose_features;      ///< n × 3·J: segment_end_features of the poses (the pose graph's space)
   double render_s = 0;                ///< wall time of rendering + preprocessing
 };
 
 /// The 6-D form of each active joint's local rotation (r00 r10 r20 r01 r11 r21, pose.h).
 Eigen::VectorXd pose_vector(const sim::Pose& pose, const std::vector<int32_t>& active_joints);
+
+/// Where each active joint's segment ends in the joint's own frame: down its first-child chain, the
+/// head of the first joint that is active or starts a new segment (a name stem other than the
+/// joint's: MakeHuman splits a limb into twist bones, upperarm01 → upperarm02 → lowerarm01, so an
+/// upper arm ends at the elbow, lowerarm01's head, and a forearm at the wrist), or the chain's last
+/// rest tail. Metres, from the rest pose.
+std::vector<Eigen::Vector3d> segment_ends_in_joint(const sim::Body& body, const std::vector<int32_t>& active_joints);
+
+/// The pose features of the pose graph and M^p: for every pose (a row of 6-D rotations of
+/// `active_joints`, every other joint at rest, root fixed) the world positions of the active joints'
+/// segment ends (elbows, wrists), metres. Unlike the 6-D rotations these are smooth where the
+/// shoulder swings far from rest and weigh a joint by the length of what it moves, so neighbours
+/// in this space are neighbours in what the cameras see (and in MPJPE).
+Eigen::MatrixXd segment_end_features(const sim::Body& body, const std::vector<int32_t>& active_joints,
+                                     const Eigen::MatrixXd& poses);
 
 /// Renders every pose of `pose_set` in every camera of `rig` (all cores, progress on stderr) and
 /// preprocesses the masks with the firmware's preprocess_frames. Throws mocap::sim::Error naming
@@ -49,6 +65,16 @@ enum class NoiseTarget { kSilhouetteBox, kTile };
 TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& pose_set,
                                 int32_t threads, bool progress, const sim::NoiseSpec* noise = nullptr,
                                 NoiseTarget flips_on = NoiseTarget::kSilhouetteBox);
+
+/// A training set from frames rendered elsewhere: the EXR files DIR/frame_NNNNNN_camC.exr
+/// (sim/exr.h; C = 0..m−1 for every frame N = 0..n−1, no gaps), each a 0/1 person mask with its
+/// camera in the header. The rig is the cameras of frame 0 (`rig_out`); every later file must hold
+/// the same camera. The poses are `poses` (frame i of the set = frame N = i; its size must be n)
+/// or, when null, the `pose` / `pose_joints` header attributes that mocap-sim writes. Reads and
+/// preprocesses on `threads` threads. Throws mocap::sim::Error naming the file and field for a
+/// missing or foreign file, a camera that differs from frame 0's, or a pose count that differs.
+TrainingSet load_training_set(const std::string& dir, const sim::Body& body, const sim::PoseSet* poses,
+                              int32_t threads, bool progress, sim::Rig& rig_out);
 
 /// The LLE problem over a training set's images and poses, with LleProblem's defaults for the
 /// rest. It points into `set`, which must outlive it.

@@ -37,6 +37,10 @@ struct ExrFrame {
 /// Writes `frame` to `path` atomically (temp file + rename). Throws Error "PATH: what".
 void write_exr(const std::string& path, const ExrFrame& frame);
 
+/// The file of camera `camera` (rig order) for frame `frame` in a directory of frames:
+/// DIR/frame_NNNNNN_camC.exr. mocap-sim writes it; mocap-train --frames reads it.
+std::string exr_frame_path(const std::string& dir, int32_t frame, size_t camera);
+
 /// Reads a file written by write_exr. Throws Error "PATH: what" for a missing, corrupt, truncated
 /// or foreign file (one without the mask channel or the camera attributes).
 ExrFrame read_exr(const std::string& path);
