@@ -104,6 +104,8 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   r.method = method;
   r.n_train = mv.n;
   r.n_test = test.n;
+  r.joints = joints;
+  int32_t failed = 0;
   Estimate est;
   std::vector<float> pose(static_cast<size_t>(mv.pose_dim));
   const auto t0 = std::chrono::steady_clock::now();
@@ -120,6 +122,7 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
       std::copy(est.pose, est.pose + mv.pose_dim, pose.begin());
     }
     double direction_sum = 0, geodesic_sum = 0;
+    bool over = false;
     for (int32_t j = 0; j < joints; ++j) {
       float truth6[6], r_est[9], r_true[9];
       for (int32_t c = 0; c < 6; ++c) truth6[c] = static_cast<float>(test.poses(q, 6 * j + c));
@@ -131,8 +134,12 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
         d_true[row] = r_true[3 * row] * rest[j][0] + r_true[3 * row + 1] * rest[j][1] + r_true[3 * row + 2] * rest[j][2];
       }
       direction_sum += direction_angle_rad(d_est, d_true) * kDegPerRad;
-      geodesic_sum += geodesic_angle_rad(r_est, r_true) * kDegPerRad;
+      const double geodesic_deg = geodesic_angle_rad(r_est, r_true) * kDegPerRad;
+      geodesic_sum += geodesic_deg;
+      r.joint_geodesic_error_deg.push_back(geodesic_deg);
+      over = over || geodesic_deg > kJointErrorThresholdDeg;
     }
+    failed += over ? 1 : 0;
     r.estimates.insert(r.estimates.end(), pose.begin(), pose.end());
     r.direction_error_deg.push_back(direction_sum / joints);
     r.geodesic_error_deg.push_back(geodesic_sum / joints);
@@ -142,11 +149,15 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   r.p95_deg = percentile(r.direction_error_deg, 0.95);
   r.max_deg = *std::max_element(r.direction_error_deg.begin(), r.direction_error_deg.end());
   r.mean_geodesic_deg = std::accumulate(r.geodesic_error_deg.begin(), r.geodesic_error_deg.end(), 0.0) / test.n;
+  r.frac_over_threshold = static_cast<double>(failed) / test.n;
+  r.mean_joint_geodesic_deg.assign(static_cast<size_t>(joints), 0.0);
+  for (size_t i = 0; i < r.joint_geodesic_error_deg.size(); ++i)
+    r.mean_joint_geodesic_deg[i % static_cast<size_t>(joints)] += r.joint_geodesic_error_deg[i] / test.n;
   return r;
 }
 
 double mpjpe_mm(const sim::Body& body, const std::vector<sim::Pose>& truth, const std::vector<int32_t>& active_joints,
-                const EvaluationResult& result) {
+                const EvaluationResult& result, std::vector<double>* end_error_mm) {
   const size_t pose_dim = 6 * active_joints.size();
   if (truth.size() != static_cast<size_t>(result.n_test) || result.estimates.size() != truth.size() * pose_dim)
     throw sim::Error("mpjpe: " + std::to_string(truth.size()) + " true poses for " + std::to_string(result.n_test) +
@@ -176,6 +187,7 @@ double mpjpe_mm(const sim::Body& body, const std::vector<sim::Pose>& truth, cons
     tail_in_joint.push_back(rest[static_cast<size_t>(j)].inverse() * end_m);
   }
   double sum_m = 0;
+  if (end_error_mm) end_error_mm->clear();
   std::vector<Eigen::Isometry3d> world_true, world_est;
   for (size_t q = 0; q < truth.size(); ++q) {
     sim::Pose estimate = truth[q];
@@ -192,7 +204,9 @@ double mpjpe_mm(const sim::Body& body, const std::vector<sim::Pose>& truth, cons
     sim::world_from_joint(body.skeleton, estimate, world_est);
     for (size_t a = 0; a < active_joints.size(); ++a) {
       const size_t j = static_cast<size_t>(active_joints[a]);
-      sum_m += (world_est[j] * tail_in_joint[a] - world_true[j] * tail_in_joint[a]).norm();
+      const double distance_m = (world_est[j] * tail_in_joint[a] - world_true[j] * tail_in_joint[a]).norm();
+      sum_m += distance_m;
+      if (end_error_mm) end_error_mm->push_back(1e3 * distance_m);
     }
   }
   return 1e3 * sum_m / static_cast<double>(truth.size() * active_joints.size());

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <iterator>
 #include <limits>
 #include <random>
 
@@ -352,6 +354,30 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
   return set;
 }
 
+// FILE, or every file matching a '*' pattern in its last path component, in name order.
+std::vector<std::string> clip_files(const std::string& spec, const std::string& file) {
+  const std::filesystem::path path(file);
+  const std::string pattern = path.filename().string();
+  const size_t star = pattern.find('*');
+  if (star == std::string::npos) return {file};
+  if (pattern.find('*', star + 1) != std::string::npos) throw Error("spec '" + spec + "': at most one '*' in a file name");
+  if (file.find('*') < file.size() - pattern.size()) throw Error("spec '" + spec + "': '*' only in the last path component");
+  const std::string prefix = pattern.substr(0, star), suffix = pattern.substr(star + 1);
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  std::error_code ec;
+  std::vector<std::string> files;
+  for (std::filesystem::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.size() >= prefix.size() + suffix.size() && name.compare(0, prefix.size(), prefix) == 0 &&
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0 && it->is_regular_file())
+      files.push_back((dir / name).string());
+  }
+  if (ec) throw Error("spec '" + spec + "': cannot list " + dir.string() + ": " + ec.message());
+  if (files.empty()) throw Error("spec '" + spec + "': no file matches '" + file + "'");
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
 PoseSet bvh_set(const std::string& spec, const std::string& rest, const Body& body) {
   std::string file = rest;
   int32_t stride = 1;
@@ -369,20 +395,25 @@ PoseSet bvh_set(const std::string& spec, const std::string& rest, const Body& bo
   RetargetOptions options;
   options.pin_root_translation = true;
   options.pin_root_rotation = true;
-  const Retargeter retargeter(read_bvh(file), body, options);
   PoseSet set;
   set.spec = spec;
-  set.frame_time_s = retargeter.frame_time_s() * stride;
-  for (int32_t f = 0; f < retargeter.frame_count(); f += stride) set.poses.push_back(retargeter.pose(f));
-  for (int32_t j : retargeter.mapped_body_joints()) {
-    if (body.skeleton.parent[static_cast<size_t>(j)] >= 0) set.active_joints.push_back(body.skeleton.names[static_cast<size_t>(j)]);
+  bool first = true;
+  for (const std::string& path : clip_files(spec, file)) {
+    const Retargeter retargeter(read_bvh(path), body, options);
+    const double frame_time_s = retargeter.frame_time_s() * stride;
+    set.frame_time_s = first || set.frame_time_s == frame_time_s ? frame_time_s : 0.0;
+    for (int32_t f = 0; f < retargeter.frame_count(); f += stride) set.poses.push_back(retargeter.pose(f));
+    if (first) {
+      for (int32_t j : retargeter.mapped_body_joints()) {
+        if (body.skeleton.parent[static_cast<size_t>(j)] >= 0) set.active_joints.push_back(body.skeleton.names[static_cast<size_t>(j)]);
+      }
+    }
+    first = false;
   }
   return set;
 }
 
-}  // namespace
-
-PoseSet make_pose_set(const std::string& spec, const Body& body) {
+PoseSet single_pose_set(const std::string& spec, const Body& body) {
   const size_t colon = spec.find(':');
   const std::string kind = spec.substr(0, colon);
   const std::string rest = colon == std::string::npos ? std::string() : spec.substr(colon + 1);
@@ -394,7 +425,65 @@ PoseSet make_pose_set(const std::string& spec, const Body& body) {
     return upper_body_set(spec, size, body);
   }
   if (kind == "bvh") return bvh_set(spec, rest, body);
-  throw Error("spec '" + spec + "': unknown kind '" + kind + "' (expected left-arm:N[:seed], left-arm-motion:N[:seed], upper-body:N[:seed] or bvh:FILE[:stride])");
+  if (kind == "bvh-upper-body") {
+    PoseSet set = select_joints(bvh_set(spec, rest, body), upper_body_joints(), body);
+    set.spec = spec;
+    return set;
+  }
+  throw Error("spec '" + spec + "': unknown kind '" + kind + "' (expected left-arm:N[:seed], left-arm-motion:N[:seed], "
+              "upper-body:N[:seed], bvh:FILE[:stride], bvh-upper-body:FILE[:stride], or SPEC+SPEC+...)");
+}
+
+}  // namespace
+
+const std::vector<std::string>& upper_body_joints() {
+  static const std::vector<std::string> joints = {"upperarm01.L", "lowerarm01.L", "upperarm01.R", "lowerarm01.R"};
+  return joints;
+}
+
+PoseSet select_joints(const PoseSet& set, const std::vector<std::string>& joints, const Body& body) {
+  std::vector<bool> keep(static_cast<size_t>(body.skeleton.joint_count()), false);
+  for (const std::string& name : joints) {
+    if (std::find(set.active_joints.begin(), set.active_joints.end(), name) == set.active_joints.end())
+      throw Error("spec '" + set.spec + "': joint '" + name + "' is not active in the set");
+    keep[static_cast<size_t>(body.skeleton.require(name, "body " + body.source_path))] = true;
+  }
+  PoseSet out = set;
+  out.active_joints = joints;
+  const Pose rest = rest_pose(body.skeleton);
+  for (Pose& pose : out.poses) {
+    pose.root_translation_m = rest.root_translation_m;
+    for (size_t j = 0; j < pose.local_rotation.size(); ++j)
+      if (!keep[j]) pose.local_rotation[j] = rest.local_rotation[j];
+  }
+  return out;
+}
+
+PoseSet make_pose_set(const std::string& spec, const Body& body) {
+  if (spec.find('+') == std::string::npos) return single_pose_set(spec, body);
+  PoseSet set;
+  set.spec = spec;
+  size_t begin = 0;
+  for (bool first = true; begin <= spec.size(); first = false) {
+    const size_t plus = std::min(spec.find('+', begin), spec.size());
+    const std::string part_spec = spec.substr(begin, plus - begin);
+    if (part_spec.empty()) throw Error("spec '" + spec + "': empty part between '+'");
+    PoseSet part = single_pose_set(part_spec, body);
+    if (first) {
+      set.active_joints = part.active_joints;
+      set.frame_time_s = part.frame_time_s;
+      set.kept_fraction = part.kept_fraction;
+    } else {
+      std::vector<std::string> a = set.active_joints, b = part.active_joints;
+      std::sort(a.begin(), a.end());
+      std::sort(b.begin(), b.end());
+      if (a != b) throw Error("spec '" + spec + "': part '" + part_spec + "' moves other joints than the first part");
+      if (part.frame_time_s != set.frame_time_s) set.frame_time_s = 0;
+    }
+    set.poses.insert(set.poses.end(), std::make_move_iterator(part.poses.begin()), std::make_move_iterator(part.poses.end()));
+    begin = plus + 1;
+  }
+  return set;
 }
 
 Eigen::Vector3d left_upper_arm_direction(const Body& body, const Pose& pose) {

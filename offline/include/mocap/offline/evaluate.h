@@ -15,6 +15,9 @@
 
 namespace mocap::offline {
 
+/// A test pose counts as failed when any joint's geodesic error is above this (issue 6: 15°).
+constexpr double kJointErrorThresholdDeg = 15.0;
+
 enum class EvalMethod { kOutOfSample, kResolve, kImageKnn };
 
 /// "oos", "resolve", "image-knn"; throws mocap::sim::Error for anything else.
@@ -29,6 +32,11 @@ struct EvaluationResult {
   std::vector<double> geodesic_error_deg;   ///< per test pose: mean per-joint geodesic rotation error
   double mean_deg = 0, p95_deg = 0, max_deg = 0;   ///< of direction_error_deg
   double mean_geodesic_deg = 0;
+  int32_t joints = 0;                       ///< active joints (pose_dim / 6)
+  std::vector<double> joint_geodesic_error_deg;  ///< n_test × joints, row-major: each joint's geodesic error
+  std::vector<double> mean_joint_geodesic_deg;   ///< per joint (pose-vector order): mean over test poses
+  double frac_over_threshold = 0;           ///< share of test poses with any joint's geodesic error
+                                            ///< above kJointErrorThresholdDeg (issue 6)
   double seconds_per_query = 0;
   std::vector<float> estimates;             ///< n_test × pose_dim: the shipped pose vectors
 };
@@ -37,9 +45,10 @@ struct EvaluationResult {
 /// by the estimate's, forward kinematics on the body's skeleton, and the distance of each active
 /// joint's bone end (its rest tail carried by the joint: the elbow for an upper arm, the wrist for a
 /// forearm) from where the true pose puts it; the mean over joints and poses. `active_joints` are
-/// skeleton indices in pose-vector order (TrainingSet::active_joints).
+/// skeleton indices in pose-vector order (TrainingSet::active_joints). If `end_error_mm` is given
+/// it receives every distance (mm), n_test × joints row-major, for per-joint and per-pose tables.
 double mpjpe_mm(const sim::Body& body, const std::vector<sim::Pose>& truth, const std::vector<int32_t>& active_joints,
-                const EvaluationResult& result);
+                const EvaluationResult& result, std::vector<double>* end_error_mm = nullptr);
 
 /// `k_out` = 0 uses the blob's. Resolve retrains the manifold from the blob's images and poses with
 /// its mu, k, reg (needs the n×n eigenproblem per query: slow).

@@ -32,9 +32,28 @@ struct PoseSet {
 ///    root pinned: zero translation and identity rotation, so the body faces +Z as the rigs expect.
 ///    Active joints: every mapped body joint but the root. Held-out clips are accepted here; the
 ///    trainer is the one to refuse them.
+///  - "bvh-upper-body:FILE[:stride]": the upper-body poses of a clip (protocol B): as "bvh", but
+///    only the shoulders and elbows keep the clip's local rotations; every other joint is at rest
+///    (root fixed). Active joints: those of "upper-body", in its order.
+///    For both clip kinds, a '*' in the last path component of FILE names every matching file,
+///    in name order (e.g. "bvh-upper-body:data/bvh/train/*.bvh:4"); no match is an error.
+///  - "SPEC+SPEC+...": the sets one after another. All parts must have the same active joints
+///    (as a set; the pose vectors use the first part's order). frame_time_s is kept only if every
+///    part has the same one.
 /// The seed defaults to 1. The same spec gives the same poses. Throws Error "spec 'S': what" on a
 /// bad spec, or the file error for a bad clip.
 PoseSet make_pose_set(const std::string& spec, const Body& body);
+
+/// The joints of "upper-body" and "bvh-upper-body", in pose-vector order: upperarm01.L,
+/// lowerarm01.L, upperarm01.R, lowerarm01.R.
+const std::vector<std::string>& upper_body_joints();
+
+/// `set` with only `joints` (body joint names) moving: every other joint's local rotation is set
+/// to rest (identity) and the root translation to zero; active_joints becomes `joints`, in that
+/// order. This is how a clip is evaluated on the joints a model was trained on. Throws Error
+/// "spec 'S': joint 'x' is not active in the set" if a joint is not among set.active_joints, or
+/// "body: unknown joint" if the body has no such joint.
+PoseSet select_joints(const PoseSet& set, const std::vector<std::string>& joints, const Body& body);
 
 /// Unit direction of the left upper arm (upperarm01.L head -> lowerarm01.L head) in a posed body.
 Eigen::Vector3d left_upper_arm_direction(const Body& body, const Pose& pose);
