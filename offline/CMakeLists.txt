@@ -5,7 +5,8 @@ find_package(CLI11 CONFIG REQUIRED)
 
 add_library(mocap_offline STATIC
   src/align.cpp src/eigensolver.cpp src/kernel_weights.cpp src/knn_graph.cpp src/lle.cpp src/npy.cpp
-  src/progress.cpp src/resolve.cpp src/synthetic.cpp src/training_set.cpp src/evaluate.cpp src/model_blob.cpp src/temporal.cpp)
+  src/progress.cpp src/resolve.cpp src/synthetic.cpp src/training_set.cpp src/evaluate.cpp src/model_blob.cpp src/temporal.cpp
+  src/noise_sweep.cpp)
 target_include_directories(mocap_offline PUBLIC include)
 # The simulator renders the training set; its Error is the host tools' error type.
 target_link_libraries(mocap_offline PUBLIC mocap_sim mocap_core mocap_blob_writer Eigen3::Eigen Spectra::Spectra Threads::Threads mocap_warnings)

@@ -121,6 +121,7 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
         fail("estimate", q, s);
       std::copy(est.pose, est.pose + mv.pose_dim, pose.begin());
     }
+    r.confidence.push_back(method == EvalMethod::kResolve ? std::nan("") : static_cast<double>(est.confidence));
     double direction_sum = 0, geodesic_sum = 0;
     bool over = false;
     for (int32_t j = 0; j < joints; ++j) {

@@ -17,6 +17,7 @@
 #include "mocap/knn.h"
 #include "mocap/offline/align.h"
 #include "mocap/offline/evaluate.h"
+#include "mocap/offline/noise_sweep.h"
 #include "mocap/offline/model_blob.h"
 #include "mocap/offline/temporal.h"
 #include "mocap/pose.h"
@@ -135,6 +136,16 @@ int main(int argc, char** argv) {
                                    "through the firmware's temporal filter and report jitter and error with and without it");
   app.add_option("--filter-config", filter_config_text, "measurement_std=X,acceleration_psd=Y[,max_gap_ms=Z] "
                                                         "(default: the firmware's KalmanConfig)");
+  std::string sweep_text, sweep_dir;
+  uint64_t sweep_seed = 3;
+  app.add_option("--noise-sweep", sweep_text, "also run the robustness sweep with every method but resolve: 'all' "
+                                              "(flips 1/2/5/10 % in the box and on the tiles, erode and dilate 1/2/3 px, "
+                                              "2 blobs of radius 10/20/40 px, camera rotation 1 and 2 deg) or "
+                                              "kind:level,... (offline/noise_sweep.h); a table, and in --json a "
+                                              "\"noise_sweep\" array per method with the confidence's ROC AUCs");
+  app.add_option("--noise-sweep-seed", sweep_seed, "seed of every --noise-sweep level")->capture_default_str();
+  app.add_option("--noise-sweep-dir", sweep_dir, "write the sweep's CSV and figures (offline/plots/plot_noise.py) "
+                                                 "to DIR/<method>/");
   app.add_flag("--quiet", quiet, "no progress lines");
   CLI11_PARSE(app, argc, argv);
   try {
@@ -170,6 +181,17 @@ int main(int argc, char** argv) {
     std::printf("mocap-eval: %s on %d test poses (%s), n_train %d, protocol %s, mu %g, k %d, k_out %d, noise '%s'\n",
                 blob_path.c_str(), test.n, test_spec.c_str(), blob.model.n, blob.metadata->protocol, blob.metadata->mu,
                 blob.model.k, blob.model.k_out, (noise_text + (noise_text.empty() ? "" : " on " + noise_on)).c_str());
+    std::vector<NoiseSweep> sweeps;
+    if (!sweep_text.empty()) {
+      if (!noise_text.empty()) throw sim::Error("--noise-sweep: give it without --noise (the sweep sets the noise)");
+      std::vector<EvalMethod> sweep_methods;
+      for (const std::string& m : methods)
+        if (parse_eval_method(m) != EvalMethod::kResolve) sweep_methods.push_back(parse_eval_method(m));
+      if (sweep_methods.empty()) throw sim::Error("--noise-sweep: needs --method oos or image-knn (resolve has no confidence)");
+      const std::vector<NoiseLevel> levels =
+          sweep_text == "all" ? default_noise_levels(sweep_seed) : parse_noise_levels(sweep_text, sweep_seed);
+      sweeps = run_noise_sweep(blob, rig, body, pose_set, levels, sweep_methods, k_out, threads, !quiet);
+    }
     std::vector<EvaluationResult> results;
     std::printf("  %-10s %9s %9s %9s %12s %12s\n", "method", "mean_deg", "p95_deg", "max_deg", "geodesic_deg", "ms/query");
     for (size_t i = 0; i < methods.size(); ++i) {
@@ -215,6 +237,24 @@ int main(int argc, char** argv) {
                     multi_joint ? (", \"mpjpe_mm\": " + std::to_string(mpjpe)).c_str() : "");
       json += buf;
       if (filter) json.insert(json.size() - 1, filter_json);  // inside the method's object
+      for (const NoiseSweep& sweep : sweeps)
+        if (sweep.method == eval_method_name(r.method))
+          json.insert(json.size() - 1, ", \"noise_sweep\": " + noise_sweep_json(sweep));
+    }
+    for (const NoiseSweep& sweep : sweeps) {
+      std::printf("  noise sweep, %s (error: mean over joints of the bone direction angle; ratio: mean / clean mean; "
+                  "AUCs: low confidence flags the level's frames against clean ones, and error > 10 deg):\n%s",
+                  sweep.method.c_str(), noise_sweep_table(sweep).c_str());
+      if (!sweep_dir.empty()) {
+        char label[200];
+        std::snprintf(label, sizeof label, "protocol %s, n = %d, m = %d, d = %d, test %s", blob.metadata->protocol,
+                      blob.model.n, blob.model.m, blob.model.d, test_spec.c_str());
+        const std::string dir = sweep_dir + "/" + sweep.method;
+        write_noise_sweep_csv(sweep, dir, label);
+        const std::string command = "/usr/bin/python3 '" MOCAP_SOURCE_DIR "/offline/plots/plot_noise.py' '" + dir + "'";
+        if (std::system(command.c_str()) != 0) throw sim::Error("--noise-sweep-dir: " + command + " failed");
+        std::printf("  noise sweep figures: %s\n", dir.c_str());
+      }
     }
     json += "]\n";
     std::printf("  precision@%d (among the %d nearest poses, %d training queries): manifold %.3f, image %.3f, "

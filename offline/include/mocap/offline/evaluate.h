@@ -30,6 +30,7 @@ struct EvaluationResult {
   std::vector<double> direction_error_deg;  ///< per test pose: mean over active joints of the angle
                                             ///< between R·rest_bone_direction and the truth (eq. 9 × 90)
   std::vector<double> geodesic_error_deg;   ///< per test pose: mean per-joint geodesic rotation error
+  std::vector<double> confidence;           ///< per test pose: Estimate::confidence (NaN for resolve)
   double mean_deg = 0, p95_deg = 0, max_deg = 0;   ///< of direction_error_deg
   double mean_geodesic_deg = 0;
   int32_t joints = 0;                       ///< active joints (pose_dim / 6)
