@@ -25,20 +25,26 @@ namespace {
 
 constexpr const char* kToolVersion = "mocap-train 0.2.0";
 
-// Everything --protocol sets that the command line does not (the rig and body defaults are the
-// paper rig and the shipped body for every protocol). Protocol A is the paper's §6 experiment;
-// the projection k and the validation criterion were measured in the protocol A study
-// (docs/protocol_a.md) on training-set validation only: a projection k other than the graph's,
-// larger mu or a p95/max criterion did not help.
+// Everything --protocol sets that the command line does not (the body default is the shipped
+// body for every protocol). Protocol A is the paper's §6 experiment; the projection k and the
+// validation criterion were measured in the protocol A study (docs/protocol_a.md) on
+// training-set validation only: a projection k other than the graph's, larger mu or a p95/max
+// criterion did not help. Protocol B is issue 6's upper body; its values were chosen on the
+// sampled development set and a development train clip (docs/protocol_b.md).
 struct ProtocolDefaults {
   std::string poses;
+  std::string rig;
   int32_t k = 12, k_pose = 12, dim = 3, k_out_min = 8, k_out_max = 12;  // projection k = graph k
   std::string criterion = "mean";
 };
 
 ProtocolDefaults protocol_defaults(const std::string& protocol) {
-  if (protocol == "A") return ProtocolDefaults{"left-arm:2000:1", 12, 12, 3, 8, 12, "mean"};
-  throw sim::Error("--protocol: unknown protocol '" + protocol + "' (known: A)");
+  if (protocol == "A")
+    return ProtocolDefaults{"left-arm:2000:1", MOCAP_DATA_DIR "/rigs/paper_2cam.toml", 12, 12, 3, 8, 12, "mean"};
+  if (protocol == "B")
+    return ProtocolDefaults{"upper-body:4000:1+bvh-upper-body:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4",
+                            MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 8, 8, 12, "mean"};
+  throw sim::Error("--protocol: unknown protocol '" + protocol + "' (known: A, B)");
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -74,7 +80,7 @@ std::string values_text(const Eigen::VectorXd& v, double next) {
 
 int main(int argc, char** argv) {
   CLI::App app{"mocap-train: render the training set, learn the aligned LLE manifold, write the model blob"};
-  std::string rig_path = MOCAP_DATA_DIR "/rigs/paper_2cam.toml", body_path = sim::default_body_path();
+  std::string rig_path, body_path = sim::default_body_path();
   std::string poses_spec, out_path, protocol = "A", mu_text = "auto", export_dir, frames_dir;
   int32_t k = 12, k_pose = 12, dim = 3, k_out = 0, threads = 0;
   double reg = 1e-3;
@@ -82,16 +88,19 @@ int main(int argc, char** argv) {
   bool quiet = false;
   int32_t k_project = 0;
   std::string criterion_text, pose_space = "segment-ends";
-  app.add_option("--rig", rig_path, "calibration.toml of the cameras")->capture_default_str();
+  app.add_option("--rig", rig_path, "calibration.toml of the cameras (default: the protocol's: A paper_2cam, "
+                                    "B ring_4cam)");
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
-  app.add_option("--poses", poses_spec, "training pose set: left-arm:N[:seed], upper-body:N[:seed], bvh:FILE[:stride] "
-                                        "(default: the protocol's set)");
+  app.add_option("--poses", poses_spec, "training pose set: left-arm:N[:seed], upper-body:N[:seed], bvh:FILE[:stride], "
+                                        "bvh-upper-body:FILE[:stride], SPEC+SPEC+... (default: the protocol's set)");
   app.add_option("--frames", frames_dir, "train on frames rendered elsewhere: DIR/frame_NNNNNN_camC.exr (sim/exr.h; "
                                          "mocap-sim --out writes them); the cameras come from the files, the poses "
                                          "from their headers or from --poses (frame i = pose i)");
   app.add_option("--protocol", protocol, "experiment protocol; A = the paper's left-arm experiment: poses "
                                          "left-arm:2000:1, k = 12, k_pose = 12, d = 3, k_out validated in 8..12, "
-                                         "paper rig and shipped body")->capture_default_str();
+                                         "paper rig and shipped body; B = the upper body (issue 6): poses "
+                                         "upper-body:4000:1 + the shoulders and elbows of data/bvh/train/*.bvh every "
+                                         "4th frame, d = 8, four-camera ring")->capture_default_str();
   app.add_option("--k", k, "image neighbours of the training graph")->check(CLI::Range(2, kMaxK))->capture_default_str();
   app.add_option("--k-project", k_project, "image neighbours of the shipped projection (blob k); 0 = --k")
       ->check(CLI::Range(0, kMaxK))->capture_default_str();
@@ -120,6 +129,7 @@ int main(int argc, char** argv) {
       throw sim::Error("--pose-space: '" + pose_space + "' (segment-ends or rot6d)");
     const bool poses_from_headers = !frames_dir.empty() && poses_spec.empty();
     if (poses_spec.empty() && frames_dir.empty()) poses_spec = defaults.poses;
+    if (app.count("--rig") == 0) rig_path = defaults.rig;
     if (app.count("--k") == 0) k = defaults.k;
     if (app.count("--k-pose") == 0) k_pose = defaults.k_pose;
     if (app.count("--dim") == 0) dim = defaults.dim;
