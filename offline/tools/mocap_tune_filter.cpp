@@ -120,6 +120,7 @@ int main(int argc, char** argv) {
                                      csv_path, trace_dir;
   double rate_hz = 30, max_increase_deg = 0.5;
   int32_t threads = 2;
+  std::string method_text = "oos";
   app.add_option("--blob", blob_path, "model blob from mocap-train")->required();
   app.add_option("--clips", clips_text, "comma list of BVH files (data/bvh/train/... to tune)")->required();
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
@@ -134,9 +135,12 @@ int main(int argc, char** argv) {
   app.add_option("--csv", csv_path, "write the grid rows as CSV to FILE (for plot_temporal.py)");
   app.add_option("--trace-dir", trace_dir, "write per-frame joint angles (truth, unfiltered, filtered) per clip, "
                                            "at the chosen (or given) config, to DIR/CLIP.csv");
+  app.add_option("--method", method_text, "estimator: oos or image-knn")->capture_default_str();
   app.add_option("--threads", threads, "render threads")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
+    const EvalMethod method = parse_eval_method(method_text);
+    if (method == EvalMethod::kResolve) throw sim::Error("--method: resolve is too slow for whole clips (oos or image-knn)");
     const bool grid = !std_text.empty() || !psd_text.empty();
     if (grid && !config_text.empty()) throw sim::Error("--config: give either a grid or one config, not both");
     const std::vector<std::string> paths = split(clips_text);
@@ -167,7 +171,7 @@ int main(int argc, char** argv) {
       const sim::PoseSet set = restrict_to_blob_joints(blob, sim::make_pose_set("bvh:" + p + ":" + std::to_string(c.stride), body), body);
       c.frame_time_s = set.frame_time_s;
       c.test = render_training_set(rig, body, set, threads, false);
-      c.unfiltered = evaluate_blob(blob, c.test, EvalMethod::kOutOfSample);
+      c.unfiltered = evaluate_blob(blob, c.test, method);
       std::fprintf(stderr, "mocap-tune-filter: %s: %d frames at %.1f Hz (stride %d)\n", p.c_str(), c.test.n,
                    1.0 / c.frame_time_s, c.stride);
       clips.push_back(std::move(c));
@@ -191,11 +195,12 @@ int main(int argc, char** argv) {
       configs.push_back(parse_kalman_config(config_text));
     }
 
-    std::printf("mocap-tune-filter: %s, %zu clips, %.0f Hz, protocol %s, n_train %d\n", blob_path.c_str(), clips.size(),
-                rate_hz, blob.metadata->protocol, blob.model.n);
+    std::printf("mocap-tune-filter: %s, %zu clips, %.0f Hz, method %s, protocol %s, n_train %d\n", blob_path.c_str(),
+                clips.size(), rate_hz, eval_method_name(method), blob.metadata->protocol, blob.model.n);
     std::printf("  %-15s %-16s %11s %11s %14s %14s %12s %8s\n", "measurement_std", "acceleration_psd", "geodesic_deg",
                 "filtered", "jitter_deg/s2", "filtered", "truth", "ratio");
-    std::string json = "{\"rate_hz\": " + std::to_string(rate_hz) + ", \"grid\": [";
+    std::string json = "{\"rate_hz\": " + std::to_string(rate_hz) + ", \"method\": \"" + eval_method_name(method) +
+                       "\", \"grid\": [";
     std::ofstream csv;
     if (!csv_path.empty()) {
       csv.open(csv_path);

@@ -1,6 +1,6 @@
 # Unit tests of the offline numerics (tests/doctest_main.cpp provides main).
 add_executable(test_offline
-  test_knn_graph.cpp test_lle.cpp test_eigensolver.cpp test_align.cpp test_npy.cpp test_train.cpp
+  test_knn_graph.cpp test_lle.cpp test_eigensolver.cpp test_align.cpp test_npy.cpp test_train.cpp test_temporal.cpp
   $<TARGET_OBJECTS:mocap_doctest_main>)
 target_link_libraries(test_offline PRIVATE mocap_offline doctest::doctest mocap_warnings)
 target_compile_definitions(test_offline PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")

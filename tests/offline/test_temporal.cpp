@@ -1,0 +1,232 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "blob_writer.h"
+#include "mocap/offline/align.h"
+#include "mocap/offline/evaluate.h"
+#include "mocap/offline/model_blob.h"
+#include "mocap/offline/temporal.h"
+#include "mocap/offline/training_set.h"
+#include "mocap/pose.h"
+#include "mocap/sim/body.h"
+#include "mocap/sim/pose_set.h"
+#include "mocap/sim/rig.h"
+
+using namespace mocap::offline;
+
+namespace {
+
+constexpr double kRadPerDeg = 3.14159265358979323846 / 180.0;
+
+Eigen::Matrix3d rotation_deg(double angle_deg, const Eigen::Vector3d& axis) {
+  return Eigen::AngleAxisd(angle_deg * kRadPerDeg, axis.normalized()).toRotationMatrix();
+}
+
+// One row per frame, the 6-D forms (first two columns) of each joint's rotation.
+Eigen::MatrixXd rows_of(const std::vector<std::vector<Eigen::Matrix3d>>& frames) {
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(frames.size()), static_cast<Eigen::Index>(6 * frames[0].size()));
+  for (size_t f = 0; f < frames.size(); ++f)
+    for (size_t j = 0; j < frames[f].size(); ++j) {
+      const Eigen::Matrix3d& r = frames[f][j];
+      out.row(static_cast<Eigen::Index>(f)).segment<6>(static_cast<Eigen::Index>(6 * j))
+          << r(0, 0), r(1, 0), r(2, 0), r(0, 1), r(1, 1), r(2, 1);
+    }
+  return out;
+}
+
+// A smooth two-joint motion (constant angular velocity in each joint's frame, 30 Hz), and the same
+// with independent rotation noise of about `noise_deg` per frame, as float estimates.
+struct NoisyTrack {
+  Eigen::MatrixXd truth;
+  std::vector<float> noisy;
+};
+NoisyTrack noisy_track(int32_t frames, double noise_deg, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, noise_deg * kRadPerDeg / std::sqrt(3.0));
+  std::vector<std::vector<Eigen::Matrix3d>> truth, noisy;
+  const Eigen::Matrix3d start[2] = {rotation_deg(30, {1, 2, 0}), rotation_deg(70, {0, 1, 1})};
+  const Eigen::Vector3d rate_deg[2] = {{2, 1, 0}, {0, -1.5, 0.5}};  // per frame: 60 and 48 deg/s
+  for (int32_t f = 0; f < frames; ++f) {
+    std::vector<Eigen::Matrix3d> t, n;
+    for (int j = 0; j < 2; ++j) {
+      const Eigen::Vector3d w = rate_deg[j] * f;
+      const Eigen::Matrix3d r = start[j] * rotation_deg(w.norm(), w.norm() > 0 ? w : Eigen::Vector3d::UnitX());
+      const Eigen::Vector3d e(normal(rng), normal(rng), normal(rng));
+      t.push_back(r);
+      n.push_back(r * Eigen::AngleAxisd(e.norm(), e.normalized()).toRotationMatrix());
+    }
+    truth.push_back(t);
+    noisy.push_back(n);
+  }
+  NoisyTrack out;
+  out.truth = rows_of(truth);
+  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> nf = rows_of(noisy).cast<float>();
+  out.noisy.assign(nf.data(), nf.data() + nf.size());
+  return out;
+}
+
+Eigen::MatrixXd as_rows(const std::vector<float>& poses, Eigen::Index cols) {
+  return Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+             poses.data(), static_cast<Eigen::Index>(poses.size()) / cols, cols)
+      .cast<double>();
+}
+
+// Mean geodesic angle (deg) between two tracks of rows.
+double mean_angle_deg(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  double sum = 0;
+  int64_t count = 0;
+  for (Eigen::Index f = 0; f < a.rows(); ++f)
+    for (Eigen::Index j = 0; j < a.cols() / 6; ++j) {
+      float sa[6], sb[6], ra[9], rb[9];
+      for (int c = 0; c < 6; ++c) {
+        sa[c] = static_cast<float>(a(f, 6 * j + c));
+        sb[c] = static_cast<float>(b(f, 6 * j + c));
+      }
+      REQUIRE(mocap::rotation_from_rot6d(sa, ra));
+      REQUIRE(mocap::rotation_from_rot6d(sb, rb));
+      sum += mocap::geodesic_angle_rad(ra, rb) / kRadPerDeg;
+      ++count;
+    }
+  return sum / static_cast<double>(count);
+}
+
+// A fixed smoothing filter for these tests, so that they do not move with the tuned firmware
+// defaults: about 3° of measurement noise against slow accelerations.
+mocap::KalmanConfig smoothing_config() {
+  mocap::KalmanConfig c;
+  c.measurement_std = 0.05f;
+  c.acceleration_psd = 1.0f;
+  return c;
+}
+
+}  // namespace
+
+TEST_SUITE("offline.temporal") {
+  TEST_CASE("a rotation at constant angular velocity has zero jitter") {
+    // Given two joints each turning at a constant rate about a fixed axis of its own frame
+    std::vector<std::vector<Eigen::Matrix3d>> frames;
+    const Eigen::Matrix3d start0 = rotation_deg(40, {0, 0, 1}), start1 = rotation_deg(-25, {1, 1, 1});
+    for (int f = 0; f < 20; ++f)
+      frames.push_back({start0 * rotation_deg(3.0 * f, {1, 2, 3}), start1 * rotation_deg(-7.0 * f, {0, 1, 0})});
+    // When its jitter is measured at 30 Hz
+    const Jitter j = pose_jitter(rows_of(frames), 1.0 / 30.0);
+    // Then every one of the 18 triples × 2 joints counts and the acceleration is zero
+    CHECK(j.terms == 36);
+    CHECK(j.deg_per_frame2 == doctest::Approx(0.0).epsilon(1e-9));
+    CHECK(j.deg_per_frame2 < 1e-9);
+  }
+
+  TEST_CASE("the jitter of a short known sequence equals the hand computation") {
+    // Given one joint: rest, 10° about z, then a further 10° about its own x axis. Its angular
+    // velocities are ω0 = (0, 0, 10°) and ω1 = (10°, 0, 0) per frame, so |ω1 − ω0| = 10·√2 °/frame².
+    const std::vector<std::vector<Eigen::Matrix3d>> turn = {
+        {Eigen::Matrix3d::Identity()}, {rotation_deg(10, {0, 0, 1})}, {rotation_deg(10, {0, 0, 1}) * rotation_deg(10, {1, 0, 0})}};
+    const Jitter a = pose_jitter(rows_of(turn), 0.1);
+    CHECK(a.terms == 1);
+    CHECK(a.deg_per_frame2 == doctest::Approx(10.0 * std::sqrt(2.0)).epsilon(1e-9));
+    CHECK(a.deg_per_s2 == doctest::Approx(1000.0 * std::sqrt(2.0)).epsilon(1e-9));  // / 0.1 s²
+    // And an accelerating turn about z, 0°, 1°, 3°, 6°: ω = 1, 2, 3 °/frame, accelerations 1 and 1
+    const Eigen::Vector3d z(0, 0, 1);
+    const std::vector<std::vector<Eigen::Matrix3d>> speed_up = {
+        {rotation_deg(0, z)}, {rotation_deg(1, z)}, {rotation_deg(3, z)}, {rotation_deg(6, z)}};
+    const Jitter b = pose_jitter(rows_of(speed_up), 1.0 / 30.0);
+    CHECK(b.terms == 2);
+    CHECK(b.deg_per_frame2 == doctest::Approx(1.0).epsilon(1e-9));
+    CHECK(b.deg_per_s2 == doctest::Approx(900.0).epsilon(1e-9));
+  }
+
+  TEST_CASE("jitter counts only triples of consecutive triggers, so a dropped frame is no jump") {
+    // Given the accelerating turn of 1 °/frame² with frames 3 and 4 missing (sequence 0 1 2 5 6 7):
+    // the angles of 5, 6, 7 are those of a 1 °/frame² turn, but far from frame 2
+    const Eigen::Vector3d z(0, 0, 1);
+    std::vector<std::vector<Eigen::Matrix3d>> frames;
+    for (double a : {0.0, 1.0, 3.0, 50.0, 51.0, 53.0}) frames.push_back({rotation_deg(a, z)});
+    const Jitter j = pose_jitter(rows_of(frames), 1.0 / 30.0, {0, 1, 2, 5, 6, 7});
+    // Then only (0, 1, 2) and (5, 6, 7) count, each 1 °/frame²
+    CHECK(j.terms == 2);
+    CHECK(j.deg_per_frame2 == doctest::Approx(1.0).epsilon(1e-9));
+    CHECK_THROWS(pose_jitter(rows_of(frames), 1.0 / 30.0, {0, 1, 2}));
+  }
+
+  TEST_CASE("a smoothing filter halves the jitter of a noisy smooth track and brings it nearer the truth") {
+    // Given a smooth 30 Hz two-joint motion with 2° of independent noise per frame
+    const NoisyTrack track = noisy_track(300, 2.0, 11);
+    // When the estimates are run through the firmware filter as the Estimator runs it
+    int32_t resets = 0;
+    const std::vector<float> filtered = filter_clip(track.noisy, 12, 1.0 / 30.0, smoothing_config(), {}, &resets);
+    const Eigen::MatrixXd noisy = as_rows(track.noisy, 12), smooth = as_rows(filtered, 12);
+    const Jitter j_noisy = pose_jitter(noisy, 1.0 / 30.0), j_filtered = pose_jitter(smooth, 1.0 / 30.0);
+    const double e_noisy = mean_angle_deg(noisy, track.truth), e_filtered = mean_angle_deg(smooth, track.truth);
+    MESSAGE("jitter " << j_noisy.deg_per_frame2 << " -> " << j_filtered.deg_per_frame2 << " deg/frame^2, error "
+                      << e_noisy << " -> " << e_filtered << " deg");
+    // Then it started once, every output is a rotation, the jitter is at most half, the error lower
+    CHECK(resets == 1);
+    CHECK(j_filtered.deg_per_frame2 < 0.5 * j_noisy.deg_per_frame2);
+    CHECK(e_filtered < e_noisy);
+  }
+
+  TEST_CASE("a gap in the trigger sequence restarts the filter from the new measurement") {
+    // Given a noisy track whose triggers jump from 2 to 10
+    const NoisyTrack track = noisy_track(6, 2.0, 3);
+    const std::vector<uint64_t> sequence = {0, 1, 2, 10, 11, 12};
+    // When it is filtered
+    int32_t resets = 0;
+    const std::vector<float> filtered = filter_clip(track.noisy, 12, 1.0 / 30.0, mocap::KalmanConfig{}, sequence, &resets);
+    // Then the track restarted twice (first frame, after the gap), and at each restart the output is
+    // the measurement itself, projected (the measurement is already a rotation)
+    CHECK(resets == 2);
+    for (size_t f : {size_t{0}, size_t{3}})
+      for (size_t c = 0; c < 12; ++c) CHECK(filtered[f * 12 + c] == doctest::Approx(track.noisy[f * 12 + c]).epsilon(1e-6));
+    // And frame 1, filtered normally, differs from its measurement
+    double diff = 0;
+    for (size_t c = 0; c < 12; ++c) diff += std::fabs(filtered[12 + c] - track.noisy[12 + c]);
+    CHECK(diff > 1e-4);
+  }
+
+  TEST_CASE("a filter configuration is read from name=value pairs and a bad one is refused") {
+    const mocap::KalmanConfig c = parse_kalman_config("measurement_std=0.02,acceleration_psd=3.5,max_gap_ms=250");
+    CHECK(c.measurement_std == doctest::Approx(0.02));
+    CHECK(c.acceleration_psd == doctest::Approx(3.5));
+    CHECK(c.max_gap_ns == 250'000'000u);
+    CHECK(parse_kalman_config(format_kalman_config(c)).acceleration_psd == doctest::Approx(3.5));
+    CHECK_THROWS_WITH(parse_kalman_config("measurement_std=-1"),
+                      doctest::Contains("measurement_std = '-1'"));
+    CHECK_THROWS_WITH(parse_kalman_config("gain=2"), doctest::Contains("unknown field 'gain'"));
+  }
+
+  TEST_CASE("on a rendered CMU clip the filter lowers the jitter of a small left-arm model's estimates") {
+    // Given a small left-arm model (300 poses, paper rig) and 60 frames of a train clip at 30 Hz,
+    // the left upper arm only (the model's joint), the rest of the body at rest
+    const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/paper_2cam.toml");
+    const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
+    const TrainingSet train = render_training_set(rig, body, mocap::sim::make_pose_set("left-arm:300:5", body), 2, false);
+    LleProblem problem = lle_problem(train);
+    problem.threads = 2;
+    const TrainedManifold t = train_manifold(problem, 0.1, EigenSolverOptions{});
+    const std::vector<uint8_t> bytes =
+        mocap::write_blob(make_blob_contents(train, rig, body, t, problem.k, 10, problem.reg, "A", 5, "test"));
+    mocap::BlobView blob;
+    REQUIRE(mocap::open_blob(bytes.data(), bytes.size(), blob).ok());
+    mocap::sim::PoseSet clip = restrict_to_blob_joints(
+        blob, mocap::sim::make_pose_set("bvh:" MOCAP_DATA_DIR "/bvh/train/cmu_02_01_from_amc.bvh:4", body), body);
+    REQUIRE(clip.frame_time_s == doctest::Approx(4 * 0.0083333));
+    clip.poses.resize(60);
+    const TrainingSet test = render_training_set(rig, body, clip, 2, false);
+    // When the estimates are filtered
+    const EvaluationResult unfiltered = evaluate_blob(blob, test, EvalMethod::kOutOfSample);
+    const ClipFilterReport r = filter_report(blob, test, clip.frame_time_s, unfiltered, smoothing_config());
+    MESSAGE("jitter " << r.jitter_unfiltered.deg_per_frame2 << " -> " << r.jitter_filtered.deg_per_frame2
+                      << " deg/frame^2 (truth " << r.jitter_truth.deg_per_frame2 << "), arm direction error "
+                      << r.unfiltered.mean_deg << " -> " << r.filtered.mean_deg << " deg");
+    // Then the estimates jitter more than the motion itself, and the filter removes a good part of it
+    CHECK(r.frames == 60);
+    CHECK(r.jitter_unfiltered.terms == 58);
+    CHECK(r.jitter_truth.deg_per_frame2 < r.jitter_unfiltered.deg_per_frame2);
+    CHECK(r.jitter_filtered.deg_per_frame2 < 0.7 * r.jitter_unfiltered.deg_per_frame2);
+  }
+}
