@@ -16,6 +16,13 @@ target_compile_definitions(test_offline_tools PRIVATE MOCAP_DATA_DIR="${MOCAP_DA
 add_dependencies(test_offline_tools mocap-train mocap-eval mocap-sim)
 doctest_discover_tests(test_offline_tools)
 
+# The robustness sweep (noise_sweep.h): ROC arithmetic, level lists, a small sweep on rendered
+# silhouettes (about 30 s on 2 cores).
+add_executable(test_noise_sweep test_noise_sweep.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_noise_sweep PRIVATE mocap_offline doctest::doctest mocap_warnings)
+target_compile_definitions(test_noise_sweep PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
+doctest_discover_tests(test_noise_sweep)
+
 # The scikit-learn peer check at small n: our C++ export, then sklearn on the same data; fails on
 # any disagreement. /usr/bin/python3: Debian's python3-sklearn (a pyenv shim on PATH cannot see it).
 add_test(NAME offline.sklearn_peer_small

@@ -1,0 +1,110 @@
+// The robustness sweep (noise_sweep.h): ROC AUC arithmetic, the level list, and a small sweep on a
+// model trained from rendered silhouettes.
+#include <doctest/doctest.h>
+
+#include <string>
+#include <vector>
+
+#include "blob_writer.h"
+#include "mocap/offline/align.h"
+#include "mocap/offline/model_blob.h"
+#include "mocap/offline/noise_sweep.h"
+#include "mocap/offline/training_set.h"
+#include "mocap/sim/body.h"
+#include "mocap/sim/error.h"
+#include "mocap/sim/pose_set.h"
+#include "mocap/sim/rig.h"
+
+using namespace mocap::offline;
+
+TEST_SUITE("offline.noise_sweep") {
+  TEST_CASE("the ROC AUC is 1 for separated scores, 0.5 for equal ones and counts ties as one half") {
+    CHECK(roc_auc({3, 4, 5}, {0, 1, 2}) == doctest::Approx(1.0));
+    CHECK(roc_auc({0, 1, 2}, {3, 4, 5}) == doctest::Approx(0.0));
+    CHECK(roc_auc({1, 1}, {1, 1, 1}) == doctest::Approx(0.5));
+    // Pairs (positive, negative): (2,1) win, (2,3) loss, (3,1) win, (3,3) tie: 2.5 of 4.
+    CHECK(roc_auc({2, 3}, {1, 3}) == doctest::Approx(0.625));
+    CHECK_THROWS_AS(roc_auc({}, {1}), mocap::sim::Error);
+    const auto curve = roc_curve({2, 3}, {1, 3});
+    REQUIRE(curve.size() == 4);  // (0,0), then thresholds 3, 2, 1
+    CHECK(curve.front() == std::pair<double, double>(0, 0));
+    CHECK(curve[1] == std::pair<double, double>(0.5, 0.5));
+    CHECK(curve.back() == std::pair<double, double>(1, 1));
+  }
+
+  TEST_CASE("the default levels are the issue's, clean first, and a level list names what it rejects") {
+    const std::vector<NoiseLevel> levels = default_noise_levels(3);
+    REQUIRE(levels.size() == 20);
+    CHECK(levels[0].kind == "clean");
+    CHECK(levels[0].spec.empty());
+    int32_t flips = 0, morphology = 0, blobs = 0, camera = 0;
+    for (const NoiseLevel& l : levels) {
+      flips += l.kind == "flips_box" || l.kind == "flips_tile";
+      morphology += l.kind == "erode" || l.kind == "dilate";
+      blobs += l.kind == "blobs";
+      camera += l.kind == "camera_deg";
+    }
+    CHECK(flips == 8);
+    CHECK(morphology == 6);
+    CHECK(blobs == 3);
+    CHECK(camera == 2);
+    const std::vector<NoiseLevel> parsed = parse_noise_levels("flips_tile:0.05,blobs:20,camera_deg:1", 7);
+    REQUIRE(parsed.size() == 4);
+    CHECK(parsed[1].spec == "flips=0.05,seed=7");
+    CHECK(parsed[1].flips_on == NoiseTarget::kTile);
+    CHECK(parsed[2].spec == "blobs=2,blob_radius=20,seed=7");
+    CHECK(parsed[3].spec == "jitter_deg=1,seed=7");
+    CHECK_THROWS_WITH_AS(parse_noise_levels("smudge:3"), doctest::Contains("smudge"), mocap::sim::Error);
+    CHECK_THROWS_WITH_AS(parse_noise_levels("erode:1.5"), doctest::Contains("erode:1.5"), mocap::sim::Error);
+    CHECK_THROWS_WITH_AS(parse_noise_levels("flips_box"), doctest::Contains("kind:level"), mocap::sim::Error);
+  }
+
+  TEST_CASE("a small sweep on rendered silhouettes: noise raises the error, lowers the confidence, and is reproducible") {
+    // Given a small left-arm model (paper rig, 300 poses, mu fixed: no validation, to stay short)
+    const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/paper_2cam.toml");
+    const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
+    const TrainingSet train = render_training_set(rig, body, mocap::sim::make_pose_set("left-arm:300:5", body), 2, false);
+    LleProblem problem = lle_problem(train);
+    problem.threads = 2;
+    const TrainedManifold t = train_manifold(problem, 0.1, EigenSolverOptions{});
+    const std::vector<uint8_t> bytes =
+        mocap::write_blob(make_blob_contents(train, rig, body, t, problem.k, 8, problem.reg, "A", 5, "test"));
+    mocap::BlobView blob;
+    REQUIRE(mocap::open_blob(bytes.data(), bytes.size(), blob).ok());
+    const mocap::sim::PoseSet test_poses = mocap::sim::make_pose_set("left-arm:30:6", body);
+    const std::vector<NoiseLevel> levels = parse_noise_levels("flips_tile:0.1,dilate:3,camera_deg:2", 3);
+
+    // When the sweep runs with both methods
+    const std::vector<NoiseSweep> sweeps = run_noise_sweep(
+        blob, rig, body, test_poses, levels, {EvalMethod::kOutOfSample, EvalMethod::kImageKnn}, 0, 2, false);
+
+    // Then there is one row per level and method, clean first, with per-frame data
+    REQUIRE(sweeps.size() == 2);
+    for (const NoiseSweep& sweep : sweeps) {
+      CAPTURE(sweep.method);
+      REQUIRE(sweep.rows.size() == 4);
+      const NoiseSweepRow& clean = sweep.rows[0];
+      const NoiseSweepRow& flips = sweep.rows[1];
+      CHECK(clean.mean_ratio == doctest::Approx(1.0));
+      CHECK(clean.error_deg.size() == 30);
+      CHECK(clean.confidence.size() == 30);
+      // 10 % tile flips: every frame is far from the training images, and the confidence says so
+      CHECK(flips.mean_confidence < 0.5 * clean.mean_confidence);
+      CHECK(flips.auc_noisy > 0.95);
+      CHECK(flips.mean_deg > clean.mean_deg);
+      for (const NoiseSweepRow& row : sweep.rows) {
+        CHECK(row.max_deg >= row.p95_deg);
+        CHECK(row.p95_deg >= 0.0);
+      }
+      const std::string json = noise_sweep_json(sweep);
+      CHECK(json.find("\"auc_noisy\"") != std::string::npos);
+      CHECK(json.find("\"auc_error10_pooled\"") != std::string::npos);
+      CHECK(json.find("\"kind\": \"camera_deg\"") != std::string::npos);
+    }
+    // And the same levels give the same numbers again (seeded noise, deterministic estimator)
+    const std::vector<NoiseSweep> again =
+        run_noise_sweep(blob, rig, body, test_poses, {levels[0], levels[1]}, {EvalMethod::kOutOfSample}, 0, 2, false);
+    CHECK(again[0].rows[1].error_deg == sweeps[0].rows[1].error_deg);
+    CHECK(again[0].rows[1].confidence == sweeps[0].rows[1].confidence);
+  }
+}
