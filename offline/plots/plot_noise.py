@@ -77,8 +77,12 @@ def main():
     kinds = [k for k in KINDS if any(r["kind"] == k[0] for r in rows)]
 
     # Error against noise level.
-    fig, axes = plt.subplots(1, len(kinds), figsize=(3.2 * len(kinds), 3.2), squeeze=False)
-    for ax, (kind, title, unit) in zip(axes[0], kinds):
+    cols = min(3, len(kinds))
+    grid_rows = (len(kinds) + cols - 1) // cols
+    fig, axes = plt.subplots(grid_rows, cols, figsize=(3.6 * cols, 3.2 * grid_rows), squeeze=False)
+    for ax in axes.flat[len(kinds):]:
+        ax.axis("off")
+    for ax, (kind, title, unit) in zip(axes.flat, kinds):
         sel = [r for r in rows if r["kind"] == kind]
         x = [0.0] + [float(r["level"]) for r in sel]
         ax.plot(x, [clean_mean] + [float(r["mean_deg"]) for r in sel], "o-", label="mean")
@@ -88,7 +92,8 @@ def main():
         ax.set_xlabel(unit)
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("error (deg)")
+    for row in axes:
+        row[0].set_ylabel("error (deg)")
     axes[0][0].legend(fontsize=7)
     fig.suptitle(label, fontsize=9)
     fig.tight_layout()
@@ -97,8 +102,10 @@ def main():
 
     # ROC: clean frames against the frames of each level, by low confidence.
     _, clean_conf = frames_of("clean")
-    fig, axes = plt.subplots(1, len(kinds), figsize=(3.2 * len(kinds), 3.4), squeeze=False)
-    for ax, (kind, title, unit) in zip(axes[0], kinds):
+    fig, axes = plt.subplots(grid_rows, cols, figsize=(3.6 * cols, 3.6 * grid_rows), squeeze=False)
+    for ax in axes.flat[len(kinds):]:
+        ax.axis("off")
+    for ax, (kind, title, unit) in zip(axes.flat, kinds):
         for r in [r for r in rows if r["kind"] == kind]:
             level = float(r["level"])
             _, conf = frames_of(kind, level)
@@ -107,9 +114,9 @@ def main():
         ax.plot([0, 1], [0, 1], color="grey", lw=0.6, ls=":")
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("clean frames flagged")
+        ax.set_ylabel("noisy frames flagged")
         ax.legend(fontsize=6, loc="lower right")
         ax.set_aspect("equal")
-    axes[0][0].set_ylabel("noisy frames flagged")
     fig.suptitle("low confidence: noisy vs clean frames, " + label, fontsize=9)
     fig.tight_layout()
     fig.savefig(os.path.join(out, prefix + "roc_noisy.png"), dpi=120)
