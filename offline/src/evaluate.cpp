@@ -68,7 +68,8 @@ LleProblem lle_problem_from_model(const ModelView& mv) {
   return problem;
 }
 
-EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out) {
+EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out,
+                               const sim::Body* body) {
   const ModelView& mv = blob.model;
   if (test.words_per_image != mv.words_per_image || test.poses.cols() != mv.pose_dim)
     throw sim::Error("evaluate: the test set (" + std::to_string(test.cameras) + " cameras, pose dim " +
@@ -93,7 +94,9 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   std::unique_ptr<TrainedManifold> trained;
   std::unique_ptr<ShippedModel> model;
   if (method == EvalMethod::kResolve) {
+    if (body == nullptr) throw sim::Error("evaluate: resolve needs the blob's body (for the segment-end pose features)");
     problem = lle_problem_from_model(mv);
+    problem.pose_features = segment_end_features(*body, test.active_joints, problem.poses);
     trained = std::make_unique<TrainedManifold>(train_manifold(problem, blob.metadata->mu, EigenSolverOptions{}));
     model = std::make_unique<ShippedModel>(problem.images, problem.n, problem.cameras, problem.words_per_image,
                                            trained->kernel_weights, problem.poses, problem.k,
@@ -163,30 +166,8 @@ double mpjpe_mm(const sim::Body& body, const std::vector<sim::Pose>& truth, cons
   if (truth.size() != static_cast<size_t>(result.n_test) || result.estimates.size() != truth.size() * pose_dim)
     throw sim::Error("mpjpe: " + std::to_string(truth.size()) + " true poses for " + std::to_string(result.n_test) +
                      " estimates of dimension " + std::to_string(pose_dim));
-  // Each active joint's bone end in its own frame, from the rest pose.
-  const std::vector<Eigen::Isometry3d> rest = sim::world_from_joint(body.skeleton, sim::rest_pose(body.skeleton));
-  // The segment end of an active joint: down its first-child chain, the head of the first joint
-  // that is active or starts a new segment (a name stem other than the joint's: MakeHuman splits a
-  // limb into twist bones, upperarm01 → upperarm02 → lowerarm01, so the elbow is lowerarm01's head
-  // and the wrist is wrist's head), or the chain's last rest tail.
-  const auto stem = [](const std::string& name) { return name.substr(0, name.find_first_of("0123456789.")); };
-  const auto first_child = [&](int32_t j) {
-    for (int32_t c = 0; c < body.skeleton.joint_count(); ++c)
-      if (body.skeleton.parent[static_cast<size_t>(c)] == j) return c;
-    return int32_t{-1};
-  };
-  std::vector<Eigen::Vector3d> tail_in_joint;
-  for (int32_t j : active_joints) {
-    const std::string own = stem(body.skeleton.names[static_cast<size_t>(j)]);
-    Eigen::Vector3d end_m = body.rest_tail_m[static_cast<size_t>(j)];
-    for (int32_t c = first_child(j); c >= 0; c = first_child(c)) {
-      const bool active = std::find(active_joints.begin(), active_joints.end(), c) != active_joints.end();
-      end_m = rest[static_cast<size_t>(c)].translation();
-      if (active || stem(body.skeleton.names[static_cast<size_t>(c)]) != own) break;
-      end_m = body.rest_tail_m[static_cast<size_t>(c)];  // a leaf of the same stem ends at its tail
-    }
-    tail_in_joint.push_back(rest[static_cast<size_t>(j)].inverse() * end_m);
-  }
+  // Each active joint's segment end (elbow, wrist) in its own frame, from the rest pose.
+  const std::vector<Eigen::Vector3d> tail_in_joint = segment_ends_in_joint(body, active_joints);
   double sum_m = 0;
   if (end_error_mm) end_error_mm->clear();
   std::vector<Eigen::Isometry3d> world_true, world_est;

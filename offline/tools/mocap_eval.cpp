@@ -195,7 +195,7 @@ int main(int argc, char** argv) {
     std::vector<EvaluationResult> results;
     std::printf("  %-10s %9s %9s %9s %12s %12s\n", "method", "mean_deg", "p95_deg", "max_deg", "geodesic_deg", "ms/query");
     for (size_t i = 0; i < methods.size(); ++i) {
-      results.push_back(evaluate_blob(blob, test, parse_eval_method(methods[i]), k_out));
+      results.push_back(evaluate_blob(blob, test, parse_eval_method(methods[i]), k_out, &body));
       const EvaluationResult& r = results.back();
       // MPJPE only where it says more than the angle: sets with several joints (elbows, wrists).
       const bool multi_joint = test.active_joints.size() > 1;

@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
   uint64_t seed = 1;
   bool quiet = false;
   int32_t k_project = 0;
-  std::string criterion_text, pose_space = "segment-ends";
+  std::string criterion_text;
   app.add_option("--rig", rig_path, "calibration.toml of the cameras (default: the protocol's: A paper_2cam, "
                                     "B ring_4cam)");
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
@@ -111,8 +111,6 @@ int main(int argc, char** argv) {
   app.add_option("--k-out", k_out, "manifold neighbours; 0 = chosen by validation in 8..12")->capture_default_str();
   app.add_option("--validate", criterion_text, "validation criterion: mean, p95, max, mean+p95 (default: the "
                                                "protocol's)");
-  app.add_option("--pose-space", pose_space, "space of the pose graph and M^p: segment-ends (elbow and wrist "
-                                             "positions) or rot6d (the output's 6-D rotations)")->capture_default_str();
   app.add_option("--reg", reg, "weight regularisation (times the Gram trace)")->capture_default_str();
   app.add_option("--seed", seed, "seed of the validation split")->capture_default_str();
   app.add_option("--threads", threads, "threads (0 = all cores)")->capture_default_str();
@@ -125,8 +123,6 @@ int main(int argc, char** argv) {
     const ProtocolDefaults defaults = protocol_defaults(protocol);
     if (!frames_dir.empty() && app.count("--rig") > 0)
       throw sim::Error("--rig with --frames: the cameras come from the EXR headers in " + frames_dir);
-    if (pose_space != "segment-ends" && pose_space != "rot6d")
-      throw sim::Error("--pose-space: '" + pose_space + "' (segment-ends or rot6d)");
     const bool poses_from_headers = !frames_dir.empty() && poses_spec.empty();
     if (poses_spec.empty() && frames_dir.empty()) poses_spec = defaults.poses;
     if (app.count("--rig") == 0) rig_path = defaults.rig;
@@ -177,7 +173,6 @@ int main(int argc, char** argv) {
     }
 
     LleProblem problem = lle_problem(set);
-    if (pose_space == "rot6d") problem.pose_features.resize(0, 0);
     problem.k = k;
     problem.k_project = k_project;
     problem.k_pose = k_pose;

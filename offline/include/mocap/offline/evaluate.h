@@ -58,7 +58,10 @@ double mpjpe_mm(const sim::Body& body, const std::vector<sim::Pose>& truth, cons
 /// point into the blob, which must outlive the problem.
 LleProblem lle_problem_from_model(const ModelView& mv);
 
-EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out = 0);
+/// `body` (the blob's body) is needed by resolve only: its pose graph is retrained, like mocap-train's, on
+/// the segment-end positions of the blob's poses (segment_end_features); resolve without it throws.
+EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out = 0,
+                               const sim::Body* body = nullptr);
 
 /// Neighbour precision (PROTOTYPE-FINDINGS 6): for `queries` random training points (seeded), the
 /// fraction of their `found` nearest neighbours on the manifold (the blob's training embedding), and
