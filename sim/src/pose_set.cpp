@@ -358,10 +358,10 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
 std::vector<std::string> clip_files(const std::string& spec, const std::string& file) {
   const std::filesystem::path path(file);
   const std::string pattern = path.filename().string();
+  if (file.find('*') < file.size() - pattern.size()) throw Error("spec '" + spec + "': '*' only in the last path component");
   const size_t star = pattern.find('*');
   if (star == std::string::npos) return {file};
   if (pattern.find('*', star + 1) != std::string::npos) throw Error("spec '" + spec + "': at most one '*' in a file name");
-  if (file.find('*') < file.size() - pattern.size()) throw Error("spec '" + spec + "': '*' only in the last path component");
   const std::string prefix = pattern.substr(0, star), suffix = pattern.substr(star + 1);
   const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
   std::error_code ec;

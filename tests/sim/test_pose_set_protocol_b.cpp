@@ -1,0 +1,107 @@
+// Pose sets for protocol B (issue 6): the upper-body poses of clips, clip patterns, joined specs
+// and the joint selection that evaluates any clip on a model's joints.
+#include <mocap/sim/bvh.h>
+#include <mocap/sim/error.h>
+#include <mocap/sim/pose_set.h>
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+
+#include "sim_test_support.h"
+
+namespace mocap::sim {
+namespace {
+
+using test::default_body;
+using test::error_message;
+
+const std::string k_clip_02_01 = MOCAP_DATA_DIR "/bvh/train/cmu_02_01_from_amc.bvh";
+const std::string k_clip_02_04 = MOCAP_DATA_DIR "/bvh/train/cmu_02_04_from_amc.bvh";
+
+bool same_pose(const Pose& a, const Pose& b) {
+  if (a.root_translation_m != b.root_translation_m || a.local_rotation.size() != b.local_rotation.size()) return false;
+  for (size_t j = 0; j < a.local_rotation.size(); ++j)
+    if (!(a.local_rotation[j].coeffs() == b.local_rotation[j].coeffs())) return false;
+  return true;
+}
+
+bool is_upper_body_joint(const std::string& name) {
+  const std::vector<std::string>& joints = upper_body_joints();
+  return std::find(joints.begin(), joints.end(), name) != joints.end();
+}
+
+TEST_SUITE("pose_set") {
+  TEST_CASE("an upper-body clip set keeps the clip's shoulder and elbow rotations and puts every other joint at rest") {
+    const Body& body = default_body();
+    const PoseSet full = make_pose_set("bvh:" + k_clip_02_01 + ":20", body);
+    const PoseSet upper = make_pose_set("bvh-upper-body:" + k_clip_02_01 + ":20", body);
+    CHECK(upper.active_joints == upper_body_joints());
+    REQUIRE(upper.poses.size() == full.poses.size());
+    CHECK(upper.frame_time_s == doctest::Approx(full.frame_time_s));
+    int32_t moved_elsewhere_in_clip = 0;
+    for (size_t f = 0; f < upper.poses.size(); ++f) {
+      CHECK(upper.poses[f].root_translation_m.isZero());
+      for (int32_t j = 0; j < body.skeleton.joint_count(); ++j) {
+        const Eigen::Quaterniond& kept = upper.poses[f].local_rotation[static_cast<size_t>(j)];
+        const Eigen::Quaterniond& clip = full.poses[f].local_rotation[static_cast<size_t>(j)];
+        if (is_upper_body_joint(body.skeleton.names[static_cast<size_t>(j)])) {
+          CHECK(kept.coeffs() == clip.coeffs());
+        } else {
+          CHECK(kept.angularDistance(Eigen::Quaterniond::Identity()) < 1e-12);
+          moved_elsewhere_in_clip += clip.angularDistance(Eigen::Quaterniond::Identity()) > 1e-3 ? 1 : 0;
+        }
+      }
+    }
+    // The clip itself moves the spine, clavicles and legs: the selection really removed something.
+    CHECK(moved_elsewhere_in_clip > 0);
+  }
+
+  TEST_CASE("a '*' in the file name reads every matching clip in name order") {
+    const Body& body = default_body();
+    const PoseSet a = make_pose_set("bvh-upper-body:" + k_clip_02_01 + ":50", body);
+    const PoseSet b = make_pose_set("bvh-upper-body:" + k_clip_02_04 + ":50", body);
+    const PoseSet both = make_pose_set("bvh-upper-body:" MOCAP_DATA_DIR "/bvh/train/cmu_02_0*_from_amc.bvh:50", body);
+    // cmu_02_01, 02_04, 02_05, 02_06 match; 02_10 does not.
+    REQUIRE(both.poses.size() > a.poses.size() + b.poses.size());
+    CHECK(same_pose(both.poses.front(), a.poses.front()));
+    CHECK(same_pose(both.poses[a.poses.size()], b.poses.front()));
+    CHECK(both.active_joints == upper_body_joints());
+    CHECK(error_message([&] { make_pose_set("bvh:" MOCAP_DATA_DIR "/bvh/train/nothing*.bvh", body); }) ==
+          "spec 'bvh:" MOCAP_DATA_DIR "/bvh/train/nothing*.bvh': no file matches '" MOCAP_DATA_DIR "/bvh/train/nothing*.bvh'");
+    CHECK(error_message([&] { make_pose_set("bvh:" MOCAP_DATA_DIR "/bvh/*/cmu_02_01_from_amc.bvh", body); }) ==
+          "spec 'bvh:" MOCAP_DATA_DIR "/bvh/*/cmu_02_01_from_amc.bvh': '*' only in the last path component");
+  }
+
+  TEST_CASE("joined specs give the parts' poses one after another and must move the same joints") {
+    const Body& body = default_body();
+    const PoseSet sampled = make_pose_set("upper-body:7:3", body);
+    const PoseSet clip = make_pose_set("bvh-upper-body:" + k_clip_02_01 + ":40", body);
+    const PoseSet joined = make_pose_set("upper-body:7:3+bvh-upper-body:" + k_clip_02_01 + ":40", body);
+    REQUIRE(joined.poses.size() == sampled.poses.size() + clip.poses.size());
+    for (size_t i = 0; i < sampled.poses.size(); ++i) CHECK(same_pose(joined.poses[i], sampled.poses[i]));
+    for (size_t i = 0; i < clip.poses.size(); ++i) CHECK(same_pose(joined.poses[sampled.poses.size() + i], clip.poses[i]));
+    CHECK(joined.active_joints == upper_body_joints());
+    CHECK(joined.frame_time_s == 0);  // a sampled set and a clip: no common frame time
+    CHECK(error_message([&] { make_pose_set("upper-body:5+left-arm:5", body); }) ==
+          "spec 'upper-body:5+left-arm:5': part 'left-arm:5' moves other joints than the first part");
+    CHECK(error_message([&] { make_pose_set("upper-body:5++upper-body:5:2", body); }) ==
+          "spec 'upper-body:5++upper-body:5:2': empty part between '+'");
+    CHECK(error_message([&] { make_pose_set("upper-body:5+", body); }) == "spec 'upper-body:5+': empty part between '+'");
+  }
+
+  TEST_CASE("selecting joints of a clip gives the upper-body clip set, and a joint the set does not move is refused") {
+    const Body& body = default_body();
+    const PoseSet full = make_pose_set("bvh:" + k_clip_02_01 + ":30", body);
+    const PoseSet selected = select_joints(full, upper_body_joints(), body);
+    const PoseSet upper = make_pose_set("bvh-upper-body:" + k_clip_02_01 + ":30", body);
+    REQUIRE(selected.poses.size() == upper.poses.size());
+    for (size_t i = 0; i < upper.poses.size(); ++i) CHECK(same_pose(selected.poses[i], upper.poses[i]));
+    const PoseSet arm = make_pose_set("left-arm:3", body);
+    CHECK(error_message([&] { select_joints(arm, upper_body_joints(), body); }) ==
+          "spec 'left-arm:3': joint 'lowerarm01.L' is not active in the set");
+  }
+}
+
+}  // namespace
+}  // namespace mocap::sim
