@@ -106,4 +106,34 @@ TEST_SUITE("offline.train") {
     CHECK(p.manifold > p.image + 0.1);
     CHECK(p.image > 2 * p.chance);
   }
+
+  TEST_CASE("at protocol A's n = 2000 the out-of-sample path beats the image-space baseline in mean, p95 and max") {
+    // The paper's claim, as the protocol A table row n = 2000 (docs/protocol_a.md): with training
+    // poses left-arm:2000:1 and the test set left-arm:200:99, validated mu and k_out, the aligned
+    // manifold's estimate is better than combining the poses of the nearest images directly,
+    // above all on the ambiguous silhouettes that make the worst cases (the image neighbours
+    // mix distant poses; Figures 8 and 9).
+    const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/paper_2cam.toml");
+    const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
+    const TrainingSet train = render_training_set(rig, body, mocap::sim::make_pose_set("left-arm:2000:1", body), 2, false);
+    const TrainingSet test = render_training_set(rig, body, mocap::sim::make_pose_set("left-arm:200:99", body), 2, false);
+    LleProblem problem = lle_problem(train);
+    problem.threads = 2;
+    const AlignmentChoice choice = choose_alignment(problem, AlignmentSearch{}, EigenSolverOptions{});
+    const TrainedManifold t = train_manifold(problem, choice.mu, EigenSolverOptions{});
+    const std::vector<uint8_t> bytes = mocap::write_blob(
+        make_blob_contents(train, rig, body, t, problem.k, choice.k_out, problem.reg, "A", 1, "test"));
+    mocap::BlobView blob;
+    REQUIRE(mocap::open_blob(bytes.data(), bytes.size(), blob).ok());
+    const EvaluationResult oos = evaluate_blob(blob, test, EvalMethod::kOutOfSample);
+    const EvaluationResult knn = evaluate_blob(blob, test, EvalMethod::kImageKnn);
+    INFO("mu " << choice.mu << ", k_out " << choice.k_out << ": oos " << oos.mean_deg << " / " << oos.p95_deg << " / "
+               << oos.max_deg << ", image-knn " << knn.mean_deg << " / " << knn.p95_deg << " / " << knn.max_deg);
+    // Measured: oos 1.76 / 6.11 / 18.1 deg, image-knn 2.03 / 6.83 / 23.4 deg. The bounds keep half
+    // of each margin, so a change that loses the advantage fails.
+    CHECK(oos.mean_deg < knn.mean_deg - 0.13);
+    CHECK(oos.p95_deg < knn.p95_deg - 0.35);
+    CHECK(oos.max_deg < knn.max_deg - 2.5);
+    CHECK(oos.mean_deg < 2.0);
+  }
 }
