@@ -8,6 +8,7 @@
 #include <random>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,7 @@
 #include "mocap/pose.h"
 #include "mocap/sim/error.h"
 #include "mocap/sim/noise.h"
+#include "mocap/sim/pose_set.h"
 
 using namespace mocap;
 using namespace mocap::offline;
@@ -112,6 +114,7 @@ void write_plots(const std::string& dir, const BlobView& blob, const TrainingSet
 
 int main(int argc, char** argv) {
   CLI::App app{"mocap-eval: estimate a rendered test set with a trained blob and report the pose error"};
+  std::string per_pose_csv_path;
   std::string blob_path, test_spec, rig_path, body_path = sim::default_body_path(), json_path, plots_dir, noise_text;
   std::vector<std::string> methods{"oos"};
   int32_t k_out = 0, threads = 0;
@@ -123,6 +126,8 @@ int main(int argc, char** argv) {
   app.add_option("--method", methods, "oos, resolve, image-knn (repeatable)")->capture_default_str();
   app.add_option("--k-out", k_out, "manifold neighbours (0 = the blob's)")->capture_default_str();
   app.add_option("--json", json_path, "write the summary as JSON to FILE");
+  app.add_option("--per-pose-csv", per_pose_csv_path, "multi-joint sets: write every test pose's per-joint geodesic "
+                                                      "error (deg) and segment-end distance (mm), per method, to FILE");
   app.add_option("--threads", threads, "render threads (0 = all cores)")->capture_default_str();
   app.add_option("--plots", plots_dir, "write the paper's figures (PNG, with their CSV data) to DIR");
   app.add_option("--noise", noise_text, "noise on the test images/cameras, e.g. flips=0.05,seed=3 (sim/noise.h); "
@@ -168,7 +173,18 @@ int main(int argc, char** argv) {
         rig.cameras[c] = sim::jitter_camera(rig.cameras[c], noise.jitter_rotation_deg, noise.jitter_translation_mm, rng);
       }
     const sim::Body body = sim::load_body(body_path);
-    const sim::PoseSet pose_set = sim::make_pose_set(test_spec, body);
+    sim::PoseSet pose_set = sim::make_pose_set(test_spec, body);
+    // A clip moves more joints than the model knows: evaluate it on the blob's joints (pose-vector
+    // order = the blob's joint order), every other joint at rest, as the model was trained.
+    std::vector<std::string> model_joints;
+    for (int32_t j = 0; j < blob.joint_count; ++j)
+      if (blob.joints[j].active) model_joints.push_back(blob.joints[j].name);
+    if (pose_set.active_joints != model_joints) {
+      pose_set = sim::select_joints(pose_set, model_joints, body);
+      std::string names;
+      for (const std::string& n : model_joints) names += (names.empty() ? "" : ", ") + n;
+      std::printf("mocap-eval: test poses restricted to the model's joints (%s), the others at rest\n", names.c_str());
+    }
     if (!filter_config_text.empty()) filter = true;
     const KalmanConfig filter_config = parse_kalman_config(filter_config_text);
     if (filter && !(pose_set.frame_time_s > 0))
@@ -192,6 +208,13 @@ int main(int argc, char** argv) {
           sweep_text == "all" ? default_noise_levels(sweep_seed) : parse_noise_levels(sweep_text, sweep_seed);
       sweeps = run_noise_sweep(blob, rig, body, pose_set, levels, sweep_methods, k_out, threads, !quiet);
     }
+    std::unique_ptr<std::ofstream> per_pose_csv;
+    if (!per_pose_csv_path.empty()) {
+      std::string header = "method,index,mean_geodesic_deg";
+      for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_deg";
+      for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_end_mm";
+      per_pose_csv = std::make_unique<std::ofstream>(open_csv(per_pose_csv_path, header.c_str()));
+    }
     std::vector<EvaluationResult> results;
     std::printf("  %-10s %9s %9s %9s %12s %12s\n", "method", "mean_deg", "p95_deg", "max_deg", "geodesic_deg", "ms/query");
     for (size_t i = 0; i < methods.size(); ++i) {
@@ -203,6 +226,40 @@ int main(int argc, char** argv) {
       std::printf("  %-10s %9.3f %9.3f %9.3f %12.3f %12.3f\n", eval_method_name(r.method), r.mean_deg, r.p95_deg,
                   r.max_deg, r.mean_geodesic_deg, 1e3 * r.seconds_per_query);
       if (multi_joint) std::printf("  %-10s mpjpe %.1f mm (elbows and wrists)\n", eval_method_name(r.method), mpjpe);
+      // Per joint (issue 6): each joint's mean geodesic error, its segment end's mean distance, and
+      // the share of poses with any joint over the threshold.
+      std::string joint_json;
+      if (multi_joint) {
+        std::vector<double> end_mm, mean_end_mm(static_cast<size_t>(r.joints), 0.0);
+        mpjpe_mm(body, pose_set.poses, test.active_joints, r, &end_mm);
+        for (size_t e = 0; e < end_mm.size(); ++e) mean_end_mm[e % mean_end_mm.size()] += end_mm[e] / r.n_test;
+        std::string names = "[", deg = "[", mm = "[";
+        std::printf("  %-10s over %.0f deg: %.1f %% of poses; per joint (geodesic deg / segment end mm):",
+                    eval_method_name(r.method), kJointErrorThresholdDeg, 100.0 * r.frac_over_threshold);
+        for (int32_t a = 0; a < r.joints; ++a) {
+          const std::string& name = body.skeleton.names[static_cast<size_t>(test.active_joints[static_cast<size_t>(a)])];
+          std::printf(" %s %.2f / %.1f", name.c_str(), r.mean_joint_geodesic_deg[static_cast<size_t>(a)],
+                      mean_end_mm[static_cast<size_t>(a)]);
+          const char* sep = a ? ", " : "";
+          names += sep + ("\"" + name + "\"");
+          deg += sep + std::to_string(r.mean_joint_geodesic_deg[static_cast<size_t>(a)]);
+          mm += sep + std::to_string(mean_end_mm[static_cast<size_t>(a)]);
+        }
+        std::printf("\n");
+        char fb[96];
+        std::snprintf(fb, sizeof fb, ", \"frac_over_%.0fdeg\": %.6g", kJointErrorThresholdDeg, r.frac_over_threshold);
+        joint_json = fb + (", \"joints\": " + names + "], \"mean_joint_geodesic_deg\": " + deg +
+                           "], \"mean_segment_end_mm\": " + mm + "]");
+        if (per_pose_csv) {
+          for (int32_t q = 0; q < r.n_test; ++q) {
+            *per_pose_csv << eval_method_name(r.method) << "," << q << "," << r.geodesic_error_deg[static_cast<size_t>(q)];
+            for (int32_t a = 0; a < r.joints; ++a)
+              *per_pose_csv << "," << r.joint_geodesic_error_deg[static_cast<size_t>(q * r.joints + a)];
+            for (int32_t a = 0; a < r.joints; ++a) *per_pose_csv << "," << end_mm[static_cast<size_t>(q * r.joints + a)];
+            *per_pose_csv << "\n";
+          }
+        }
+      }
       // With --filter: the same estimates through the temporal filter (temporal.h).
       std::string filter_json;
       if (filter) {
@@ -237,6 +294,7 @@ int main(int argc, char** argv) {
                     multi_joint ? (", \"mpjpe_mm\": " + std::to_string(mpjpe)).c_str() : "");
       json += buf;
       if (filter) json.insert(json.size() - 1, filter_json);  // inside the method's object
+      json.insert(json.size() - 1, joint_json);
       for (const NoiseSweep& sweep : sweeps)
         if (sweep.method == eval_method_name(r.method))
           json.insert(json.size() - 1, ", \"noise_sweep\": " + noise_sweep_json(sweep));
