@@ -1,0 +1,54 @@
+#!/usr/bin/python3
+"""How the error falls with the training set size: mean, p95 and max error against n_train, one
+line per method, from `mocap-eval --json` summaries (any number of files; for the same method and
+n_train a later file's row replaces an earlier one, so a re-run of one method can be appended).
+
+  plot_error_vs_n.py OUT.png FILE.json [FILE.json ...]
+"""
+import json
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def main():
+    if len(sys.argv) < 3:
+        sys.exit(__doc__)
+    out, files = sys.argv[1], sys.argv[2:]
+    rows = {}
+    protocol = set()
+    for path in files:
+        try:
+            with open(path) as f:
+                summary = json.load(f)
+        except (OSError, ValueError) as e:
+            sys.exit(f"{path}: {e}")
+        for r in summary:
+            for field in ("method", "n_train", "mean_deg", "p95_deg", "max_deg"):
+                if field not in r:
+                    sys.exit(f"{path}: a row has no '{field}'")
+            rows[(r["method"], r["n_train"])] = r
+            protocol.add(r.get("protocol", "?"))
+    methods = sorted({m for m, _ in rows})
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    for ax, field, title in zip(axes, ("mean_deg", "p95_deg", "max_deg"), ("mean", "p95", "max")):
+        for m in methods:
+            ns = sorted(n for mm, n in rows if mm == m)
+            ax.plot(ns, [rows[(m, n)][field] for n in ns], marker="o", label=m)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("training poses n")
+        ax.set_ylabel(f"{title} error (deg)")
+        ax.set_title(f"{title} error")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend()
+    fig.suptitle(f"protocol {', '.join(sorted(protocol))}: error against n (test set of each summary)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+
+
+if __name__ == "__main__":
+    main()
