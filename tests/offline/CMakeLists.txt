@@ -20,7 +20,8 @@ doctest_discover_tests(test_offline_tools)
 # silhouettes (about 30 s on 2 cores).
 add_executable(test_noise_sweep test_noise_sweep.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
 target_link_libraries(test_noise_sweep PRIVATE mocap_offline doctest::doctest mocap_warnings)
-target_compile_definitions(test_noise_sweep PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
+target_compile_definitions(test_noise_sweep PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}" MOCAP_EVAL_EXE="$<TARGET_FILE:mocap-eval>")
+add_dependencies(test_noise_sweep mocap-eval)
 doctest_discover_tests(test_noise_sweep)
 
 # The scikit-learn peer check at small n: our C++ export, then sklearn on the same data; fails on

@@ -2,6 +2,11 @@
 // model trained from rendered silhouettes.
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -16,6 +21,32 @@
 #include "mocap/sim/rig.h"
 
 using namespace mocap::offline;
+
+namespace {
+
+// A small left-arm model (paper rig, 300 poses, mu fixed: no validation, to stay short), trained
+// once for the tests below.
+const std::vector<uint8_t>& small_blob() {
+  static const std::vector<uint8_t> bytes = [] {
+    const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/paper_2cam.toml");
+    const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
+    const TrainingSet train = render_training_set(rig, body, mocap::sim::make_pose_set("left-arm:300:5", body), 2, false);
+    LleProblem problem = lle_problem(train);
+    problem.threads = 2;
+    const TrainedManifold t = train_manifold(problem, 0.1, EigenSolverOptions{});
+    return mocap::write_blob(make_blob_contents(train, rig, body, t, problem.k, 8, problem.reg, "A", 5, "test"));
+  }();
+  return bytes;
+}
+
+std::string read_text(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
 
 TEST_SUITE("offline.noise_sweep") {
   TEST_CASE("the ROC AUC is 1 for separated scores, 0.5 for equal ones and counts ties as one half") {
@@ -60,15 +91,10 @@ TEST_SUITE("offline.noise_sweep") {
   }
 
   TEST_CASE("a small sweep on rendered silhouettes: noise raises the error, lowers the confidence, and is reproducible") {
-    // Given a small left-arm model (paper rig, 300 poses, mu fixed: no validation, to stay short)
+    // Given a small left-arm model and its rig
     const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/paper_2cam.toml");
     const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
-    const TrainingSet train = render_training_set(rig, body, mocap::sim::make_pose_set("left-arm:300:5", body), 2, false);
-    LleProblem problem = lle_problem(train);
-    problem.threads = 2;
-    const TrainedManifold t = train_manifold(problem, 0.1, EigenSolverOptions{});
-    const std::vector<uint8_t> bytes =
-        mocap::write_blob(make_blob_contents(train, rig, body, t, problem.k, 8, problem.reg, "A", 5, "test"));
+    const std::vector<uint8_t>& bytes = small_blob();
     mocap::BlobView blob;
     REQUIRE(mocap::open_blob(bytes.data(), bytes.size(), blob).ok());
     const mocap::sim::PoseSet test_poses = mocap::sim::make_pose_set("left-arm:30:6", body);
@@ -106,5 +132,36 @@ TEST_SUITE("offline.noise_sweep") {
         run_noise_sweep(blob, rig, body, test_poses, {levels[0], levels[1]}, {EvalMethod::kOutOfSample}, 0, 2, false);
     CHECK(again[0].rows[1].error_deg == sweeps[0].rows[1].error_deg);
     CHECK(again[0].rows[1].confidence == sweeps[0].rows[1].confidence);
+  }
+
+  TEST_CASE("mocap-eval --noise-sweep writes the table, the AUCs inside each method's JSON object, the CSV and the figures") {
+    // Given the small model as a blob file
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "mocap_test_noise_sweep_cli";
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    const std::vector<uint8_t>& bytes = small_blob();
+    std::ofstream(dir / "a.blob", std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
+                                                           static_cast<std::streamsize>(bytes.size()));
+    // When the tool runs a two-level sweep with both methods
+    const std::string command = std::string("'") + MOCAP_EVAL_EXE + "' --blob '" + (dir / "a.blob").string() +
+                                "' --test left-arm:12:6 --method oos --method image-knn --threads 2 --quiet "
+                                "--noise-sweep flips_tile:0.1 --json '" + (dir / "a.json").string() +
+                                "' --noise-sweep-dir '" + (dir / "sweep").string() + "' > '" +
+                                (dir / "eval.log").string() + "' 2>&1";
+    REQUIRE_MESSAGE(std::system(command.c_str()) == 0, read_text(dir / "eval.log"));
+    // Then each method's object carries its sweep with the AUCs, and the files are there
+    const std::string json = read_text(dir / "a.json");
+    CHECK(json.find("\"method\": \"oos\", \"kind\": \"flips_tile\"") != std::string::npos);
+    CHECK(json.find("\"method\": \"image-knn\", \"kind\": \"flips_tile\"") != std::string::npos);
+    CHECK(json.find("\"auc_noisy\": ") != std::string::npos);
+    CHECK(json.find("\"auc_error10_pooled\": ") != std::string::npos);
+    CHECK(read_text(dir / "eval.log").find("noise sweep, oos") != std::string::npos);
+    for (const char* method : {"oos", "image-knn"}) {
+      const std::string csv = read_text(dir / "sweep" / method / "noise_sweep.csv");
+      CHECK(std::count(csv.begin(), csv.end(), '\n') == 3);  // header, clean, flips_tile 0.1
+      CHECK(std::filesystem::file_size(dir / "sweep" / method / "roc_noisy.png") > 1000);
+      CHECK(std::filesystem::file_size(dir / "sweep" / method / "error_vs_noise.png") > 1000);
+    }
+    std::filesystem::remove_all(dir);
   }
 }
