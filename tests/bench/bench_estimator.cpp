@@ -7,6 +7,9 @@
 //     --quick           n = 1k, 5k only, 200 frames, 64 MB bandwidth buffer (for qemu)
 //     --count-frames N  no timing: set up n = 1000, m = 2 and run N estimates, then exit
 //                       (scripts/count-instructions-aarch64.sh diffs two such runs)
+//     --blob FILE       only a trained blob (e.g. protocol B's): its own training images, each left
+//                       out in turn, through estimate_from_packed (oos), so the scan sees real
+//                       silhouettes; preprocessing is not included (see preprocess_p50_us above)
 //
 // Training images are random bits: without pruning the scan's cost does not depend on their
 // content. One more configuration (n = 20k, m = 2, "bars") trains on drawn bar silhouettes, where
@@ -159,15 +162,54 @@ int main(int argc, char** argv) {
   int32_t frames = 1000;
   bool quick = false;
   int32_t count_frames = -1;
+  std::string blob_path;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--frames" && i + 1 < argc) frames = std::atoi(argv[++i]);
     else if (arg == "--quick") quick = true;
     else if (arg == "--count-frames" && i + 1 < argc) count_frames = std::atoi(argv[++i]);
+    else if (arg == "--blob" && i + 1 < argc) blob_path = argv[++i];
     else {
-      std::fprintf(stderr, "usage: %s [--frames N] [--quick] [--count-frames N]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--frames N] [--quick] [--count-frames N] [--blob FILE]\n", argv[0]);
       return 2;
     }
+  }
+
+  if (!blob_path.empty()) {
+    MappedFile file;
+    BlobView view;
+    char msg[256];
+    if (const Status st = file.open(blob_path.c_str()); !st.ok()) {
+      std::fprintf(stderr, "bench_estimator: %s: %s\n", blob_path.c_str(), st.format(msg, sizeof msg));
+      return 1;
+    }
+    if (const Status st = open_blob(file.data(), file.size(), view); !st.ok()) {
+      std::fprintf(stderr, "bench_estimator: %s: %s\n", blob_path.c_str(), st.format(msg, sizeof msg));
+      return 1;
+    }
+    EstimatorConfig config;
+    config.filter = false;
+    if (!g_estimator.init(view, config).ok()) return 1;
+    const int32_t n = view.model.n, words = view.model.words_per_image;
+    std::vector<double> total_us;
+    int32_t failures = 0;
+    const double load_start = load_average();
+    for (int32_t f = -20; f < frames; ++f) {  // 20 warm-up frames; queries spread over the set
+      const int32_t i = static_cast<int32_t>((static_cast<int64_t>(f + 20) * 7919) % n);
+      const uint64_t* packed = view.model.packed_images + static_cast<int64_t>(i) * words;
+      const auto t0 = Clock::now();
+      const bool ok = g_estimator.estimate_from_packed(packed, words, EstimateMethod::kOutOfSample, i, g_estimate).ok();
+      const auto t1 = Clock::now();
+      if (!ok) ++failures;
+      if (f >= 0) total_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    }
+    std::printf("{\"benchmark\": \"bench_estimator\", \"blob\": \"%s\", \"n\": %d, \"m\": %d, \"d\": %d, \"k\": %d, "
+                "\"k_out\": %d, \"frames\": %d, \"popcount_backend\": \"%s\", \"p50_us\": %.1f, \"p99_us\": %.1f, "
+                "\"max_us\": %.1f, \"failures\": %d, \"load_average_1min_at_start\": %.2f, \"load_average_1min_at_end\": %.2f}\n",
+                blob_path.c_str(), n, view.model.m, view.model.d, view.model.k, view.model.k_out, frames,
+                popcount_backend(), percentile(total_us, 0.5), percentile(total_us, 0.99),
+                *std::max_element(total_us.begin(), total_us.end()), failures, load_start, load_average());
+    return failures == 0 ? 0 : 1;
   }
 
   if (count_frames >= 0) {
