@@ -21,7 +21,6 @@
 #include "mocap/offline/model_blob.h"
 #include "mocap/offline/temporal.h"
 #include "mocap/pose.h"
-#include "mocap/sim/bvh.h"
 #include "mocap/sim/error.h"
 #include "mocap/sim/pose_set.h"
 
@@ -121,6 +120,7 @@ int main(int argc, char** argv) {
   double rate_hz = 30, max_increase_deg = 0.5;
   int32_t threads = 2;
   std::string method_text = "oos";
+  int32_t frame_offset = 0;
   app.add_option("--blob", blob_path, "model blob from mocap-train")->required();
   app.add_option("--clips", clips_text, "comma list of BVH files (data/bvh/train/... to tune)")->required();
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
@@ -135,6 +135,10 @@ int main(int argc, char** argv) {
   app.add_option("--csv", csv_path, "write the grid rows as CSV to FILE (for plot_temporal.py)");
   app.add_option("--trace-dir", trace_dir, "write per-frame joint angles (truth, unfiltered, filtered) per clip, "
                                            "at the chosen (or given) config, to DIR/CLIP.csv");
+  app.add_option("--frame-offset", frame_offset, "first clip frame (at the clip's own rate): with the blob trained on "
+                                                 "bvh-upper-body:...:4, an offset of 1 takes only frames it never saw")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--method", method_text, "estimator: oos or image-knn")->capture_default_str();
   app.add_option("--threads", threads, "render threads")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
@@ -167,8 +171,16 @@ int main(int argc, char** argv) {
     for (const std::string& p : paths) {
       Clip c;
       c.path = p;
-      c.stride = stride_for_rate(sim::read_bvh(p).frame_time_s, rate_hz);
-      const sim::PoseSet set = restrict_to_blob_joints(blob, sim::make_pose_set("bvh:" + p + ":" + std::to_string(c.stride), body), body);
+      // Every stride-th frame from --frame-offset, as "bvh:FILE:stride" would take them from frame 0.
+      const sim::PoseSet full = sim::make_pose_set("bvh:" + p, body);
+      c.stride = stride_for_rate(full.frame_time_s, rate_hz);
+      sim::PoseSet strided = full;
+      strided.poses.clear();
+      for (size_t f = static_cast<size_t>(frame_offset); f < full.poses.size(); f += static_cast<size_t>(c.stride))
+        strided.poses.push_back(full.poses[f]);
+      strided.frame_time_s = full.frame_time_s * c.stride;
+      if (strided.poses.size() < 3) throw sim::Error("--clips '" + p + "': fewer than 3 frames at this rate and offset");
+      const sim::PoseSet set = restrict_to_blob_joints(blob, strided, body);
       c.frame_time_s = set.frame_time_s;
       c.test = render_training_set(rig, body, set, threads, false);
       c.unfiltered = evaluate_blob(blob, c.test, method);
@@ -195,11 +207,13 @@ int main(int argc, char** argv) {
       configs.push_back(parse_kalman_config(config_text));
     }
 
-    std::printf("mocap-tune-filter: %s, %zu clips, %.0f Hz, method %s, protocol %s, n_train %d\n", blob_path.c_str(),
-                clips.size(), rate_hz, eval_method_name(method), blob.metadata->protocol, blob.model.n);
+    std::printf("mocap-tune-filter: %s, %zu clips, %.0f Hz from frame %d, method %s, protocol %s, n_train %d\n",
+                blob_path.c_str(), clips.size(), rate_hz, frame_offset, eval_method_name(method), blob.metadata->protocol,
+                blob.model.n);
     std::printf("  %-15s %-16s %11s %11s %14s %14s %12s %8s\n", "measurement_std", "acceleration_psd", "geodesic_deg",
                 "filtered", "jitter_deg/s2", "filtered", "truth", "ratio");
-    std::string json = "{\"rate_hz\": " + std::to_string(rate_hz) + ", \"method\": \"" + eval_method_name(method) +
+    std::string json = "{\"rate_hz\": " + std::to_string(rate_hz) + ", \"frame_offset\": " + std::to_string(frame_offset) +
+                       ", \"method\": \"" + eval_method_name(method) +
                        "\", \"grid\": [";
     std::ofstream csv;
     if (!csv_path.empty()) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "mocap/kalman.h"
 
@@ -74,5 +75,33 @@ TEST_SUITE("firmware.kalman") {
     cfg.measurement_std = 0.1f;
     cfg.acceleration_psd = NAN;
     CHECK_FALSE(filter.configure(cfg, 3));
+  }
+
+  TEST_CASE("at the shipped defaults a 30 Hz track with frame-to-frame noise has its second differences at least halved") {
+    // Given a slowly turning component (0.5 pose units/s, a gentle acceleration) sampled at 30 Hz
+    // with 0.03 units (about 2°) of independent noise per frame
+    ConstantVelocityFilter filter;
+    REQUIRE(filter.configure(KalmanConfig{}, 1));
+    std::mt19937_64 rng(9);
+    std::normal_distribution<float> noise(0, 0.03f);
+    std::vector<float> raw, filtered;
+    for (int i = 0; i < 300; ++i) {
+      const float t_s = static_cast<float>(i) / 30.0f;
+      const float z = 0.5f * t_s + 0.05f * t_s * t_s + noise(rng);
+      float out = 0;
+      // When every trigger is filtered
+      (void)filter.update(&z, static_cast<uint64_t>(i), 1'000'000'000ull + static_cast<uint64_t>(i) * 33'333'333ull, &out);
+      raw.push_back(z);
+      filtered.push_back(out);
+    }
+    // Then the mean |second difference| (the jitter of docs/temporal.md in one dimension), after the
+    // first second, is at most half the raw one
+    auto jitter = [](const std::vector<float>& v) {
+      double sum = 0;
+      for (size_t i = 30; i + 2 < v.size(); ++i) sum += std::fabs(v[i + 2] - 2 * v[i + 1] + v[i]);
+      return sum / static_cast<double>(v.size() - 32);
+    };
+    MESSAGE("second differences: raw " << jitter(raw) << ", filtered " << jitter(filtered));
+    CHECK(jitter(filtered) < 0.5 * jitter(raw));
   }
 }

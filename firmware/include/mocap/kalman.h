@@ -10,9 +10,14 @@
 
 namespace mocap {
 
+// The defaults were tuned on the CMU train clips (data/bvh/train, 30 Hz, upper-body blob, frames
+// the blob never saw) by mocap-tune-filter: the least jitter whose mean geodesic error stays within
+// +0.5° of the unfiltered one. Only the ratio acceleration_psd / measurement_std² (here 300 / s³)
+// changes the steady-state gain; at it the jitter fell to 0.26× (7244 → 1883 °/s²) for +0.46° mean
+// error (4.29° → 4.76°). The grid and the held-out figures are in docs/temporal.md.
 struct KalmanConfig {
-  float measurement_std = 0.05f;        ///< per component, pose units
-  float acceleration_psd = 50.0f;       ///< white-acceleration spectral density, pose units² / s³
+  float measurement_std = 0.1f;         ///< per component, pose units
+  float acceleration_psd = 3.0f;        ///< white-acceleration spectral density, pose units² / s³
   uint64_t max_gap_ns = 100'000'000;    ///< a longer time gap (or a sequence jump) resets the filter
 };
 
