@@ -1,0 +1,68 @@
+"""Protocol B figures (docs/protocol_b.md) from the files mocap-eval writes.
+
+  plot_protocol_b.py frames PER_POSE_CSV OUT.png TITLE
+      error per frame over a clip, one line per joint, one panel per method
+      (PER_POSE_CSV from mocap-eval --per-pose-csv).
+  plot_protocol_b.py bars OUT.png LABEL=JSON [LABEL=JSON ...]
+      per-joint mean geodesic error, one bar group per joint, one bar per LABEL and method
+      (JSON from mocap-eval --json; its mean_joint_geodesic_deg and joints).
+"""
+import csv
+import json
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def frames(csv_path, out_path, title):
+    rows = list(csv.DictReader(open(csv_path)))
+    methods = sorted({r["method"] for r in rows}, key=lambda m: [r["method"] for r in rows].index(m))
+    joints = [c[: -len("_deg")] for c in rows[0] if c.endswith("_deg") and c != "mean_geodesic_deg"]
+    fig, axes = plt.subplots(len(methods), 1, figsize=(10, 3.2 * len(methods)), sharex=True, squeeze=False)
+    for ax, method in zip(axes[:, 0], methods):
+        mine = [r for r in rows if r["method"] == method]
+        index = [int(r["index"]) for r in mine]
+        for joint in joints:
+            ax.plot(index, [float(r[joint + "_deg"]) for r in mine], lw=0.8, label=joint)
+        ax.axhline(15.0, color="k", ls="--", lw=0.7, label="15 deg")
+        ax.set_ylabel(f"{method}: geodesic error (deg)")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(ncol=5, fontsize=8, loc="upper right")
+    axes[-1, 0].set_xlabel("test frame (after the clip stride)")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out_path, dpi=110)
+
+
+def bars(out_path, pairs):
+    series = []
+    joints = None
+    for pair in pairs:
+        label, path = pair.split("=", 1)
+        for entry in json.load(open(path)):
+            joints = joints or entry["joints"]
+            series.append((f"{label}, {entry['method']}", entry["mean_joint_geodesic_deg"]))
+    width = 0.8 / len(series)
+    fig, ax = plt.subplots(figsize=(10, 4))
+    for i, (label, values) in enumerate(series):
+        ax.bar([j + i * width for j in range(len(joints))], values, width, label=label)
+    ax.set_xticks([j + 0.4 - width / 2 for j in range(len(joints))])
+    ax.set_xticklabels(joints)
+    ax.set_ylabel("mean geodesic error (deg)")
+    ax.axhline(4.0, color="k", ls="--", lw=0.7, label="goal: 4 deg mean")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out_path, dpi=110)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) >= 5 and sys.argv[1] == "frames":
+        frames(sys.argv[2], sys.argv[3], sys.argv[4])
+    elif len(sys.argv) >= 4 and sys.argv[1] == "bars":
+        bars(sys.argv[2], sys.argv[3:])
+    else:
+        sys.exit(__doc__)
