@@ -5,7 +5,7 @@ target_link_libraries(test_sim PRIVATE mocap_sim doctest::doctest mocap_warnings
 doctest_discover_tests(test_sim)
 
 # Rig, camera, renderer, EXR and noise tests.
-target_sources(test_sim PRIVATE test_rig.cpp test_camera.cpp test_renderer.cpp test_exr.cpp test_noise.cpp
+target_sources(test_sim PRIVATE test_rig.cpp test_camera.cpp test_renderer.cpp test_exr.cpp test_noise.cpp test_noise_kinds.cpp
   test_frame_stream_writer.cpp test_mocap_sim_cli.cpp)
 # The CLI test runs the real executable.
 add_dependencies(test_sim mocap-sim)
