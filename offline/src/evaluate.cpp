@@ -194,6 +194,29 @@ double mpjpe_mm(const sim::Body& body, const std::vector<sim::Pose>& truth, cons
   return 1e3 * sum_m / static_cast<double>(truth.size() * active_joints.size());
 }
 
+std::vector<double> nearest_training_pose_error_deg(const ModelView& mv, const TrainingSet& test) {
+  if (test.poses.cols() != mv.pose_dim) throw sim::Error("nearest_training_pose_error_deg: pose dimensions differ");
+  const int32_t joints = mv.pose_dim / 6;
+  std::vector<double> out;
+  std::vector<float> query(static_cast<size_t>(mv.pose_dim));
+  EuclideanNeighbour nearest[1];
+  for (int32_t q = 0; q < test.n; ++q) {
+    for (int32_t c = 0; c < mv.pose_dim; ++c) query[static_cast<size_t>(c)] = static_cast<float>(test.poses(q, c));
+    if (knn_euclidean(query.data(), mv.training_poses, mv.n, mv.pose_dim, 1, -1, nearest) != 1)
+      throw sim::Error("nearest_training_pose_error_deg: no training pose");
+    const float* train = mv.training_poses + static_cast<size_t>(nearest[0].index) * mv.pose_dim;
+    double sum = 0;
+    for (int32_t j = 0; j < joints; ++j) {
+      float r_train[9], r_true[9];
+      if (!rotation_from_rot6d(train + 6 * j, r_train) || !rotation_from_rot6d(query.data() + 6 * j, r_true))
+        throw sim::Error("nearest_training_pose_error_deg: degenerate rotation at test pose " + std::to_string(q));
+      sum += geodesic_angle_rad(r_train, r_true) * kDegPerRad;
+    }
+    out.push_back(sum / joints);
+  }
+  return out;
+}
+
 NeighbourPrecision neighbour_precision(const ModelView& mv, int32_t queries, int32_t found, int32_t truth,
                                        uint64_t seed) {
   if (found < 1 || truth < found || truth >= mv.n || queries < 1)

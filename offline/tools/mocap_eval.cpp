@@ -215,6 +215,13 @@ int main(int argc, char** argv) {
       for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_end_mm";
       per_pose_csv = std::make_unique<std::ofstream>(open_csv(per_pose_csv_path, header.c_str()));
     }
+    // Coverage (multi-joint sets): how far the nearest training pose is, whatever the images say.
+    double nearest_pose_deg = 0;
+    if (test.active_joints.size() > 1) {
+      const std::vector<double> nearest = nearest_training_pose_error_deg(blob.model, test);
+      for (double e : nearest) nearest_pose_deg += e / static_cast<double>(nearest.size());
+      std::printf("  nearest training pose (pose space): mean geodesic %.3f deg\n", nearest_pose_deg);
+    }
     std::vector<EvaluationResult> results;
     std::printf("  %-10s %9s %9s %9s %12s %12s\n", "method", "mean_deg", "p95_deg", "max_deg", "geodesic_deg", "ms/query");
     for (size_t i = 0; i < methods.size(); ++i) {
@@ -248,7 +255,7 @@ int main(int argc, char** argv) {
         std::printf("\n");
         char fb[96];
         std::snprintf(fb, sizeof fb, ", \"frac_over_%.0fdeg\": %.6g", kJointErrorThresholdDeg, r.frac_over_threshold);
-        joint_json = fb + (", \"joints\": " + names + "], \"mean_joint_geodesic_deg\": " + deg +
+        joint_json = fb + (", \"nearest_training_pose_deg\": " + std::to_string(nearest_pose_deg) + ", \"joints\": " + names + "], \"mean_joint_geodesic_deg\": " + deg +
                            "], \"mean_segment_end_mm\": " + mm + "]");
         if (per_pose_csv) {
           for (int32_t q = 0; q < r.n_test; ++q) {

@@ -63,6 +63,12 @@ LleProblem lle_problem_from_model(const ModelView& mv);
 EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out = 0,
                                const sim::Body* body = nullptr);
 
+/// How well the training poses cover a test set: per test pose, the mean per-joint geodesic error
+/// (deg) of the training pose nearest to it in the 6-D pose space. No method that returns a
+/// training pose does better than this on average (blends of poses can); it separates missing
+/// training poses from ambiguous silhouettes.
+std::vector<double> nearest_training_pose_error_deg(const ModelView& model, const TrainingSet& test);
+
 /// Neighbour precision (PROTOTYPE-FINDINGS 6): for `queries` random training points (seeded), the
 /// fraction of their `found` nearest neighbours on the manifold (the blob's training embedding), and
 /// in image space (Hamming), that are among their `truth` nearest in pose space (Euclidean on the
