@@ -10,7 +10,6 @@
 
 #include "mocap/pose.h"
 #include "mocap/sim/error.h"
-#include "mocap/sim/skeleton.h"
 
 namespace mocap::offline {
 namespace {
@@ -200,25 +199,10 @@ ClipFilterReport filter_report(const BlobView& blob, const TrainingSet& test, do
 }
 
 sim::PoseSet restrict_to_blob_joints(const BlobView& blob, const sim::PoseSet& set, const sim::Body& body) {
-  sim::PoseSet out;
-  out.spec = set.spec;
-  out.frame_time_s = set.frame_time_s;
-  out.kept_fraction = set.kept_fraction;
-  std::vector<int32_t> keep;
-  for (int32_t j = 0; j < blob.joint_count; ++j) {
-    if (!blob.joints[j].active) continue;
-    const std::string name = blob.joints[j].name;
-    if (std::find(set.active_joints.begin(), set.active_joints.end(), name) == set.active_joints.end())
-      throw sim::Error("pose set '" + set.spec + "': the blob's joint '" + name + "' is not among its active joints");
-    keep.push_back(body.skeleton.require(name, set.spec));
-    out.active_joints.push_back(name);
-  }
-  for (const sim::Pose& p : set.poses) {
-    sim::Pose q = sim::rest_pose(body.skeleton);
-    for (int32_t j : keep) q.local_rotation[static_cast<size_t>(j)] = p.local_rotation[static_cast<size_t>(j)];
-    out.poses.push_back(std::move(q));
-  }
-  return out;
+  std::vector<std::string> joints;
+  for (int32_t j = 0; j < blob.joint_count; ++j)
+    if (blob.joints[j].active) joints.push_back(blob.joints[j].name);
+  return sim::select_joints(set, joints, body);
 }
 
 int32_t stride_for_rate(double frame_time_s, double rate_hz) {

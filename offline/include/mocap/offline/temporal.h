@@ -73,10 +73,8 @@ struct ClipFilterReport {
 ClipFilterReport filter_report(const BlobView& blob, const TrainingSet& test, double frame_time_s,
                                const EvaluationResult& unfiltered, const KalmanConfig& config);
 
-/// A clip's poses with every joint but the blob's active ones at rest, and the blob's active joints
-/// (skeleton order, the pose-vector order of the blob) as the active joints: the upper-body poses of
-/// a full-body clip for an upper-body blob. Throws mocap::sim::Error when a blob joint is not in
-/// the body or not among the set's active joints.
+/// sim::select_joints onto the blob's active joints (skeleton order, the blob's pose-vector order):
+/// the upper-body poses of a full-body clip for an upper-body blob, every other joint at rest.
 sim::PoseSet restrict_to_blob_joints(const BlobView& blob, const sim::PoseSet& set, const sim::Body& body);
 
 /// The stride that brings a clip of `frame_time_s` nearest to `rate_hz` (>= 1).

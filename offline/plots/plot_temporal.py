@@ -1,0 +1,90 @@
+"""Figures of the temporal filter (docs/temporal.md) from mocap-tune-filter's CSV files.
+
+usage: plot_temporal.py --grid GRID.csv [--chosen STD,PSD] --trace TRACE.csv --joint NAME --out DIR
+
+  GRID.csv  (--csv on the train clips): one row per filter config; the jitter/error trade-off.
+  TRACE.csv (--trace-dir): per frame, each joint's rotation angle from rest (truth, unfiltered,
+            filtered); one joint is drawn over time.
+Writes DIR/tradeoff.png and DIR/trace_<clip>_<joint>.png.
+"""
+import argparse
+import csv
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def read_rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def plot_tradeoff(rows, chosen, out):
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    base_error = float(rows[0]["mean_geodesic_deg"])
+    base_jitter = float(rows[0]["jitter_deg_per_s2"])
+    truth_jitter = float(rows[0]["jitter_truth_deg_per_s2"])
+    stds = sorted({float(r["measurement_std"]) for r in rows})
+    for s in stds:
+        sub = sorted((r for r in rows if float(r["measurement_std"]) == s), key=lambda r: float(r["acceleration_psd"]))
+        ax.plot([float(r["jitter_filtered_deg_per_s2"]) for r in sub],
+                [float(r["mean_geodesic_deg_filtered"]) for r in sub], "o-", ms=4, label=f"measurement_std {s:g}")
+    ax.plot([base_jitter], [base_error], "ks", ms=7, label="unfiltered")
+    ax.axhline(base_error + 0.5, color="grey", ls="--", lw=1, label="unfiltered + 0.5°")
+    ax.axvline(base_jitter / 2, color="grey", ls=":", lw=1, label="half the unfiltered jitter")
+    ax.axvline(truth_jitter, color="green", ls=":", lw=1, label="ground truth jitter")
+    if chosen:
+        s, q = chosen
+        for r in rows:
+            if abs(float(r["measurement_std"]) - s) < 1e-9 * max(1, s) and abs(float(r["acceleration_psd"]) - q) < 1e-9 * max(1, q):
+                ax.plot([float(r["jitter_filtered_deg_per_s2"])], [float(r["mean_geodesic_deg_filtered"])], "r*", ms=14,
+                        label="chosen")
+    ax.set_xscale("log")
+    ax.set_xlabel("jitter: mean joint angular acceleration (deg/s²)")
+    ax.set_ylabel("mean per-joint geodesic error (deg)")
+    ax.set_title("Temporal filter on the train clips (each line: acceleration_psd grid)")
+    ax.legend(fontsize=7)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "tradeoff.png"), dpi=120)
+    plt.close(fig)
+
+
+def plot_trace(rows, joint, title, out_png):
+    t = [float(r["t_s"]) for r in rows]
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    ax.plot(t, [float(r[joint + "_truth_deg"]) for r in rows], "k-", lw=1.6, label="truth")
+    ax.plot(t, [float(r[joint + "_unfiltered_deg"]) for r in rows], "-", color="tab:orange", lw=0.9, label="unfiltered")
+    ax.plot(t, [float(r[joint + "_filtered_deg"]) for r in rows], "-", color="tab:blue", lw=1.2, label="filtered")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(f"{joint}: rotation from rest (deg)")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out_png, dpi=120)
+    plt.close(fig)
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--grid")
+    p.add_argument("--chosen", help="STD,PSD of the chosen config")
+    p.add_argument("--trace")
+    p.add_argument("--joint", default="lowerarm01.L")
+    p.add_argument("--out", required=True)
+    a = p.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+    if a.grid:
+        chosen = tuple(float(x) for x in a.chosen.split(",")) if a.chosen else None
+        plot_tradeoff(read_rows(a.grid), chosen, a.out)
+    if a.trace:
+        clip = os.path.splitext(os.path.basename(a.trace))[0]
+        plot_trace(read_rows(a.trace), a.joint, f"{clip} (held out): {a.joint}", os.path.join(a.out, f"trace_{clip}_{a.joint}.png"))
+
+
+if __name__ == "__main__":
+    main()
