@@ -131,24 +131,6 @@ double roc_auc(const std::vector<double>& positive, const std::vector<double>& n
   return (positive_rank_sum - p * (p + 1) / 2) / (p * n);
 }
 
-std::vector<std::pair<double, double>> roc_curve(const std::vector<double>& positive, const std::vector<double>& negative) {
-  if (positive.empty() || negative.empty()) throw sim::Error("roc_curve: needs at least one positive and one negative");
-  std::vector<std::pair<double, bool>> all;
-  for (double x : positive) all.emplace_back(x, true);
-  for (double x : negative) all.emplace_back(x, false);
-  // Highest score first: lowering the threshold admits them in this order.
-  std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-  std::vector<std::pair<double, double>> curve{{0.0, 0.0}};
-  double tp = 0, fp = 0;
-  for (size_t i = 0; i < all.size();) {
-    size_t j = i;
-    for (; j < all.size() && all[j].first == all[i].first; ++j) (all[j].second ? tp : fp) += 1;
-    curve.emplace_back(fp / static_cast<double>(negative.size()), tp / static_cast<double>(positive.size()));
-    i = j;
-  }
-  return curve;
-}
-
 std::vector<NoiseSweep> run_noise_sweep(const BlobView& blob, const sim::Rig& rig, const sim::Body& body,
                                         const sim::PoseSet& test_poses, const std::vector<NoiseLevel>& levels,
                                         const std::vector<EvalMethod>& methods, int32_t k_out, int32_t threads,

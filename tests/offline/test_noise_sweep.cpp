@@ -56,11 +56,6 @@ TEST_SUITE("offline.noise_sweep") {
     // Pairs (positive, negative): (2,1) win, (2,3) loss, (3,1) win, (3,3) tie: 2.5 of 4.
     CHECK(roc_auc({2, 3}, {1, 3}) == doctest::Approx(0.625));
     CHECK_THROWS_AS(roc_auc({}, {1}), mocap::sim::Error);
-    const auto curve = roc_curve({2, 3}, {1, 3});
-    REQUIRE(curve.size() == 4);  // (0,0), then thresholds 3, 2, 1
-    CHECK(curve.front() == std::pair<double, double>(0, 0));
-    CHECK(curve[1] == std::pair<double, double>(0.5, 0.5));
-    CHECK(curve.back() == std::pair<double, double>(1, 1));
   }
 
   TEST_CASE("the default levels are the issue's, clean first, and a level list names what it rejects") {

@@ -50,7 +50,9 @@ struct NoiseSweepRow {
   double mean_ratio = 0;                          ///< mean_deg / the clean row's mean_deg
   double mean_confidence = 0;
   double auc_noisy = 0;      ///< ROC AUC of "this level's frame" vs "clean frame" by low confidence
-  double auc_error10 = 0;    ///< ROC AUC of "error > 10°" vs not, by low confidence, at this level
+                             ///< (0.5 on the clean row itself)
+  double auc_error10 = 0;    ///< ROC AUC of "error > 10°" vs not, by low confidence, at this level;
+                             ///< NaN (JSON null) when no frame or every frame is over 10°
   int32_t error10_count = 0; ///< frames with error > 10° at this level
   std::vector<double> error_deg;   ///< per test pose
   std::vector<double> confidence;  ///< per test pose (Estimate::confidence)
@@ -75,16 +77,12 @@ std::vector<NoiseSweep> run_noise_sweep(const BlobView& blob, const sim::Rig& ri
 /// Throws sim::Error when either side is empty.
 double roc_auc(const std::vector<double>& positive, const std::vector<double>& negative);
 
-/// The ROC curve of the same test: (false positive rate, true positive rate) at every distinct
-/// threshold, from (0, 0) to (1, 1).
-std::vector<std::pair<double, double>> roc_curve(const std::vector<double>& positive, const std::vector<double>& negative);
-
 /// The table (one line per row: kind, level, mean / p95 / max deg, ratio to clean, mean
 /// confidence, AUCs) as text.
 std::string noise_sweep_table(const NoiseSweep& sweep);
 /// The rows as a JSON array of objects (no per-frame data) with the pooled AUC in every row.
 std::string noise_sweep_json(const NoiseSweep& sweep);
-/// Writes DIR/noise_sweep.csv (kind,level,spec,mean_deg,p95_deg,max_deg,mean_ratio,
+/// Writes DIR/noise_sweep.csv (kind,level,spec with ';' for ',',mean_deg,p95_deg,max_deg,mean_ratio,
 /// mean_confidence,auc_noisy,auc_error10) and DIR/noise_frames.csv (kind,level,index,error_deg,
 /// confidence) and DIR/label.txt, the input of offline/plots/plot_noise.py, for one method's sweep.
 void write_noise_sweep_csv(const NoiseSweep& sweep, const std::string& dir, const std::string& label);
