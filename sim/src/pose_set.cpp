@@ -413,6 +413,24 @@ PoseSet bvh_set(const std::string& spec, const std::string& rest, const Body& bo
   return set;
 }
 
+// Left-right mirror image of the arms (the body is symmetric about x = 0 and its joint frames are
+// world-aligned at rest, so the mirror of a local rotation R is M R M with M = diag(-1, 1, 1), in
+// quaternions (w, x, -y, -z)); each side gets the other's mirrored rotation.
+void mirror_upper_body(PoseSet& set, const Body& body) {
+  const auto mirrored = [](const Eigen::Quaterniond& q) { return Eigen::Quaterniond(q.w(), q.x(), -q.y(), -q.z()); };
+  const std::string context = "spec '" + set.spec + "': body " + body.source_path;
+  const size_t pairs[2][2] = {
+      {static_cast<size_t>(body.skeleton.require("upperarm01.L", context)), static_cast<size_t>(body.skeleton.require("upperarm01.R", context))},
+      {static_cast<size_t>(body.skeleton.require("lowerarm01.L", context)), static_cast<size_t>(body.skeleton.require("lowerarm01.R", context))}};
+  for (Pose& pose : set.poses) {
+    for (const auto& pair : pairs) {
+      const Eigen::Quaterniond left = pose.local_rotation[pair[0]];
+      pose.local_rotation[pair[0]] = mirrored(pose.local_rotation[pair[1]]);
+      pose.local_rotation[pair[1]] = mirrored(left);
+    }
+  }
+}
+
 PoseSet single_pose_set(const std::string& spec, const Body& body) {
   const size_t colon = spec.find(':');
   const std::string kind = spec.substr(0, colon);
@@ -425,13 +443,14 @@ PoseSet single_pose_set(const std::string& spec, const Body& body) {
     return upper_body_set(spec, size, body);
   }
   if (kind == "bvh") return bvh_set(spec, rest, body);
-  if (kind == "bvh-upper-body") {
+  if (kind == "bvh-upper-body" || kind == "bvh-upper-body-mirrored") {
     PoseSet set = select_joints(bvh_set(spec, rest, body), upper_body_joints(), body);
     set.spec = spec;
+    if (kind == "bvh-upper-body-mirrored") mirror_upper_body(set, body);
     return set;
   }
   throw Error("spec '" + spec + "': unknown kind '" + kind + "' (expected left-arm:N[:seed], left-arm-motion:N[:seed], "
-              "upper-body:N[:seed], bvh:FILE[:stride], bvh-upper-body:FILE[:stride], or SPEC+SPEC+...)");
+              "upper-body:N[:seed], bvh:FILE[:stride], bvh-upper-body[-mirrored]:FILE[:stride], or SPEC+SPEC+...)");
 }
 
 }  // namespace

@@ -90,6 +90,32 @@ TEST_SUITE("pose_set") {
     CHECK(error_message([&] { make_pose_set("upper-body:5+", body); }) == "spec 'upper-body:5+': empty part between '+'");
   }
 
+  TEST_CASE("a mirrored upper-body clip puts each arm where the other arm's mirror image is") {
+    const Body& body = default_body();
+    const PoseSet upper = make_pose_set("bvh-upper-body:" + k_clip_02_01 + ":25", body);
+    const PoseSet mirrored = make_pose_set("bvh-upper-body-mirrored:" + k_clip_02_01 + ":25", body);
+    REQUIRE(mirrored.poses.size() == upper.poses.size());
+    CHECK(mirrored.active_joints == upper_body_joints());
+    const auto reflect = [](const Eigen::Vector3d& p) { return Eigen::Vector3d(-p.x(), p.y(), p.z()); };
+    double worst_m = 0, unmirrored_m = 0;
+    for (size_t f = 0; f < upper.poses.size(); ++f) {
+      const std::vector<Eigen::Isometry3d> a = world_from_joint(body.skeleton, upper.poses[f]);
+      const std::vector<Eigen::Isometry3d> b = world_from_joint(body.skeleton, mirrored.poses[f]);
+      for (const char* side : {"L", "R"}) {
+        const std::string other = side[0] == 'L' ? "R" : "L";
+        for (const std::string joint : {"lowerarm01.", "wrist."}) {
+          const Eigen::Vector3d here = b[static_cast<size_t>(body.skeleton.find(joint + side))].translation();
+          const Eigen::Vector3d there = a[static_cast<size_t>(body.skeleton.find(joint + other))].translation();
+          worst_m = std::max(worst_m, (here - reflect(there)).norm());
+          unmirrored_m = std::max(unmirrored_m, (here - a[static_cast<size_t>(body.skeleton.find(joint + side))].translation()).norm());
+        }
+      }
+    }
+    // The shipped mesh's skeleton is symmetric to a few millimetres; the arms are 0.6 m long.
+    CHECK(worst_m < 0.01);
+    CHECK(unmirrored_m > 0.05);  // the clip's two arms differ, so mirroring moved them
+  }
+
   TEST_CASE("selecting joints of a clip gives the upper-body clip set, and a joint the set does not move is refused") {
     const Body& body = default_body();
     const PoseSet full = make_pose_set("bvh:" + k_clip_02_01 + ":30", body);

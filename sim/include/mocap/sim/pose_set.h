@@ -35,7 +35,10 @@ struct PoseSet {
 ///  - "bvh-upper-body:FILE[:stride]": the upper-body poses of a clip (protocol B): as "bvh", but
 ///    only the shoulders and elbows keep the clip's local rotations; every other joint is at rest
 ///    (root fixed). Active joints: those of "upper-body", in its order.
-///    For both clip kinds, a '*' in the last path component of FILE names every matching file,
+///  - "bvh-upper-body-mirrored:FILE[:stride]": the same poses mirrored left-right (each arm takes
+///    the other's rotations reflected in the body's sagittal plane): more arm combinations from
+///    the same clips, for training.
+///    For every clip kind, a '*' in the last path component of FILE names every matching file,
 ///    in name order (e.g. "bvh-upper-body:data/bvh/train/*.bvh:4"); no match is an error.
 ///  - "SPEC+SPEC+...": the sets one after another. All parts must have the same active joints
 ///    (as a set; the pose vectors use the first part's order). frame_time_s is kept only if every
