@@ -9,6 +9,7 @@
 // training, so the held-out clips are refused there; with one --config it only reports (any clip).
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -221,6 +222,11 @@ int main(int argc, char** argv) {
       if (!csv) throw sim::error_at(csv_path, 0, "cannot write");
       csv << "measurement_std,acceleration_psd,mean_geodesic_deg,mean_geodesic_deg_filtered,mean_deg,mean_deg_filtered,"
              "jitter_deg_per_s2,jitter_filtered_deg_per_s2,jitter_truth_deg_per_s2,admissible\n";
+    }
+    if (!trace_dir.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(trace_dir, ec);
+      if (ec) throw sim::error_at(trace_dir, 0, "cannot create the trace directory: " + ec.message());
     }
     int32_t chosen = -1;
     double chosen_jitter = 0;

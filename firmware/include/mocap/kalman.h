@@ -10,14 +10,15 @@
 
 namespace mocap {
 
-// The defaults were tuned on the CMU train clips (data/bvh/train, 30 Hz, upper-body blob, frames
-// the blob never saw) by mocap-tune-filter: the least jitter whose mean geodesic error stays within
-// +0.5° of the unfiltered one. Only the ratio acceleration_psd / measurement_std² (here 300 / s³)
-// changes the steady-state gain; at it the jitter fell to 0.26× (7244 → 1883 °/s²) for +0.46° mean
-// error (4.29° → 4.76°). The grid and the held-out figures are in docs/temporal.md.
+// The defaults were tuned on the CMU train clips (data/bvh/train at 30 Hz, the frames between
+// those the protocol-B blob was trained on) by mocap-tune-filter: the least jitter whose mean
+// geodesic error stays within +0.5° of the unfiltered one. Only the ratio acceleration_psd /
+// measurement_std² (here 1000 / s³) changes the steady-state gain; at it the jitter fell to 0.36×
+// (3822 → 1377 °/s²) for +0.46° mean error (2.20° → 2.66°). Grid and held-out figures:
+// docs/temporal.md.
 struct KalmanConfig {
   float measurement_std = 0.1f;         ///< per component, pose units
-  float acceleration_psd = 3.0f;        ///< white-acceleration spectral density, pose units² / s³
+  float acceleration_psd = 10.0f;       ///< white-acceleration spectral density, pose units² / s³
   uint64_t max_gap_ns = 100'000'000;    ///< a longer time gap (or a sequence jump) resets the filter
 };
 
