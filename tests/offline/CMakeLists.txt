@@ -36,3 +36,13 @@ add_executable(test_protocol_b test_protocol_b.cpp $<TARGET_OBJECTS:mocap_doctes
 target_link_libraries(test_protocol_b PRIVATE mocap_offline doctest::doctest mocap_warnings)
 target_compile_definitions(test_protocol_b PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
 doctest_discover_tests(test_protocol_b)
+
+# The temporal filter's tools end to end: mocap-eval --filter (JSON fields) and mocap-tune-filter
+# (a grid on a train clip, refusal of a held-out one).
+add_executable(test_offline_temporal_tools test_temporal_tools.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_offline_temporal_tools PRIVATE doctest::doctest mocap_warnings)
+target_compile_definitions(test_offline_temporal_tools PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}"
+                           MOCAP_TRAIN_EXE="$<TARGET_FILE:mocap-train>" MOCAP_EVAL_EXE="$<TARGET_FILE:mocap-eval>"
+                           MOCAP_TUNE_FILTER_EXE="$<TARGET_FILE:mocap-tune-filter>")
+add_dependencies(test_offline_temporal_tools mocap-train mocap-eval mocap-tune-filter)
+doctest_discover_tests(test_offline_temporal_tools)
