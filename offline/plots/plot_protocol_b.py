@@ -3,9 +3,13 @@
   plot_protocol_b.py frames PER_POSE_CSV OUT.png TITLE
       error per frame over a clip, one line per joint, one panel per method
       (PER_POSE_CSV from mocap-eval --per-pose-csv).
-  plot_protocol_b.py bars OUT.png LABEL=JSON [LABEL=JSON ...]
+  plot_protocol_b.py bars OUT.png LABEL=JSON[,JSON...] [LABEL=JSON[,JSON...] ...]
       per-joint mean geodesic error, one bar group per joint, one bar per LABEL and method
-      (JSON from mocap-eval --json; its mean_joint_geodesic_deg and joints).
+      (JSON from mocap-eval --json; its mean_joint_geodesic_deg and joints); several JSON files
+      under one label (e.g. all held-out clips) are averaged weighted by their test frames.
+  plot_protocol_b.py table LABEL=JSON[,JSON...] [...]
+      prints the docs/protocol_b.md table rows (markdown); several files under one label are
+      pooled the same way (means weighted by frames).
 """
 import csv
 import json
@@ -37,12 +41,35 @@ def frames(csv_path, out_path, title):
     fig.savefig(out_path, dpi=110)
 
 
+POOLED = ["mean_geodesic_deg", "mean_deg", "mpjpe_mm", "frac_over_15deg", "nearest_training_pose_deg"]
+
+
+def pooled(paths):
+    """Per method: the frame-weighted means of several mocap-eval JSON files."""
+    methods = {}
+    for path in paths.split(","):
+        for e in json.load(open(path)):
+            m = methods.setdefault(e["method"], {"method": e["method"], "joints": e["joints"], "n_test": 0,
+                                                 "mean_joint_geodesic_deg": [0.0] * len(e["joints"]),
+                                                 **{k: 0.0 for k in POOLED}})
+            n = e["n_test"]
+            m["n_test"] += n
+            for k in POOLED:
+                m[k] += n * e[k]
+            m["mean_joint_geodesic_deg"] = [a + n * b for a, b in zip(m["mean_joint_geodesic_deg"], e["mean_joint_geodesic_deg"])]
+    for m in methods.values():
+        for k in POOLED:
+            m[k] /= m["n_test"]
+        m["mean_joint_geodesic_deg"] = [a / m["n_test"] for a in m["mean_joint_geodesic_deg"]]
+    return list(methods.values())
+
+
 def bars(out_path, pairs):
     series = []
     joints = None
     for pair in pairs:
-        label, path = pair.split("=", 1)
-        for entry in json.load(open(path)):
+        label, paths = pair.split("=", 1)
+        for entry in pooled(paths):
             joints = joints or entry["joints"]
             series.append((f"{label}, {entry['method']}", entry["mean_joint_geodesic_deg"]))
     width = 0.8 / len(series)
@@ -59,9 +86,24 @@ def bars(out_path, pairs):
     fig.savefig(out_path, dpi=110)
 
 
+def table(pairs):
+    print("| set | method | n_test | geodesic mean (deg) | bone direction mean (deg) | MPJPE (mm) | "
+          "frames any joint > 15 deg | per joint (deg) | nearest training pose (deg) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for pair in pairs:
+        label, paths = pair.split("=", 1)
+        for e in pooled(paths):
+            joints = " / ".join(f"{v:.1f}" for v in e["mean_joint_geodesic_deg"])
+            print(f"| {label} | {e['method']} | {e['n_test']} | {e['mean_geodesic_deg']:.2f} | {e['mean_deg']:.2f} | "
+                  f"{e['mpjpe_mm']:.1f} | {100 * e['frac_over_15deg']:.1f} % | {joints} | "
+                  f"{e['nearest_training_pose_deg']:.2f} |")
+
+
 if __name__ == "__main__":
     if len(sys.argv) >= 5 and sys.argv[1] == "frames":
         frames(sys.argv[2], sys.argv[3], sys.argv[4])
+    elif len(sys.argv) >= 3 and sys.argv[1] == "table":
+        table(sys.argv[2:])
     elif len(sys.argv) >= 4 and sys.argv[1] == "bars":
         bars(sys.argv[2], sys.argv[3:])
     else:
