@@ -42,7 +42,7 @@ ProtocolDefaults protocol_defaults(const std::string& protocol) {
   if (protocol == "A")
     return ProtocolDefaults{"left-arm:2000:1", MOCAP_DATA_DIR "/rigs/paper_2cam.toml", 12, 12, 3, 8, 12, "mean"};
   if (protocol == "B")
-    return ProtocolDefaults{"upper-body:2000:1+bvh-upper-body:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4",
+    return ProtocolDefaults{"upper-body:6000:1+bvh-upper-body:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4",
                             MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 12, 8, 12, "mean"};
   throw sim::Error("--protocol: unknown protocol '" + protocol + "' (known: A, B)");
 }
@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
   app.add_option("--protocol", protocol, "experiment protocol; A = the paper's left-arm experiment: poses "
                                          "left-arm:2000:1, k = 12, k_pose = 12, d = 3, k_out validated in 8..12, "
                                          "paper rig and shipped body; B = the upper body (issue 6): poses "
-                                         "upper-body:2000:1 + the shoulders and elbows of data/bvh/train/*.bvh every "
+                                         "upper-body:6000:1 + the shoulders and elbows of data/bvh/train/*.bvh every "
                                          "4th frame, d = 12, four-camera ring")->capture_default_str();
   app.add_option("--k", k, "image neighbours of the training graph")->check(CLI::Range(2, kMaxK))->capture_default_str();
   app.add_option("--k-project", k_project, "image neighbours of the shipped projection (blob k); 0 = --k")
