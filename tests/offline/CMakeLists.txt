@@ -1,8 +1,13 @@
+# What several offline tests share: a small model blob trained through mocap-train's library calls.
+add_library(mocap_offline_test_support STATIC offline_test_support.cpp)
+target_include_directories(mocap_offline_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mocap_offline_test_support PUBLIC mocap_offline mocap_warnings)
+
 # Unit tests of the offline numerics (tests/doctest_main.cpp provides main).
 add_executable(test_offline
   test_knn_graph.cpp test_lle.cpp test_eigensolver.cpp test_align.cpp test_npy.cpp test_train.cpp test_temporal.cpp
   $<TARGET_OBJECTS:mocap_doctest_main>)
-target_link_libraries(test_offline PRIVATE mocap_offline doctest::doctest mocap_warnings)
+target_link_libraries(test_offline PRIVATE mocap_offline mocap_offline_test_support doctest::doctest mocap_warnings)
 target_compile_definitions(test_offline PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
 doctest_discover_tests(test_offline)
 
@@ -19,7 +24,7 @@ doctest_discover_tests(test_offline_tools)
 # The robustness sweep (noise_sweep.h): ROC arithmetic, level lists, a small sweep on rendered
 # silhouettes (about 30 s on 2 cores).
 add_executable(test_noise_sweep test_noise_sweep.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
-target_link_libraries(test_noise_sweep PRIVATE mocap_offline doctest::doctest mocap_warnings)
+target_link_libraries(test_noise_sweep PRIVATE mocap_offline mocap_offline_test_support doctest::doctest mocap_warnings)
 target_compile_definitions(test_noise_sweep PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}" MOCAP_EVAL_EXE="$<TARGET_FILE:mocap-eval>")
 add_dependencies(test_noise_sweep mocap-eval)
 doctest_discover_tests(test_noise_sweep)

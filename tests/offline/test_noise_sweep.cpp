@@ -19,6 +19,7 @@
 #include "mocap/sim/error.h"
 #include "mocap/sim/pose_set.h"
 #include "mocap/sim/rig.h"
+#include "offline_test_support.h"
 
 using namespace mocap::offline;
 
@@ -31,10 +32,9 @@ const std::vector<uint8_t>& small_blob() {
     const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/paper_2cam.toml");
     const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
     const TrainingSet train = render_training_set(rig, body, mocap::sim::make_pose_set("left-arm:300:5", body), 2, false);
-    LleProblem problem = lle_problem(train);
-    problem.threads = 2;
-    const TrainedManifold t = train_manifold(problem, 0.1, EigenSolverOptions{});
-    return mocap::write_blob(make_blob_contents(train, rig, body, t, problem.k, 8, problem.reg, "A", 5, "test"));
+    test::TestModelOptions options;
+    options.mu = 0.1;
+    return test::train_test_blob(train, rig, body, options);
   }();
   return bytes;
 }

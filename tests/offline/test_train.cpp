@@ -17,6 +17,7 @@
 #include "mocap/sim/body.h"
 #include "mocap/sim/pose_set.h"
 #include "mocap/sim/rig.h"
+#include "offline_test_support.h"
 
 using namespace mocap::offline;
 
@@ -60,12 +61,8 @@ TEST_SUITE("offline.train") {
     const TrainingSet train = render_training_set(rig, body, train_poses, 2, false);
     const TrainingSet test = render_training_set(rig, body, test_poses, 2, false);
     // When mu and k_out are validated on the training set and the blob is written and read back
-    LleProblem problem = lle_problem(train);
-    problem.threads = 2;
-    const AlignmentChoice choice = choose_alignment(problem, AlignmentSearch{}, EigenSolverOptions{});
-    const TrainedManifold t = train_manifold(problem, choice.mu, EigenSolverOptions{});
-    const std::vector<uint8_t> bytes = mocap::write_blob(
-        make_blob_contents(train, rig, body, t, problem.k, choice.k_out, problem.reg, "A", 5, "test"));
+    AlignmentChoice choice;
+    const std::vector<uint8_t> bytes = test::train_test_blob(train, rig, body, {}, &choice);
     mocap::BlobView blob;
     REQUIRE(mocap::open_blob(bytes.data(), bytes.size(), blob).ok());
     const EvaluationResult oos = evaluate_blob(blob, test, EvalMethod::kOutOfSample);
@@ -117,12 +114,10 @@ TEST_SUITE("offline.train") {
     const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
     const TrainingSet train = render_training_set(rig, body, mocap::sim::make_pose_set("left-arm:2000:1", body), 2, false);
     const TrainingSet test = render_training_set(rig, body, mocap::sim::make_pose_set("left-arm:200:99", body), 2, false);
-    LleProblem problem = lle_problem(train);
-    problem.threads = 2;
-    const AlignmentChoice choice = choose_alignment(problem, AlignmentSearch{}, EigenSolverOptions{});
-    const TrainedManifold t = train_manifold(problem, choice.mu, EigenSolverOptions{});
-    const std::vector<uint8_t> bytes = mocap::write_blob(
-        make_blob_contents(train, rig, body, t, problem.k, choice.k_out, problem.reg, "A", 1, "test"));
+    AlignmentChoice choice;
+    test::TestModelOptions options;
+    options.seed = 1;
+    const std::vector<uint8_t> bytes = test::train_test_blob(train, rig, body, options, &choice);
     mocap::BlobView blob;
     REQUIRE(mocap::open_blob(bytes.data(), bytes.size(), blob).ok());
     const EvaluationResult oos = evaluate_blob(blob, test, EvalMethod::kOutOfSample);
