@@ -431,6 +431,53 @@ void mirror_upper_body(PoseSet& set, const Body& body) {
   }
 }
 
+// "N:seed:JITTER_DEG:FILE[:stride]" of bvh-upper-body-mixed (pose_set.h).
+PoseSet mixed_upper_body_set(const std::string& spec, const std::string& rest, const Body& body) {
+  // Each field ends at a ':'; a missing one names the field that should follow.
+  const auto field = [&](size_t& begin, const char* next) {
+    const size_t colon = rest.find(':', begin);
+    if (colon == std::string::npos)
+      throw Error("spec '" + spec + "': expected bvh-upper-body-mixed:N:seed:JITTER_DEG:FILE[:stride], no " + next);
+    const std::string text = rest.substr(begin, colon - begin);
+    begin = colon + 1;
+    return text;
+  };
+  size_t begin = 0;
+  const std::string n_text = field(begin, "seed"), seed_text = field(begin, "JITTER_DEG"), jitter_text = field(begin, "FILE");
+  uint64_t n = 0, seed = 0;
+  if (!parse_unsigned(n_text, n) || n == 0 || n > static_cast<uint64_t>(k_max_set_size))
+    throw Error("spec '" + spec + "': N must be an integer in 1.." + std::to_string(k_max_set_size) + ", got '" + n_text + "'");
+  if (!parse_unsigned(seed_text, seed)) throw Error("spec '" + spec + "': seed must be an unsigned integer, got '" + seed_text + "'");
+  char* end = nullptr;
+  const double jitter_deg = std::strtod(jitter_text.c_str(), &end);
+  if (jitter_text.empty() || end != jitter_text.c_str() + jitter_text.size() || !(jitter_deg >= 0) || jitter_deg > 90)
+    throw Error("spec '" + spec + "': JITTER_DEG must be a number in 0..90, got '" + jitter_text + "'");
+  const PoseSet clips = select_joints(bvh_set(spec, rest.substr(begin), body), upper_body_joints(), body);
+  const std::string context = "spec '" + spec + "': body " + body.source_path;
+  const size_t arm[2][2] = {
+      {static_cast<size_t>(body.skeleton.require("upperarm01.L", context)), static_cast<size_t>(body.skeleton.require("lowerarm01.L", context))},
+      {static_cast<size_t>(body.skeleton.require("upperarm01.R", context)), static_cast<size_t>(body.skeleton.require("lowerarm01.R", context))}};
+  PoseSet set;
+  set.spec = spec;
+  set.active_joints = clips.active_joints;
+  Random random(seed);
+  const double jitter_rad = jitter_deg * k_pi / 180.0;
+  const uint64_t count = clips.poses.size();
+  for (uint64_t i = 0; i < n; ++i) {
+    Pose pose = clips.poses[static_cast<size_t>(std::min<uint64_t>(count - 1, static_cast<uint64_t>(random.uniform() * count)))];
+    const Pose& other = clips.poses[static_cast<size_t>(std::min<uint64_t>(count - 1, static_cast<uint64_t>(random.uniform() * count)))];
+    for (size_t j : arm[1]) pose.local_rotation[j] = other.local_rotation[j];
+    for (const auto& side : arm)
+      for (size_t j : side) {
+        const Eigen::Vector3d axis = random.direction();
+        const double angle = random.uniform(0.0, jitter_rad);
+        pose.local_rotation[j] = (Eigen::Quaterniond(Eigen::AngleAxisd(angle, axis)) * pose.local_rotation[j]).normalized();
+      }
+    set.poses.push_back(std::move(pose));
+  }
+  return set;
+}
+
 PoseSet single_pose_set(const std::string& spec, const Body& body) {
   const size_t colon = spec.find(':');
   const std::string kind = spec.substr(0, colon);
@@ -443,6 +490,7 @@ PoseSet single_pose_set(const std::string& spec, const Body& body) {
     return upper_body_set(spec, size, body);
   }
   if (kind == "bvh") return bvh_set(spec, rest, body);
+  if (kind == "bvh-upper-body-mixed") return mixed_upper_body_set(spec, rest, body);
   if (kind == "bvh-upper-body" || kind == "bvh-upper-body-mirrored") {
     PoseSet set = select_joints(bvh_set(spec, rest, body), upper_body_joints(), body);
     set.spec = spec;
@@ -450,7 +498,7 @@ PoseSet single_pose_set(const std::string& spec, const Body& body) {
     return set;
   }
   throw Error("spec '" + spec + "': unknown kind '" + kind + "' (expected left-arm:N[:seed], left-arm-motion:N[:seed], "
-              "upper-body:N[:seed], bvh:FILE[:stride], bvh-upper-body[-mirrored]:FILE[:stride], or SPEC+SPEC+...)");
+              "upper-body:N[:seed], bvh:FILE[:stride], bvh-upper-body[-mirrored]:FILE[:stride], bvh-upper-body-mixed:N:seed:JITTER_DEG:FILE[:stride], or SPEC+SPEC+...)");
 }
 
 }  // namespace

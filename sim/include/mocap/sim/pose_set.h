@@ -35,6 +35,13 @@ struct PoseSet {
 ///  - "bvh-upper-body:FILE[:stride]": the upper-body poses of a clip (protocol B): as "bvh", but
 ///    only the shoulders and elbows keep the clip's local rotations; every other joint is at rest
 ///    (root fixed). Active joints: those of "upper-body", in its order.
+///  - "bvh-upper-body-mixed:N:seed:JITTER_DEG:FILE[:stride]": N new upper-body poses from the clip
+///    poses of "bvh-upper-body:FILE[:stride]": each takes its left arm (shoulder and elbow) from one
+///    clip pose and its right arm from another, both drawn at random, then turns each of the four
+///    joints by a random rotation of up to JITTER_DEG (uniform angle, random axis). The arms of
+///    people move largely independently, so mixing them multiplies the arm combinations the clips
+///    show, and the jitter fills the space between their frames. No collision test: the clips'
+///    arms are collision-free and a jitter of a few degrees keeps them so, nearly always.
 ///  - "bvh-upper-body-mirrored:FILE[:stride]": the same poses mirrored left-right (each arm takes
 ///    the other's rotations reflected in the body's sagittal plane): more arm combinations from
 ///    the same clips, for training.
