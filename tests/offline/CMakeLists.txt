@@ -38,7 +38,7 @@ add_test(NAME offline.sklearn_peer_small
 # Protocol B (issue 6) at a small scale: an upper-body model on the four-camera ring against chance,
 # and the per-joint metrics (about 30 s on 2 cores).
 add_executable(test_protocol_b test_protocol_b.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
-target_link_libraries(test_protocol_b PRIVATE mocap_offline doctest::doctest mocap_warnings)
+target_link_libraries(test_protocol_b PRIVATE mocap_offline mocap_offline_test_support doctest::doctest mocap_warnings)
 target_compile_definitions(test_protocol_b PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
 doctest_discover_tests(test_protocol_b)
 

@@ -16,6 +16,7 @@
 #include "mocap/sim/body.h"
 #include "mocap/sim/pose_set.h"
 #include "mocap/sim/rig.h"
+#include "offline_test_support.h"
 
 using namespace mocap::offline;
 
@@ -40,6 +41,23 @@ double pose_distance_deg(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   return sum / static_cast<double>(joints);
 }
 
+// A protocol-B-style split of one train clip's upper body: `sampled` upper-body poses plus every
+// 4th clip frame to train on, and the frames halfway between those (never trained on) to test.
+struct ClipSplit {
+  mocap::sim::PoseSet train_poses, test_poses;
+};
+
+ClipSplit split_clip(const mocap::sim::Body& body, const std::string& clip_file, const std::string& sampled) {
+  const mocap::sim::PoseSet clip = mocap::sim::make_pose_set("bvh-upper-body:" + clip_file, body);
+  ClipSplit split{mocap::sim::make_pose_set(sampled, body), clip};
+  split.test_poses.poses.clear();
+  for (size_t f = 0; f < clip.poses.size(); ++f) {
+    if (f % 4 == 0) split.train_poses.poses.push_back(clip.poses[f]);
+    if (f % 8 == 2) split.test_poses.poses.push_back(clip.poses[f]);
+  }
+  return split;
+}
+
 }  // namespace
 
 TEST_SUITE("offline.protocol_b") {
@@ -48,24 +66,16 @@ TEST_SUITE("offline.protocol_b") {
     // body, and as test set the frames halfway between those clip frames (never trained on)
     const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/ring_4cam.toml");
     const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
-    const mocap::sim::PoseSet clip =
-        mocap::sim::make_pose_set("bvh-upper-body:" MOCAP_DATA_DIR "/bvh/train/cmu_02_01_from_amc.bvh", body);
-    mocap::sim::PoseSet train_poses = mocap::sim::make_pose_set("upper-body:150:5", body), test_poses = clip;
-    test_poses.poses.clear();
-    for (size_t f = 0; f < clip.poses.size(); ++f) {
-      if (f % 4 == 0) train_poses.poses.push_back(clip.poses[f]);
-      if (f % 8 == 2) test_poses.poses.push_back(clip.poses[f]);
-    }
-    const TrainingSet train = render_training_set(rig, body, train_poses, 2, false);
+    const ClipSplit split = split_clip(body, MOCAP_DATA_DIR "/bvh/train/cmu_02_01_from_amc.bvh", "upper-body:150:5");
+    const mocap::sim::PoseSet& test_poses = split.test_poses;
+    const TrainingSet train = render_training_set(rig, body, split.train_poses, 2, false);
     const TrainingSet test = render_training_set(rig, body, test_poses, 2, false);
     // When mu and k_out are validated on the training set (d = 8) and the blob is written and read back
-    LleProblem problem = lle_problem(train);
-    problem.dim = 8;
-    problem.threads = 2;
-    const AlignmentChoice choice = choose_alignment(problem, AlignmentSearch{}, EigenSolverOptions{});
-    const TrainedManifold t = train_manifold(problem, choice.mu, EigenSolverOptions{});
-    const std::vector<uint8_t> bytes = mocap::write_blob(
-        make_blob_contents(train, rig, body, t, problem.k, choice.k_out, problem.reg, "B", 5, "test"));
+    test::TestModelOptions options;
+    options.dim = 8;
+    options.protocol = "B";
+    AlignmentChoice choice;
+    const std::vector<uint8_t> bytes = test::train_test_blob(train, rig, body, options, &choice);
     mocap::BlobView blob;
     REQUIRE(mocap::open_blob(bytes.data(), bytes.size(), blob).ok());
     const EvaluationResult oos = evaluate_blob(blob, test, EvalMethod::kOutOfSample, 0, &body);
@@ -92,21 +102,15 @@ TEST_SUITE("offline.protocol_b") {
     // the clip frames halfway between as test set
     const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/paper_2cam.toml");
     const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
-    const mocap::sim::PoseSet clip =
-        mocap::sim::make_pose_set("bvh-upper-body:" MOCAP_DATA_DIR "/bvh/train/cmu_02_04_from_amc.bvh", body);
-    mocap::sim::PoseSet train_poses = mocap::sim::make_pose_set("upper-body:100:5", body), test_poses = clip;
-    test_poses.poses.clear();
-    for (size_t f = 0; f < clip.poses.size(); ++f) {
-      if (f % 4 == 0) train_poses.poses.push_back(clip.poses[f]);
-      if (f % 8 == 2) test_poses.poses.push_back(clip.poses[f]);
-    }
-    const TrainingSet train = render_training_set(rig, body, train_poses, 2, false);
+    const ClipSplit split = split_clip(body, MOCAP_DATA_DIR "/bvh/train/cmu_02_04_from_amc.bvh", "upper-body:100:5");
+    const mocap::sim::PoseSet& test_poses = split.test_poses;
+    const TrainingSet train = render_training_set(rig, body, split.train_poses, 2, false);
     const TrainingSet test = render_training_set(rig, body, test_poses, 2, false);
-    LleProblem problem = lle_problem(train);
-    problem.dim = 6;
-    problem.threads = 2;
-    const TrainedManifold t = train_manifold(problem, 0.1, EigenSolverOptions{});
-    const std::vector<uint8_t> bytes = mocap::write_blob(make_blob_contents(train, rig, body, t, problem.k, 8, problem.reg, "B", 5, "test"));
+    test::TestModelOptions options;
+    options.dim = 6;
+    options.mu = 0.1;
+    options.protocol = "B";
+    const std::vector<uint8_t> bytes = test::train_test_blob(train, rig, body, options);
     mocap::BlobView blob;
     REQUIRE(mocap::open_blob(bytes.data(), bytes.size(), blob).ok());
     // When it is evaluated
