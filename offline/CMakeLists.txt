@@ -8,6 +8,8 @@ add_library(mocap_offline STATIC
   src/progress.cpp src/resolve.cpp src/synthetic.cpp src/training_set.cpp src/evaluate.cpp src/model_blob.cpp src/temporal.cpp
   src/noise_sweep.cpp)
 target_include_directories(mocap_offline PUBLIC include)
+# names_heldout_clip knows where the shipped held-out clips are.
+target_compile_definitions(mocap_offline PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
 # The simulator renders the training set; its Error is the host tools' error type.
 target_link_libraries(mocap_offline PUBLIC mocap_sim mocap_core mocap_blob_writer Eigen3::Eigen Spectra::Spectra Threads::Threads mocap_warnings)
 # With AVX-512 code generation (MOCAP_CORE_ARCH_FLAGS=-march=native, which mocap_core passes on to

@@ -1,9 +1,11 @@
 // mocap-train: renders the training set with the simulator on all cores, preprocesses it with the
 // firmware core, learns the aligned manifold (DESIGN §4) and writes the model blob through the
 // firmware's host writer (§5). Reports each stage's time, the eigenvalues and the connectivity.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -134,7 +136,7 @@ int main(int argc, char** argv) {
     const ValidationCriterion criterion = parse_validation_criterion(criterion_text);
     // The held-out CMU clips are evaluation-only (data/bvh/heldout/README.md): training on them would
     // make every held-out figure meaningless.
-    if (poses_spec.rfind("bvh:", 0) == 0 && poses_spec.find("heldout/") != std::string::npos) {
+    if (names_heldout_clip(poses_spec)) {
       throw std::runtime_error("--poses '" + poses_spec + "': clips under heldout/ are evaluation-only; train on data/bvh/train/");
     }
     const auto t_total = std::chrono::steady_clock::now();

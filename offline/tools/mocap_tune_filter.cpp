@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
     // Choosing filter parameters on a held-out clip would make its figures meaningless
     // (data/bvh/heldout/README.md).
     for (const std::string& p : paths)
-      if (grid && p.find("heldout/") != std::string::npos)
+      if (grid && names_heldout_clip(p))
         throw sim::Error("--clips '" + p + "': clips under heldout/ are evaluation-only; tune on data/bvh/train/");
     MappedFile file;
     if (const Status s = file.open(blob_path.c_str()); !s.ok()) {

@@ -147,18 +147,25 @@ TEST_SUITE("offline.tools") {
     fs::remove_all(dir);
   }
 
-  TEST_CASE("mocap-train refuses a held-out clip and writes no blob") {
+  TEST_CASE("mocap-train refuses a held-out clip in any pose spec and writes no blob") {
     const fs::path dir = fs::temp_directory_path() / ("mocap_heldout_test_" + std::to_string(std::random_device{}()));
     fs::create_directories(dir);
     const fs::path blob = dir / "h.blob", log = dir / "train.log";
-    const std::string train = std::string("'") + MOCAP_TRAIN_EXE + "' --poses bvh:" + MOCAP_DATA_DIR +
-                              "/bvh/heldout/cmu_07_05_from_amc.bvh:10 --quiet --out '" + blob.string() + "' > '" +
-                              log.string() + "' 2>&1";
-    CHECK(std::system(train.c_str()) != 0);
-    const std::string text = read_text(log);
-    CHECK(text.find("clips under heldout/ are evaluation-only") != std::string::npos);
-    CHECK(std::count(text.begin(), text.end(), '\n') == 1);
-    CHECK_FALSE(fs::exists(blob));
+    const std::string heldout = std::string(MOCAP_DATA_DIR) + "/bvh/heldout/cmu_07_05_from_amc.bvh";
+    // Every clip kind, inside a joined spec, behind a "../" and as a '*' pattern
+    for (const std::string& spec :
+         {"bvh:" + heldout + ":10", "bvh-upper-body:" + heldout + ":4", "upper-body:10:1+bvh-upper-body:" + heldout,
+          "bvh-upper-body:" + std::string(MOCAP_DATA_DIR) + "/bvh/train/../heldout/cmu_07_05_from_amc.bvh",
+          "bvh-upper-body-mixed:10:1:5:" + std::string(MOCAP_DATA_DIR) + "/bvh/heldout/*.bvh"}) {
+      INFO(spec);
+      const std::string train = std::string("'") + MOCAP_TRAIN_EXE + "' --poses '" + spec + "' --quiet --out '" +
+                                blob.string() + "' > '" + log.string() + "' 2>&1";
+      CHECK(std::system(train.c_str()) != 0);
+      const std::string text = read_text(log);
+      CHECK(text.find("clips under heldout/ are evaluation-only") != std::string::npos);
+      CHECK(std::count(text.begin(), text.end(), '\n') == 1);
+      CHECK_FALSE(fs::exists(blob));
+    }
     fs::remove_all(dir);
   }
 

@@ -76,6 +76,12 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
 TrainingSet load_training_set(const std::string& dir, const sim::Body& body, const sim::PoseSet* poses,
                               int32_t threads, bool progress, sim::Rig& rig_out);
 
+/// Whether a pose spec (every kind that reads a clip, in every '+' part) or a clip path names a
+/// held-out clip: one in the shipped data/bvh/heldout (by the canonical path of its directory, so
+/// "../" or a symlink does not hide it) or in any directory named heldout. Held-out clips are for
+/// evaluation only (data/bvh/heldout/README.md); the trainer and the filter tuner refuse them.
+bool names_heldout_clip(const std::string& spec);
+
 /// The LLE problem over a training set's images and poses, with LleProblem's defaults for the
 /// rest. It points into `set`, which must outlive it.
 LleProblem lle_problem(const TrainingSet& set);
