@@ -167,6 +167,16 @@ int main(int argc, char** argv) {
     if (noise_on != "box" && noise_on != "tile") throw sim::Error("--noise-on: '" + noise_on + "' (box or tile)");
     sim::Rig rig = rig_path.empty() ? rig_from_blob(blob, blob_path) : sim::load_rig(rig_path);
     const sim::NoiseSpec noise = sim::parse_noise_spec(noise_text);
+    // The sweep's options are checked before anything is rendered.
+    std::vector<EvalMethod> sweep_methods;
+    std::vector<NoiseLevel> sweep_levels;
+    if (!sweep_text.empty()) {
+      if (!noise_text.empty()) throw sim::Error("--noise-sweep: give it without --noise (the sweep sets the noise)");
+      for (const std::string& m : methods)
+        if (parse_eval_method(m) != EvalMethod::kResolve) sweep_methods.push_back(parse_eval_method(m));
+      if (sweep_methods.empty()) throw sim::Error("--noise-sweep: needs --method oos or image-knn (resolve has no confidence)");
+      sweep_levels = sweep_text == "all" ? default_noise_levels(sweep_seed) : parse_noise_levels(sweep_text, sweep_seed);
+    }
     if (noise.jitter_rotation_deg > 0 || noise.jitter_translation_mm > 0)
       for (size_t c = 0; c < rig.cameras.size(); ++c) {
         std::mt19937_64 rng = sim::noise_rng(noise.seed, ~uint64_t{0}, c);
@@ -198,16 +208,8 @@ int main(int argc, char** argv) {
                 blob_path.c_str(), test.n, test_spec.c_str(), blob.model.n, blob.metadata->protocol, blob.metadata->mu,
                 blob.model.k, blob.model.k_out, (noise_text + (noise_text.empty() ? "" : " on " + noise_on)).c_str());
     std::vector<NoiseSweep> sweeps;
-    if (!sweep_text.empty()) {
-      if (!noise_text.empty()) throw sim::Error("--noise-sweep: give it without --noise (the sweep sets the noise)");
-      std::vector<EvalMethod> sweep_methods;
-      for (const std::string& m : methods)
-        if (parse_eval_method(m) != EvalMethod::kResolve) sweep_methods.push_back(parse_eval_method(m));
-      if (sweep_methods.empty()) throw sim::Error("--noise-sweep: needs --method oos or image-knn (resolve has no confidence)");
-      const std::vector<NoiseLevel> levels =
-          sweep_text == "all" ? default_noise_levels(sweep_seed) : parse_noise_levels(sweep_text, sweep_seed);
-      sweeps = run_noise_sweep(blob, rig, body, pose_set, levels, sweep_methods, k_out, threads, !quiet);
-    }
+    if (!sweep_text.empty())
+      sweeps = run_noise_sweep(blob, rig, body, pose_set, sweep_levels, sweep_methods, k_out, threads, !quiet);
     std::unique_ptr<std::ofstream> per_pose_csv;
     if (!per_pose_csv_path.empty()) {
       std::string header = "method,index,mean_geodesic_deg";
