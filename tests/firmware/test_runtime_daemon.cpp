@@ -170,7 +170,7 @@ TEST_SUITE("runtime mocapd binary") {
     CHECK(r.exit_code == 0);
     for (const char* option : {"--blob", "--check", "--trigger soft[:RATE_HZ]", "--camera stdin",
                                "--camera files:DIR", "--frames N", "--filter on|off", "--output stdout",
-                               "--sync-window-ms", "--method"})
+                               "--sync-window-ms", "--method", "--cpu N", "--rt-priority P"})
       CHECK_MESSAGE(r.out.find(option) != std::string::npos, option);
   }
 
@@ -237,6 +237,34 @@ TEST_SUITE("runtime mocapd binary") {
     REQUIRE(!err.empty());
     CHECK(json_number(err.back(), "poses") == 10);
     CHECK(json_number(err.back(), "triggers") == 10);
+  }
+
+  TEST_CASE("mocapd pinned to a CPU at real-time priority estimates as before, or names what the system refused") {
+    TempDir dir;
+    const BarBlob model;
+    const std::string path = dir.write("model.blob", model.bytes);
+    std::vector<StreamRecord> records;
+    for (uint64_t i = 0; i < 10; ++i) records.push_back(bar_record(i, 0.2 + 0.1 * static_cast<double>(i)));
+    const ProcessResult r = run_mocapd({"--blob", path, "--camera", "stdin", "--filter", "off", "--cpu", "0",
+                                        "--rt-priority", "10"},
+                                       frame_stream_bytes(records));
+    if (geteuid() == 0) {
+      // root may do both: the same ten poses
+      CHECK_MESSAGE(r.exit_code == 0, r.err);
+      const std::vector<std::string> lines = split_lines(r.out);
+      REQUIRE(lines.size() == 10);
+      for (size_t i = 0; i < lines.size(); ++i)
+        CHECK(rotation_error_deg(json_array(lines[i], "q"), records[i].pose[0]) < 3.0);
+    } else {
+      // anyone else may be refused (no CAP_SYS_NICE or memlock limit): one line, exit 1, no pose
+      CHECK(r.exit_code == 1);
+      CHECK(r.out.empty());
+      CHECK(r.err.find("--rt-priority 10: ") != std::string::npos);
+    }
+    // An out-of-range value is a usage error
+    const ProcessResult bad = run_mocapd({"--blob", path, "--rt-priority", "100"});
+    CHECK(bad.exit_code == 2);
+    CHECK(bad.err == "mocapd: --rt-priority 100: expected an integer in 0..99\n");
   }
 
   TEST_CASE("mocapd reads PGM frame files at a soft trigger rate") {

@@ -1,5 +1,7 @@
 #include "mocap/runtime/daemon.h"
 
+#include <sched.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -192,6 +194,14 @@ bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::stri
       return false;
     }
     o.bvh = value;
+  } else if (key == "cpu" || key == "rt-priority") {
+    uint64_t v = 0;
+    const uint64_t hi = key == "cpu" ? 1023 : 99;
+    if (!parse_u64(value, v) || v > hi) {
+      error = "--" + key + " " + value + ": expected an integer in 0.." + std::to_string(hi);
+      return false;
+    }
+    (key == "cpu" ? o.cpu : o.rt_priority) = static_cast<int32_t>(v);
   } else if (key == "method") {
     if (value != "out-of-sample" && value != "image-knn") {
       error = "--method " + value + ": expected out-of-sample or image-knn";
@@ -340,6 +350,11 @@ std::string daemon_usage() {
          "                         exposure (strobe) input per camera, CHIP:LINE or NAME: a\n"
          "                         trigger where a camera's strobe did not rise between 1 ms\n"
          "                         before it and the sync window after is dropped (no_strobe)\n"
+         "  --cpu N                pin mocapd to CPU N (keep other work off it, e.g. isolcpus)\n"
+         "  --rt-priority P        run the trigger loop at SCHED_FIFO priority P (1..99) with all\n"
+         "                         memory locked (mlockall): a sleeping process otherwise wakes\n"
+         "                         late now and then (needs root or CAP_SYS_NICE and a memlock\n"
+         "                         limit; default 0 = the normal scheduler)\n"
          "  --bvh FILE             also record the poses as a BVH file (Blender imports it;\n"
          "                         offsets in cm, ZXY rotations; frame time = the trigger period\n"
          "                         or 1/30 s), its frame count written when mocapd stops\n"         "  --output stdout|udp:HOST:PORT\n"
@@ -844,6 +859,31 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
                options.blob.c_str(), blob.model.n, blob.model.m, blob.model.d,
                blob.model.pose_dim, blob.model.k, blob.model.k_out, options.camera.c_str(),
                options.trigger.c_str(), options.filter ? "on" : "off");
+  // Last step of start-up (everything is allocated and touched): the real-time settings, so a
+  // page fault or a late wake-up cannot land in the trigger loop.
+  if (options.cpu >= 0) {
+    cpu_set_t cpus;
+    CPU_ZERO(&cpus);
+    CPU_SET(options.cpu, &cpus);
+    if (sched_setaffinity(0, sizeof cpus, &cpus) != 0) {
+      std::fprintf(stderr, "mocapd: --cpu %d: sched_setaffinity: %s\n", options.cpu, std::strerror(errno));
+      return 1;
+    }
+  }
+  if (options.rt_priority > 0) {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+      std::fprintf(stderr, "mocapd: --rt-priority %d: mlockall: %s (raise the memlock limit)\n",
+                   options.rt_priority, std::strerror(errno));
+      return 1;
+    }
+    sched_param param{};
+    param.sched_priority = options.rt_priority;
+    if (sched_setscheduler(0, SCHED_FIFO, &param) != 0) {
+      std::fprintf(stderr, "mocapd: --rt-priority %d: sched_setscheduler: %s (needs root or CAP_SYS_NICE)\n",
+                   options.rt_priority, std::strerror(errno));
+      return 1;
+    }
+  }
   std::fflush(stderr);
   install_signal_handlers();
 

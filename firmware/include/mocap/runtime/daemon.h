@@ -52,6 +52,9 @@ struct DaemonOptions {
   std::string bvh;                 ///< key "bvh": record the poses as a BVH file; "" = none
   std::string strobe_lines;        ///< key "strobe-lines": exposure inputs L0,L1,... one per
                                    ///< camera (strobe_gpio.h); "" = not checked
+  int32_t cpu = -1;                ///< key "cpu": pin mocapd to this CPU; -1 = not pinned
+  int32_t rt_priority = 0;         ///< key "rt-priority": SCHED_FIFO priority 1..99 and all memory
+                                   ///< locked (mlockall); 0 = the normal scheduler
   bool help = false;               ///< key "help"
   bool list = false;               ///< key "list": print GPIO chips/lines and video devices, exit
 };
