@@ -89,6 +89,17 @@ std::vector<uint8_t> write_blob(const BlobContents& c) {
   check_count(c.cameras.size(), static_cast<size_t>(c.m), "rig");
   check_count(c.eigenvalues.size(), static_cast<size_t>(c.d), "eigenvalues");
   if (c.joints.empty()) throw BlobWriteError("blob field skeleton: no joints");
+  check_count(c.part_masks.size(), c.parts.size() * words, "parts (masks)");
+  if (c.parts.size() > static_cast<size_t>(kMaxParts))
+    throw BlobWriteError("blob field parts: " + std::to_string(c.parts.size()) + " parts, the limit is " +
+                         std::to_string(kMaxParts));
+  // The parts section: the records, then the masks, one contiguous piece.
+  std::vector<uint8_t> parts(c.parts.size() * sizeof(BlobPart) + c.part_masks.size() * sizeof(uint64_t));
+  if (!c.parts.empty()) {
+    std::memcpy(parts.data(), c.parts.data(), c.parts.size() * sizeof(BlobPart));
+    std::memcpy(parts.data() + c.parts.size() * sizeof(BlobPart), c.part_masks.data(),
+                c.part_masks.size() * sizeof(uint64_t));
+  }
 
   BlobMetadata meta = c.metadata;
   meta.k_out_chosen = static_cast<uint32_t>(c.k_out);
@@ -107,6 +118,7 @@ std::vector<uint8_t> write_blob(const BlobContents& c) {
       {BlobSectionId::kSkeleton, c.joints.data(), c.joints.size() * sizeof(BlobJoint)},
       {BlobSectionId::kEigenvalues, c.eigenvalues.data(), c.eigenvalues.size() * sizeof(double)},
       {BlobSectionId::kMetadata, &meta, sizeof(meta)},
+      {BlobSectionId::kParts, parts.data(), parts.size()},
   };
 
   BlobHeader h{};
@@ -124,6 +136,7 @@ std::vector<uint8_t> write_blob(const BlobContents& c) {
   h.reg = c.reg;
   h.pose_encoding = c.pose_encoding;
   h.section_count = kBlobSectionCount;
+  h.part_count = static_cast<uint32_t>(c.parts.size());
   uint64_t offset = sizeof(BlobHeader);
   for (int32_t i = 0; i < kBlobSectionCount; ++i) {
     offset = align_up(offset);

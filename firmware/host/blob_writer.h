@@ -35,6 +35,8 @@ struct BlobContents {
   std::vector<BlobJoint> joints;           ///< parents first; active ones form the pose vector
   std::vector<double> eigenvalues;         ///< d
   BlobMetadata metadata{};                 ///< k_out_chosen is set from k_out by write_blob
+  std::vector<BlobPart> parts;             ///< part-knn's parts (may be empty)
+  std::vector<uint64_t> part_masks;        ///< parts.size() × words_per_image(m)
 };
 
 /// A camera record; throws when the name does not fit (31 bytes).

@@ -35,6 +35,7 @@ constexpr SectionNames kSectionNames[kBlobSectionCount + 1] = {
     {"skeleton", "skeleton.offset", "skeleton.size", "skeleton.crc32", "skeleton"},
     {"eigenvalues", "eigenvalues.offset", "eigenvalues.size", "eigenvalues.crc32", "eigenvalues"},
     {"metadata", "metadata.offset", "metadata.size", "metadata.crc32", "metadata"},
+    {"parts", "parts.offset", "parts.size", "parts.crc32", "parts"},
 };
 
 constexpr uint64_t align_up(uint64_t v) { return (v + kBlobAlignment - 1) / kBlobAlignment * kBlobAlignment; }
@@ -86,6 +87,7 @@ uint64_t expected_section_size(uint32_t id, const BlobHeader& h, uint64_t actual
     }
     case BlobSectionId::kEigenvalues: return d * sizeof(double);
     case BlobSectionId::kMetadata: return sizeof(BlobMetadata);
+    case BlobSectionId::kParts: return uint64_t(h.part_count) * (sizeof(BlobPart) + h.words_per_image * sizeof(uint64_t));
   }
   return 0;
 }
@@ -127,8 +129,13 @@ Status check_header_fields(const BlobHeader& h) {
   if (h.pose_dim % static_cast<uint32_t>(per_joint) != 0)
     return make_status(StatusCode::kBadValue, "pose_dim", h.pose_dim,
                        (h.pose_dim / per_joint + 1) * static_cast<uint32_t>(per_joint));
-  if (h.section_count != static_cast<uint32_t>(kBlobSectionCount))
-    return make_status(StatusCode::kBadValue, "section_count", h.section_count, kBlobSectionCount);
+  const int32_t sections = blob_section_count(h.format_version);
+  if (h.section_count != static_cast<uint32_t>(sections))
+    return make_status(StatusCode::kBadValue, "section_count", h.section_count, sections);
+  if (h.part_count > static_cast<uint32_t>(kMaxParts))
+    return make_status(StatusCode::kAboveCapacity, "part_count", h.part_count, kMaxParts);
+  if (h.format_version < 2 && h.part_count != 0)
+    return make_status(StatusCode::kNonzeroReserved, "reserved", static_cast<int64_t>(offsetof(BlobHeader, part_count)));
   return ok_status();
 }
 
@@ -166,9 +173,22 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
     if (first_non_finite(cam.matrix, 9) >= 0 || first_non_finite(cam.distortions, 5) >= 0 ||
         first_non_finite(cam.camera_from_world, 12) >= 0)
       return make_status(StatusCode::kNotFinite, "rig (camera)", c);
-    if (!all_zero(cam.reserved))
+    const uint16_t* crop = cam.crop;
+    const bool fixed = crop[0] != 0 || crop[1] != 0 || crop[2] != 0 || crop[3] != 0;
+    if (fixed && h.format_version < 2)
       return make_status(StatusCode::kNonzeroReserved, "rig.reserved",
-                         static_cast<int64_t>(offsets[5] + c * sizeof(BlobCamera) + offsetof(BlobCamera, reserved)));
+                         static_cast<int64_t>(offsets[5] + c * sizeof(BlobCamera) + offsetof(BlobCamera, crop)));
+    // Every camera crops the same way: a tile of one and a silhouette box of another would mix
+    // two preprocessings in one image.
+    if (c > 0 && fixed != view.model.fixed_crop) return make_status(StatusCode::kBadValue, "rig.crop (camera)", c, 0);
+    view.model.fixed_crop = fixed;
+    if (fixed) {
+      if (crop[2] <= crop[0] || crop[2] > cam.width_px)
+        return make_status(StatusCode::kBadValue, "rig.crop.x1", crop[2], cam.width_px);
+      if (crop[3] <= crop[1] || crop[3] > cam.height_px)
+        return make_status(StatusCode::kBadValue, "rig.crop.y1", crop[3], cam.height_px);
+      view.model.crop[c] = PixelBox{crop[0], crop[1], crop[2] - 1, crop[3] - 1};
+    }
   }
 
   const int64_t joint_count = static_cast<int64_t>(sizes[6] / sizeof(BlobJoint));
@@ -206,9 +226,38 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
   if (!std::isfinite(meta->mu)) return make_status(StatusCode::kNotFinite, "metadata.mu", 0);
   if (meta->k_out_chosen != h.k_out)
     return make_status(StatusCode::kBadValue, "metadata.k_out_chosen", meta->k_out_chosen, h.k_out);
-  if (meta->reserved0 != 0 || !all_zero(meta->reserved))
+  if (!all_zero(meta->reserved))
     return make_status(StatusCode::kNonzeroReserved, "metadata.reserved",
-                       static_cast<int64_t>(offsets[8] + offsetof(BlobMetadata, reserved0)));
+                       static_cast<int64_t>(offsets[8] + offsetof(BlobMetadata, reserved)));
+  // 0 out-of-sample, 1 image-knn, 2 part-knn (EstimateMethod; estimator.h is above the blob).
+  const uint32_t max_method = h.part_count > 0 ? 2 : 1;
+  if (meta->default_method > max_method)
+    return make_status(StatusCode::kBadValue, "metadata.default_method", meta->default_method, max_method);
+
+  // Parts: records, then masks. Each part a run of active joints, disjoint, in order; its mask
+  // inside the image bits (pad bits zero) and not empty.
+  const int64_t part_count = h.part_count;
+  const auto* parts = reinterpret_cast<const BlobPart*>(data + offsets[9]);
+  const auto* part_masks = reinterpret_cast<const uint64_t*>(data + offsets[9] + part_count * sizeof(BlobPart));
+  int64_t next_joint = 0;
+  for (int64_t i = 0; i < part_count; ++i) {
+    const BlobPart& part = parts[i];
+    if (!all_zero(part.reserved))
+      return make_status(StatusCode::kNonzeroReserved, "parts.reserved",
+                         static_cast<int64_t>(offsets[9] + i * sizeof(BlobPart) + offsetof(BlobPart, reserved)));
+    if (part.first_joint < next_joint || part.first_joint >= expected_active)
+      return make_status(StatusCode::kBadValue, "parts.first_joint", part.first_joint, next_joint);
+    if (part.joint_count < 1 || part.joint_count > expected_active - part.first_joint)
+      return make_status(StatusCode::kBadValue, "parts.joint_count", part.joint_count,
+                         expected_active - static_cast<int64_t>(part.first_joint));
+    next_joint = int64_t(part.first_joint) + part.joint_count;
+    const uint64_t* mask = part_masks + i * words;
+    if (spare > 0 && (mask[words - 1] & (~uint64_t(0) << (64 - spare))) != 0)
+      return make_status(StatusCode::kBadValue, "parts mask pad bits (part)", i, -1);
+    bool any = false;
+    for (int64_t w = 0; w < words; ++w) any |= mask[w] != 0;
+    if (!any) return make_status(StatusCode::kBadValue, "parts mask (empty, part)", i, -1);
+  }
 
   view.model.n = static_cast<int32_t>(h.n);
   view.model.m = static_cast<int32_t>(h.m);
@@ -223,6 +272,9 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
   view.model.kernel_weights = kernel;
   view.model.training_embedding = embedding;
   view.model.training_poses = poses;
+  view.model.part_count = static_cast<int32_t>(part_count);
+  view.model.parts = part_count > 0 ? parts : nullptr;
+  view.model.part_masks = part_count > 0 ? part_masks : nullptr;
   view.cameras = cameras;
   view.joints = joints;
   view.joint_count = static_cast<int32_t>(joint_count);
@@ -264,6 +316,20 @@ Status validate_model(const ModelView& m) {
   if (m.kernel_weights == nullptr) return make_status(StatusCode::kInvalidArgument, "kernel_weights");
   if (m.training_embedding == nullptr) return make_status(StatusCode::kInvalidArgument, "training_embedding");
   if (m.training_poses == nullptr) return make_status(StatusCode::kInvalidArgument, "training_poses");
+  if (m.part_count < 0) return make_status(StatusCode::kBelowMinimum, "part_count", m.part_count, 0);
+  if (m.part_count > kMaxParts) return make_status(StatusCode::kAboveCapacity, "part_count", m.part_count, kMaxParts);
+  if (m.part_count > 0 && (m.parts == nullptr || m.part_masks == nullptr))
+    return make_status(StatusCode::kInvalidArgument, "parts");
+  const int32_t joints = m.pose_dim / per_joint;
+  int32_t next_joint = 0;
+  for (int32_t i = 0; i < m.part_count; ++i) {
+    const BlobPart& part = m.parts[i];
+    if (part.first_joint < static_cast<uint32_t>(next_joint) || part.first_joint >= static_cast<uint32_t>(joints))
+      return make_status(StatusCode::kBadValue, "parts.first_joint", part.first_joint, next_joint);
+    if (part.joint_count < 1 || part.joint_count > static_cast<uint32_t>(joints) - part.first_joint)
+      return make_status(StatusCode::kBadValue, "parts.joint_count", part.joint_count, joints - static_cast<int32_t>(part.first_joint));
+    next_joint = static_cast<int32_t>(part.first_joint + part.joint_count);
+  }
   return ok_status();
 }
 
@@ -308,7 +374,7 @@ Status open_blob(const uint8_t* data, size_t size, BlobView& out) {
   Status st = check_header_fields(h);
   if (!st.ok()) return st;
 
-  // Section table: ids 1..8 once each, in increasing offset order, aligned, in bounds, exact sizes.
+  // Section table: ids 1..section_count once each, in increasing offset order, aligned, in bounds, exact sizes.
   uint64_t offsets[kBlobSectionCount + 1] = {};
   uint64_t sizes[kBlobSectionCount + 1] = {};
   bool seen[kBlobSectionCount + 1] = {};
@@ -318,7 +384,7 @@ Status open_blob(const uint8_t* data, size_t size, BlobView& out) {
     if (e.reserved != 0 || e.reserved2 != 0)
       return make_status(StatusCode::kNonzeroReserved, "section_table",
                          static_cast<int64_t>(offsetof(BlobHeader, sections) + i * sizeof(BlobSectionEntry)));
-    if (e.id < 1 || e.id > static_cast<uint32_t>(kBlobSectionCount))
+    if (e.id < 1 || e.id > h.section_count)
       return make_status(StatusCode::kBadValue, "section_table.id", e.id, i + 1);
     const SectionNames& names = kSectionNames[e.id];
     if (seen[e.id]) return make_status(StatusCode::kDuplicateSection, "section_table", e.id);
@@ -343,7 +409,7 @@ Status open_blob(const uint8_t* data, size_t size, BlobView& out) {
     sizes[e.id] = e.size;
     previous_end = e.offset + e.size;
   }
-  for (int32_t id = 1; id <= kBlobSectionCount; ++id)
+  for (uint32_t id = 1; id <= h.section_count; ++id)
     if (!seen[id]) return make_status(StatusCode::kMissingSection, "section_table", id);
   const int64_t unused_table = first_nonzero(
       data, offsetof(BlobHeader, sections) + h.section_count * sizeof(BlobSectionEntry), sizeof(BlobHeader));

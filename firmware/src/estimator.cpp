@@ -10,6 +10,30 @@
 
 namespace mocap {
 
+const char* estimate_method_name(EstimateMethod method) {
+  switch (method) {
+    case EstimateMethod::kOutOfSample: return "out-of-sample";
+    case EstimateMethod::kImageKnn: return "image-knn";
+    case EstimateMethod::kPartKnn: return "part-knn";
+  }
+  return "unknown";
+}
+
+EstimateMethod Estimator::default_method(const BlobView& blob) {
+  // open_blob has checked the value against the parts.
+  return blob.metadata != nullptr ? static_cast<EstimateMethod>(blob.metadata->default_method)
+                                  : EstimateMethod::kOutOfSample;
+}
+
+namespace {
+
+bool known_method(EstimateMethod method, const ModelView& model) {
+  return method == EstimateMethod::kOutOfSample || method == EstimateMethod::kImageKnn ||
+         (method == EstimateMethod::kPartKnn && model.part_count > 0);
+}
+
+}  // namespace
+
 Status Estimator::init(const BlobView& blob, const EstimatorConfig& config) {
   if (blob.header == nullptr || blob.joints == nullptr)
     return make_status(StatusCode::kInvalidArgument, "blob (not opened)");
@@ -39,8 +63,11 @@ Status Estimator::init(const ModelView& model, const EstimatorConfig& config,
   if (k_out > kMaxKOut) return make_status(StatusCode::kAboveCapacity, "config.k_out", k_out, kMaxKOut);
   if (k_out > model.n) return make_status(StatusCode::kAboveCapacity, "config.k_out", k_out, model.n);
   if (config.threshold < 1) return make_status(StatusCode::kBelowMinimum, "config.threshold", config.threshold, 1);
-  if (config.method != EstimateMethod::kOutOfSample && config.method != EstimateMethod::kImageKnn)
-    return make_status(StatusCode::kBadValue, "config.method", static_cast<int64_t>(config.method), 0);
+  if (!known_method(config.method, model))
+    return make_status(StatusCode::kBadValue,
+                       config.method == EstimateMethod::kPartKnn ? "config.method (part-knn needs a blob with parts)"
+                                                                 : "config.method",
+                       static_cast<int64_t>(config.method), model.part_count > 0 ? 2 : 1);
   if (!filter_.configure(config.kalman, model.pose_dim))
     return make_status(StatusCode::kBadValue, "config.kalman", -1, 0);
   for (int32_t j = 0; j < model.n; ++j)
@@ -72,7 +99,8 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
   // Tiles go into members rather than the stack: preprocess_tile already uses ~20 kB of stack.
   const uint8_t* tile_ptrs[kMaxCameras];
   for (int32_t cam = 0; cam < m; ++cam) {
-    const Status st = preprocess_tile(frames[cam], config_.threshold, tiles_[cam]);
+    const Status st = preprocess_tile(frames[cam], config_.threshold, tiles_[cam], nullptr,
+                                      model_.fixed_crop ? &model_.crop[cam] : nullptr);
     if (!st.ok()) return out.status = name_camera(st, cam);
     tile_ptrs[cam] = tiles_[cam];
   }
@@ -101,8 +129,8 @@ Status Estimator::estimate_from_packed(const uint64_t* packed, int32_t words, Es
     return out.status = make_status(StatusCode::kBadValue, "words", words, model_.words_per_image);
   if (exclude_index >= model_.n)
     return out.status = make_status(StatusCode::kAboveCapacity, "exclude_index", exclude_index, model_.n - 1);
-  if (method != EstimateMethod::kOutOfSample && method != EstimateMethod::kImageKnn)
-    return out.status = make_status(StatusCode::kBadValue, "method", static_cast<int64_t>(method), 0);
+  if (!known_method(method, model_))
+    return out.status = make_status(StatusCode::kBadValue, "method", static_cast<int64_t>(method), model_.part_count > 0 ? 2 : 1);
   const Status st = run(packed, method, exclude_index, out);
   if (st.ok()) fill_joints(out);
   return st;
@@ -138,11 +166,15 @@ Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exc
     return out.status = make_status(StatusCode::kNumericalFailure, "image weights", k);
   out.image_residual_bits = std::fmax(0.0f, reconstruction_residual(gram, out.neighbour_weights, k));
 
-  if (method == EstimateMethod::kImageKnn) {
+  if (method == EstimateMethod::kImageKnn || method == EstimateMethod::kPartKnn) {
     out.k_out = 0;
     out.manifold_distance = 0.0f;
     for (int32_t c = 0; c < mv.d; ++c) out.manifold_coords[c] = 0.0f;
     combine_poses(mv.training_poses, mv.pose_dim, out.neighbours, out.neighbour_weights, k, out.unfiltered_pose);
+    if (method == EstimateMethod::kPartKnn) {
+      const Status st = estimate_parts(packed, exclude_index, out.unfiltered_pose);
+      if (!st.ok()) return out.status = st;
+    }
   } else {
     project_out_of_sample(mv.kernel_weights, mv.d, out.neighbours, out.neighbour_weights, k, out.manifold_coords);
     EuclideanNeighbour manifold_nn[kMaxKOut];
@@ -167,6 +199,41 @@ Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exc
   score_confidence(out);
   // The joint rotations are filled by the callers, once, from the pose they output.
   return out.status = ok_status();
+}
+
+Status Estimator::estimate_parts(const uint64_t* packed, int32_t exclude_index, float* pose) const {
+  const ModelView& mv = model_;
+  const int32_t words = mv.words_per_image;
+  const int32_t per_joint = pose_encoding_floats_per_joint(mv.pose_encoding);
+  for (int32_t p = 0; p < mv.part_count; ++p) {
+    const uint64_t* mask = mv.part_masks + int64_t(p) * words;
+    HammingNeighbour nn[kMaxK];
+    const int32_t k = knn_hamming_masked(packed, mv.packed_images, mv.n, words, mask, k_, exclude_index, nn);
+    if (k < k_) return make_status(StatusCode::kAboveCapacity, "k (part candidates)", k_, k);
+    uint32_t h_query[kMaxK];
+    int32_t index[kMaxK];
+    for (int32_t j = 0; j < k; ++j) {
+      h_query[j] = nn[j].distance;
+      index[j] = nn[j].index;
+    }
+    float gram[kMaxK * kMaxK], w[kMaxK];
+    hamming_gram<float>(h_query, k,
+                        [&](int32_t j, int32_t l) {
+                          return hamming_masked(mv.packed_images + int64_t(index[j]) * words,
+                                                mv.packed_images + int64_t(index[l]) * words, mask, words);
+                        },
+                        gram);
+    if (!reconstruction_weights<float>(gram, k, mv.reg, w))
+      return make_status(StatusCode::kNumericalFailure, "part weights", p);
+    const int32_t first = static_cast<int32_t>(mv.parts[p].first_joint) * per_joint;
+    const int32_t count = static_cast<int32_t>(mv.parts[p].joint_count) * per_joint;
+    for (int32_t c = first; c < first + count; ++c) {
+      float sum = 0.0f;
+      for (int32_t j = 0; j < k; ++j) sum += w[j] * mv.training_poses[int64_t(index[j]) * mv.pose_dim + c];
+      pose[c] = sum;
+    }
+  }
+  return ok_status();
 }
 
 void Estimator::score_confidence(Estimate& out) const {

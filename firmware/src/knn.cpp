@@ -63,6 +63,33 @@ int32_t knn_hamming(const uint64_t* query, const uint64_t* images, int32_t n, in
   return count;
 }
 
+uint32_t hamming_masked(const uint64_t* a, const uint64_t* b, const uint64_t* mask, int32_t words) {
+  uint32_t sum = 0;
+  for (int32_t i = 0; i < words; ++i) sum += detail::popcount64((a[i] ^ b[i]) & mask[i]);
+  return sum;
+}
+
+int32_t knn_hamming_masked(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words,
+                           const uint64_t* mask, int32_t k, int32_t exclude_index, HammingNeighbour* out) {
+  if (k < 1 || n < 1 || words < 0) return 0;
+  int32_t count = 0;
+  uint32_t worst = UINT32_MAX;
+  const int32_t half = words / 2;
+  const uint64_t* row = images;
+  for (int32_t j = 0; j < n; ++j, row += words) {
+    if (j == exclude_index) continue;
+    uint32_t dist = hamming_masked(query, row, mask, half);
+    if (count == k && dist >= worst) continue;
+    dist += hamming_masked(query + half, row + half, mask + half, words - half);
+    if (count < k || dist < worst) {
+      count = insert_sorted(out, count, k, HammingNeighbour{j, dist},
+                            [](const HammingNeighbour& e) { return e.distance; });
+      if (count == k) worst = out[k - 1].distance;
+    }
+  }
+  return count;
+}
+
 int32_t knn_euclidean(const float* query, const float* points, int32_t n, int32_t d, int32_t k,
                       int32_t exclude_index, EuclideanNeighbour* out) {
   if (k < 1 || n < 1 || d < 1) return 0;

@@ -62,7 +62,8 @@ Status name_camera(Status st, int32_t cam) {
   return st;
 }
 
-Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_out, PixelBox* box_out) {
+Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_out, PixelBox* box_out,
+                       const PixelBox* fixed_crop) {
   if (tile_out == nullptr) return make_status(StatusCode::kInvalidArgument, "tile_out");
   if (frame.pixels == nullptr) return make_status(StatusCode::kInvalidArgument, "frame.pixels");
   if (threshold < 1) return make_status(StatusCode::kBelowMinimum, "threshold", threshold, 1);
@@ -77,32 +78,40 @@ Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_
 
   const int32_t w = frame.width;
   const int32_t h = frame.height;
-  // One pass over every pixel: per-row and per-column maxima, both plain loops the compiler
-  // vectorises (this pass reads the whole frame; the rest touches only the box).
-  uint8_t column_max[kMaxFrameWidth];
-  std::memset(column_max, 0, sizeof(column_max));
   PixelBox box{w, h, -1, -1};
-  for (int32_t y = 0; y < h; ++y) {
-    const uint8_t* row = frame.pixels + static_cast<int64_t>(y) * frame.stride;
-    uint8_t rmax = 0;
-    for (int32_t x = 0; x < w; ++x) {
-      const uint8_t v = row[x];
-      rmax = v > rmax ? v : rmax;
-      column_max[x] = v > column_max[x] ? v : column_max[x];
+  if (fixed_crop != nullptr) {
+    box = *fixed_crop;
+    if (box.x0 < 0) return make_status(StatusCode::kBadValue, "crop.x0", box.x0, 0);
+    if (box.y0 < 0) return make_status(StatusCode::kBadValue, "crop.y0", box.y0, 0);
+    if (box.x1 < box.x0 || box.x1 >= w) return make_status(StatusCode::kBadValue, "crop.x1", box.x1, w - 1);
+    if (box.y1 < box.y0 || box.y1 >= h) return make_status(StatusCode::kBadValue, "crop.y1", box.y1, h - 1);
+  } else {
+    // One pass over every pixel: per-row and per-column maxima, both plain loops the compiler
+    // vectorises (this pass reads the whole frame; the rest touches only the box).
+    uint8_t column_max[kMaxFrameWidth];
+    std::memset(column_max, 0, sizeof(column_max));
+    for (int32_t y = 0; y < h; ++y) {
+      const uint8_t* row = frame.pixels + static_cast<int64_t>(y) * frame.stride;
+      uint8_t rmax = 0;
+      for (int32_t x = 0; x < w; ++x) {
+        const uint8_t v = row[x];
+        rmax = v > rmax ? v : rmax;
+        column_max[x] = v > column_max[x] ? v : column_max[x];
+      }
+      if (rmax < threshold) continue;
+      if (box.y0 > y) box.y0 = y;
+      box.y1 = y;
     }
-    if (rmax < threshold) continue;
-    if (box.y0 > y) box.y0 = y;
-    box.y1 = y;
+    if (box.y1 >= 0) {
+      for (int32_t x = 0; x < w; ++x)
+        if (column_max[x] >= threshold) { box.x0 = x; break; }
+      for (int32_t x = w - 1; x >= 0; --x)
+        if (column_max[x] >= threshold) { box.x1 = x; break; }
+    }
+    if (box.y1 < 0) return make_status(StatusCode::kEmptySilhouette, "silhouette", 0);
+    if (box.x0 == 0 && box.y0 == 0 && box.x1 == w - 1 && box.y1 == h - 1)
+      return make_status(StatusCode::kFullSilhouette, "silhouette", 0);
   }
-  if (box.y1 >= 0) {
-    for (int32_t x = 0; x < w; ++x)
-      if (column_max[x] >= threshold) { box.x0 = x; break; }
-    for (int32_t x = w - 1; x >= 0; --x)
-      if (column_max[x] >= threshold) { box.x1 = x; break; }
-  }
-  if (box.y1 < 0) return make_status(StatusCode::kEmptySilhouette, "silhouette", 0);
-  if (box.x0 == 0 && box.y0 == 0 && box.x1 == w - 1 && box.y1 == h - 1)
-    return make_status(StatusCode::kFullSilhouette, "silhouette", 0);
   if (box_out != nullptr) *box_out = box;
 
   const int32_t bw = box.x1 - box.x0 + 1;
@@ -116,6 +125,8 @@ Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_
   // multiply-add across the box), then each output cell across its columns. A cell's sum is at
   // most bw·bh <= 640·480, so int32 holds it.
   int32_t column_acc[kMaxFrameWidth];
+  bool any_person = false;
+  int32_t ones = 0;
   const uint8_t* box_origin = frame.pixels + static_cast<int64_t>(box.y0) * frame.stride + box.x0;
   for (int32_t r = 0; r < S; ++r) {
     const Span& rs = row_spans[r];
@@ -138,7 +149,15 @@ Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_
         sum += static_cast<int64_t>(cs.last_weight) * column_acc[cs.last] + S * interior;
       }
       out[c] = 2 * sum >= cell_area ? 1 : 0;
+      any_person |= sum > 0;
+      ones += out[c];
     }
+  }
+  if (fixed_crop != nullptr) {
+    // The silhouette's own box cannot be empty or all ones; a fixed crop can (the person left the
+    // capture volume, or the camera is covered).
+    if (!any_person) return make_status(StatusCode::kEmptySilhouette, "silhouette", 0);
+    if (ones == kTileBits) return make_status(StatusCode::kFullSilhouette, "silhouette", 0);
   }
   return ok_status();
 }
@@ -155,7 +174,8 @@ void pack_tiles(const uint8_t* const* tiles, int32_t m, uint64_t* packed_out) {
     }
 }
 
-Status preprocess_frames(const FrameView* frames, int32_t m, uint8_t threshold, uint64_t* packed_out) {
+Status preprocess_frames(const FrameView* frames, int32_t m, uint8_t threshold, uint64_t* packed_out,
+                         const PixelBox* fixed_crops) {
   if (frames == nullptr) return make_status(StatusCode::kInvalidArgument, "frames");
   if (packed_out == nullptr) return make_status(StatusCode::kInvalidArgument, "packed_out");
   if (m < 1) return make_status(StatusCode::kBelowMinimum, "m", m, 1);
@@ -163,7 +183,8 @@ Status preprocess_frames(const FrameView* frames, int32_t m, uint8_t threshold, 
   uint8_t tiles[kMaxCameras][kTileBits];
   const uint8_t* tile_ptrs[kMaxCameras];
   for (int32_t cam = 0; cam < m; ++cam) {
-    const Status st = preprocess_tile(frames[cam], threshold, tiles[cam]);
+    const Status st = preprocess_tile(frames[cam], threshold, tiles[cam], nullptr,
+                                      fixed_crops != nullptr ? &fixed_crops[cam] : nullptr);
     if (!st.ok()) return name_camera(st, cam);
     tile_ptrs[cam] = tiles[cam];
   }

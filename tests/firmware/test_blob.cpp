@@ -126,7 +126,7 @@ TEST_SUITE("firmware.blob") {
     const size_t n_at = offsetof(BlobHeader, n);
     const HeaderCorruption cases[] = {
         {"magic", 0, 1, 'X', false, StatusCode::kBadMagic, "magic"},
-        {"newer version", offsetof(BlobHeader, format_version), 4, 2, false, StatusCode::kUnsupportedVersion, "format_version"},
+        {"newer version", offsetof(BlobHeader, format_version), 4, 3, false, StatusCode::kUnsupportedVersion, "format_version"},
         {"version 0", offsetof(BlobHeader, format_version), 4, 0, false, StatusCode::kBelowMinimum, "format_version"},
         {"header size", offsetof(BlobHeader, header_size), 4, 704, false, StatusCode::kSizeMismatch, "header_size"},
         {"total size too big", offsetof(BlobHeader, total_size), 8, -1, false, StatusCode::kTruncated, "total_size"},
@@ -158,7 +158,7 @@ TEST_SUITE("firmware.blob") {
         {"pose encoding other", offsetof(BlobHeader, pose_encoding), 4, kPoseEncodingUnitDirection, false, StatusCode::kSizeMismatch, "skeleton active joints"},
         {"section count", offsetof(BlobHeader, section_count), 4, 7, false, StatusCode::kBadValue, "section_count"},
         {"reserved", offsetof(BlobHeader, reserved) + 5, 1, 1, false, StatusCode::kNonzeroReserved, "reserved"},
-        {"section id unknown", section_at(0, offsetof(BlobSectionEntry, id)), 4, 9, false, StatusCode::kBadValue, "section_table.id"},
+        {"section id unknown", section_at(0, offsetof(BlobSectionEntry, id)), 4, 10, false, StatusCode::kBadValue, "section_table.id"},
         {"section id twice", section_at(1, offsetof(BlobSectionEntry, id)), 4, 1, false, StatusCode::kDuplicateSection, "section_table"},
         {"section entry reserved", section_at(3, offsetof(BlobSectionEntry, reserved)), 4, 1, false, StatusCode::kNonzeroReserved, "section_table"},
         {"section entry reserved2", section_at(3, offsetof(BlobSectionEntry, reserved2)), 4, 1, false, StatusCode::kNonzeroReserved, "section_table"},
@@ -201,7 +201,7 @@ TEST_SUITE("firmware.blob") {
     CHECK(message(open(blob)) == "n = " + std::to_string(kMaxN + 1) + " is above the limit " + std::to_string(kMaxN));
     blob = good_blob();
     put<uint32_t>(blob, offsetof(BlobHeader, format_version), 7);
-    CHECK(message(open(blob)) == "format_version = 7 is newer than the newest supported 1");
+    CHECK(message(open(blob)) == "format_version = 7 is newer than the newest supported 2");
     blob = good_blob();
     blob.resize(blob.size() - 64);
     CHECK(message(open(blob)) == "total_size: truncated, " + std::to_string(blob.size()) +

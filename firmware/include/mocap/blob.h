@@ -18,24 +18,34 @@
 //   skeleton           BlobJoint[j]                joints (parents first); `active` ones, in order,
 //                                                  make up the pose vector
 //   eigenvalues        float64[d]                  of the aligned M, ascending, constant one excluded
-//   metadata           BlobMetadata                protocol, seed, tool version, mu, chosen k_out
+//   metadata           BlobMetadata                protocol, seed, tool version, mu, chosen k_out,
+//                                                  default method
+//   parts              BlobPart[part_count], then  (version 2) limbs estimated on their own by
+//                      uint64[part_count][words]   part-knn: the active joints each moves and the
+//                                                  image bits it shows in (empty when part_count 0)
 //
-// Versioning: fields are only appended. A reader rejects a format_version above its own.
+// Versioning: fields are only appended, or carved out of bytes that an older version required to
+// be zero (so zero keeps the old meaning). A reader rejects a format_version above its own and
+// reads every older one. Version 2 added the parts section, header part_count, the per-camera
+// fixed crop (BlobCamera::crop) and BlobMetadata::default_method; a version-1 blob has 8 sections
+// and zeros there (no parts, the silhouette's own box, out-of-sample).
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 
 #include "mocap/capacity.h"
+#include "mocap/preprocess.h"
 #include "mocap/status.h"
 
 namespace mocap {
 
 inline constexpr char kBlobMagic[8] = {'L', 'L', 'E', 'M', 'O', 'C', 'A', 'P'};
-inline constexpr uint32_t kBlobFormatVersion = 1;
+inline constexpr uint32_t kBlobFormatVersion = 2;
 inline constexpr size_t kBlobAlignment = 64;
 inline constexpr int32_t kBlobMaxSections = 16;
 inline constexpr int32_t kBlobMaxSkeletonJoints = 256;  ///< the skeleton is read in place: no memory cost
+inline constexpr int32_t kMaxParts = 4;                 ///< parts of a part-knn model (the two arms need 2)
 
 /// Pose encodings (header field pose_encoding).
 enum class PoseEncoding : uint32_t {
@@ -62,9 +72,14 @@ enum class BlobSectionId : uint32_t {
   kSkeleton = 6,
   kEigenvalues = 7,
   kMetadata = 8,
+  kParts = 9,
 };
-inline constexpr int32_t kBlobSectionCount = 8;  ///< sections of format version 1, all required
-/// "packed_images" etc.; "unknown" for an id outside 1..8.
+inline constexpr int32_t kBlobSectionCount = 9;  ///< sections of the current format version, all required
+/// Sections of a blob of `format_version` (8 in version 1, 9 from version 2), 0 for an unknown version.
+constexpr int32_t blob_section_count(uint32_t format_version) {
+  return format_version == 1 ? 8 : format_version == 2 ? 9 : 0;
+}
+/// "packed_images" etc.; "unknown" for an id outside 1..9.
 const char* blob_section_name(uint32_t id);
 
 struct BlobSectionEntry {
@@ -94,8 +109,9 @@ struct BlobHeader {
   uint32_t k_out;           ///< manifold neighbours
   double reg;               ///< Gram regulariser (times trace), DESIGN §4.3
   uint32_t pose_encoding;   ///< PoseEncoding
-  uint32_t section_count;   ///< kBlobSectionCount
-  uint8_t reserved[48];     ///< zero
+  uint32_t section_count;   ///< blob_section_count(format_version)
+  uint32_t part_count;      ///< entries of the parts section, 0..kMaxParts (version 2; 0 in version 1)
+  uint8_t reserved[44];     ///< zero
   BlobSectionEntry sections[kBlobMaxSections];  ///< first section_count used, the rest zero
 };
 static_assert(sizeof(BlobHeader) == 640, "blob header is 640 bytes on disk");
@@ -109,7 +125,11 @@ struct BlobCamera {
   double matrix[9];              ///< K, row-major
   double distortions[5];         ///< k1 k2 p1 p2 k3
   double camera_from_world[12];  ///< [R | t], row-major 3×4, t in metres
-  uint8_t reserved[8];           ///< zero
+  /// The crop preprocessing scales to the tile, pixels x0 <= x < x1, y0 <= y < y1 (version 2).
+  /// All zero: each frame's own silhouette box (the paper's crop; version 1). Otherwise fixed,
+  /// inside the image: the trainer's capture volume, so a tile pixel always sees the same ray and
+  /// one arm's pose does not rescale the other arm's pixels.
+  uint16_t crop[4];
 };
 static_assert(sizeof(BlobCamera) == 256, "camera record is 256 bytes on disk");
 
@@ -132,10 +152,19 @@ struct BlobMetadata {
   uint64_t seed;           ///< of the training pose sampler
   double mu;               ///< alignment weight chosen by validation
   uint32_t k_out_chosen;   ///< k_out chosen by validation (equals header k_out)
-  uint32_t reserved0;      ///< zero
+  uint32_t default_method; ///< EstimateMethod the runtime uses unless told otherwise (version 2;
+                           ///< 0 = out-of-sample, all a version-1 blob can say)
   uint8_t reserved[40];    ///< zero
 };
 static_assert(sizeof(BlobMetadata) == 128, "metadata record is 128 bytes on disk");
+
+/// One record of the parts section: a limb whose joints part-knn estimates from its own image bits.
+struct BlobPart {
+  uint32_t first_joint;  ///< first of its active joints, in pose-vector order (active-joint index)
+  uint32_t joint_count;  ///< consecutive active joints, >= 1; parts do not overlap
+  uint8_t reserved[56];  ///< zero
+};
+static_assert(sizeof(BlobPart) == 64, "part record is 64 bytes on disk");
 
 /// What the estimator needs, as plain pointers: filled by open_blob from a blob, or by the trainer
 /// from its own matrices (so it can evaluate without writing a blob). The pointed-to memory is
@@ -154,6 +183,11 @@ struct ModelView {
   const float* kernel_weights = nullptr;       ///< n × d
   const float* training_embedding = nullptr;   ///< n × d
   const float* training_poses = nullptr;       ///< n × pose_dim
+  int32_t part_count = 0;                      ///< 0: no part-knn
+  const BlobPart* parts = nullptr;             ///< part_count
+  const uint64_t* part_masks = nullptr;        ///< part_count × words_per_image: the bits each part shows in
+  bool fixed_crop = false;                     ///< crop[] instead of each frame's silhouette box
+  PixelBox crop[kMaxCameras] = {};             ///< per camera, inclusive, when fixed_crop
 };
 
 /// Checks a ModelView's dimensions against each other and the compiled capacities (not the data).

@@ -25,7 +25,15 @@ enum class EstimateMethod : uint8_t {
   kOutOfSample = 0,
   /// The baseline: combine the poses of the k nearest images with the image weights.
   kImageKnn = 1,
+  /// Per part (BlobPart, e.g. each arm): image-knn on the bits that part shows in (its mask), the
+  /// part's joints from its own neighbours. One limb's pose then comes from the training images
+  /// that match that limb, whatever the other limb did, so n images cover n poses of each limb
+  /// rather than n combinations. Joints outside every part come from image-knn. Needs a blob
+  /// with parts; it shares image-knn's whole-image neighbours and confidence.
+  kPartKnn = 2,
 };
+/// mocapd's names: "out-of-sample", "image-knn", "part-knn"; "unknown" otherwise.
+const char* estimate_method_name(EstimateMethod method);
 
 struct EstimatorConfig {
   EstimateMethod method = EstimateMethod::kOutOfSample;
@@ -108,6 +116,9 @@ class Estimator {
   [[nodiscard]] Status estimate(const FrameView* frames, int32_t m, uint64_t sequence,
                                 uint64_t timestamp_ns, Estimate& out);
 
+  /// The method a model asks for (BlobMetadata::default_method; kOutOfSample without a blob).
+  static EstimateMethod default_method(const BlobView& blob);
+
   /// From an already packed image (words = model words_per_image), without filtering and without
   /// touching the filter state, for the trainer and evaluator. `exclude_index` >= 0 leaves that
   /// training sample out of the image k-NN and the manifold k-NN (leave-one-out validation).
@@ -130,6 +141,8 @@ class Estimator {
  private:
   [[nodiscard]] Status run(const uint64_t* packed, EstimateMethod method, int32_t exclude_index,
                            Estimate& out);
+  /// kPartKnn's per-part step: overwrites each part's joints of `pose` from its masked neighbours.
+  [[nodiscard]] Status estimate_parts(const uint64_t* packed, int32_t exclude_index, float* pose) const;
   /// Joint rotations and directions of out.pose.
   void fill_joints(Estimate& out) const;
   /// out.distance_score and out.confidence from out's distances and calibration_.

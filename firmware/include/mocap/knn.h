@@ -30,6 +30,15 @@ int32_t knn_hamming(const uint64_t* query, const uint64_t* images, int32_t n, in
                     const uint32_t* image_popcounts = nullptr);
 
 /// The number of set bits of one packed image.
+/// knn_hamming counting only the bits set in `mask` (words long): H_M(x, a) = |(x xor a) and M|,
+/// part-knn's distance, where M holds the bits one limb shows in (BlobPart). No popcount
+/// pruning (the images' popcounts are of whole images); the half-image early exit stays exact.
+int32_t knn_hamming_masked(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words,
+                           const uint64_t* mask, int32_t k, int32_t exclude_index, HammingNeighbour* out);
+
+/// H_M(a, b) of knn_hamming_masked.
+uint32_t hamming_masked(const uint64_t* a, const uint64_t* b, const uint64_t* mask, int32_t words);
+
 uint32_t image_popcount(const uint64_t* image, int32_t words);
 
 /// The k nearest of the n points (row j at points + j·d) to `query` in R^d, as knn_hamming.

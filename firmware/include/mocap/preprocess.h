@@ -27,7 +27,7 @@ struct FrameView {
 /// Words of one packed image of m cameras: ceil(m·S·S / 64).
 constexpr int32_t words_per_image(int32_t m) { return (m * kTileBits + 63) / 64; }
 
-/// Bounding box of the person pixels, inclusive, in pixels.
+/// A pixel rectangle, inclusive: the person's bounding box, or a fixed crop.
 struct PixelBox {
   int32_t x0 = 0, y0 = 0, x1 = -1, y1 = -1;
 };
@@ -36,8 +36,12 @@ struct PixelBox {
 /// kEmptySilhouette when no pixel reaches the threshold, kFullSilhouette when the box touches all
 /// four borders (the camera is covered or segmentation failed), kInvalidArgument / kFrameTooLarge
 /// for a bad FrameView (field "frame.width" etc.). `threshold` must be >= 1. Never allocates.
+///
+/// With `fixed_crop` the tile is that rectangle of the frame, whatever the silhouette's extent
+/// (BlobCamera::crop); it must lie inside the frame (kBadValue "crop.x1" etc. otherwise). Then
+/// kEmptySilhouette means no person pixel inside it and kFullSilhouette a tile of all ones.
 [[nodiscard]] Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_out,
-                                     PixelBox* box_out = nullptr);
+                                     PixelBox* box_out = nullptr, const PixelBox* fixed_crop = nullptr);
 
 /// A status of preprocess_tile for camera `cam`, naming it: silhouette statuses get value = cam,
 /// frame field errors become "frame[cam].width" etc. (cameras 0..7).
@@ -48,7 +52,8 @@ void pack_tiles(const uint8_t* const* tiles, int32_t m, uint64_t* packed_out);
 
 /// The whole of §4.1: m frames → `words_per_image(m)` packed words. On a failing camera the status
 /// names it (value = camera index) and `packed_out` is unspecified. 1 <= m <= kMaxCameras.
+/// `fixed_crops` (optional, m boxes): the cameras' fixed crops, as in preprocess_tile.
 [[nodiscard]] Status preprocess_frames(const FrameView* frames, int32_t m, uint8_t threshold,
-                                       uint64_t* packed_out);
+                                       uint64_t* packed_out, const PixelBox* fixed_crops = nullptr);
 
 }  // namespace mocap

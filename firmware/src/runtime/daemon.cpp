@@ -203,8 +203,8 @@ bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::stri
     }
     (key == "cpu" ? o.cpu : o.rt_priority) = static_cast<int32_t>(v);
   } else if (key == "method") {
-    if (value != "out-of-sample" && value != "image-knn") {
-      error = "--method " + value + ": expected out-of-sample or image-knn";
+    if (value != "out-of-sample" && value != "image-knn" && value != "part-knn") {
+      error = "--method " + value + ": expected out-of-sample, image-knn or part-knn";
       return false;
     }
     o.method = value;
@@ -341,8 +341,9 @@ std::string daemon_usage() {
          "                         stops mocapd with an error\n"
          "  --frames N             stop after N triggers (default 0 = until the input ends)\n"
          "  --filter on|off        constant-velocity Kalman filter on the pose (default on)\n"
-         "  --method out-of-sample|image-knn\n"
-         "                         estimator (default out-of-sample; image-knn is the baseline)\n"
+         "  --method out-of-sample|image-knn|part-knn\n"
+         "                         estimator (default: the blob's, chosen by the trainer;\n"
+         "                         part-knn needs a blob with parts, e.g. mocap-train --protocol B)\n"
          "  --sync-window-ms MS    a frame arriving more than MS after its trigger is late\n"
          "                         (default: one trigger period; 100 ms for gpio-in; no time\n"
          "                         check when free-running)\n"
@@ -668,8 +669,11 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
   }
   EstimatorConfig estimator_config;
   estimator_config.filter = options.filter;
-  estimator_config.method =
-      options.method == "image-knn" ? EstimateMethod::kImageKnn : EstimateMethod::kOutOfSample;
+  // Unless told otherwise, the method the trainer chose for this blob.
+  estimator_config.method = options.method.empty()       ? Estimator::default_method(blob)
+                            : options.method == "image-knn" ? EstimateMethod::kImageKnn
+                            : options.method == "part-knn"  ? EstimateMethod::kPartKnn
+                                                            : EstimateMethod::kOutOfSample;
   auto estimator = std::make_unique<Estimator>();
   status = estimator->init(blob, estimator_config);
   if (!status.ok()) {

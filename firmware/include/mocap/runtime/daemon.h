@@ -48,7 +48,7 @@ struct DaemonOptions {
   double sync_window_ms = -1;      ///< key "sync-window-ms": late-frame window; <0 = auto
                                    ///< (one trigger period; 100 ms for gpio-in; no time check
                                    ///< when free-running)
-  std::string method = "out-of-sample";  ///< key "method": out-of-sample | image-knn
+  std::string method;  ///< key "method": out-of-sample | image-knn | part-knn; empty = the blob's default
   std::string bvh;                 ///< key "bvh": record the poses as a BVH file; "" = none
   std::string strobe_lines;        ///< key "strobe-lines": exposure inputs L0,L1,... one per
                                    ///< camera (strobe_gpio.h); "" = not checked
