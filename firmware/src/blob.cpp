@@ -230,7 +230,7 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
     return make_status(StatusCode::kNonzeroReserved, "metadata.reserved",
                        static_cast<int64_t>(offsets[8] + offsetof(BlobMetadata, reserved)));
   // 0 out-of-sample, 1 image-knn, 2 part-knn (EstimateMethod; estimator.h is above the blob).
-  const uint32_t max_method = h.part_count > 0 ? 2 : 1;
+  const uint32_t max_method = h.format_version < 2 ? 0 : h.part_count > 0 ? 2 : 1;  // version 1: zero
   if (meta->default_method > max_method)
     return make_status(StatusCode::kBadValue, "metadata.default_method", meta->default_method, max_method);
 

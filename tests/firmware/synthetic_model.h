@@ -39,6 +39,26 @@ void rot6d_about_z(double angle_rad, float* six_out);
 BlobContents bar_model(int32_t n, double lo_rad, double hi_rad, int32_t k = 8, int32_t k_out = 4,
                        int32_t width = 200, int32_t height = 160);
 
+/// The image bits of tile columns [c0, c1) of every camera of an m-camera image (pad bits zero).
+std::vector<uint64_t> tile_columns_mask(int32_t m, int32_t c0, int32_t c1);
+
+/// The two-limb scene of part-knn: each of 2 cameras sees two bars, one in each half of its fixed
+/// crop, so tile columns 0..29 show the left limb and 30..59 the right one. Camera 0 (200 × 100,
+/// the crop is the whole frame) draws them at angles a and b; camera 1 (240 × 120, crop
+/// [20, 220) × [10, 110)) at a/2 + 0.35 and b/2 + 0.35.
+std::vector<Mask> two_bar_scene(double a_rad, double b_rad);
+/// The cameras' crops, half-open (x0, y0, x1, y1) as in BlobCamera::crop.
+inline constexpr uint16_t kTwoBarCrops[2][4] = {{0, 0, 200, 100}, {20, 10, 220, 110}};
+/// kTwoBarCrops as preprocess takes them (inclusive boxes), for cameras 0 and 1.
+void two_bar_crops(PixelBox* out);
+
+/// A model of n samples of the two-bar scene whose angle pairs are drawn independently and
+/// uniformly from [lo, hi] (seeded): two active joints, rot6d about z by a and by b; two parts
+/// (joint 0 with tile columns 0..29, joint 1 with 30..59); the cameras' fixed crops; embedding
+/// (a, b); default method part-knn. `angles_out` (optional) receives the n pairs.
+BlobContents two_bar_model(int32_t n, double lo_rad, double hi_rad, uint64_t seed, int32_t k = 8,
+                           int32_t k_out = 4, std::vector<double>* angles_out = nullptr);
+
 /// Random packed images with zero pad bits, seeded.
 std::vector<uint64_t> random_images(int32_t n, int32_t m, uint64_t seed, double density = 0.5);
 

@@ -332,3 +332,279 @@ TEST_SUITE("firmware.blob") {
     CHECK_THROWS_AS(make_blob_metadata(std::string(40, 'x'), "v", 1, 1.0), BlobWriteError);
   }
 }
+
+namespace {
+
+// A version-2 blob with parts and fixed crops: the two-bar model (2 active joints, 2 parts).
+const std::vector<uint8_t>& parts_blob() {
+  static const std::vector<uint8_t> blob = write_blob(test::two_bar_model(30, 0.1, 1.5, 9));
+  return blob;
+}
+
+const BlobSectionEntry& section_of(const std::vector<uint8_t>& blob, BlobSectionId id) {
+  const auto* h = reinterpret_cast<const BlobHeader*>(blob.data());
+  for (uint32_t i = 0; i < h->section_count; ++i)
+    if (h->sections[i].id == static_cast<uint32_t>(id)) return h->sections[i];
+  FAIL("no section " << static_cast<uint32_t>(id));
+  return h->sections[0];
+}
+
+size_t camera_crop_at(const std::vector<uint8_t>& blob, int camera, int i) {
+  return section_of(blob, BlobSectionId::kRig).offset + static_cast<size_t>(camera) * sizeof(BlobCamera) +
+         offsetof(BlobCamera, crop) + static_cast<size_t>(i) * sizeof(uint16_t);
+}
+
+size_t part_at(const std::vector<uint8_t>& blob, int part, size_t member) {
+  return section_of(blob, BlobSectionId::kParts).offset + static_cast<size_t>(part) * sizeof(BlobPart) + member;
+}
+
+// Byte offset of word w of part `part`'s mask (2 parts, words_per_image(2) words each).
+size_t mask_word_at(const std::vector<uint8_t>& blob, int part, int w) {
+  return section_of(blob, BlobSectionId::kParts).offset + 2 * sizeof(BlobPart) +
+         (static_cast<size_t>(part) * words_per_image(2) + static_cast<size_t>(w)) * sizeof(uint64_t);
+}
+
+// good_blob() as version 1: 8 sections, the (empty) parts entry zeroed, resealed.
+std::vector<uint8_t> version1_blob() {
+  std::vector<uint8_t> blob = good_blob();
+  REQUIRE(section_of(blob, BlobSectionId::kParts).size == 0);
+  put<uint32_t>(blob, offsetof(BlobHeader, format_version), 1);
+  put<uint32_t>(blob, offsetof(BlobHeader, section_count), 8);
+  std::memset(blob.data() + section_at(8, 0), 0, sizeof(BlobSectionEntry));
+  reseal_blob(blob);
+  return blob;
+}
+
+struct ContentCorruption {
+  const char* what;
+  bool with_parts;  // corrupt parts_blob() rather than good_blob()
+  void (*corrupt)(std::vector<uint8_t>&);
+  StatusCode code;
+  const char* field;
+};
+
+}  // namespace
+
+TEST_SUITE("firmware.blob.format2") {
+  TEST_CASE("a version-2 blob with two parts and fixed crops reads back field for field") {
+    const BlobContents c = test::two_bar_model(30, 0.1, 1.5, 9);
+    const std::vector<uint8_t> blob = write_blob(c);
+    BlobView view;
+    REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
+    CHECK(view.header->format_version == 2);
+    CHECK(view.header->section_count == 9);
+    CHECK(view.header->part_count == 2);
+    const ModelView& mv = view.model;
+    REQUIRE(mv.part_count == 2);
+    REQUIRE(mv.parts != nullptr);
+    REQUIRE(mv.part_masks != nullptr);
+    CHECK(mv.parts[0].first_joint == 0);
+    CHECK(mv.parts[0].joint_count == 1);
+    CHECK(mv.parts[1].first_joint == 1);
+    CHECK(mv.parts[1].joint_count == 1);
+    CHECK(std::memcmp(mv.part_masks, c.part_masks.data(), c.part_masks.size() * sizeof(uint64_t)) == 0);
+    // The masks point into the blob, right after the records.
+    CHECK(reinterpret_cast<const uint8_t*>(mv.part_masks) ==
+          blob.data() + section_of(blob, BlobSectionId::kParts).offset + 2 * sizeof(BlobPart));
+    // Half-open crops in the file, inclusive boxes in the view.
+    CHECK(mv.fixed_crop);
+    for (int cam = 0; cam < 2; ++cam) {
+      CAPTURE(cam);
+      CHECK(view.cameras[cam].crop[0] == test::kTwoBarCrops[cam][0]);
+      CHECK(view.cameras[cam].crop[3] == test::kTwoBarCrops[cam][3]);
+      CHECK(mv.crop[cam].x0 == test::kTwoBarCrops[cam][0]);
+      CHECK(mv.crop[cam].y0 == test::kTwoBarCrops[cam][1]);
+      CHECK(mv.crop[cam].x1 == test::kTwoBarCrops[cam][2] - 1);
+      CHECK(mv.crop[cam].y1 == test::kTwoBarCrops[cam][3] - 1);
+    }
+    CHECK(mv.crop[1].x0 == 20);
+    CHECK(mv.crop[1].y1 == 109);
+    CHECK(view.metadata->default_method == 2);
+    CHECK(view.joint_count == 3);
+    CHECK(mv.pose_dim == 12);
+  }
+
+  TEST_CASE("a blob without parts has an empty parts section and no crop") {
+    BlobView view;
+    REQUIRE(open_blob(good_blob().data(), good_blob().size(), view).ok());
+    CHECK(view.header->section_count == 9);
+    CHECK(section_of(good_blob(), BlobSectionId::kParts).size == 0);
+    CHECK(view.model.part_count == 0);
+    CHECK(view.model.parts == nullptr);
+    CHECK(view.model.part_masks == nullptr);
+    CHECK_FALSE(view.model.fixed_crop);
+    CHECK(view.metadata->default_method == 0);
+  }
+
+  TEST_CASE("a version-1 blob is still read, and one with version-2 fields set is rejected") {
+    const std::vector<uint8_t> v1 = version1_blob();
+    BlobView view;
+    const Status st = open_blob(v1.data(), v1.size(), view);
+    CHECK(message(st) == "ok");
+    REQUIRE(st.ok());
+    CHECK(view.header->format_version == 1);
+    CHECK(view.model.part_count == 0);
+    CHECK(view.model.parts == nullptr);
+    CHECK_FALSE(view.model.fixed_crop);
+    CHECK(view.model.n == 41);
+
+    std::vector<uint8_t> blob = v1;  // a crop (version 2) in a version-1 rig
+    put<uint16_t>(blob, camera_crop_at(blob, 1, 2), 100);
+    reseal_blob(blob);
+    Status bad = open(blob);
+    CHECK(bad.code == StatusCode::kNonzeroReserved);
+    CHECK(std::string(bad.field) == "rig.reserved");
+    CHECK(bad.value == static_cast<int64_t>(camera_crop_at(blob, 1, 0)));
+
+    blob = v1;  // a part count in a version-1 header
+    put<uint32_t>(blob, offsetof(BlobHeader, part_count), 1);
+    fix_header_crc(blob);
+    bad = open(blob);
+    CHECK(bad.code == StatusCode::kNonzeroReserved);
+    CHECK(std::string(bad.field) == "reserved");
+
+    blob = v1;  // a default method (version 2): a version-1 blob can only mean out-of-sample
+    put<uint32_t>(blob, section_of(blob, BlobSectionId::kMetadata).offset + offsetof(BlobMetadata, default_method), 1);
+    reseal_blob(blob);
+    bad = open(blob);
+    CHECK(bad.code == StatusCode::kBadValue);
+    CHECK(std::string(bad.field) == "metadata.default_method");
+    CHECK(bad.limit == 0);
+
+    blob = v1;  // a version-1 blob with 9 sections
+    put<uint32_t>(blob, offsetof(BlobHeader, section_count), 9);
+    fix_header_crc(blob);
+    bad = open(blob);
+    CHECK(bad.code == StatusCode::kBadValue);
+    CHECK(std::string(bad.field) == "section_count");
+    CHECK(bad.limit == 8);
+
+    blob = good_blob();  // a version-2 blob without its parts section
+    put<uint32_t>(blob, offsetof(BlobHeader, section_count), 8);
+    std::memset(blob.data() + section_at(8, 0), 0, sizeof(BlobSectionEntry));
+    reseal_blob(blob);
+    bad = open(blob);
+    CHECK(bad.code == StatusCode::kBadValue);
+    CHECK(std::string(bad.field) == "section_count");
+    CHECK(bad.limit == 9);
+  }
+
+  TEST_CASE("a part count above the capacity is rejected before any section is read") {
+    std::vector<uint8_t> blob = parts_blob();
+    put<uint32_t>(blob, offsetof(BlobHeader, part_count), kMaxParts + 1);
+    fix_header_crc(blob);
+    const Status st = open(blob);
+    CHECK(st.code == StatusCode::kAboveCapacity);
+    CHECK(std::string(st.field) == "part_count");
+    CHECK(message(st) == "part_count = " + std::to_string(kMaxParts + 1) + " is above the limit " +
+                             std::to_string(kMaxParts));
+    // One part more than the section holds: the section's size is wrong.
+    blob = parts_blob();
+    put<uint32_t>(blob, offsetof(BlobHeader, part_count), 3);
+    fix_header_crc(blob);
+    const Status size = open(blob);
+    CHECK(size.code == StatusCode::kSizeMismatch);
+    CHECK(std::string(size.field) == "parts.size");
+  }
+
+  TEST_CASE("every part, crop and default-method corruption is rejected with its own field") {
+    const ContentCorruption cases[] = {
+        {"part overlapping the previous one", true,
+         [](std::vector<uint8_t>& b) { put<uint32_t>(b, part_at(b, 1, offsetof(BlobPart, first_joint)), 0); },
+         StatusCode::kBadValue, "parts.first_joint"},
+        {"part past the last joint", true,
+         [](std::vector<uint8_t>& b) { put<uint32_t>(b, part_at(b, 1, offsetof(BlobPart, first_joint)), 2); },
+         StatusCode::kBadValue, "parts.first_joint"},
+        {"parts out of order", true,
+         [](std::vector<uint8_t>& b) {
+           put<uint32_t>(b, part_at(b, 0, offsetof(BlobPart, first_joint)), 1);
+           put<uint32_t>(b, part_at(b, 1, offsetof(BlobPart, first_joint)), 0);
+         },
+         StatusCode::kBadValue, "parts.first_joint"},
+        {"part of no joint", true,
+         [](std::vector<uint8_t>& b) { put<uint32_t>(b, part_at(b, 0, offsetof(BlobPart, joint_count)), 0); },
+         StatusCode::kBadValue, "parts.joint_count"},
+        {"part longer than the joints", true,
+         [](std::vector<uint8_t>& b) { put<uint32_t>(b, part_at(b, 1, offsetof(BlobPart, joint_count)), 2); },
+         StatusCode::kBadValue, "parts.joint_count"},
+        {"part reaching into the next one", true,
+         [](std::vector<uint8_t>& b) { put<uint32_t>(b, part_at(b, 0, offsetof(BlobPart, joint_count)), 2); },
+         StatusCode::kBadValue, "parts.first_joint"},
+        {"part reserved", true,
+         [](std::vector<uint8_t>& b) { b[part_at(b, 1, offsetof(BlobPart, reserved) + 55)] = 1; },
+         StatusCode::kNonzeroReserved, "parts.reserved"},
+        {"mask pad bit", true,
+         [](std::vector<uint8_t>& b) { b[mask_word_at(b, 1, words_per_image(2) - 1) + 7] |= 0x80; },
+         StatusCode::kBadValue, "parts mask pad bits (part)"},
+        {"empty mask", true,
+         [](std::vector<uint8_t>& b) {
+           std::memset(b.data() + mask_word_at(b, 0, 0), 0, words_per_image(2) * sizeof(uint64_t));
+         },
+         StatusCode::kBadValue, "parts mask (empty, part)"},
+        {"crop x1 at x0", true, [](std::vector<uint8_t>& b) { put<uint16_t>(b, camera_crop_at(b, 1, 2), 20); },
+         StatusCode::kBadValue, "rig.crop.x1"},
+        {"crop x1 below x0", true, [](std::vector<uint8_t>& b) { put<uint16_t>(b, camera_crop_at(b, 1, 0), 230); },
+         StatusCode::kBadValue, "rig.crop.x1"},
+        {"crop past the width", true, [](std::vector<uint8_t>& b) { put<uint16_t>(b, camera_crop_at(b, 1, 2), 241); },
+         StatusCode::kBadValue, "rig.crop.x1"},
+        {"crop y1 at y0", true, [](std::vector<uint8_t>& b) { put<uint16_t>(b, camera_crop_at(b, 1, 3), 10); },
+         StatusCode::kBadValue, "rig.crop.y1"},
+        {"crop past the height", true, [](std::vector<uint8_t>& b) { put<uint16_t>(b, camera_crop_at(b, 0, 3), 101); },
+         StatusCode::kBadValue, "rig.crop.y1"},
+        {"second camera without a crop", true,
+         [](std::vector<uint8_t>& b) { std::memset(b.data() + camera_crop_at(b, 1, 0), 0, 8); },
+         StatusCode::kBadValue, "rig.crop (camera)"},
+        {"second camera with a crop", false,
+         [](std::vector<uint8_t>& b) { put<uint16_t>(b, camera_crop_at(b, 1, 2), 100); },
+         StatusCode::kBadValue, "rig.crop (camera)"},
+        {"default method 3 with parts", true,
+         [](std::vector<uint8_t>& b) {
+           put<uint32_t>(b, section_of(b, BlobSectionId::kMetadata).offset + offsetof(BlobMetadata, default_method), 3);
+         },
+         StatusCode::kBadValue, "metadata.default_method"},
+        {"default method part-knn without parts", false,
+         [](std::vector<uint8_t>& b) {
+           put<uint32_t>(b, section_of(b, BlobSectionId::kMetadata).offset + offsetof(BlobMetadata, default_method), 2);
+         },
+         StatusCode::kBadValue, "metadata.default_method"},
+    };
+    for (const ContentCorruption& c : cases) {
+      const std::string what = c.what;
+      CAPTURE(what);
+      std::vector<uint8_t> blob = c.with_parts ? parts_blob() : good_blob();
+      REQUIRE(open(blob).ok());
+      c.corrupt(blob);
+      CHECK_FALSE(open(blob).ok());  // by a checksum…
+      reseal_blob(blob);
+      const Status st = open(blob);  // …and resealed, by the field's own check
+      CHECK(st.code == c.code);
+      CHECK(std::string(st.field) == c.field);
+      const std::string msg = message(st);
+      CAPTURE(msg);
+    }
+    // The limits in the messages: part-knn is the last method with parts, image-knn without.
+    std::vector<uint8_t> blob = good_blob();
+    put<uint32_t>(blob, section_of(blob, BlobSectionId::kMetadata).offset + offsetof(BlobMetadata, default_method), 2);
+    reseal_blob(blob);
+    CHECK(open(blob).limit == 1);
+    blob = parts_blob();
+    put<uint32_t>(blob, section_of(blob, BlobSectionId::kMetadata).offset + offsetof(BlobMetadata, default_method), 3);
+    reseal_blob(blob);
+    CHECK(open(blob).limit == 2);
+  }
+
+  TEST_CASE("the parts section is under the checksums: random bit flips in it are all rejected") {
+    std::mt19937_64 rng(2026);
+    const std::vector<uint8_t>& good = parts_blob();
+    const BlobSectionEntry& parts = section_of(good, BlobSectionId::kParts);
+    std::uniform_int_distribution<size_t> in_parts(parts.offset, parts.offset + parts.size - 1);
+    int rejected = 0;
+    const int flips = 500;
+    for (int i = 0; i < flips; ++i) {
+      std::vector<uint8_t> blob = good;
+      blob[in_parts(rng)] ^= static_cast<uint8_t>(1u << (rng() % 8));
+      if (!open(blob).ok()) ++rejected;
+    }
+    CHECK(rejected == flips);
+  }
+}
