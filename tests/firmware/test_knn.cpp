@@ -14,15 +14,16 @@ using namespace mocap;
 
 namespace {
 
-// The reference: every distance, then a stable sort (ties by index).
+// The reference: every distance (counting only the bits of `mask` when given), then a stable
+// sort (ties by index).
 std::vector<HammingNeighbour> full_sort(const uint64_t* q, const std::vector<uint64_t>& images, int n, int words,
-                                        int exclude) {
+                                        int exclude, const uint64_t* mask = nullptr) {
   std::vector<HammingNeighbour> all;
   for (int j = 0; j < n; ++j) {
     if (j == exclude) continue;
     uint32_t d = 0;
     for (int w = 0; w < words; ++w) {
-      uint64_t v = q[w] ^ images[static_cast<size_t>(j) * words + w];
+      uint64_t v = (q[w] ^ images[static_cast<size_t>(j) * words + w]) & (mask != nullptr ? mask[w] : ~uint64_t(0));
       while (v) { d += v & 1u; v >>= 1; }  // bit by bit: independent of the popcount under test
     }
     all.push_back({j, d});
@@ -94,6 +95,57 @@ TEST_SUITE("firmware.knn") {
     }
     // The nearest silhouettes are the nearest angles: index 0.77 rad is sample 28.2 of the grid.
     CHECK(std::abs(out[0].index - 28.2) < 2.0);
+  }
+
+  TEST_CASE("masked Hamming k-NN over random images and masks equals a stable full sort of the masked distances") {
+    for (int m = 1; m <= kMaxCameras; ++m) {
+      const int n = 400, words = words_per_image(m);
+      const std::vector<uint64_t> images = test::random_images(n, m, 300 + m, 0.01);
+      const std::vector<uint64_t> queries = test::random_images(4, m, 400 + m, 0.01);
+      // A dense random mask, a sparse one (many ties) and one half of every tile.
+      std::vector<std::vector<uint64_t>> masks = {test::random_images(1, m, 500 + m, 0.5),
+                                                  test::random_images(1, m, 600 + m, 0.05),
+                                                  test::tile_columns_mask(m, 0, kTileSide / 2)};
+      for (const std::vector<uint64_t>& mask : masks)
+        for (int q = 0; q < 4; ++q)
+          for (int k : {1, 7, kMaxK}) {
+            const int exclude = q == 0 ? -1 : q * 53;
+            const uint64_t* query = queries.data() + q * words;
+            const auto ref = full_sort(query, images, n, words, exclude, mask.data());
+            HammingNeighbour out[kMaxK];
+            REQUIRE(knn_hamming_masked(query, images.data(), n, words, mask.data(), k, exclude, out) == k);
+            for (int j = 0; j < k; ++j) {
+              CHECK(out[j].index == ref[static_cast<size_t>(j)].index);
+              CHECK(out[j].distance == ref[static_cast<size_t>(j)].distance);
+              CHECK(hamming_masked(query, images.data() + out[j].index * words, mask.data(), words) == out[j].distance);
+            }
+          }
+    }
+  }
+
+  TEST_CASE("masked Hamming k-NN with an all-ones mask equals the unmasked k-NN") {
+    for (int m : {1, 2, kMaxCameras}) {
+      const int n = 300, words = words_per_image(m);
+      const std::vector<uint64_t> images = test::random_images(n, m, 700 + m, 0.003);
+      const std::vector<uint64_t> query = test::random_images(1, m, 800 + m, 0.003);
+      const std::vector<uint64_t> ones(static_cast<size_t>(words), ~uint64_t(0));
+      for (int exclude : {-1, 17}) {
+        HammingNeighbour masked[kMaxK], plain[kMaxK];
+        REQUIRE(knn_hamming_masked(query.data(), images.data(), n, words, ones.data(), kMaxK, exclude, masked) == kMaxK);
+        REQUIRE(knn_hamming(query.data(), images.data(), n, words, kMaxK, exclude, plain) == kMaxK);
+        for (int j = 0; j < kMaxK; ++j) {
+          CHECK(masked[j].index == plain[j].index);
+          CHECK(masked[j].distance == plain[j].distance);
+        }
+        CHECK(hamming_masked(query.data(), images.data(), ones.data(), words) == hamming(query.data(), images.data(), words));
+      }
+    }
+    // Fewer candidates than k, and k < 1, as knn_hamming.
+    const std::vector<uint64_t> images = test::random_images(3, 1, 5);
+    const std::vector<uint64_t> ones(static_cast<size_t>(words_per_image(1)), ~uint64_t(0));
+    HammingNeighbour out[kMaxK];
+    CHECK(knn_hamming_masked(images.data(), images.data(), 3, words_per_image(1), ones.data(), 5, 0, out) == 2);
+    CHECK(knn_hamming_masked(images.data(), images.data(), 3, words_per_image(1), ones.data(), 0, -1, out) == 0);
   }
 
   TEST_CASE("k-NN returns fewer than k when there are fewer candidates and nothing for k < 1") {

@@ -177,6 +177,108 @@ TEST_SUITE("firmware.preprocess") {
               std::to_string(kMaxFrameWidth));
   }
 
+  TEST_CASE("a fixed crop gives the tile of that rectangle, whatever lies outside it") {
+    // A silhouette touching all four sides of the crop, and clutter outside it.
+    const PixelBox crop{100, 50, 339, 289};  // 240 × 240: 4 × 4 px per cell
+    Mask inside = test::blank_mask(640, 480);
+    test::fill_ellipse(inside, 220, 170, 120, 120);  // touches x 100 / 339 and y 50 / 289
+    test::fill_rect(inside, 100, 280, 200, 289);
+    Mask cluttered = inside;
+    test::fill_rect(cluttered, 400, 300, 600, 470);
+    test::fill_rect(cluttered, 0, 0, 20, 20);
+    uint8_t own_box[kTileBits], fixed[kTileBits];
+    PixelBox box, fixed_box;
+    REQUIRE(preprocess_tile(inside.view(), 1, own_box, &box).ok());
+    REQUIRE(box.x0 == crop.x0);
+    REQUIRE(box.y0 == crop.y0);
+    REQUIRE(box.x1 == crop.x1);
+    REQUIRE(box.y1 == crop.y1);
+    REQUIRE(preprocess_tile(cluttered.view(), 1, fixed, &fixed_box, &crop).ok());
+    CHECK(std::equal(own_box, own_box + kTileBits, fixed));
+    CHECK(fixed_box.x0 == crop.x0);
+    CHECK(fixed_box.y1 == crop.y1);
+    // Without the crop the clutter moves the box, and the tile differs.
+    uint8_t unfixed[kTileBits];
+    REQUIRE(preprocess_tile(cluttered.view(), 1, unfixed).ok());
+    CHECK_FALSE(std::equal(own_box, own_box + kTileBits, unfixed));
+  }
+
+  TEST_CASE("a fixed crop does not stretch a small silhouette: a known tile") {
+    // Crop 120 × 120 at (0, 0): 2 × 2 px per cell. A 40 × 40 square at (40, 20) fills cells
+    // columns 20..39, rows 10..29, and a rectangle outside the crop changes nothing.
+    Mask mask = test::blank_mask(200, 160);
+    test::fill_rect(mask, 40, 20, 79, 59);
+    test::fill_rect(mask, 150, 100, 190, 150);
+    const PixelBox crop{0, 0, 119, 119};
+    uint8_t tile[kTileBits];
+    REQUIRE(preprocess_tile(mask.view(), 1, tile, nullptr, &crop).ok());
+    for (int r = 0; r < S; ++r)
+      for (int c = 0; c < S; ++c) CHECK(tile[r * S + c] == ((c >= 20 && c < 40 && r >= 10 && r < 30) ? 1 : 0));
+  }
+
+  TEST_CASE("a fixed crop outside the frame is a bad value naming its edge; an empty or full one a status") {
+    Mask mask = test::blank_mask(64, 48);
+    test::fill_rect(mask, 10, 10, 30, 40);
+    uint8_t tile[kTileBits];
+    struct Case { PixelBox crop; const char* field; int64_t value; int64_t limit; };
+    const Case cases[] = {
+        {{-1, 0, 20, 20}, "crop.x0", -1, 0},
+        {{0, -3, 20, 20}, "crop.y0", -3, 0},
+        {{0, 0, 64, 20}, "crop.x1", 64, 63},
+        {{0, 0, 20, 48}, "crop.y1", 48, 47},
+        {{20, 0, 19, 20}, "crop.x1", 19, 63},
+        {{0, 20, 20, 19}, "crop.y1", 19, 47},
+    };
+    for (const Case& c : cases) {
+      CAPTURE(std::string(c.field));
+      CAPTURE(c.value);
+      const Status st = preprocess_tile(mask.view(), 1, tile, nullptr, &c.crop);
+      CHECK(st.code == StatusCode::kBadValue);
+      CHECK(std::string(st.field) == c.field);
+      CHECK(st.value == c.value);
+      CHECK(st.limit == c.limit);
+    }
+    const PixelBox whole{0, 0, 63, 47};
+    CHECK(preprocess_tile(mask.view(), 1, tile, nullptr, &whole).ok());
+    const PixelBox beside{40, 0, 63, 47};  // no person pixel inside
+    CHECK(preprocess_tile(mask.view(), 1, tile, nullptr, &beside).code == StatusCode::kEmptySilhouette);
+    const PixelBox within{12, 12, 28, 38};  // all person
+    CHECK(preprocess_tile(mask.view(), 1, tile, nullptr, &within).code == StatusCode::kFullSilhouette);
+    const PixelBox pixel{10, 10, 10, 10};  // one person pixel, scaled to the whole tile
+    CHECK(preprocess_tile(mask.view(), 1, tile, nullptr, &pixel).code == StatusCode::kFullSilhouette);
+  }
+
+  TEST_CASE("preprocess_frames applies each camera's own fixed crop and names the failing camera") {
+    Mask a = test::blank_mask(200, 100);
+    test::fill_rect(a, 20, 20, 60, 70);
+    Mask b = test::blank_mask(240, 120);
+    test::fill_ellipse(b, 150, 60, 40, 30);
+    const PixelBox crops[2] = {{0, 0, 119, 99}, {100, 10, 219, 109}};
+    const FrameView frames[2] = {a.view(), b.view()};
+    uint64_t packed[kMaxWordsPerImage], expected[kMaxWordsPerImage];
+    REQUIRE(preprocess_frames(frames, 2, 1, packed, crops).ok());
+    uint8_t t0[kTileBits], t1[kTileBits];
+    REQUIRE(preprocess_tile(frames[0], 1, t0, nullptr, &crops[0]).ok());
+    REQUIRE(preprocess_tile(frames[1], 1, t1, nullptr, &crops[1]).ok());
+    const uint8_t* tiles[2] = {t0, t1};
+    pack_tiles(tiles, 2, expected);
+    CHECK(std::equal(packed, packed + words_per_image(2), expected));
+    // Each camera's crop is its own: camera 0's crop on camera 1 gives another image.
+    const PixelBox swapped[2] = {crops[0], crops[0]};
+    REQUIRE(preprocess_frames(frames, 2, 1, expected, swapped).ok());
+    CHECK_FALSE(std::equal(packed, packed + words_per_image(2), expected));
+    // Camera 1's crop beside its silhouette; then outside its frame.
+    const PixelBox empty_second[2] = {crops[0], {0, 0, 50, 50}};
+    Status st = preprocess_frames(frames, 2, 1, packed, empty_second);
+    CHECK(st.code == StatusCode::kEmptySilhouette);
+    CHECK(st.value == 1);
+    const PixelBox outside_second[2] = {crops[0], {100, 10, 240, 109}};
+    st = preprocess_frames(frames, 2, 1, packed, outside_second);
+    CHECK(st.code == StatusCode::kBadValue);
+    CHECK(std::string(st.field) == "crop.x1");
+    CHECK(st.limit == 239);
+  }
+
   TEST_CASE("tiles are packed side by side, row-major over the strip, LSB first, with zero pad bits") {
     uint8_t t0[kTileBits] = {}, t1[kTileBits] = {};
     t0[1 * S + 2] = 1;   // row 1, column 2 of camera 0 → bit 1·120 + 2
