@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <memory>
+#include <random>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -155,5 +157,115 @@ TEST_SUITE("firmware.estimator") {
     REQUIRE(run_scene(*f.estimator, 1.2, 200, t_ns, e, 200, 160).ok());  // sequence jump
     CHECK(e.filter_reset);
     CHECK(std::abs(angle_of(e) - 1.2) * 180 / kPi < 1.0);  // not dragged towards the old track
+  }
+}
+
+namespace {
+
+// A blob of the two-bar scene (synthetic_model.h): 120 random angle pairs over 0.1 .. 1.5 rad, so
+// each limb's angle is sampled 120 times but a pair of angles only sparsely (about 11 per axis).
+struct TwoBarFixture {
+  std::vector<uint8_t> blob = write_blob(test::two_bar_model(120, 0.1, 1.5, 77, 8, 4));
+  BlobView view;
+  std::unique_ptr<Estimator> estimator = std::make_unique<Estimator>();
+  std::unique_ptr<Estimate> estimate = std::make_unique<Estimate>();
+  TwoBarFixture() { REQUIRE(open_blob(blob.data(), blob.size(), view).ok()); }
+};
+
+double joint_angle(const Estimate& e, int joint) { return std::atan2(e.pose[6 * joint + 1], e.pose[6 * joint]); }
+
+}  // namespace
+
+TEST_SUITE("firmware.estimator.part_knn") {
+  TEST_CASE("init refuses part-knn on a model without parts, naming the reason") {
+    BarFixture f;
+    EstimatorConfig cfg;
+    cfg.method = EstimateMethod::kPartKnn;
+    const Status st = f.estimator->init(f.view, cfg);
+    CHECK(st.code == StatusCode::kBadValue);
+    CHECK(std::string(st.field) == "config.method (part-knn needs a blob with parts)");
+    CHECK(st.value == 2);
+    CHECK(st.limit == 1);
+    CHECK_FALSE(f.estimator->initialised());
+    CHECK(Estimator::default_method(f.view) == EstimateMethod::kOutOfSample);
+    // Nor from a packed image, when initialised for another method.
+    REQUIRE(f.estimator->init(f.view, EstimatorConfig{}).ok());
+    const ModelView& mv = f.view.model;
+    CHECK(f.estimator->estimate_from_packed(mv.packed_images, mv.words_per_image, EstimateMethod::kPartKnn, -1,
+                                            *f.estimate).code == StatusCode::kBadValue);
+  }
+
+  TEST_CASE("one part of every joint with an all-ones mask gives exactly image-knn") {
+    BlobContents c = test::bar_model(121, 0.1, 1.5, 8, 4);
+    BlobPart all{};
+    all.first_joint = 0;
+    all.joint_count = 1;
+    c.parts = {all};
+    c.part_masks = test::tile_columns_mask(c.m, 0, kTileSide);
+    const std::vector<uint8_t> blob = write_blob(c);
+    BlobView view;
+    REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
+    REQUIRE(view.model.part_count == 1);
+    EstimatorConfig cfg;
+    cfg.filter = false;
+    cfg.method = EstimateMethod::kPartKnn;
+    auto est = std::make_unique<Estimator>();
+    REQUIRE(est->init(view, cfg).ok());
+    auto part = std::make_unique<Estimate>();
+    auto image = std::make_unique<Estimate>();
+    int compared = 0;
+    for (double angle = 0.1 + 0.0031; angle < 1.5; angle += 0.0517) {
+      REQUIRE(run_scene(*est, angle, 1, 1, *part).ok());
+      REQUIRE(est->estimate_from_packed(est->packed(), view.model.words_per_image, EstimateMethod::kImageKnn, -1,
+                                        *image).ok());
+      CHECK(part->method == EstimateMethod::kPartKnn);
+      for (int i = 0; i < 6; ++i) CHECK(part->pose[i] == image->pose[i]);
+      for (int j = 0; j < part->k; ++j) CHECK(part->neighbours[j] == image->neighbours[j]);
+      CHECK(part->confidence == image->confidence);
+      ++compared;
+    }
+    CHECK(compared == 28);
+    // Leave-one-out too: both leave the sample out of their searches.
+    const uint64_t* sample = view.model.packed_images + 40 * view.model.words_per_image;
+    REQUIRE(est->estimate_from_packed(sample, view.model.words_per_image, EstimateMethod::kPartKnn, 40, *part).ok());
+    REQUIRE(est->estimate_from_packed(sample, view.model.words_per_image, EstimateMethod::kImageKnn, 40, *image).ok());
+    for (int i = 0; i < 6; ++i) CHECK(part->pose[i] == image->pose[i]);
+  }
+
+  TEST_CASE("on two independent limbs part-knn recovers pairs of angles never trained far better than image-knn") {
+    TwoBarFixture f;
+    CHECK(f.view.model.fixed_crop);
+    CHECK(Estimator::default_method(f.view) == EstimateMethod::kPartKnn);
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> angle(0.15, 1.45);
+    std::vector<std::pair<double, double>> tests;
+    for (int i = 0; i < 60; ++i) tests.emplace_back(angle(rng), angle(rng));
+    double mean_deg[2] = {0, 0}, worst_deg[2] = {0, 0};
+    const EstimateMethod methods[2] = {EstimateMethod::kImageKnn, EstimateMethod::kPartKnn};
+    for (int mi = 0; mi < 2; ++mi) {
+      EstimatorConfig cfg;
+      cfg.method = methods[mi];
+      cfg.filter = false;
+      REQUIRE(f.estimator->init(f.view, cfg).ok());
+      for (const auto& [a, b] : tests) {
+        const std::vector<test::Mask> masks = test::two_bar_scene(a, b);
+        const FrameView frames[2] = {masks[0].view(), masks[1].view()};
+        Estimate& e = *f.estimate;
+        REQUIRE(f.estimator->estimate(frames, 2, 1, 1, e).ok());
+        REQUIRE(e.joint_count == 2);
+        for (int joint = 0; joint < 2; ++joint) {
+          const double err = std::abs(joint_angle(e, joint) - (joint == 0 ? a : b)) * 180 / kPi;
+          mean_deg[mi] += err / (2.0 * static_cast<double>(tests.size()));
+          worst_deg[mi] = std::fmax(worst_deg[mi], err);
+        }
+      }
+    }
+    MESSAGE("image-knn mean " << mean_deg[0] << " worst " << worst_deg[0] << " deg; part-knn mean " << mean_deg[1]
+                              << " worst " << worst_deg[1] << " deg");
+    // Measured (x86-64): image-knn mean 0.55 worst 2.18 deg; part-knn mean 0.12 worst 1.28 deg.
+    CHECK(mean_deg[1] < 0.2);
+    CHECK(worst_deg[1] < 2.0);
+    CHECK(mean_deg[0] > 3.0 * mean_deg[1]);
+    CHECK(worst_deg[0] > worst_deg[1]);
   }
 }

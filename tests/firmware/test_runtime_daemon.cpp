@@ -12,6 +12,7 @@
 #include <cstring>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "blob_writer.h"
 #include "mocap/runtime/daemon.h"
@@ -319,6 +320,48 @@ TEST_SUITE("runtime mocapd binary") {
     CHECK(r.exit_code == 1);
     CHECK(r.err == "mocapd: camera source stdin: camera 0 delivers 100x80 frames, the blob's rig camera "
                    "cam_0 is 200x160\n");
+  }
+
+  TEST_CASE("mocapd runs the blob's default method, part-knn on a blob with parts, and refuses it on one without") {
+    TempDir dir;
+    const std::string parts_path = dir.write("parts.blob", write_blob(two_bar_model(120, 0.1, 1.5, 77)));
+    std::vector<StreamRecord> records;
+    for (uint64_t i = 0; i < 6; ++i) {
+      StreamRecord r;
+      r.sequence = i;
+      r.timestamp_ns = i * 33'333'333ull;
+      const double a = 0.3 + 0.17 * static_cast<double>(i), b = 1.3 - 0.15 * static_cast<double>(i);
+      r.pose = {static_cast<float>(a), static_cast<float>(b)};
+      r.masks = two_bar_scene(a, b);
+      records.push_back(r);
+    }
+    const std::vector<uint8_t> stream = frame_stream_bytes(records);
+    const auto poses = [&](std::vector<std::string> args) {
+      args.insert(args.end(), {"--blob", parts_path, "--camera", "stdin", "--filter", "off"});
+      const ProcessResult r = run_mocapd(args, stream);
+      CHECK(r.exit_code == 0);
+      std::vector<std::vector<double>> out;
+      for (const std::string& line : split_lines(r.out)) out.push_back(json_array(line, "pose"));
+      return out;
+    };
+    const auto by_default = poses({});
+    const auto part_knn = poses({"--method", "part-knn"});
+    const auto image_knn = poses({"--method", "image-knn"});
+    REQUIRE(by_default.size() == records.size());
+    CHECK(by_default == part_knn);
+    CHECK(by_default != image_knn);
+    for (size_t i = 0; i < records.size(); ++i) {
+      REQUIRE(by_default[i].size() == 12);
+      CHECK(std::abs(std::atan2(by_default[i][1], by_default[i][0]) - records[i].pose[0]) * 180 / kPi < 2.0);
+      CHECK(std::abs(std::atan2(by_default[i][7], by_default[i][6]) - records[i].pose[1]) * 180 / kPi < 2.0);
+    }
+
+    const BarBlob model;  // no parts
+    const std::string path = dir.write("model.blob", model.bytes);
+    const ProcessResult r = run_mocapd({"--blob", path, "--method", "part-knn"}, frame_stream_bytes({bar_record(0, 0.5)}));
+    CHECK(r.exit_code == 1);
+    CHECK(r.out.empty());
+    CHECK(r.err.find("mocapd: " + path + ": estimator: config.method (part-knn needs a blob with parts)") == 0);
   }
 
   TEST_CASE("SIGINT stops a waiting mocapd cleanly and it prints its counters") {

@@ -73,4 +73,46 @@ TEST_SUITE("firmware.zero_allocation") {
     CHECK(status_count == 10);
     CHECK(allocation_count() == 0);
   }
+
+  TEST_CASE("part-knn on a blob with parts and fixed crops allocates nothing: open, init, estimate, from packed") {
+    // Given a two-limb blob (two parts, fixed crops) and the frames of 20 angle pairs
+    const std::vector<uint8_t> blob = write_blob(test::two_bar_model(150, 0.1, 1.5, 31));
+    std::vector<std::vector<test::Mask>> scenes;
+    for (int i = 0; i < 20; ++i) scenes.push_back(test::two_bar_scene(0.15 + 0.065 * i, 1.4 - 0.06 * i));
+    const test::Mask empty = test::blank_mask(240, 120);
+
+    reset_allocation_count();
+    set_allocation_counting(true);
+    BlobView view;
+    const bool opened = open_blob(blob.data(), blob.size(), view).ok();
+    EstimatorConfig cfg;
+    cfg.method = EstimateMethod::kPartKnn;
+    const bool initialised = opened && view.model.part_count == 2 && view.model.fixed_crop &&
+                             g_estimator.init(view, cfg).ok();
+    int ok_count = 0, status_count = 0;
+    uint64_t t_ns = 1'000'000'000ull;
+    for (uint64_t seq = 0; initialised && seq < 500; ++seq, t_ns += 10'000'000) {
+      const auto& masks = scenes[seq % scenes.size()];
+      // Every 100th trigger camera 1 sees nobody inside its crop.
+      const FrameView frames[2] = {masks[0].view(), seq % 100 == 99 ? empty.view() : masks[1].view()};
+      if (g_estimator.estimate(frames, 2, seq, t_ns, g_estimate).ok() && g_estimate.method == EstimateMethod::kPartKnn)
+        ++ok_count;
+      else
+        ++status_count;
+      if (seq % 10 == 0 &&
+          g_estimator.estimate_from_packed(view.model.packed_images + (seq % 150) * view.model.words_per_image,
+                                           view.model.words_per_image, EstimateMethod::kPartKnn,
+                                           static_cast<int32_t>(seq % 150), g_estimate).ok())
+        ++ok_count;
+    }
+    set_allocation_counting(false);
+
+    // Then nothing was allocated, and the runs did real work
+    REQUIRE(opened);
+    REQUIRE(initialised);
+    MESSAGE("allocations during " << ok_count + status_count << " part-knn estimates: " << allocation_count());
+    CHECK(ok_count == 495 + 50);
+    CHECK(status_count == 5);
+    CHECK(allocation_count() == 0);
+  }
 }
