@@ -2,6 +2,7 @@
 // (UBSan). Each input is tried as is and, resealed (all CRCs recomputed), so the mutations also
 // reach the checks behind the checksums. An accepted blob is then run through the Estimator.
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <vector>
@@ -24,12 +25,31 @@ void try_blob(const uint8_t* data, size_t size) {
   char msg[256];
   st.format(msg, sizeof msg);
   if (!st.ok()) return;
-  if (!g_estimator.init(view, mocap::EstimatorConfig{}).ok()) return;
+  // The blob's own default method (part-knn for a blob with parts, as the seed).
+  mocap::EstimatorConfig config;
+  config.method = mocap::Estimator::default_method(view);
+  if (!g_estimator.init(view, config).ok()) return;
   const mocap::ModelView& mv = view.model;
-  for (int32_t i = 0; i < mv.n && i < 4; ++i)
+  // Every method the model allows, in turn (part-knn only with parts).
+  const int32_t methods = mv.part_count > 0 ? 3 : 2;
+  for (int32_t i = 0; i < mv.n && i < 6; ++i)
     (void)g_estimator.estimate_from_packed(mv.packed_images + int64_t(i) * mv.words_per_image, mv.words_per_image,
-                                           i % 2 ? mocap::EstimateMethod::kImageKnn : mocap::EstimateMethod::kOutOfSample,
-                                           i, g_estimate);
+                                           static_cast<mocap::EstimateMethod>(i % methods), i, g_estimate);
+  // The run-time path on frames of the rig's sizes (a box in the middle of each), through the
+  // blob's fixed crops when it has them: an accepted crop must lie inside its camera's frame.
+  std::vector<std::vector<uint8_t>> pixels(static_cast<size_t>(mv.m));
+  mocap::FrameView frames[mocap::kMaxCameras];
+  for (int32_t c = 0; c < mv.m; ++c) {
+    const int32_t w = static_cast<int32_t>(view.cameras[c].width_px), h = static_cast<int32_t>(view.cameras[c].height_px);
+    std::vector<uint8_t>& p = pixels[static_cast<size_t>(c)];
+    p.assign(static_cast<size_t>(w) * static_cast<size_t>(h), 0);
+    for (int32_t y = h / 4; y < h - h / 4; ++y)
+      for (int32_t x = w / 4; x < w - w / 4; ++x) p[static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)] = 1;
+    frames[c] = mocap::FrameView{p.data(), w, h, w};
+  }
+  const mocap::Status run = g_estimator.estimate(frames, mv.m, 1, 1, g_estimate);
+  // A crop inside the frame is never a bad value (only empty or full).
+  if (mv.fixed_crop && run.code == mocap::StatusCode::kBadValue) std::abort();
 }
 
 }  // namespace

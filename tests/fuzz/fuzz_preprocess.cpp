@@ -51,5 +51,23 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (preprocess_tile(frames[0], threshold, tile).ok())
     for (int32_t i = 0; i < kTileBits; ++i)
       if (tile[i] > 1) std::abort();
+  // A fixed crop from the input's last 8 bytes, up to a pixel beyond each border: inside the
+  // frame it gives a tile or a silhouette status, outside a bad value, never a read outside.
+  if (size >= 10) {
+    const uint8_t* b = data + size - 8;
+    auto coord = [&](int i, int32_t extent) {
+      return static_cast<int32_t>((uint32_t(b[2 * i]) | uint32_t(b[2 * i + 1]) << 8) % uint32_t(extent + 3)) - 1;
+    };
+    const int32_t w = frames[0].width > 0 ? frames[0].width : 1, h = frames[0].height > 0 ? frames[0].height : 1;
+    const PixelBox crop{coord(0, w), coord(1, h), coord(2, w), coord(3, h)};
+    PixelBox box;
+    const Status cropped = preprocess_tile(frames[0], threshold, tile, &box, &crop);
+    cropped.format(msg, sizeof msg);
+    if (cropped.ok()) {
+      if (box.x0 != crop.x0 || box.y1 != crop.y1) std::abort();
+      for (int32_t i = 0; i < kTileBits; ++i)
+        if (tile[i] > 1) std::abort();
+    }
+  }
   return 0;
 }

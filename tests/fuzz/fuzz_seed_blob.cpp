@@ -1,4 +1,6 @@
-// Writes the seed blob for fuzz_blob: a valid 20-sample synthetic model. Usage: fuzz_seed_blob PATH
+// Writes the seed blob for fuzz_blob: a valid 20-sample synthetic model in the newest format, with
+// two parts and fixed crops (the two-bar model), so mutations reach the parts section and the
+// crops. Usage: fuzz_seed_blob PATH
 #include <cstdio>
 #include <exception>
 
@@ -10,7 +12,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    mocap::save_blob(argv[1], mocap::test::bar_model(20, 0.1, 1.5, 6, 4));
+    mocap::save_blob(argv[1], mocap::test::two_bar_model(20, 0.1, 1.5, 3, 6, 4));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fuzz_seed_blob: %s\n", e.what());
     return 1;
