@@ -140,6 +140,7 @@ AlignmentChoice choose_alignment(const LleProblem& problem, const AlignmentSearc
   AlignmentChoice choice;
   choice.n_fit = sub.n;
   choice.n_validation = n_val;
+  choice.validation = val;
   choice.score = HUGE_VAL;
   const RowMajorMatrix truth = problem.poses;
   const int32_t pose_dim = static_cast<int32_t>(problem.poses.cols());

@@ -41,7 +41,18 @@ EvalMethod parse_eval_method(const std::string& text) {
   if (text == "oos") return EvalMethod::kOutOfSample;
   if (text == "resolve") return EvalMethod::kResolve;
   if (text == "image-knn") return EvalMethod::kImageKnn;
-  throw sim::Error("--method: unknown method '" + text + "' (oos, resolve, image-knn)");
+  if (text == "part-knn") return EvalMethod::kPartKnn;
+  throw sim::Error("--method: unknown method '" + text + "' (oos, resolve, image-knn, part-knn)");
+}
+
+EstimateMethod estimate_method(EvalMethod method) {
+  switch (method) {
+    case EvalMethod::kImageKnn: return EstimateMethod::kImageKnn;
+    case EvalMethod::kPartKnn: return EstimateMethod::kPartKnn;
+    case EvalMethod::kOutOfSample:
+    case EvalMethod::kResolve: break;
+  }
+  return EstimateMethod::kOutOfSample;
 }
 
 const char* eval_method_name(EvalMethod method) {
@@ -49,6 +60,7 @@ const char* eval_method_name(EvalMethod method) {
     case EvalMethod::kOutOfSample: return "oos";
     case EvalMethod::kResolve: return "resolve";
     case EvalMethod::kImageKnn: return "image-knn";
+    case EvalMethod::kPartKnn: return "part-knn";
   }
   return "";
 }
@@ -119,7 +131,7 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
       if (!pose_from_manifold(model->view, y.data(), model->view.k_out, -1, pose.data()))
         throw sim::Error("evaluate: resolve pose synthesis failed for test pose " + std::to_string(q));
     } else {
-      const EstimateMethod m = method == EvalMethod::kImageKnn ? EstimateMethod::kImageKnn : EstimateMethod::kOutOfSample;
+      const EstimateMethod m = estimate_method(method);
       if (const Status s = estimator.estimate_from_packed(image, test.words_per_image, m, -1, est); !s.ok())
         fail("estimate", q, s);
       std::copy(est.pose, est.pose + mv.pose_dim, pose.begin());

@@ -9,7 +9,8 @@ namespace mocap::offline {
 
 BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, const sim::Body& body,
                                 const TrainedManifold& t, int32_t k, int32_t k_out, double reg,
-                                const std::string& protocol, uint64_t seed, const std::string& tool_version) {
+                                const std::string& protocol, uint64_t seed, const std::string& tool_version,
+                                EstimateMethod default_method) {
   BlobContents b;
   b.n = set.n;
   b.m = set.cameras;
@@ -35,6 +36,25 @@ BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, con
       for (int col = 0; col < 4; ++col) camera_from_world[r * 4 + col] = rt(r, col);
     b.cameras.push_back(make_blob_camera(c.name, static_cast<uint32_t>(c.width_px), static_cast<uint32_t>(c.height_px),
                                          matrix, distortions, camera_from_world));
+    if (!set.crops.empty()) {
+      // Inclusive in the trainer, half-open in the blob.
+      const PixelBox& crop = set.crops[b.cameras.size() - 1];
+      BlobCamera& cam = b.cameras.back();
+      cam.crop[0] = static_cast<uint16_t>(crop.x0);
+      cam.crop[1] = static_cast<uint16_t>(crop.y0);
+      cam.crop[2] = static_cast<uint16_t>(crop.x1 + 1);
+      cam.crop[3] = static_cast<uint16_t>(crop.y1 + 1);
+    }
+  }
+  for (const TrainingPart& part : set.parts) {
+    if (part.mask.size() != static_cast<size_t>(set.words_per_image))
+      throw BlobWriteError("blob field parts: part mask of " + std::to_string(part.mask.size()) + " words, expected " +
+                           std::to_string(set.words_per_image));
+    BlobPart record{};
+    record.first_joint = static_cast<uint32_t>(part.first_joint);
+    record.joint_count = static_cast<uint32_t>(part.joint_count);
+    b.parts.push_back(record);
+    b.part_masks.insert(b.part_masks.end(), part.mask.begin(), part.mask.end());
   }
   const std::vector<Eigen::Vector3d> heads = sim::rest_heads_m(body.skeleton);
   for (int32_t j = 0; j < body.skeleton.joint_count(); ++j) {
@@ -50,7 +70,13 @@ BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, con
   }
   b.eigenvalues.assign(t.embedding.values.data(), t.embedding.values.data() + t.embedding.values.size());
   b.metadata = make_blob_metadata(protocol, tool_version, seed, t.mu);
+  b.metadata.default_method = static_cast<uint32_t>(default_method);
   return b;
+}
+
+std::vector<PixelBox> blob_crops(const ModelView& model) {
+  if (!model.fixed_crop) return {};
+  return std::vector<PixelBox>(model.crop, model.crop + model.m);
 }
 
 sim::Rig rig_from_blob(const BlobView& blob, const std::string& source_path) {

@@ -1,4 +1,5 @@
 #include "mocap/offline/noise_sweep.h"
+#include "mocap/offline/model_blob.h"
 
 #include <algorithm>
 #include <cmath>
@@ -138,7 +139,7 @@ std::vector<NoiseSweep> run_noise_sweep(const BlobView& blob, const sim::Rig& ri
   if (levels.empty() || levels.front().kind != "clean") throw sim::Error("noise sweep: the first level must be clean");
   std::vector<NoiseSweep> sweeps;
   for (EvalMethod method : methods) {
-    if (method == EvalMethod::kResolve) throw sim::Error("noise sweep: --method resolve has no confidence (oos, image-knn)");
+    if (method == EvalMethod::kResolve) throw sim::Error("noise sweep: --method resolve has no confidence (oos, image-knn, part-knn)");
     sweeps.emplace_back();
     sweeps.back().method = eval_method_name(method);
   }
@@ -152,7 +153,10 @@ std::vector<NoiseSweep> run_noise_sweep(const BlobView& blob, const sim::Rig& ri
         jittered.cameras[c] =
             sim::jitter_camera(rig.cameras[c], spec.jitter_rotation_deg, spec.jitter_translation_mm, rng);
       }
-    const TrainingSet test = render_training_set(jittered, body, test_poses, threads, false, &spec, level.flips_on);
+    RenderSetOptions render_options;
+    render_options.crops = blob_crops(blob.model);
+    const TrainingSet test = render_training_set(jittered, body, test_poses, threads, false, &spec, level.flips_on,
+                                                 render_options);
     for (size_t m = 0; m < methods.size(); ++m) {
       NoiseSweep& sweep = sweeps[m];
       const EvaluationResult r = evaluate_blob(blob, test, methods[m], k_out);

@@ -133,8 +133,10 @@ void flip_tile_bits(uint64_t* packed, int32_t bits, double fraction, std::mt1993
 }
 
 TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& pose_set,
-                                int32_t threads, bool progress, const sim::NoiseSpec* noise, NoiseTarget flips_on) {
+                                int32_t threads, bool progress, const sim::NoiseSpec* noise, NoiseTarget flips_on,
+                                const RenderSetOptions& options) {
   TrainingSet set;
+  set.crops = options.crops;
   set.n = static_cast<int32_t>(pose_set.poses.size());
   set.cameras = static_cast<int32_t>(rig.cameras.size());
   if (set.n < 1) throw sim::Error("pose set '" + pose_set.spec + "' is empty");
@@ -142,6 +144,19 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
     throw sim::error_at(rig.source_path, 0, "the rig has " + std::to_string(set.cameras) +
                                                 " cameras; the firmware takes 1.." + std::to_string(kMaxCameras));
   set.words_per_image = words_per_image(set.cameras);
+  if (!set.crops.empty() && set.crops.size() != rig.cameras.size())
+    throw sim::Error("render_training_set: " + std::to_string(set.crops.size()) + " crops for " +
+                     std::to_string(rig.cameras.size()) + " cameras");
+  if (!options.coverage_parts.empty() && set.crops.empty())
+    throw sim::Error("render_training_set: part coverage needs fixed crops");
+  set.parts = options.coverage_parts;
+  const size_t bits = static_cast<size_t>(set.cameras) * kTileBits;
+  set.part_coverage.assign(set.parts.size() * bits, 0);
+  // Body part id -> part index (or -1).
+  std::vector<int32_t> part_of(256, -1);
+  for (size_t g = 0; g < set.parts.size(); ++g)
+    for (uint8_t id : set.parts[g].body_parts) part_of[id] = static_cast<int32_t>(g);
+  std::mutex coverage_mutex;
   for (const std::string& name : pose_set.active_joints)
     set.active_joints.push_back(body.skeleton.require(name, pose_set.spec));
   if (set.active_joints.empty()) throw sim::Error("pose set '" + pose_set.spec + "' has no active joint");
@@ -168,7 +183,8 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
       views[c] = FrameView{images[static_cast<size_t>(c)].mask.data(), images[static_cast<size_t>(c)].width_px,
                            images[static_cast<size_t>(c)].height_px, images[static_cast<size_t>(c)].width_px};
     const Status status = preprocess_frames(views, set.cameras, 1,
-                                            set.images.data() + static_cast<size_t>(frame) * set.words_per_image);
+                                            set.images.data() + static_cast<size_t>(frame) * set.words_per_image,
+                                            set.crops.empty() ? nullptr : set.crops.data());
     if (!status.ok()) {
       char message[160];
       throw sim::Error("pose " + std::to_string(frame) + " of '" + pose_set.spec +
@@ -181,13 +197,147 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
                      noise->flip_fraction, rng);
     }
   };
+  // Which tile bits each part covers in this frame: a pixel belongs to the cell its left/top edge
+  // falls in (the area resize of preprocess_tile, to the pixel).
+  const sim::FrameFn coverage = [&](int32_t frame, std::vector<sim::CameraImage>& images) {
+    preprocess(frame, images);
+    if (set.parts.empty()) return;
+    std::vector<uint8_t> hit(set.parts.size() * bits, 0);
+    for (int32_t c = 0; c < set.cameras; ++c) {
+      const sim::CameraImage& im = images[static_cast<size_t>(c)];
+      const PixelBox& b = set.crops[static_cast<size_t>(c)];
+      const int32_t bw = b.x1 - b.x0 + 1, bh = b.y1 - b.y0 + 1;
+      for (int32_t y = b.y0; y <= b.y1; ++y)
+        for (int32_t x = b.x0; x <= b.x1; ++x) {
+          const int32_t g = part_of[im.part[static_cast<size_t>(y) * im.width_px + x]];
+          if (g < 0) continue;
+          const int32_t r = (y - b.y0) * kTileSide / bh, col = (x - b.x0) * kTileSide / bw;
+          hit[static_cast<size_t>(g) * bits + (static_cast<size_t>(r) * set.cameras + c) * kTileSide + col] = 1;
+        }
+    }
+    std::lock_guard<std::mutex> lock(coverage_mutex);
+    for (size_t i = 0; i < hit.size(); ++i) set.part_coverage[i] += hit[i];
+  };
+  sim::RenderOptions render_options;
+  render_options.parts = !set.parts.empty();
   sim::RenderRunOptions run;
   run.threads = threads;
   run.progress = progress;
   run.label = "render";
   set.render_s = sim::render_frames(rig, body.triangles, static_cast<uint32_t>(body.vertex_count()), body.triangle_part,
-                                    sim::RenderOptions{}, set.n, positions, preprocess, {}, run);
+                                    render_options, set.n, positions, coverage, {}, run);
   return set;
+}
+
+std::vector<PixelBox> upper_body_crops(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& pose_set,
+                                       int32_t threads) {
+  std::vector<uint8_t> leg(body.part_names.size(), 0);
+  for (size_t p = 0; p < body.part_names.size(); ++p) {
+    const std::string& name = body.part_names[p];
+    leg[p] = name.rfind("thigh", 0) == 0 || name.rfind("shin", 0) == 0 || name.rfind("foot", 0) == 0;
+  }
+  const std::vector<uint8_t> vertex_part = body.vertex_part();
+  const size_t m = rig.cameras.size();
+  if (threads <= 0) threads = static_cast<int32_t>(std::max(1u, std::thread::hardware_concurrency()));
+  // Per thread and camera: min x, min y, max x, max y of the projected upper-body vertices.
+  std::vector<std::vector<Eigen::Vector4d>> boxes(static_cast<size_t>(threads),
+      std::vector<Eigen::Vector4d>(m, Eigen::Vector4d(HUGE_VAL, HUGE_VAL, -HUGE_VAL, -HUGE_VAL)));
+  std::vector<std::thread> workers;
+  for (int32_t t = 0; t < threads; ++t)
+    workers.emplace_back([&, t] {
+      std::vector<Eigen::Vector3f> positions;
+      for (size_t i = static_cast<size_t>(t); i < pose_set.poses.size(); i += static_cast<size_t>(threads)) {
+        sim::skin(body, pose_set.poses[i], positions);
+        for (size_t c = 0; c < m; ++c) {
+          Eigen::Vector4d& b = boxes[static_cast<size_t>(t)][c];
+          for (size_t v = 0; v < positions.size(); ++v) {
+            if (leg[vertex_part[v]]) continue;
+            Eigen::Vector2d px;
+            if (!rig.cameras[c].project(positions[v].cast<double>(), px)) continue;
+            b = Eigen::Vector4d(std::min(b[0], px.x()), std::min(b[1], px.y()), std::max(b[2], px.x()), std::max(b[3], px.y()));
+          }
+        }
+      }
+    });
+  for (std::thread& w : workers) w.join();
+  std::vector<PixelBox> crops(m);
+  for (size_t c = 0; c < m; ++c) {
+    Eigen::Vector4d b = boxes[0][c];
+    for (int32_t t = 1; t < threads; ++t) {
+      const Eigen::Vector4d& o = boxes[static_cast<size_t>(t)][c];
+      b = Eigen::Vector4d(std::min(b[0], o[0]), std::min(b[1], o[1]), std::max(b[2], o[2]), std::max(b[3], o[3]));
+    }
+    const sim::Camera& cam = rig.cameras[c];
+    if (!(b[2] >= b[0] && b[3] >= b[1]))
+      throw sim::error_at(rig.source_path, 0, "camera '" + cam.name + "' sees no upper-body vertex of '" + pose_set.spec + "'");
+    const double gx = 0.05 * (b[2] - b[0]), gy = 0.05 * (b[3] - b[1]);
+    const auto clamp = [](double v, int32_t hi) { return std::clamp(static_cast<int32_t>(std::floor(v)), 0, hi); };
+    crops[c] = PixelBox{clamp(b[0] - gx, cam.width_px - 1), clamp(b[1] - gy, cam.height_px - 1),
+                        clamp(b[2] + gx, cam.width_px - 1), clamp(b[3] + gy, cam.height_px - 1)};
+    if (crops[c].x1 <= crops[c].x0 || crops[c].y1 <= crops[c].y0)
+      throw sim::error_at(rig.source_path, 0, "camera '" + cam.name + "': the upper body is outside the image");
+  }
+  return crops;
+}
+
+std::vector<TrainingPart> side_parts(const sim::Body& body, const std::vector<int32_t>& active_joints) {
+  const sim::Skeleton& sk = body.skeleton;
+  const auto side_of = [&](int32_t j) {
+    const std::string& name = sk.names[static_cast<size_t>(j)];
+    if (name.size() >= 2 && name.compare(name.size() - 2, 2, ".L") == 0) return 0;
+    if (name.size() >= 2 && name.compare(name.size() - 2, 2, ".R") == 0) return 1;
+    return -1;
+  };
+  std::vector<TrainingPart> parts;
+  int32_t part_side[2] = {-1, -1};
+  for (size_t a = 0; a < active_joints.size(); ++a) {
+    const int32_t side = side_of(active_joints[a]);
+    if (side < 0) continue;
+    if (part_side[side] < 0) {
+      part_side[side] = static_cast<int32_t>(parts.size());
+      TrainingPart p;
+      p.first_joint = static_cast<int32_t>(a);
+      parts.push_back(p);
+    }
+    TrainingPart& p = parts[static_cast<size_t>(part_side[side])];
+    if (p.first_joint + p.joint_count != static_cast<int32_t>(a))
+      throw sim::Error("--parts sides: the active joints of side " + std::string(side == 0 ? ".L" : ".R") +
+                       " are not consecutive in the pose vector (joint '" + sk.names[static_cast<size_t>(active_joints[a])] + "')");
+    ++p.joint_count;
+    // The joint and every joint below it (parents come before children).
+    std::vector<uint8_t> below(static_cast<size_t>(sk.joint_count()), 0);
+    below[static_cast<size_t>(active_joints[a])] = 1;
+    for (int32_t j = active_joints[a] + 1; j < sk.joint_count(); ++j)
+      if (sk.parent[static_cast<size_t>(j)] >= 0 && below[static_cast<size_t>(sk.parent[static_cast<size_t>(j)])]) below[static_cast<size_t>(j)] = 1;
+    for (int32_t j = 0; j < sk.joint_count(); ++j) {
+      const uint8_t id = body.joint_part_id[static_cast<size_t>(j)];
+      if (below[static_cast<size_t>(j)] && std::find(p.body_parts.begin(), p.body_parts.end(), id) == p.body_parts.end())
+        p.body_parts.push_back(id);
+    }
+  }
+  if (parts.size() < 2) return {};
+  return parts;
+}
+
+void part_masks_from_coverage(TrainingSet& set, double min_share) {
+  const size_t bits = static_cast<size_t>(set.cameras) * kTileBits;
+  if (set.part_coverage.size() != set.parts.size() * bits)
+    throw sim::Error("part_masks_from_coverage: the set was rendered without part coverage");
+  for (size_t g = 0; g < set.parts.size(); ++g) {
+    TrainingPart& part = set.parts[g];
+    part.mask.assign(static_cast<size_t>(set.words_per_image), 0);
+    int64_t count = 0;
+    for (size_t b = 0; b < bits; ++b) {
+      const uint32_t own = set.part_coverage[g * bits + b];
+      bool dominant = static_cast<double>(own) >= min_share * set.n && own > 0;
+      for (size_t o = 0; o < set.parts.size() && dominant; ++o)
+        if (o != g && set.part_coverage[o * bits + b] > own) dominant = false;
+      if (!dominant) continue;
+      part.mask[b / 64] |= uint64_t{1} << (b % 64);
+      ++count;
+    }
+    if (count == 0) throw sim::Error("part " + std::to_string(g) + ": no tile bit shows it in the training set");
+  }
 }
 
 namespace {

@@ -12,6 +12,8 @@
 #include <CLI/CLI.hpp>
 
 #include "mocap/capacity.h"
+#include "mocap/estimator.h"
+#include <memory>
 #include "mocap/offline/align.h"
 #include "mocap/offline/model_blob.h"
 #include "mocap/offline/npy.h"
@@ -38,6 +40,8 @@ struct ProtocolDefaults {
   std::string rig;
   int32_t k = 12, k_pose = 12, dim = 3, k_out_min = 8, k_out_max = 12;  // projection k = graph k
   std::string criterion = "mean";
+  std::string crop = "silhouette";  // the paper's per-frame box
+  std::string parts = "none";
 };
 
 ProtocolDefaults protocol_defaults(const std::string& protocol) {
@@ -45,7 +49,7 @@ ProtocolDefaults protocol_defaults(const std::string& protocol) {
     return ProtocolDefaults{"left-arm:2000:1", MOCAP_DATA_DIR "/rigs/paper_2cam.toml", 12, 12, 3, 8, 12, "mean"};
   if (protocol == "B")
     return ProtocolDefaults{"upper-body:6000:1+bvh-upper-body:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4",
-                            MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 12, 8, 12, "mean"};
+                            MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 12, 8, 12, "mean", "upper-body", "sides"};
   throw sim::Error("--protocol: unknown protocol '" + protocol + "' (known: A, B)");
 }
 
@@ -89,7 +93,7 @@ int main(int argc, char** argv) {
   uint64_t seed = 1;
   bool quiet = false;
   int32_t k_project = 0;
-  std::string criterion_text;
+  std::string criterion_text, crop_text, parts_text;
   app.add_option("--rig", rig_path, "calibration.toml of the cameras (default: the protocol's: A paper_2cam, "
                                     "B ring_4cam)");
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
@@ -114,6 +118,11 @@ int main(int argc, char** argv) {
   app.add_option("--validate", criterion_text, "validation criterion: mean, p95, max, mean+p95 (default: the "
                                                "protocol's)");
   app.add_option("--reg", reg, "weight regularisation (times the Gram trace)")->capture_default_str();
+  app.add_option("--crop", crop_text, "tile crop: silhouette (each frame's own box, the paper's) or upper-body (one "
+                                      "fixed box per camera around everything but the legs over the training poses); "
+                                      "default: the protocol's (A silhouette, B upper-body)");
+  app.add_option("--parts", parts_text, "part-knn parts: none, or sides (the .L and .R active joints, each with the "
+                                        "tile bits it shows in; needs a fixed crop); default: the protocol's (A none, B sides)");
   app.add_option("--seed", seed, "seed of the validation split")->capture_default_str();
   app.add_option("--threads", threads, "threads (0 = all cores)")->capture_default_str();
   app.add_option("--out", out_path, "model blob to write")->required();
@@ -133,6 +142,15 @@ int main(int argc, char** argv) {
     if (app.count("--dim") == 0) dim = defaults.dim;
     if (k_project == 0) k_project = k;
     if (criterion_text.empty()) criterion_text = defaults.criterion;
+    if (crop_text.empty()) crop_text = frames_dir.empty() ? defaults.crop : "silhouette";
+    if (parts_text.empty()) parts_text = frames_dir.empty() ? defaults.parts : "none";
+    if (crop_text != "silhouette" && crop_text != "upper-body")
+      throw sim::Error("--crop " + crop_text + ": expected silhouette or upper-body");
+    if (parts_text != "none" && parts_text != "sides") throw sim::Error("--parts " + parts_text + ": expected none or sides");
+    if (parts_text == "sides" && crop_text == "silhouette")
+      throw sim::Error("--parts sides needs a fixed crop (--crop upper-body): a part's tile bits must see the same rays in every frame");
+    if (!frames_dir.empty() && (crop_text != "silhouette" || parts_text != "none"))
+      throw sim::Error("--frames " + frames_dir + ": --crop upper-body and --parts need the training poses rendered here");
     const ValidationCriterion criterion = parse_validation_criterion(criterion_text);
     // The held-out CMU clips are evaluation-only (data/bvh/heldout/README.md): training on them would
     // make every held-out figure meaningless.
@@ -157,8 +175,32 @@ int main(int argc, char** argv) {
       if (static_cast<int64_t>(pose_set.poses.size()) > kMaxN)
         throw sim::Error("--poses: n = " + std::to_string(pose_set.poses.size()) + " is above the compiled capacity " +
                          std::to_string(kMaxN));
-      set = render_training_set(rig, body, pose_set, threads, !quiet);
+      RenderSetOptions render_options;
+      if (crop_text == "upper-body") {
+        const auto t0 = std::chrono::steady_clock::now();
+        render_options.crops = upper_body_crops(rig, body, pose_set, threads);
+        std::printf("  upper-body crops (%.2f s):", seconds_since(t0));
+        for (const PixelBox& b : render_options.crops) std::printf(" [%d,%d]-[%d,%d]", b.x0, b.y0, b.x1, b.y1);
+        std::printf("\n");
+      }
+      if (parts_text == "sides") {
+        std::vector<int32_t> active;
+        for (const std::string& name : pose_set.active_joints) active.push_back(body.skeleton.require(name, poses_spec));
+        render_options.coverage_parts = side_parts(body, active);
+        if (render_options.coverage_parts.empty())
+          throw sim::Error("--parts sides: the pose set '" + poses_spec + "' moves joints of fewer than two sides");
+      }
+      set = render_training_set(rig, body, pose_set, threads, !quiet, nullptr, NoiseTarget::kSilhouetteBox, render_options);
       std::printf("  render + preprocess: %.2f s (%.2f ms per pose)\n", set.render_s, 1e3 * set.render_s / set.n);
+      if (!set.parts.empty()) {
+        part_masks_from_coverage(set);
+        for (size_t p = 0; p < set.parts.size(); ++p) {
+          int32_t bits = 0;
+          for (uint64_t w : set.parts[p].mask) bits += __builtin_popcountll(w);
+          std::printf("  part %zu: joints %d..%d, %d of %d tile bits\n", p, set.parts[p].first_joint,
+                      set.parts[p].first_joint + set.parts[p].joint_count - 1, bits, set.cameras * kTileBits);
+        }
+      }
     }
     if (set.n > kMaxN)
       throw sim::Error("n = " + std::to_string(set.n) + " is above the compiled capacity " + std::to_string(kMaxN));
@@ -186,6 +228,8 @@ int main(int argc, char** argv) {
 
     double mu = 0;
     int32_t chosen_k_out = k_out;
+    std::vector<int32_t> validation;
+    double oos_validation_mean = NAN;
     if (mu_text == "auto" || k_out == 0) {
       AlignmentSearch search;
       search.seed = seed;
@@ -206,6 +250,8 @@ int main(int argc, char** argv) {
                       c.p95_error, c.max_error);
       mu = choice.mu;
       chosen_k_out = choice.k_out;
+      validation = choice.validation;
+      oos_validation_mean = choice.mean_error;
       std::printf("  chosen by %s: mu %g, k_out %d (validation mean %.3f deg, criterion %.3f deg)\n",
                   validation_criterion_name(criterion), mu, chosen_k_out, choice.mean_error, choice.score);
     } else {
@@ -228,7 +274,46 @@ int main(int argc, char** argv) {
                 static_cast<long long>(t.embedding.operations));
 
     const auto t0 = std::chrono::steady_clock::now();
-    save_blob(out_path, make_blob_contents(set, rig, body, t, problem.k_project, chosen_k_out, reg, protocol, seed, kToolVersion));
+    BlobContents contents = make_blob_contents(set, rig, body, t, problem.k_project, chosen_k_out, reg, protocol, seed, kToolVersion);
+    // The runtime's default method: the one with the lowest mean error on the validation points
+    // (out-of-sample from the validation above, trained without them; the image methods leave
+    // each point out of the full model, which is the same thing for them). Without validation:
+    // part-knn when there are parts, else out-of-sample.
+    EstimateMethod default_method = set.parts.empty() ? EstimateMethod::kOutOfSample : EstimateMethod::kPartKnn;
+    if (!validation.empty()) {
+      const std::vector<uint8_t> bytes = write_blob(contents);
+      BlobView view;
+      if (!open_blob(bytes.data(), bytes.size(), view).ok()) throw sim::Error("the trained blob does not open");
+      auto estimator = std::make_unique<Estimator>();
+      EstimatorConfig config;
+      config.filter = false;
+      if (!estimator->init(view, config).ok()) throw sim::Error("the trained blob's estimator does not start");
+      const PoseError error = geodesic_error_deg(joints);
+      double best = oos_validation_mean;
+      default_method = EstimateMethod::kOutOfSample;
+      std::printf("  default method by validation (mean geodesic error, deg): out-of-sample %.3f", best);
+      for (EstimateMethod method : {EstimateMethod::kImageKnn, EstimateMethod::kPartKnn}) {
+        if (method == EstimateMethod::kPartKnn && set.parts.empty()) continue;
+        double sum = 0;
+        Estimate e;
+        for (int32_t i : validation) {
+          if (!estimator->estimate_from_packed(set.images.data() + static_cast<size_t>(i) * set.words_per_image,
+                                               set.words_per_image, method, i, e).ok())
+            throw sim::Error("validation estimate of training sample " + std::to_string(i) + " failed");
+          const Eigen::VectorXd truth = set.poses.row(i).transpose();
+          sum += error(e.unfiltered_pose, truth.data());
+        }
+        const double mean = sum / static_cast<double>(validation.size());
+        std::printf(", %s %.3f", estimate_method_name(method), mean);
+        if (mean < best) {
+          best = mean;
+          default_method = method;
+        }
+      }
+      std::printf(" -> %s\n", estimate_method_name(default_method));
+    }
+    contents.metadata.default_method = static_cast<uint32_t>(default_method);
+    save_blob(out_path, contents);
     std::printf("  blob: %s (%.3f s)\n", out_path.c_str(), seconds_since(t0));
     std::printf("mocap-train: done in %.2f s\n", seconds_since(t_total));
   } catch (const std::exception& e) {

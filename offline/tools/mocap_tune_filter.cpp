@@ -145,7 +145,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     const EvalMethod method = parse_eval_method(method_text);
-    if (method == EvalMethod::kResolve) throw sim::Error("--method: resolve is too slow for whole clips (oos or image-knn)");
+    if (method == EvalMethod::kResolve) throw sim::Error("--method: resolve is too slow for whole clips (oos, image-knn or part-knn)");
     const bool grid = !std_text.empty() || !psd_text.empty();
     if (grid && !config_text.empty()) throw sim::Error("--config: give either a grid or one config, not both");
     const std::vector<std::string> paths = split(clips_text);
@@ -183,7 +183,9 @@ int main(int argc, char** argv) {
       if (strided.poses.size() < 3) throw sim::Error("--clips '" + p + "': fewer than 3 frames at this rate and offset");
       const sim::PoseSet set = restrict_to_blob_joints(blob, strided, body);
       c.frame_time_s = set.frame_time_s;
-      c.test = render_training_set(rig, body, set, threads, false);
+      RenderSetOptions render_options;
+      render_options.crops = blob_crops(blob.model);
+      c.test = render_training_set(rig, body, set, threads, false, nullptr, NoiseTarget::kSilhouetteBox, render_options);
       c.unfiltered = evaluate_blob(blob, c.test, method);
       std::fprintf(stderr, "mocap-tune-filter: %s: %d frames at %.1f Hz (stride %d)\n", p.c_str(), c.test.n,
                    1.0 / c.frame_time_s, c.stride);

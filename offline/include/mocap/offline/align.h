@@ -112,6 +112,7 @@ struct AlignmentChoice {
   double mean_error = 0;   ///< of the chosen pair
   double score = 0;        ///< the criterion's value for the chosen pair
   int32_t n_fit = 0, n_validation = 0;
+  std::vector<int32_t> validation;        ///< the held-out training indices, ascending
   std::vector<AlignmentCandidate> table;  ///< every (mu, k_out) tried, grid order
 };
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "mocap/blob.h"
+#include "mocap/estimator.h"
 #include "mocap/offline/align.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/sim/body.h"
@@ -18,11 +19,13 @@ namespace mocap::offline {
 /// A test pose counts as failed when any joint's geodesic error is above this (issue 6: 15°).
 constexpr double kJointErrorThresholdDeg = 15.0;
 
-enum class EvalMethod { kOutOfSample, kResolve, kImageKnn };
+enum class EvalMethod { kOutOfSample, kResolve, kImageKnn, kPartKnn };
 
-/// "oos", "resolve", "image-knn"; throws mocap::sim::Error for anything else.
+/// "oos", "resolve", "image-knn", "part-knn"; throws mocap::sim::Error for anything else.
 EvalMethod parse_eval_method(const std::string& text);
 const char* eval_method_name(EvalMethod method);
+/// The firmware method behind an evaluated one (resolve: out-of-sample, whose manifold it re-solves).
+EstimateMethod estimate_method(EvalMethod method);
 
 struct EvaluationResult {
   EvalMethod method = EvalMethod::kOutOfSample;

@@ -9,6 +9,7 @@
 
 #include "blob_writer.h"
 #include "mocap/blob.h"
+#include "mocap/estimator.h"
 #include "mocap/offline/align.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/sim/body.h"
@@ -16,10 +17,16 @@
 
 namespace mocap::offline {
 
-/// Pose encoding is the 6-D form (kPoseEncodingRot6d). Throws BlobWriteError on a name too long.
+/// Pose encoding is the 6-D form (kPoseEncodingRot6d). The set's crops and parts (with masks)
+/// go into the rig and parts sections. Throws BlobWriteError on a name too long.
 BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, const sim::Body& body,
                                 const TrainedManifold& trained, int32_t k, int32_t k_out, double reg,
-                                const std::string& protocol, uint64_t seed, const std::string& tool_version);
+                                const std::string& protocol, uint64_t seed, const std::string& tool_version,
+                                EstimateMethod default_method = EstimateMethod::kOutOfSample);
+
+/// The fixed crops a blob's preprocessing uses (inclusive boxes, one per camera), or empty for the
+/// silhouette box: what a test set for the blob must be rendered with.
+std::vector<PixelBox> blob_crops(const ModelView& model);
 
 /// The cameras stored in a blob (its rig section) as a simulator rig, for rendering test sets
 /// with the rig the blob was trained for. `source_path` names the blob in the rig's messages.

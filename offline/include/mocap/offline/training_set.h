@@ -9,12 +9,22 @@
 #include <Eigen/Core>
 
 #include "mocap/offline/align.h"
+#include "mocap/preprocess.h"
 #include "mocap/sim/body.h"
 #include "mocap/sim/noise.h"
 #include "mocap/sim/pose_set.h"
 #include "mocap/sim/rig.h"
 
 namespace mocap::offline {
+
+/// A limb that part-knn estimates on its own (BlobPart): a run of active joints, the body parts
+/// they move, and the tile bits the limb shows in.
+struct TrainingPart {
+  int32_t first_joint = 0;           ///< index into TrainingSet::active_joints
+  int32_t joint_count = 0;
+  std::vector<uint8_t> body_parts;   ///< sim::Body part ids of the joints and everything below them
+  std::vector<uint64_t> mask;        ///< words_per_image; empty until part_masks_from_coverage
+};
 
 struct TrainingSet {
   int32_t n = 0;
@@ -25,7 +35,39 @@ struct TrainingSet {
   std::vector<int32_t> active_joints; ///< skeleton indices, in pose-vector order
   Eigen::MatrixXd pose_features;      ///< n × 3·J: segment_end_features of the poses (the pose graph's space)
   double render_s = 0;                ///< wall time of rendering + preprocessing
+  std::vector<PixelBox> crops;        ///< per camera, the fixed crop the tiles were cut with; empty = silhouette box
+  std::vector<TrainingPart> parts;    ///< part-knn's parts (empty: none)
+  /// With RenderSetOptions::coverage_parts: per part, per tile bit (packed order), the frames in
+  /// which a pixel of the part's body parts falls in the bit's cell. parts.size() × m·S·S.
+  std::vector<uint32_t> part_coverage;
 };
+
+/// How a set's masks become tiles, and what else rendering records. Train and test sets of one
+/// model must share `crops` (the blob stores them).
+struct RenderSetOptions {
+  std::vector<PixelBox> crops;               ///< per camera fixed crop (inclusive); empty = silhouette box
+  std::vector<TrainingPart> coverage_parts;  ///< count these parts' coverage (needs crops; renders part ids)
+};
+
+/// The crop rule of `--crop upper-body`: per camera, the union over `pose_set` of the projected
+/// box of every vertex that is not on a leg (thigh, shin, foot), grown by 5 % of its size on each
+/// side and clamped to the image. The legs of an upper-body model never move, so cutting them off
+/// doubles the tile's resolution on the arms; and a fixed crop keeps a tile pixel on one ray, so
+/// raising one arm no longer rescales the other arm's pixels (the silhouette box does).
+std::vector<PixelBox> upper_body_crops(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& pose_set,
+                                       int32_t threads);
+
+/// The parts of `--parts sides`: the active joints grouped by their name's side (".L", ".R"),
+/// each group a run of consecutive active joints, its body parts those of the joints and of every
+/// joint below them. Empty when fewer than two sides have active joints. Throws sim::Error when a
+/// side's joints are not consecutive in the pose vector.
+std::vector<TrainingPart> side_parts(const sim::Body& body, const std::vector<int32_t>& active_joints);
+
+/// Each part's mask from set.part_coverage: the tile bits that the part covers in at least
+/// `min_share` of the frames and at least as often as any other part (a bit both arms reach
+/// belongs to the one that is there more often; measured on protocol B's development clip this
+/// beats giving it to both: 18.9 against 20.3 deg). Throws when a mask comes out empty.
+void part_masks_from_coverage(TrainingSet& set, double min_share = 0.002);
 
 /// The 6-D form of each active joint's local rotation (r00 r10 r20 r01 r11 r21, pose.h).
 Eigen::VectorXd pose_vector(const sim::Pose& pose, const std::vector<int32_t>& active_joints);
@@ -64,7 +106,8 @@ enum class NoiseTarget { kSilhouetteBox, kTile };
 
 TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& pose_set,
                                 int32_t threads, bool progress, const sim::NoiseSpec* noise = nullptr,
-                                NoiseTarget flips_on = NoiseTarget::kSilhouetteBox);
+                                NoiseTarget flips_on = NoiseTarget::kSilhouetteBox,
+                                const RenderSetOptions& options = {});
 
 /// A training set from frames rendered elsewhere: the EXR files DIR/frame_NNNNNN_camC.exr
 /// (sim/exr.h; C = 0..m−1 for every frame N = 0..n−1, no gaps), each a 0/1 person mask with its
