@@ -216,7 +216,7 @@ TEST_SUITE("firmware.preprocess") {
       for (int c = 0; c < S; ++c) CHECK(tile[r * S + c] == ((c >= 20 && c < 40 && r >= 10 && r < 30) ? 1 : 0));
   }
 
-  TEST_CASE("a fixed crop outside the frame is a bad value naming its edge; an empty or full one a status") {
+  TEST_CASE("a fixed crop outside the frame is a bad value naming its edge, an empty or a full one a status") {
     Mask mask = test::blank_mask(64, 48);
     test::fill_rect(mask, 10, 10, 30, 40);
     uint8_t tile[kTileBits];
