@@ -94,11 +94,21 @@ std::vector<uint8_t> write_blob(const BlobContents& c) {
     throw BlobWriteError("blob field parts: " + std::to_string(c.parts.size()) + " parts, the limit is " +
                          std::to_string(kMaxParts));
   // The parts section: the records, then the masks, one contiguous piece.
-  std::vector<uint8_t> parts(c.parts.size() * sizeof(BlobPart) + c.part_masks.size() * sizeof(uint64_t));
+  const size_t bits = static_cast<size_t>(c.m) * kTileBits;
+  std::vector<uint16_t> bit_order = c.bit_order;
+  if (!c.parts.empty() && bit_order.empty())
+    for (size_t b = 0; b < bits; ++b) bit_order.push_back(static_cast<uint16_t>(b));
+  if (!c.parts.empty()) check_count(bit_order.size(), bits, "parts (bit order)");
+  if (c.parts.empty() && !bit_order.empty()) throw BlobWriteError("blob field parts: a bit order without parts");
+  std::vector<uint8_t> parts(c.parts.size() * sizeof(BlobPart) + c.part_masks.size() * sizeof(uint64_t) +
+                             bit_order.size() * sizeof(uint16_t));
   if (!c.parts.empty()) {
-    std::memcpy(parts.data(), c.parts.data(), c.parts.size() * sizeof(BlobPart));
-    std::memcpy(parts.data() + c.parts.size() * sizeof(BlobPart), c.part_masks.data(),
-                c.part_masks.size() * sizeof(uint64_t));
+    uint8_t* at = parts.data();
+    std::memcpy(at, c.parts.data(), c.parts.size() * sizeof(BlobPart));
+    at += c.parts.size() * sizeof(BlobPart);
+    std::memcpy(at, c.part_masks.data(), c.part_masks.size() * sizeof(uint64_t));
+    at += c.part_masks.size() * sizeof(uint64_t);
+    std::memcpy(at, bit_order.data(), bit_order.size() * sizeof(uint16_t));
   }
 
   BlobMetadata meta = c.metadata;

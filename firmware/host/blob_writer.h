@@ -37,6 +37,7 @@ struct BlobContents {
   BlobMetadata metadata{};                 ///< k_out_chosen is set from k_out by write_blob
   std::vector<BlobPart> parts;             ///< part-knn's parts (may be empty)
   std::vector<uint64_t> part_masks;        ///< parts.size() × words_per_image(m)
+  std::vector<uint16_t> bit_order;         ///< m·S·S with parts (ModelView::bit_order); empty = tile order
 };
 
 /// A camera record; throws when the name does not fit (31 bytes).

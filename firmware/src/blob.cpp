@@ -87,7 +87,10 @@ uint64_t expected_section_size(uint32_t id, const BlobHeader& h, uint64_t actual
     }
     case BlobSectionId::kEigenvalues: return d * sizeof(double);
     case BlobSectionId::kMetadata: return sizeof(BlobMetadata);
-    case BlobSectionId::kParts: return uint64_t(h.part_count) * (sizeof(BlobPart) + h.words_per_image * sizeof(uint64_t));
+    case BlobSectionId::kParts:
+      return h.part_count == 0 ? 0
+                               : uint64_t(h.part_count) * (sizeof(BlobPart) + h.words_per_image * sizeof(uint64_t)) +
+                                     uint64_t(h.m) * kTileBits * sizeof(uint16_t);
   }
   return 0;
 }
@@ -258,6 +261,18 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
     for (int64_t w = 0; w < words; ++w) any |= mask[w] != 0;
     if (!any) return make_status(StatusCode::kBadValue, "parts mask (empty, part)", i, -1);
   }
+  // The bit order: a permutation of the m·S·S image bits (each target once, none in the pad).
+  const uint16_t* bit_order = nullptr;
+  if (part_count > 0) {
+    bit_order = reinterpret_cast<const uint16_t*>(part_masks + part_count * words);
+    uint64_t taken[kMaxWordsPerImage] = {};
+    for (int64_t b = 0; b < used_bits; ++b) {
+      const uint16_t at = bit_order[b];
+      if (at >= used_bits) return make_status(StatusCode::kBadValue, "parts.bit_order (bit)", b, used_bits - 1);
+      if ((taken[at >> 6] >> (at & 63)) & 1u) return make_status(StatusCode::kBadValue, "parts.bit_order (twice, bit)", b, -1);
+      taken[at >> 6] |= uint64_t{1} << (at & 63);
+    }
+  }
 
   view.model.n = static_cast<int32_t>(h.n);
   view.model.m = static_cast<int32_t>(h.m);
@@ -275,6 +290,7 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
   view.model.part_count = static_cast<int32_t>(part_count);
   view.model.parts = part_count > 0 ? parts : nullptr;
   view.model.part_masks = part_count > 0 ? part_masks : nullptr;
+  view.model.bit_order = bit_order;
   view.cameras = cameras;
   view.joints = joints;
   view.joint_count = static_cast<int32_t>(joint_count);

@@ -72,11 +72,19 @@ Status Estimator::init(const ModelView& model, const EstimatorConfig& config,
     return make_status(StatusCode::kBadValue, "config.kalman", -1, 0);
   for (int32_t j = 0; j < model.n; ++j)
     image_popcounts_[j] = image_popcount(model.packed_images + int64_t(j) * model.words_per_image, model.words_per_image);
+  for (int32_t p = 0; p < model.part_count; ++p)
+    for (int32_t j = 0; j < model.n; ++j)
+      part_popcounts_[p][j] = static_cast<uint16_t>(masked_popcount(model.packed_images + int64_t(j) * model.words_per_image,
+                                                                    model.part_masks + int64_t(p) * model.words_per_image,
+                                                                    model.words_per_image));
   model_ = model;
   config_ = config;
   k_ = k;
   k_out_ = k_out;
   joint_count_ = model.pose_dim / pose_encoding_floats_per_joint(model.pose_encoding);
+  int32_t part_joints = 0;
+  for (int32_t p = 0; p < model.part_count; ++p) part_joints += static_cast<int32_t>(model.parts[p].joint_count);
+  parts_cover_all_ = model.part_count > 0 && part_joints == joint_count_;
   has_rest_directions_ = false;
   if (rest_bone_directions != nullptr && model.pose_encoding == kPoseEncodingRot6d) {
     has_rest_directions_ = true;
@@ -104,7 +112,7 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
     if (!st.ok()) return out.status = name_camera(st, cam);
     tile_ptrs[cam] = tiles_[cam];
   }
-  pack_tiles(tile_ptrs, m, packed_);
+  pack_tiles(tile_ptrs, m, packed_, model_.bit_order);
   Status st = run(packed_, config_.method, -1, out);
   if (!st.ok()) return st;
   if (config_.filter) {
@@ -138,41 +146,28 @@ Status Estimator::estimate_from_packed(const uint64_t* packed, int32_t words, Es
 
 Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exclude_index, Estimate& out) {
   const ModelView& mv = model_;
-  const int32_t words = mv.words_per_image;
   out.method = method;
   out.pose_dim = mv.pose_dim;
   out.d = mv.d;
 
-  HammingNeighbour image_nn[kMaxK];
-  const int32_t k = knn_hamming(packed, mv.packed_images, mv.n, words, k_, exclude_index, image_nn,
-                                image_popcounts_);
-  if (k < k_) return out.status = make_status(StatusCode::kAboveCapacity, "k (candidates)", k_, k);
-  out.k = k;
-  uint32_t h_query[kMaxK];
-  for (int32_t j = 0; j < k; ++j) {
-    out.neighbours[j] = image_nn[j].index;
-    out.neighbour_hamming[j] = image_nn[j].distance;
-    h_query[j] = image_nn[j].distance;
+  // part-knn reads the whole image only for joints outside every part (protocol B has none): the
+  // image scan is the larger part of its time, and its parts' scans give the confidence.
+  const bool whole_image = method != EstimateMethod::kPartKnn || !parts_cover_all_;
+  const int32_t k = k_;
+  if (whole_image) {
+    const Status st = neighbours_and_weights(packed, -1, exclude_index, out.neighbours, out.neighbour_hamming,
+                                             out.neighbour_weights, out.image_residual_bits);
+    if (!st.ok()) return out.status = st;
+    out.k = k;
   }
-  float gram[kMaxK * kMaxK];
-  const uint64_t* images = mv.packed_images;
-  hamming_gram<float>(h_query, k,
-                      [&](int32_t j, int32_t l) {
-                        return hamming(images + int64_t(out.neighbours[j]) * words,
-                                       images + int64_t(out.neighbours[l]) * words, words);
-                      },
-                      gram);
-  if (!reconstruction_weights<float>(gram, k, mv.reg, out.neighbour_weights))
-    return out.status = make_status(StatusCode::kNumericalFailure, "image weights", k);
-  out.image_residual_bits = std::fmax(0.0f, reconstruction_residual(gram, out.neighbour_weights, k));
-
   if (method == EstimateMethod::kImageKnn || method == EstimateMethod::kPartKnn) {
     out.k_out = 0;
     out.manifold_distance = 0.0f;
     for (int32_t c = 0; c < mv.d; ++c) out.manifold_coords[c] = 0.0f;
-    combine_poses(mv.training_poses, mv.pose_dim, out.neighbours, out.neighbour_weights, k, out.unfiltered_pose);
+    if (whole_image)
+      combine_poses(mv.training_poses, mv.pose_dim, out.neighbours, out.neighbour_weights, k, out.unfiltered_pose);
     if (method == EstimateMethod::kPartKnn) {
-      const Status st = estimate_parts(packed, exclude_index, out.unfiltered_pose);
+      const Status st = estimate_parts(packed, exclude_index, out);
       if (!st.ok()) return out.status = st;
     }
   } else {
@@ -201,46 +196,76 @@ Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exc
   return out.status = ok_status();
 }
 
-Status Estimator::estimate_parts(const uint64_t* packed, int32_t exclude_index, float* pose) const {
+Status Estimator::neighbours_and_weights(const uint64_t* packed, int32_t part, int32_t exclude_index, int32_t* index,
+                                         uint32_t* distance, float* weights, float& residual_bits) const {
   const ModelView& mv = model_;
   const int32_t words = mv.words_per_image;
+  const uint64_t* mask = part >= 0 ? mv.part_masks + int64_t(part) * words : nullptr;
+  HammingNeighbour nn[kMaxK];
+  const int32_t k = part >= 0 ? knn_hamming_masked(packed, mv.packed_images, mv.n, words, mask, k_, exclude_index, nn,
+                                                   part_popcounts_[part])
+                              : knn_hamming(packed, mv.packed_images, mv.n, words, k_, exclude_index, nn, image_popcounts_);
+  if (k < k_) return make_status(StatusCode::kAboveCapacity, part >= 0 ? "k (part candidates)" : "k (candidates)", k_, k);
+  for (int32_t j = 0; j < k; ++j) {
+    index[j] = nn[j].index;
+    distance[j] = nn[j].distance;
+  }
+  float gram[kMaxK * kMaxK];
+  const uint64_t* images = mv.packed_images;
+  hamming_gram<float>(distance, k,
+                      [&](int32_t j, int32_t l) {
+                        const uint64_t* a = images + int64_t(index[j]) * words;
+                        const uint64_t* b = images + int64_t(index[l]) * words;
+                        return mask != nullptr ? hamming_masked(a, b, mask, words) : hamming(a, b, words);
+                      },
+                      gram);
+  if (!reconstruction_weights<float>(gram, k, mv.reg, weights))
+    return make_status(StatusCode::kNumericalFailure, part >= 0 ? "part weights" : "image weights", k);
+  residual_bits = std::fmax(0.0f, reconstruction_residual(gram, weights, k));
+  return ok_status();
+}
+
+Status Estimator::estimate_parts(const uint64_t* packed, int32_t exclude_index, Estimate& out) const {
+  const ModelView& mv = model_;
   const int32_t per_joint = pose_encoding_floats_per_joint(mv.pose_encoding);
+  float residual_sum = 0.0f;
+  uint32_t nearest_sum = 0;
   for (int32_t p = 0; p < mv.part_count; ++p) {
-    const uint64_t* mask = mv.part_masks + int64_t(p) * words;
-    HammingNeighbour nn[kMaxK];
-    const int32_t k = knn_hamming_masked(packed, mv.packed_images, mv.n, words, mask, k_, exclude_index, nn);
-    if (k < k_) return make_status(StatusCode::kAboveCapacity, "k (part candidates)", k_, k);
-    uint32_t h_query[kMaxK];
     int32_t index[kMaxK];
-    for (int32_t j = 0; j < k; ++j) {
-      h_query[j] = nn[j].distance;
-      index[j] = nn[j].index;
-    }
-    float gram[kMaxK * kMaxK], w[kMaxK];
-    hamming_gram<float>(h_query, k,
-                        [&](int32_t j, int32_t l) {
-                          return hamming_masked(mv.packed_images + int64_t(index[j]) * words,
-                                                mv.packed_images + int64_t(index[l]) * words, mask, words);
-                        },
-                        gram);
-    if (!reconstruction_weights<float>(gram, k, mv.reg, w))
-      return make_status(StatusCode::kNumericalFailure, "part weights", p);
+    uint32_t distance[kMaxK];
+    float w[kMaxK], residual = 0.0f;
+    const Status st = neighbours_and_weights(packed, p, exclude_index, index, distance, w, residual);
+    if (!st.ok()) return st;
     const int32_t first = static_cast<int32_t>(mv.parts[p].first_joint) * per_joint;
     const int32_t count = static_cast<int32_t>(mv.parts[p].joint_count) * per_joint;
     for (int32_t c = first; c < first + count; ++c) {
       float sum = 0.0f;
-      for (int32_t j = 0; j < k; ++j) sum += w[j] * mv.training_poses[int64_t(index[j]) * mv.pose_dim + c];
-      pose[c] = sum;
+      for (int32_t j = 0; j < k_; ++j) sum += w[j] * mv.training_poses[int64_t(index[j]) * mv.pose_dim + c];
+      out.unfiltered_pose[c] = sum;
+    }
+    residual_sum += residual;
+    nearest_sum += distance[0];
+    if (p == 0) {
+      out.k = k_;
+      for (int32_t j = 0; j < k_; ++j) {
+        out.neighbours[j] = index[j];
+        out.neighbour_hamming[j] = distance[j];
+        out.neighbour_weights[j] = w[j];
+      }
     }
   }
+  // The confidence's image terms over all parts (calibrated on part-knn, ConfidenceCalibration).
+  out.image_residual_bits = residual_sum;
+  out.neighbour_hamming[0] = nearest_sum;
   return ok_status();
 }
 
 void Estimator::score_confidence(Estimate& out) const {
   const ConfidenceCalibration& c = calibration_;
-  float sum = out.image_residual_bits / c.typical_residual_bits +
-              static_cast<float>(out.neighbour_hamming[0]) / c.typical_hamming_bits;
-  float terms = 2.0f, p95 = c.score_p95_image_knn;
+  const bool parts = out.method == EstimateMethod::kPartKnn;
+  float sum = out.image_residual_bits / (parts ? c.typical_part_residual_bits : c.typical_residual_bits) +
+              static_cast<float>(out.neighbour_hamming[0]) / (parts ? c.typical_part_hamming_bits : c.typical_hamming_bits);
+  float terms = 2.0f, p95 = parts ? c.score_p95_part_knn : c.score_p95_image_knn;
   if (out.method == EstimateMethod::kOutOfSample) {
     sum += out.manifold_distance / c.typical_manifold_distance;
     terms = 3.0f;
@@ -302,6 +327,26 @@ void Estimator::calibrate_confidence() {
     scratch[j] = (residual[j] / c.typical_residual_bits + hamming[j] / c.typical_hamming_bits +
                   manifold[j] / c.typical_manifold_distance) / 3.0f;
   c.score_p95_out_of_sample = std::fmax(1e-6f, quantile(scratch, count, 0.95f));
+  // part-knn's image terms are sums over the parts' masked distances: their own medians and p95.
+  int32_t part_count = 0;
+  for (int32_t f = 0; f < frames && model_.part_count > 0; ++f) {
+    const int32_t i = static_cast<int32_t>(static_cast<int64_t>(f) * n / frames);
+    if (!run(model_.packed_images + int64_t(i) * model_.words_per_image, EstimateMethod::kPartKnn, i, e).ok()) continue;
+    residual[part_count] = e.image_residual_bits;
+    hamming[part_count] = static_cast<float>(e.neighbour_hamming[0]);
+    ++part_count;
+  }
+  if (part_count > 0) {
+    const auto part_median = [&](const float* v) {
+      for (int32_t j = 0; j < part_count; ++j) scratch[j] = v[j];
+      return quantile(scratch, part_count, 0.5f);
+    };
+    c.typical_part_residual_bits = std::fmax(1.0f, part_median(residual));
+    c.typical_part_hamming_bits = std::fmax(1.0f, part_median(hamming));
+    for (int32_t j = 0; j < part_count; ++j)
+      scratch[j] = (residual[j] / c.typical_part_residual_bits + hamming[j] / c.typical_part_hamming_bits) / 2.0f;
+    c.score_p95_part_knn = std::fmax(1e-6f, quantile(scratch, part_count, 0.95f));
+  }
   calibration_ = c;
 }
 

@@ -63,24 +63,55 @@ int32_t knn_hamming(const uint64_t* query, const uint64_t* images, int32_t n, in
   return count;
 }
 
+namespace {
+
+// The words [lo, hi) outside which `mask` is zero (lo = hi = 0 for an empty mask): the trainer
+// orders the bits so that a part's mask is one run (ModelView::bit_order), and the scans read
+// only that run.
+void mask_span(const uint64_t* mask, int32_t words, int32_t& lo, int32_t& hi) {
+  lo = 0;
+  while (lo < words && mask[lo] == 0) ++lo;
+  hi = words;
+  while (hi > lo && mask[hi - 1] == 0) --hi;
+  if (lo == hi) lo = hi = 0;
+}
+
+}  // namespace
+
 uint32_t hamming_masked(const uint64_t* a, const uint64_t* b, const uint64_t* mask, int32_t words) {
+  int32_t lo, hi;
+  mask_span(mask, words, lo, hi);
+  return detail::hamming_masked_kernel(a + lo, b + lo, mask + lo, hi - lo);
+}
+
+uint32_t masked_popcount(const uint64_t* image, const uint64_t* mask, int32_t words) {
   uint32_t sum = 0;
-  for (int32_t i = 0; i < words; ++i) sum += detail::popcount64((a[i] ^ b[i]) & mask[i]);
+  for (int32_t i = 0; i < words; ++i) sum += detail::popcount64(image[i] & mask[i]);
   return sum;
 }
 
 int32_t knn_hamming_masked(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words,
-                           const uint64_t* mask, int32_t k, int32_t exclude_index, HammingNeighbour* out) {
+                           const uint64_t* mask, int32_t k, int32_t exclude_index, HammingNeighbour* out,
+                           const uint16_t* masked_popcounts) {
   if (k < 1 || n < 1 || words < 0) return 0;
+  int32_t lo, hi;
+  mask_span(mask, words, lo, hi);
+  const int32_t span = hi - lo, half = span / 2;
+  const uint64_t* q = query + lo;
+  const uint64_t* mk = mask + lo;
+  const uint32_t query_popcount = masked_popcounts != nullptr ? masked_popcount(q, mk, span) : 0;
   int32_t count = 0;
   uint32_t worst = UINT32_MAX;
-  const int32_t half = words / 2;
-  const uint64_t* row = images;
+  const uint64_t* row = images + lo;
   for (int32_t j = 0; j < n; ++j, row += words) {
     if (j == exclude_index) continue;
-    uint32_t dist = hamming_masked(query, row, mask, half);
+    if (count == k && masked_popcounts != nullptr) {
+      const uint32_t pc = masked_popcounts[j];
+      if ((pc > query_popcount ? pc - query_popcount : query_popcount - pc) >= worst) continue;
+    }
+    uint32_t dist = detail::hamming_masked_kernel(q, row, mk, half);
     if (count == k && dist >= worst) continue;
-    dist += hamming_masked(query + half, row + half, mask + half, words - half);
+    dist += detail::hamming_masked_kernel(q + half, row + half, mk + half, span - half);
     if (count < k || dist < worst) {
       count = insert_sorted(out, count, k, HammingNeighbour{j, dist},
                             [](const HammingNeighbour& e) { return e.distance; });

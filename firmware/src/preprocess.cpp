@@ -162,20 +162,27 @@ Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_
   return ok_status();
 }
 
-void pack_tiles(const uint8_t* const* tiles, int32_t m, uint64_t* packed_out) {
+void pack_tiles(const uint8_t* const* tiles, int32_t m, uint64_t* packed_out, const uint16_t* bit_order) {
   const int32_t words = words_per_image(m);
   for (int32_t i = 0; i < words; ++i) packed_out[i] = 0;
   int64_t bit = 0;
   for (int32_t r = 0; r < S; ++r)
     for (int32_t cam = 0; cam < m; ++cam) {
       const uint8_t* src = tiles[cam] + r * S;
-      for (int32_t c = 0; c < S; ++c, ++bit)
-        packed_out[bit >> 6] |= static_cast<uint64_t>(src[c] & 1u) << (bit & 63);
+      if (bit_order == nullptr) {
+        for (int32_t c = 0; c < S; ++c, ++bit)
+          packed_out[bit >> 6] |= static_cast<uint64_t>(src[c] & 1u) << (bit & 63);
+      } else {
+        for (int32_t c = 0; c < S; ++c, ++bit) {
+          const uint32_t at = bit_order[bit];
+          packed_out[at >> 6] |= static_cast<uint64_t>(src[c] & 1u) << (at & 63);
+        }
+      }
     }
 }
 
 Status preprocess_frames(const FrameView* frames, int32_t m, uint8_t threshold, uint64_t* packed_out,
-                         const PixelBox* fixed_crops) {
+                         const PixelBox* fixed_crops, const uint16_t* bit_order) {
   if (frames == nullptr) return make_status(StatusCode::kInvalidArgument, "frames");
   if (packed_out == nullptr) return make_status(StatusCode::kInvalidArgument, "packed_out");
   if (m < 1) return make_status(StatusCode::kBelowMinimum, "m", m, 1);
@@ -188,7 +195,7 @@ Status preprocess_frames(const FrameView* frames, int32_t m, uint8_t threshold, 
     if (!st.ok()) return name_camera(st, cam);
     tile_ptrs[cam] = tiles[cam];
   }
-  pack_tiles(tile_ptrs, m, packed_out);
+  pack_tiles(tile_ptrs, m, packed_out, bit_order);
   return ok_status();
 }
 

@@ -56,6 +56,7 @@ BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, con
     b.parts.push_back(record);
     b.part_masks.insert(b.part_masks.end(), part.mask.begin(), part.mask.end());
   }
+  b.bit_order = set.bit_order;
   const std::vector<Eigen::Vector3d> heads = sim::rest_heads_m(body.skeleton);
   for (int32_t j = 0; j < body.skeleton.joint_count(); ++j) {
     const bool active = std::find(set.active_joints.begin(), set.active_joints.end(), j) != set.active_joints.end();
@@ -74,9 +75,11 @@ BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, con
   return b;
 }
 
-std::vector<PixelBox> blob_crops(const ModelView& model) {
-  if (!model.fixed_crop) return {};
-  return std::vector<PixelBox>(model.crop, model.crop + model.m);
+RenderSetOptions blob_preprocessing(const ModelView& model) {
+  RenderSetOptions options;
+  if (model.fixed_crop) options.crops.assign(model.crop, model.crop + model.m);
+  if (model.bit_order != nullptr) options.bit_order.assign(model.bit_order, model.bit_order + model.m * kTileBits);
+  return options;
 }
 
 sim::Rig rig_from_blob(const BlobView& blob, const std::string& source_path) {

@@ -153,8 +153,7 @@ std::vector<NoiseSweep> run_noise_sweep(const BlobView& blob, const sim::Rig& ri
         jittered.cameras[c] =
             sim::jitter_camera(rig.cameras[c], spec.jitter_rotation_deg, spec.jitter_translation_mm, rng);
       }
-    RenderSetOptions render_options;
-    render_options.crops = blob_crops(blob.model);
+    const RenderSetOptions render_options = blob_preprocessing(blob.model);  // the blob's own preprocessing
     const TrainingSet test = render_training_set(jittered, body, test_poses, threads, false, &spec, level.flips_on,
                                                  render_options);
     for (size_t m = 0; m < methods.size(); ++m) {

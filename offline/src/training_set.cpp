@@ -137,6 +137,7 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
                                 const RenderSetOptions& options) {
   TrainingSet set;
   set.crops = options.crops;
+  set.bit_order = options.bit_order;
   set.n = static_cast<int32_t>(pose_set.poses.size());
   set.cameras = static_cast<int32_t>(rig.cameras.size());
   if (set.n < 1) throw sim::Error("pose set '" + pose_set.spec + "' is empty");
@@ -146,6 +147,9 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
   set.words_per_image = words_per_image(set.cameras);
   if (!set.crops.empty() && set.crops.size() != rig.cameras.size())
     throw sim::Error("render_training_set: " + std::to_string(set.crops.size()) + " crops for " +
+                     std::to_string(rig.cameras.size()) + " cameras");
+  if (!set.bit_order.empty() && set.bit_order.size() != rig.cameras.size() * kTileBits)
+    throw sim::Error("render_training_set: a bit order of " + std::to_string(set.bit_order.size()) + " bits for " +
                      std::to_string(rig.cameras.size()) + " cameras");
   if (!options.coverage_parts.empty() && set.crops.empty())
     throw sim::Error("render_training_set: part coverage needs fixed crops");
@@ -184,7 +188,8 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
                            images[static_cast<size_t>(c)].height_px, images[static_cast<size_t>(c)].width_px};
     const Status status = preprocess_frames(views, set.cameras, 1,
                                             set.images.data() + static_cast<size_t>(frame) * set.words_per_image,
-                                            set.crops.empty() ? nullptr : set.crops.data());
+                                            set.crops.empty() ? nullptr : set.crops.data(),
+                                            set.bit_order.empty() ? nullptr : set.bit_order.data());
     if (!status.ok()) {
       char message[160];
       throw sim::Error("pose " + std::to_string(frame) + " of '" + pose_set.spec +
@@ -227,6 +232,33 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
   set.render_s = sim::render_frames(rig, body.triangles, static_cast<uint32_t>(body.vertex_count()), body.triangle_part,
                                     render_options, set.n, positions, coverage, {}, run);
   return set;
+}
+
+void order_bits_by_part(TrainingSet& set) {
+  const size_t bits = static_cast<size_t>(set.cameras) * kTileBits, words = static_cast<size_t>(set.words_per_image);
+  const auto bit = [](const uint64_t* v, size_t b) { return (v[b >> 6] >> (b & 63)) & 1u; };
+  if (!set.bit_order.empty()) throw sim::Error("order_bits_by_part: the set is already reordered");
+  // Tile order -> new position: each part's mask bits in turn, then every bit of no part.
+  std::vector<uint16_t> order(bits, 0);
+  std::vector<uint8_t> placed(bits, 0);
+  size_t next = 0;
+  for (const TrainingPart& part : set.parts)
+    for (size_t b = 0; b < bits; ++b)
+      if (!placed[b] && bit(part.mask.data(), b)) {
+        order[b] = static_cast<uint16_t>(next++);
+        placed[b] = 1;
+      }
+  for (size_t b = 0; b < bits; ++b)
+    if (!placed[b]) order[b] = static_cast<uint16_t>(next++);
+  const auto permute = [&](uint64_t* v) {
+    std::vector<uint64_t> out(words, 0);
+    for (size_t b = 0; b < bits; ++b)
+      if (bit(v, b)) out[order[b] >> 6] |= uint64_t{1} << (order[b] & 63);
+    std::copy(out.begin(), out.end(), v);
+  };
+  for (int32_t i = 0; i < set.n; ++i) permute(set.images.data() + static_cast<size_t>(i) * words);
+  for (TrainingPart& part : set.parts) permute(part.mask.data());
+  set.bit_order = order;
 }
 
 std::vector<PixelBox> upper_body_crops(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& pose_set,
@@ -330,8 +362,11 @@ void part_masks_from_coverage(TrainingSet& set, double min_share) {
     for (size_t b = 0; b < bits; ++b) {
       const uint32_t own = set.part_coverage[g * bits + b];
       bool dominant = static_cast<double>(own) >= min_share * set.n && own > 0;
-      for (size_t o = 0; o < set.parts.size() && dominant; ++o)
-        if (o != g && set.part_coverage[o * bits + b] > own) dominant = false;
+      // Each bit to one part only (a tie to the first), so that ordering by part makes every mask one run.
+      for (size_t o = 0; o < set.parts.size() && dominant; ++o) {
+        const uint32_t other = set.part_coverage[o * bits + b];
+        if (o != g && (other > own || (other == own && o < g))) dominant = false;
+      }
       if (!dominant) continue;
       part.mask[b / 64] |= uint64_t{1} << (b % 64);
       ++count;

@@ -194,6 +194,7 @@ int main(int argc, char** argv) {
       std::printf("  render + preprocess: %.2f s (%.2f ms per pose)\n", set.render_s, 1e3 * set.render_s / set.n);
       if (!set.parts.empty()) {
         part_masks_from_coverage(set);
+        order_bits_by_part(set);
         for (size_t p = 0; p < set.parts.size(); ++p) {
           int32_t bits = 0;
           for (uint64_t w : set.parts[p].mask) bits += __builtin_popcountll(w);

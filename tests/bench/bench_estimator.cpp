@@ -8,7 +8,8 @@
 //     --count-frames N  no timing: set up n = 1000, m = 2 and run N estimates, then exit
 //                       (scripts/count-instructions-aarch64.sh diffs two such runs)
 //     --blob FILE       only a trained blob (e.g. protocol B's): its own training images, each left
-//                       out in turn, through estimate_from_packed (oos), so the scan sees real
+//                       out in turn, through estimate_from_packed with every method the blob
+//                       allows (oos, image-knn, part-knn with parts), so the scan sees real
 //                       silhouettes; preprocessing is not included (see preprocess_p50_us above)
 //
 // Training images are random bits: without pruning the scan's cost does not depend on their
@@ -191,24 +192,35 @@ int main(int argc, char** argv) {
     config.filter = false;
     if (!g_estimator.init(view, config).ok()) return 1;
     const int32_t n = view.model.n, words = view.model.words_per_image;
-    std::vector<double> total_us;
     int32_t failures = 0;
     const double load_start = load_average();
-    for (int32_t f = -20; f < frames; ++f) {  // 20 warm-up frames; queries spread over the set
-      const int32_t i = static_cast<int32_t>((static_cast<int64_t>(f + 20) * 7919) % n);
-      const uint64_t* packed = view.model.packed_images + static_cast<int64_t>(i) * words;
-      const auto t0 = Clock::now();
-      const bool ok = g_estimator.estimate_from_packed(packed, words, EstimateMethod::kOutOfSample, i, g_estimate).ok();
-      const auto t1 = Clock::now();
-      if (!ok) ++failures;
-      if (f >= 0) total_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    // Every method the blob allows, on the same queries, one after another: the default method
+    // beside its peers in one run on one machine state.
+    std::string methods_json;
+    for (EstimateMethod method : {EstimateMethod::kOutOfSample, EstimateMethod::kImageKnn, EstimateMethod::kPartKnn}) {
+      if (method == EstimateMethod::kPartKnn && view.model.part_count == 0) continue;
+      std::vector<double> total_us;
+      for (int32_t f = -20; f < frames; ++f) {  // 20 warm-up frames; queries spread over the set
+        const int32_t i = static_cast<int32_t>((static_cast<int64_t>(f + 20) * 7919) % n);
+        const uint64_t* packed = view.model.packed_images + static_cast<int64_t>(i) * words;
+        const auto t0 = Clock::now();
+        const bool ok = g_estimator.estimate_from_packed(packed, words, method, i, g_estimate).ok();
+        const auto t1 = Clock::now();
+        if (!ok) ++failures;
+        if (f >= 0) total_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+      }
+      char entry[256];
+      std::snprintf(entry, sizeof entry, "%s{\"method\": \"%s\", \"p50_us\": %.1f, \"p99_us\": %.1f, \"max_us\": %.1f}",
+                    methods_json.empty() ? "" : ", ", estimate_method_name(method), percentile(total_us, 0.5),
+                    percentile(total_us, 0.99), *std::max_element(total_us.begin(), total_us.end()));
+      methods_json += entry;
     }
     std::printf("{\"benchmark\": \"bench_estimator\", \"blob\": \"%s\", \"n\": %d, \"m\": %d, \"d\": %d, \"k\": %d, "
-                "\"k_out\": %d, \"frames\": %d, \"popcount_backend\": \"%s\", \"p50_us\": %.1f, \"p99_us\": %.1f, "
-                "\"max_us\": %.1f, \"failures\": %d, \"load_average_1min_at_start\": %.2f, \"load_average_1min_at_end\": %.2f}\n",
-                blob_path.c_str(), n, view.model.m, view.model.d, view.model.k, view.model.k_out, frames,
-                popcount_backend(), percentile(total_us, 0.5), percentile(total_us, 0.99),
-                *std::max_element(total_us.begin(), total_us.end()), failures, load_start, load_average());
+                "\"k_out\": %d, \"parts\": %d, \"default_method\": \"%s\", \"frames\": %d, \"popcount_backend\": \"%s\", "
+                "\"methods\": [%s], \"failures\": %d, \"load_average_1min_at_start\": %.2f, \"load_average_1min_at_end\": %.2f}\n",
+                blob_path.c_str(), n, view.model.m, view.model.d, view.model.k, view.model.k_out, view.model.part_count,
+                estimate_method_name(Estimator::default_method(view)), frames, popcount_backend(), methods_json.c_str(),
+                failures, load_start, load_average());
     return failures == 0 ? 0 : 1;
   }
 

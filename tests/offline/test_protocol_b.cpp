@@ -2,12 +2,15 @@
 // through the four-camera ring, and the per-joint metrics mocap-eval reports for it.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <random>
 #include <vector>
 
 #include "blob_writer.h"
+#include "mocap/knn.h"
+#include "mocap/popcount.h"
 #include "mocap/offline/align.h"
 #include "mocap/offline/evaluate.h"
 #include "mocap/offline/model_blob.h"
@@ -143,5 +146,95 @@ TEST_SUITE("offline.protocol_b") {
     for (double m : r.mean_joint_geodesic_deg) joint_mean_sum += m;
     CHECK(joint_mean_sum / 4 == doctest::Approx(r.mean_geodesic_deg).epsilon(1e-9));
     CHECK(std::accumulate(end_mm.begin(), end_mm.end(), 0.0) / static_cast<double>(end_mm.size()) == doctest::Approx(mm).epsilon(1e-9));
+  }
+}
+
+TEST_SUITE("offline.protocol_b.parts") {
+  TEST_CASE("upper-body crops hold every training pose's upper body and part-knn beats image-knn on unseen arm pairs") {
+    // Given the ring rig and upper-body poses (each arm drawn on its own), with the fixed
+    // upper-body crops and the two side parts of --protocol B
+    const mocap::sim::Rig rig = mocap::sim::load_rig(MOCAP_DATA_DIR "/rigs/ring_4cam.toml");
+    const mocap::sim::Body body = mocap::sim::load_body(mocap::sim::default_body_path());
+    const mocap::sim::PoseSet train_poses = mocap::sim::make_pose_set("upper-body:800:5", body);
+    const mocap::sim::PoseSet test_poses = mocap::sim::make_pose_set("upper-body:80:77", body);
+    RenderSetOptions options;
+    options.crops = upper_body_crops(rig, body, train_poses, 2);
+    std::vector<int32_t> active;
+    for (const std::string& name : train_poses.active_joints) active.push_back(body.skeleton.require(name, "test"));
+    options.coverage_parts = side_parts(body, active);
+    REQUIRE(options.coverage_parts.size() == 2);
+    CHECK(options.coverage_parts[0].first_joint == 0);
+    CHECK(options.coverage_parts[0].joint_count == 2);
+    CHECK(options.coverage_parts[1].first_joint == 2);
+    CHECK(options.coverage_parts[1].joint_count == 2);
+    TrainingSet train = render_training_set(rig, body, train_poses, 2, false, nullptr, NoiseTarget::kSilhouetteBox, options);
+    // Then the crops hold every arm pixel of every training pose: a part covers no tile bit on the
+    // crop's border rows or columns more often than it covers the interior's busiest bit / 20
+    // (a crop cut through an arm would put that arm on the border in every such pose)
+    const size_t bits = static_cast<size_t>(train.cameras) * mocap::kTileBits;
+    for (size_t g = 0; g < 2; ++g) {
+      uint32_t border = 0, busiest = 0;
+      for (size_t b = 0; b < bits; ++b) {
+        const int32_t c = static_cast<int32_t>(b % mocap::kTileSide);
+        const int32_t r = static_cast<int32_t>(b / (mocap::kTileSide * static_cast<size_t>(train.cameras)));
+        const uint32_t v = train.part_coverage[g * bits + b];
+        busiest = std::max(busiest, v);
+        if (r == 0 || c == 0 || c == mocap::kTileSide - 1) border = std::max(border, v);
+      }
+      INFO("part " << g << ": busiest bit " << busiest << " frames, border " << border);
+      CHECK(busiest > 0);
+      CHECK(border * 20 <= busiest);
+    }
+    // When the masks are derived and the bits ordered by part
+    part_masks_from_coverage(train);
+    const std::vector<uint64_t> natural = train.images;
+    const std::vector<uint64_t> mask0 = train.parts[0].mask;
+    order_bits_by_part(train);
+    // Then no Hamming distance changes, masked distances neither, and each mask is one run of bits
+    const int32_t words = train.words_per_image;
+    const auto row = [&](const std::vector<uint64_t>& v, int32_t i) { return v.data() + static_cast<size_t>(i) * words; };
+    for (int32_t i = 0; i + 7 < train.n; i += 97) {
+      CHECK(mocap::hamming(row(natural, i), row(natural, i + 7), words) == mocap::hamming(row(train.images, i), row(train.images, i + 7), words));
+      CHECK(mocap::hamming_masked(row(natural, i), row(natural, i + 7), mask0.data(), words) ==
+            mocap::hamming_masked(row(train.images, i), row(train.images, i + 7), train.parts[0].mask.data(), words));
+    }
+    int32_t runs = 0, set_bits[2] = {0, 0};
+    for (size_t g = 0; g < 2; ++g) {
+      bool inside = false;
+      for (size_t b = 0; b < bits; ++b) {
+        const bool on = (train.parts[g].mask[b / 64] >> (b % 64)) & 1u;
+        if (on && !inside) ++runs;
+        inside = on;
+        set_bits[g] += on;
+      }
+    }
+    CHECK(runs == 2);
+    CHECK(set_bits[0] > 500);
+    CHECK(set_bits[1] > 500);
+    // When a blob is trained (part-knn the default without validation) and unseen poses are rendered
+    // with the blob's own preprocessing
+    test::TestModelOptions model_options;
+    model_options.dim = 8;
+    model_options.mu = 0.01;
+    model_options.k_out = 8;
+    model_options.protocol = "B";
+    const std::vector<uint8_t> bytes = test::train_test_blob(train, rig, body, model_options);
+    mocap::BlobView blob;
+    REQUIRE(mocap::open_blob(bytes.data(), bytes.size(), blob).ok());
+    REQUIRE(blob.model.part_count == 2);
+    REQUIRE(blob.model.fixed_crop);
+    REQUIRE(blob.model.bit_order != nullptr);
+    const TrainingSet test = render_training_set(rig, body, test_poses, 2, false, nullptr, NoiseTarget::kSilhouetteBox,
+                                                 blob_preprocessing(blob.model));
+    const EvaluationResult knn = evaluate_blob(blob, test, EvalMethod::kImageKnn, 0, &body);
+    const EvaluationResult part = evaluate_blob(blob, test, EvalMethod::kPartKnn, 0, &body);
+    const double knn_mm = mpjpe_mm(body, test_poses.poses, test.active_joints, knn);
+    const double part_mm = mpjpe_mm(body, test_poses.poses, test.active_joints, part);
+    MESSAGE("n " << train.n << ": image-knn " << knn.mean_geodesic_deg << " deg, " << knn_mm << " mm; part-knn "
+              << part.mean_geodesic_deg << " deg, " << part_mm << " mm");
+    // Then part-knn, which takes each arm from the images that match that arm, is well ahead
+    // (measured: 15.7 against 27.6 deg, 51 against 105 mm)
+    CHECK(part_mm < 0.6 * knn_mm);
+    CHECK(part.mean_geodesic_deg < 0.75 * knn.mean_geodesic_deg);
   }
 }

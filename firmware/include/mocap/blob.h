@@ -21,8 +21,9 @@
 //   metadata           BlobMetadata                protocol, seed, tool version, mu, chosen k_out,
 //                                                  default method
 //   parts              BlobPart[part_count], then  (version 2) limbs estimated on their own by
-//                      uint64[part_count][words]   part-knn: the active joints each moves and the
-//                                                  image bits it shows in (empty when part_count 0)
+//                      uint64[part_count][words],  part-knn: the active joints each moves and the
+//                      then uint16[m·S·S]          image bits it shows in, then the bit order of the
+//                                                  packed images (empty when part_count 0)
 //
 // Versioning: fields are only appended, or carved out of bytes that an older version required to
 // be zero (so zero keeps the old meaning). A reader rejects a format_version above its own and
@@ -186,6 +187,10 @@ struct ModelView {
   int32_t part_count = 0;                      ///< 0: no part-knn
   const BlobPart* parts = nullptr;             ///< part_count
   const uint64_t* part_masks = nullptr;        ///< part_count × words_per_image: the bits each part shows in
+  /// Where pack_tiles puts each tile bit (m·S·S entries, a permutation; null = in tile order).
+  /// The trainer orders the bits so that each part's mask is one run, which part-knn then scans
+  /// as a few dozen contiguous words instead of the whole image.
+  const uint16_t* bit_order = nullptr;
   bool fixed_crop = false;                     ///< crop[] instead of each frame's silhouette box
   PixelBox crop[kMaxCameras] = {};             ///< per camera, inclusive, when fixed_crop
 };

@@ -2,9 +2,9 @@
 // all of its working memory (members sized by the capacities in capacity.h) and allocates nothing;
 // the model (a BlobView or ModelView) is read in place and must outlive the Estimator.
 //
-// Size: sizeof(Estimator) is about 100 kB with the default capacities (the blob is not copied; the
-// largest member is one popcount per training image, 4·kMaxN bytes, for the exact pruning of the
-// scan). Keep it static or allocate it once at start-up; never put it on the stack.
+// Size: sizeof(Estimator) is about 260 kB with the default capacities (the blob is not copied; the
+// largest members are one popcount per training image, 4·kMaxN bytes, and one per part and image,
+// 2·kMaxParts·kMaxN bytes, for the exact pruning of the scans). Keep it static or allocate it once at start-up; never put it on the stack.
 //
 // One Estimator is not thread-safe; use one per thread (they may share a model).
 #pragma once
@@ -59,6 +59,8 @@ struct Estimate {
                                                      ///< or the pose itself (unit-direction)
   int32_t d = 0;
   float manifold_coords[kMaxDim] = {};  ///< y (out-of-sample only)
+  // part-knn: neighbours, neighbour_hamming and neighbour_weights are the first part's (masked
+  // distances); image_residual_bits and neighbour_hamming[0] are summed over the parts.
   int32_t k = 0;
   int32_t neighbours[kMaxK] = {};            ///< training indices, nearest first
   uint32_t neighbour_hamming[kMaxK] = {};    ///< H(x, a_j), bits
@@ -98,6 +100,9 @@ struct ConfidenceCalibration {
   float typical_manifold_distance = 1; ///< median manifold_distance (embedding units)
   float score_p95_out_of_sample = 1;   ///< 95th percentile of distance_score, out-of-sample
   float score_p95_image_knn = 1;       ///< the same without the manifold distance
+  float typical_part_residual_bits = 1;  ///< part-knn: median of the residuals summed over the parts
+  float typical_part_hamming_bits = 1;   ///< part-knn: median of the nearest masked distances summed over the parts
+  float score_p95_part_knn = 1;          ///< part-knn's distance_score p95
 };
 
 class Estimator {
@@ -141,8 +146,14 @@ class Estimator {
  private:
   [[nodiscard]] Status run(const uint64_t* packed, EstimateMethod method, int32_t exclude_index,
                            Estimate& out);
-  /// kPartKnn's per-part step: overwrites each part's joints of `pose` from its masked neighbours.
-  [[nodiscard]] Status estimate_parts(const uint64_t* packed, int32_t exclude_index, float* pose) const;
+  /// The k_ nearest training images to `packed` (inside part `part`'s mask; -1 = whole image),
+  /// their reconstruction weights and residual.
+  [[nodiscard]] Status neighbours_and_weights(const uint64_t* packed, int32_t part, int32_t exclude_index,
+                                              int32_t* index, uint32_t* distance, float* weights,
+                                              float& residual_bits) const;
+  /// kPartKnn's per-part step: each part's joints of out.unfiltered_pose from its masked
+  /// neighbours; out's image fields become the parts' (see Estimate).
+  [[nodiscard]] Status estimate_parts(const uint64_t* packed, int32_t exclude_index, Estimate& out) const;
   /// Joint rotations and directions of out.pose.
   void fill_joints(Estimate& out) const;
   /// out.distance_score and out.confidence from out's distances and calibration_.
@@ -157,11 +168,16 @@ class Estimator {
   int32_t k_out_ = 0;
   int32_t joint_count_ = 0;
   bool has_rest_directions_ = false;
+  bool parts_cover_all_ = false;  ///< every active joint is in a part: part-knn needs no whole-image scan
   float rest_bone_directions_[kMaxActiveJoints][3] = {};
   ConstantVelocityFilter filter_;
   ConfidenceCalibration calibration_;
   alignas(64) uint64_t packed_[kMaxWordsPerImage] = {};
   uint32_t image_popcounts_[kMaxN] = {};  ///< set bits of each training image, computed by init
+  /// Per part, the set bits of each training image inside the part's mask (init): the pruning of
+  /// part-knn's scans. uint16 holds them (a mask has at most kMaxCameras·S·S = 28800 bits).
+  uint16_t part_popcounts_[kMaxParts][kMaxN] = {};
+  static_assert(kMaxCameras * kTileBits <= 65535, "part popcounts fit in uint16");
   alignas(64) uint8_t tiles_[kMaxCameras][kTileBits] = {};
 };
 

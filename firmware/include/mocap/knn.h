@@ -29,16 +29,24 @@ int32_t knn_hamming(const uint64_t* query, const uint64_t* images, int32_t n, in
                     int32_t k, int32_t exclude_index, HammingNeighbour* out,
                     const uint32_t* image_popcounts = nullptr);
 
-/// The number of set bits of one packed image.
 /// knn_hamming counting only the bits set in `mask` (words long): H_M(x, a) = |(x xor a) and M|,
-/// part-knn's distance, where M holds the bits one limb shows in (BlobPart). No popcount
-/// pruning (the images' popcounts are of whole images); the half-image early exit stays exact.
+/// part-knn's distance, where M holds the bits one limb shows in (BlobPart). Reads only the words
+/// between the mask's first and last nonzero word (one short run when the bits are ordered by
+/// part, ModelView::bit_order); the half-run early exit stays exact.
+///
+/// `masked_popcounts` (optional, n entries: |a_j and M|, see masked_popcount) enables the same
+/// exact popcount pruning as knn_hamming's.
 int32_t knn_hamming_masked(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words,
-                           const uint64_t* mask, int32_t k, int32_t exclude_index, HammingNeighbour* out);
+                           const uint64_t* mask, int32_t k, int32_t exclude_index, HammingNeighbour* out,
+                           const uint16_t* masked_popcounts = nullptr);
+
+/// |image and mask|, the set bits of one image inside a part's mask.
+uint32_t masked_popcount(const uint64_t* image, const uint64_t* mask, int32_t words);
 
 /// H_M(a, b) of knn_hamming_masked.
 uint32_t hamming_masked(const uint64_t* a, const uint64_t* b, const uint64_t* mask, int32_t words);
 
+/// The number of set bits of one packed image.
 uint32_t image_popcount(const uint64_t* image, int32_t words);
 
 /// The k nearest of the n points (row j at points + j·d) to `query` in R^d, as knn_hamming.

@@ -47,13 +47,17 @@ struct PixelBox {
 /// frame field errors become "frame[cam].width" etc. (cameras 0..7).
 [[nodiscard]] Status name_camera(Status st, int32_t cam);
 
-/// Packs m tiles (each S·S bytes of 0/1, camera order) into `words_per_image(m)` words.
-void pack_tiles(const uint8_t* const* tiles, int32_t m, uint64_t* packed_out);
+/// Packs m tiles (each S·S bytes of 0/1, camera order) into `words_per_image(m)` words: tile bit
+/// b (b = (r·m + camera)·S + c, row r and column c of the camera's tile) goes to packed bit b, or
+/// to bit_order[b] when given (a permutation of 0..m·S·S−1, ModelView::bit_order).
+void pack_tiles(const uint8_t* const* tiles, int32_t m, uint64_t* packed_out, const uint16_t* bit_order = nullptr);
 
 /// The whole of §4.1: m frames → `words_per_image(m)` packed words. On a failing camera the status
 /// names it (value = camera index) and `packed_out` is unspecified. 1 <= m <= kMaxCameras.
 /// `fixed_crops` (optional, m boxes): the cameras' fixed crops, as in preprocess_tile.
+/// `bit_order` (optional): as in pack_tiles.
 [[nodiscard]] Status preprocess_frames(const FrameView* frames, int32_t m, uint8_t threshold,
-                                       uint64_t* packed_out, const PixelBox* fixed_crops = nullptr);
+                                       uint64_t* packed_out, const PixelBox* fixed_crops = nullptr,
+                                       const uint16_t* bit_order = nullptr);
 
 }  // namespace mocap

@@ -24,9 +24,9 @@ BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, con
                                 const std::string& protocol, uint64_t seed, const std::string& tool_version,
                                 EstimateMethod default_method = EstimateMethod::kOutOfSample);
 
-/// The fixed crops a blob's preprocessing uses (inclusive boxes, one per camera), or empty for the
-/// silhouette box: what a test set for the blob must be rendered with.
-std::vector<PixelBox> blob_crops(const ModelView& model);
+/// A blob's preprocessing (its fixed crops and bit order, empty where it has none): what a test
+/// set for the blob must be rendered with.
+RenderSetOptions blob_preprocessing(const ModelView& model);
 
 /// The cameras stored in a blob (its rig section) as a simulator rig, for rendering test sets
 /// with the rig the blob was trained for. `source_path` names the blob in the rig's messages.

@@ -40,6 +40,7 @@ struct TrainingSet {
   /// With RenderSetOptions::coverage_parts: per part, per tile bit (packed order), the frames in
   /// which a pixel of the part's body parts falls in the bit's cell. parts.size() × m·S·S.
   std::vector<uint32_t> part_coverage;
+  std::vector<uint16_t> bit_order;    ///< the packing's bit order (ModelView::bit_order); empty = tile order
 };
 
 /// How a set's masks become tiles, and what else rendering records. Train and test sets of one
@@ -47,6 +48,7 @@ struct TrainingSet {
 struct RenderSetOptions {
   std::vector<PixelBox> crops;               ///< per camera fixed crop (inclusive); empty = silhouette box
   std::vector<TrainingPart> coverage_parts;  ///< count these parts' coverage (needs crops; renders part ids)
+  std::vector<uint16_t> bit_order;           ///< pack with this bit order (ModelView::bit_order); empty = tile order
 };
 
 /// The crop rule of `--crop upper-body`: per camera, the union over `pose_set` of the projected
@@ -64,10 +66,17 @@ std::vector<PixelBox> upper_body_crops(const sim::Rig& rig, const sim::Body& bod
 std::vector<TrainingPart> side_parts(const sim::Body& body, const std::vector<int32_t>& active_joints);
 
 /// Each part's mask from set.part_coverage: the tile bits that the part covers in at least
-/// `min_share` of the frames and at least as often as any other part (a bit both arms reach
-/// belongs to the one that is there more often; measured on protocol B's development clip this
-/// beats giving it to both: 18.9 against 20.3 deg). Throws when a mask comes out empty.
+/// `min_share` of the frames and more often than any other part (a tie to the first part): a bit
+/// both arms reach belongs to the one that is there more often (measured on protocol B's
+/// development clip this beats giving it to both: 18.9 against 20.3 deg), and each bit belongs to
+/// one part, so order_bits_by_part makes every mask one run. Throws when a mask comes out empty.
 void part_masks_from_coverage(TrainingSet& set, double min_share = 0.002);
+
+/// Reorders the bits of every image and mask so that each part's mask is one run of bits (part 0's
+/// bits first, then part 1's, ..., then the rest, each in tile order) and records the order in
+/// set.bit_order. Hamming distances between images do not change; part-knn then reads a part's
+/// few dozen words instead of the whole image (measured: 2.3 -> ... ms per query, protocol B).
+void order_bits_by_part(TrainingSet& set);
 
 /// The 6-D form of each active joint's local rotation (r00 r10 r20 r01 r11 r21, pose.h).
 Eigen::VectorXd pose_vector(const sim::Pose& pose, const std::vector<int32_t>& active_joints);
