@@ -199,8 +199,7 @@ int main(int argc, char** argv) {
     const KalmanConfig filter_config = parse_kalman_config(filter_config_text);
     if (filter && !(pose_set.frame_time_s > 0))
       throw sim::Error("--filter: test set '" + test_spec + "' is not a clip (no frame time); use bvh:FILE[:stride]");
-    RenderSetOptions render_options;
-    render_options.crops = blob_crops(blob.model);  // the blob's own preprocessing
+    const RenderSetOptions render_options = blob_preprocessing(blob.model);  // the blob's own preprocessing
     const TrainingSet test = render_training_set(rig, body, pose_set, threads, !quiet, &noise,
                                                  noise_on == "tile" ? NoiseTarget::kTile : NoiseTarget::kSilhouetteBox,
                                                  render_options);

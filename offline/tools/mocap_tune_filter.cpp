@@ -183,8 +183,7 @@ int main(int argc, char** argv) {
       if (strided.poses.size() < 3) throw sim::Error("--clips '" + p + "': fewer than 3 frames at this rate and offset");
       const sim::PoseSet set = restrict_to_blob_joints(blob, strided, body);
       c.frame_time_s = set.frame_time_s;
-      RenderSetOptions render_options;
-      render_options.crops = blob_crops(blob.model);
+      const RenderSetOptions render_options = blob_preprocessing(blob.model);  // the blob's own preprocessing
       c.test = render_training_set(rig, body, set, threads, false, nullptr, NoiseTarget::kSilhouetteBox, render_options);
       c.unfiltered = evaluate_blob(blob, c.test, method);
       std::fprintf(stderr, "mocap-tune-filter: %s: %d frames at %.1f Hz (stride %d)\n", p.c_str(), c.test.n,
