@@ -276,19 +276,38 @@ int main(int argc, char** argv) {
 
     const auto t0 = std::chrono::steady_clock::now();
     BlobContents contents = make_blob_contents(set, rig, body, t, problem.k_project, chosen_k_out, reg, protocol, seed, kToolVersion);
-    // The runtime's default method: the one with the lowest mean error on the validation points
-    // (out-of-sample from the validation above, trained without them; the image methods leave
-    // each point out of the full model, which is the same thing for them). Without validation:
-    // part-knn when there are parts, else out-of-sample.
+    // The runtime's default method: the one with the lowest mean error on the validation points,
+    // every method predicting them from the same fit points only (out-of-sample from the
+    // validation above; the image methods from a model of the fit points' images and poses).
+    // Without validation: part-knn when there are parts, else out-of-sample.
     EstimateMethod default_method = set.parts.empty() ? EstimateMethod::kOutOfSample : EstimateMethod::kPartKnn;
     if (!validation.empty()) {
+      std::vector<uint8_t> held(static_cast<size_t>(set.n), 0);
+      for (int32_t i : validation) held[static_cast<size_t>(i)] = 1;
+      const size_t words = static_cast<size_t>(set.words_per_image);
+      std::vector<uint64_t> fit_images;
+      std::vector<float> fit_poses;
+      for (int32_t i = 0; i < set.n; ++i) {
+        if (held[static_cast<size_t>(i)]) continue;
+        fit_images.insert(fit_images.end(), set.images.begin() + static_cast<ptrdiff_t>(i * words),
+                          set.images.begin() + static_cast<ptrdiff_t>((i + 1) * words));
+        for (Eigen::Index c = 0; c < set.poses.cols(); ++c) fit_poses.push_back(static_cast<float>(set.poses(i, c)));
+      }
+      BlobView full;
       const std::vector<uint8_t> bytes = write_blob(contents);
-      BlobView view;
-      if (!open_blob(bytes.data(), bytes.size(), view).ok()) throw sim::Error("the trained blob does not open");
+      if (!open_blob(bytes.data(), bytes.size(), full).ok()) throw sim::Error("the trained blob does not open");
+      ModelView fit = full.model;
+      fit.n = set.n - static_cast<int32_t>(validation.size());
+      fit.packed_images = fit_images.data();
+      fit.training_poses = fit_poses.data();
+      // The image methods never read the manifold; zeros keep the view valid.
+      const std::vector<float> zeros(static_cast<size_t>(fit.n) * static_cast<size_t>(fit.d), 0.0f);
+      fit.kernel_weights = fit.training_embedding = zeros.data();
       auto estimator = std::make_unique<Estimator>();
       EstimatorConfig config;
       config.filter = false;
-      if (!estimator->init(view, config).ok()) throw sim::Error("the trained blob's estimator does not start");
+      config.method = EstimateMethod::kImageKnn;
+      if (!estimator->init(fit, config).ok()) throw sim::Error("the validation model's estimator does not start");
       const PoseError error = geodesic_error_deg(joints);
       double best = oos_validation_mean;
       default_method = EstimateMethod::kOutOfSample;
@@ -298,8 +317,8 @@ int main(int argc, char** argv) {
         double sum = 0;
         Estimate e;
         for (int32_t i : validation) {
-          if (!estimator->estimate_from_packed(set.images.data() + static_cast<size_t>(i) * set.words_per_image,
-                                               set.words_per_image, method, i, e).ok())
+          if (!estimator->estimate_from_packed(set.images.data() + static_cast<size_t>(i) * words,
+                                               set.words_per_image, method, -1, e).ok())
             throw sim::Error("validation estimate of training sample " + std::to_string(i) + " failed");
           const Eigen::VectorXd truth = set.poses.row(i).transpose();
           sum += error(e.unfiltered_pose, truth.data());
