@@ -161,6 +161,13 @@ int main(int argc, char** argv) {
     const sim::Body body = sim::load_body(body_path);
     sim::PoseSet pose_set;
     if (!poses_from_headers) pose_set = sim::make_pose_set(poses_spec, body);
+    std::vector<TrainingPart> parts;  // checked before any rendering
+    if (parts_text == "sides") {
+      std::vector<int32_t> active;
+      for (const std::string& name : pose_set.active_joints) active.push_back(body.skeleton.require(name, poses_spec));
+      parts = side_parts(body, active);
+      if (parts.empty()) throw sim::Error("--parts sides: the pose set '" + poses_spec + "' moves joints of fewer than two sides");
+    }
     sim::Rig rig;
     TrainingSet set;
     if (!frames_dir.empty()) {
@@ -183,13 +190,7 @@ int main(int argc, char** argv) {
         for (const PixelBox& b : render_options.crops) std::printf(" [%d,%d]-[%d,%d]", b.x0, b.y0, b.x1, b.y1);
         std::printf("\n");
       }
-      if (parts_text == "sides") {
-        std::vector<int32_t> active;
-        for (const std::string& name : pose_set.active_joints) active.push_back(body.skeleton.require(name, poses_spec));
-        render_options.coverage_parts = side_parts(body, active);
-        if (render_options.coverage_parts.empty())
-          throw sim::Error("--parts sides: the pose set '" + poses_spec + "' moves joints of fewer than two sides");
-      }
+      render_options.coverage_parts = parts;
       set = render_training_set(rig, body, pose_set, threads, !quiet, nullptr, NoiseTarget::kSilhouetteBox, render_options);
       std::printf("  render + preprocess: %.2f s (%.2f ms per pose)\n", set.render_s, 1e3 * set.render_s / set.n);
       if (!set.parts.empty()) {

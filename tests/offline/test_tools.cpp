@@ -169,6 +169,73 @@ TEST_SUITE("offline.tools") {
     fs::remove_all(dir);
   }
 
+  TEST_CASE("mocap-train --protocol B writes the upper-body crops, two side parts and a validated default method that mocap-eval runs") {
+    // Given a scratch directory
+    const fs::path dir = fs::temp_directory_path() / ("mocap_protocol_b_tool_" + std::to_string(std::random_device{}()));
+    fs::create_directories(dir);
+    const std::string blob = (dir / "b.blob").string(), json = (dir / "b.json").string();
+    // When a small protocol B model is trained with its defaults (crop upper-body, parts sides, d = 12)
+    const std::string train = std::string("'") + MOCAP_TRAIN_EXE + "' --protocol B --poses upper-body:400:3 --threads 2 --out '" +
+                              blob + "' > '" + (dir / "train.log").string() + "' 2>&1";
+    REQUIRE(std::system(train.c_str()) == 0);
+    const std::string log = read_text(dir / "train.log");
+    INFO(log);
+    // Then the log names the crops, both parts and the method validation chose among all three
+    CHECK(log.find("upper-body crops") != std::string::npos);
+    CHECK(log.find("part 0: joints 0..1") != std::string::npos);
+    CHECK(log.find("part 1: joints 2..3") != std::string::npos);
+    CHECK(log.find("default method by validation") != std::string::npos);
+    CHECK(log.find("part-knn") != std::string::npos);
+    // And the blob holds them: fixed crops inside every image, two parts, a bit order
+    mocap::MappedFile file;
+    REQUIRE(file.open(blob.c_str()).ok());
+    mocap::BlobView view;
+    REQUIRE(mocap::open_blob(file.data(), file.size(), view).ok());
+    CHECK(view.model.fixed_crop);
+    CHECK(view.model.part_count == 2);
+    CHECK(view.model.bit_order != nullptr);
+    for (int32_t c = 0; c < view.model.m; ++c) {
+      CHECK(view.model.crop[c].x0 >= 0);
+      CHECK(view.model.crop[c].x1 < static_cast<int32_t>(view.cameras[c].width_px));
+      CHECK(view.model.crop[c].y1 > view.model.crop[c].y0);
+    }
+    // And mocap-eval renders a test set with the blob's preprocessing and runs every method
+    const std::string eval = std::string("'") + MOCAP_EVAL_EXE + "' --blob '" + blob +
+                             "' --test upper-body:20:9 --method oos --method image-knn --method part-knn --threads 2 --quiet --json '" +
+                             json + "' > '" + (dir / "eval.log").string() + "' 2>&1";
+    REQUIRE(std::system(eval.c_str()) == 0);
+    const std::string summary = read_text(json);
+    INFO(summary);
+    CHECK(summary.find("\"method\": \"part-knn\"") != std::string::npos);
+    CHECK(summary.find("\"protocol\": \"B\"") != std::string::npos);
+    fs::remove_all(dir);
+  }
+
+  TEST_CASE("mocap-train refuses parts without a fixed crop, crops or parts with --frames, and unknown values, in one line") {
+    const fs::path dir = fs::temp_directory_path() / ("mocap_parts_refused_" + std::to_string(std::random_device{}()));
+    fs::create_directories(dir);
+    const fs::path blob = dir / "p.blob", log = dir / "train.log";
+    const std::pair<std::string, std::string> cases[] = {
+        {"--protocol B --crop silhouette", "--parts sides needs a fixed crop"},
+        {"--protocol B --parts arms", "--parts arms: expected none or sides"},
+        {"--protocol B --crop box", "--crop box: expected silhouette or upper-body"},
+        {"--frames '" + dir.string() + "' --crop upper-body", "--crop upper-body and --parts need the training poses rendered here"},
+        {"--protocol A --parts sides --crop upper-body", "moves joints of fewer than two sides"},
+    };
+    for (const auto& [args, message] : cases) {
+      INFO(args);
+      const std::string train = std::string("'") + MOCAP_TRAIN_EXE + "' " + args + " --quiet --out '" + blob.string() +
+                                "' > '" + log.string() + "' 2>&1";
+      CHECK(std::system(train.c_str()) != 0);
+      const std::string text = read_text(log);
+      INFO(text);
+      CHECK(text.find(message) != std::string::npos);
+      CHECK(std::count(text.begin(), text.end(), '\n') == 1);
+      CHECK_FALSE(fs::exists(blob));
+    }
+    fs::remove_all(dir);
+  }
+
   TEST_CASE("a model trained from EXR frames on disk equals the model trained from the same poses rendered in memory") {
     // Given mocap-sim's EXR frames of a small left-arm set in a scratch directory
     const fs::path dir = fs::temp_directory_path() / ("mocap_frames_test_" + std::to_string(std::random_device{}()));
