@@ -1,5 +1,6 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdio>
@@ -364,6 +365,11 @@ size_t mask_word_at(const std::vector<uint8_t>& blob, int part, int w) {
          (static_cast<size_t>(part) * words_per_image(2) + static_cast<size_t>(w)) * sizeof(uint64_t);
 }
 
+// Byte offset of entry b of the bit order, after the 2 parts' masks.
+size_t bit_order_at(const std::vector<uint8_t>& blob, int b) {
+  return mask_word_at(blob, 2, 0) + static_cast<size_t>(b) * sizeof(uint16_t);
+}
+
 // good_blob() as version 1: 8 sections, the (empty) parts entry zeroed, resealed.
 std::vector<uint8_t> version1_blob() {
   std::vector<uint8_t> blob = good_blob();
@@ -541,6 +547,15 @@ TEST_SUITE("firmware.blob.format2") {
            std::memset(b.data() + mask_word_at(b, 0, 0), 0, words_per_image(2) * sizeof(uint64_t));
          },
          StatusCode::kBadValue, "parts mask (empty, part)"},
+        {"bit order entry at m*S*S", true,
+         [](std::vector<uint8_t>& b) { put<uint16_t>(b, bit_order_at(b, 17), static_cast<uint16_t>(2 * kTileBits)); },
+         StatusCode::kBadValue, "parts.bit_order (bit)"},
+        {"bit order entry far past the bits", true,
+         [](std::vector<uint8_t>& b) { put<uint16_t>(b, bit_order_at(b, 2 * kTileBits - 1), 0xffff); },
+         StatusCode::kBadValue, "parts.bit_order (bit)"},
+        {"bit order entry twice", true,
+         [](std::vector<uint8_t>& b) { put<uint16_t>(b, bit_order_at(b, 500), get<uint16_t>(b, bit_order_at(b, 3))); },
+         StatusCode::kBadValue, "parts.bit_order (twice, bit)"},
         {"crop x1 at x0", true, [](std::vector<uint8_t>& b) { put<uint16_t>(b, camera_crop_at(b, 1, 2), 20); },
          StatusCode::kBadValue, "rig.crop.x1"},
         {"crop x1 below x0", true, [](std::vector<uint8_t>& b) { put<uint16_t>(b, camera_crop_at(b, 1, 0), 230); },
@@ -591,6 +606,45 @@ TEST_SUITE("firmware.blob.format2") {
     put<uint32_t>(blob, section_of(blob, BlobSectionId::kMetadata).offset + offsetof(BlobMetadata, default_method), 3);
     reseal_blob(blob);
     CHECK(open(blob).limit == 2);
+  }
+
+  TEST_CASE("a bit order written through BlobContents reads back in ModelView::bit_order; empty is the identity") {
+    BlobContents c = test::two_bar_model(30, 0.1, 1.5, 9);
+    const int bits = 2 * kTileBits;
+    {  // empty with parts: the writer stores the identity
+      const std::vector<uint8_t> blob = write_blob(c);
+      BlobView view;
+      REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
+      REQUIRE(view.model.bit_order != nullptr);
+      CHECK(reinterpret_cast<const uint8_t*>(view.model.bit_order) == blob.data() + bit_order_at(blob, 0));
+      int identity = 0;
+      for (int b = 0; b < bits; ++b) identity += view.model.bit_order[b] == b;
+      CHECK(identity == bits);
+      CHECK(section_of(blob, BlobSectionId::kParts).size ==
+            2 * sizeof(BlobPart) + 2 * words_per_image(2) * sizeof(uint64_t) + bits * sizeof(uint16_t));
+    }
+    // A non-identity permutation comes back entry for entry.
+    std::mt19937_64 rng(31);
+    c.bit_order.resize(static_cast<size_t>(bits));
+    for (int b = 0; b < bits; ++b) c.bit_order[static_cast<size_t>(b)] = static_cast<uint16_t>(b);
+    std::shuffle(c.bit_order.begin(), c.bit_order.end(), rng);
+    const std::vector<uint8_t> blob = write_blob(c);
+    BlobView view;
+    REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
+    REQUIRE(view.model.bit_order != nullptr);
+    CHECK(std::memcmp(view.model.bit_order, c.bit_order.data(), c.bit_order.size() * sizeof(uint16_t)) == 0);
+    CHECK(view.model.bit_order[0] == c.bit_order[0]);
+    CHECK(view.model.bit_order[bits - 1] == c.bit_order[static_cast<size_t>(bits - 1)]);
+    // A blob without parts has no bit order, and the writer refuses one there or of the wrong length.
+    BlobView plain;
+    REQUIRE(open_blob(good_blob().data(), good_blob().size(), plain).ok());
+    CHECK(plain.model.bit_order == nullptr);
+    BlobContents wrong = c;
+    wrong.bit_order.pop_back();
+    CHECK_THROWS_AS(write_blob(wrong), BlobWriteError);
+    BlobContents no_parts = test::bar_model(41, 0.1, 1.5);
+    no_parts.bit_order = c.bit_order;
+    CHECK_THROWS_AS(write_blob(no_parts), BlobWriteError);
   }
 
   TEST_CASE("the parts section is under the checksums: random bit flips in it are all rejected") {

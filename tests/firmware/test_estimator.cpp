@@ -1,5 +1,6 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -172,6 +173,17 @@ struct TwoBarFixture {
   TwoBarFixture() { REQUIRE(open_blob(blob.data(), blob.size(), view).ok()); }
 };
 
+// `image` (tile order) with tile bit b moved to bit order[b], as pack_tiles(…, order) packs it.
+std::vector<uint64_t> reorder_bits(const uint64_t* image, int32_t m, const std::vector<uint16_t>& order) {
+  std::vector<uint64_t> out(static_cast<size_t>(words_per_image(m)), 0);
+  for (int32_t b = 0; b < m * kTileBits; ++b)
+    if ((image[b / 64] >> (b % 64)) & 1u) {
+      const uint32_t at = order[static_cast<size_t>(b)];
+      out[at / 64] |= uint64_t(1) << (at % 64);
+    }
+  return out;
+}
+
 double joint_angle(const Estimate& e, int joint) { return std::atan2(e.pose[6 * joint + 1], e.pose[6 * joint]); }
 
 }  // namespace
@@ -268,5 +280,131 @@ TEST_SUITE("firmware.estimator.part_knn") {
     CHECK(worst_deg[1] < 2.0);
     CHECK(mean_deg[0] > 3.0 * mean_deg[1]);
     CHECK(worst_deg[0] > worst_deg[1]);
+  }
+
+  TEST_CASE("a bit order changes nothing but speed: the reordered two-limb model gives the same part-knn estimates") {
+    // The model as trained (bits in tile order, masks in tile order) and the same model with its
+    // bits ordered by part: each part's bits, shuffled among themselves, form one run.
+    const BlobContents plain = test::two_bar_model(120, 0.1, 1.5, 77, 8, 4);
+    const int32_t m = plain.m, words = words_per_image(m), bits = m * kTileBits;
+    std::mt19937_64 rng(8);
+    std::vector<uint16_t> order(static_cast<size_t>(bits));
+    std::vector<int32_t> left, right;
+    for (int32_t b = 0; b < bits; ++b) ((plain.part_masks[static_cast<size_t>(b / 64)] >> (b % 64)) & 1u ? left : right).push_back(b);
+    REQUIRE(left.size() == right.size());
+    std::shuffle(left.begin(), left.end(), rng);
+    std::shuffle(right.begin(), right.end(), rng);
+    uint16_t next = 0;
+    for (int32_t b : left) order[static_cast<size_t>(b)] = next++;
+    for (int32_t b : right) order[static_cast<size_t>(b)] = next++;
+    BlobContents reordered = plain;
+    reordered.bit_order = order;
+    for (int32_t j = 0; j < plain.n; ++j) {
+      const std::vector<uint64_t> r = reorder_bits(plain.packed_images.data() + int64_t(j) * words, m, order);
+      std::copy(r.begin(), r.end(), reordered.packed_images.begin() + int64_t(j) * words);
+    }
+    for (int32_t p = 0; p < 2; ++p) {
+      const std::vector<uint64_t> r = reorder_bits(plain.part_masks.data() + int64_t(p) * words, m, order);
+      std::copy(r.begin(), r.end(), reordered.part_masks.begin() + int64_t(p) * words);
+    }
+    // Part 0's mask is now the first 3600 bits: words [0, 57) with the last one half full.
+    CHECK(reordered.part_masks[0] == ~uint64_t(0));
+    CHECK(reordered.part_masks[56] == (uint64_t(1) << 16) - 1);
+    CHECK(reordered.part_masks[57] == 0);
+    const std::vector<uint8_t> blob_plain = write_blob(plain), blob_reordered = write_blob(reordered);
+    BlobView view_plain, view_reordered;
+    REQUIRE(open_blob(blob_plain.data(), blob_plain.size(), view_plain).ok());
+    REQUIRE(open_blob(blob_reordered.data(), blob_reordered.size(), view_reordered).ok());
+    REQUIRE(view_reordered.model.bit_order != nullptr);
+    EstimatorConfig cfg;
+    cfg.method = EstimateMethod::kPartKnn;
+    cfg.filter = false;
+    auto est_plain = std::make_unique<Estimator>(), est_reordered = std::make_unique<Estimator>();
+    REQUIRE(est_plain->init(view_plain, cfg).ok());
+    REQUIRE(est_reordered->init(view_reordered, cfg).ok());
+    const ConfidenceCalibration& cp = est_plain->confidence_calibration();
+    const ConfidenceCalibration& cr = est_reordered->confidence_calibration();
+    CHECK(cp.typical_part_residual_bits == cr.typical_part_residual_bits);
+    CHECK(cp.typical_part_hamming_bits == cr.typical_part_hamming_bits);
+    CHECK(cp.score_p95_part_knn == cr.score_p95_part_knn);
+    auto a_est = std::make_unique<Estimate>(), b_est = std::make_unique<Estimate>();
+    std::uniform_real_distribution<double> angle(0.15, 1.45);
+    for (int i = 0; i < 20; ++i) {
+      const double a = angle(rng), b = angle(rng);
+      CAPTURE(a);
+      CAPTURE(b);
+      const std::vector<test::Mask> masks = test::two_bar_scene(a, b);
+      const FrameView frames[2] = {masks[0].view(), masks[1].view()};
+      REQUIRE(est_plain->estimate(frames, 2, 1, 1, *a_est).ok());
+      REQUIRE(est_reordered->estimate(frames, 2, 1, 1, *b_est).ok());
+      // estimate() packed the frames through the blob's bit order.
+      const std::vector<uint64_t> expect = reorder_bits(est_plain->packed(), m, order);
+      CHECK(std::equal(expect.begin(), expect.end(), est_reordered->packed()));
+      for (int c = 0; c < 12; ++c) CHECK(b_est->pose[c] == a_est->pose[c]);
+      REQUIRE(b_est->k == a_est->k);
+      for (int j = 0; j < a_est->k; ++j) {
+        CHECK(b_est->neighbours[j] == a_est->neighbours[j]);
+        CHECK(b_est->neighbour_hamming[j] == a_est->neighbour_hamming[j]);
+        CHECK(b_est->neighbour_weights[j] == a_est->neighbour_weights[j]);
+      }
+      CHECK(b_est->image_residual_bits == a_est->image_residual_bits);
+      CHECK(b_est->confidence == a_est->confidence);
+    }
+  }
+
+  TEST_CASE("a joint outside every part comes from image-knn, the parts' joints from their masks") {
+    // The two-limb model with a third active joint (rotation about z by a + b) in no part.
+    BlobContents c = test::two_bar_model(120, 0.1, 1.5, 77, 8, 4);
+    std::vector<float> poses;
+    for (int32_t j = 0; j < c.n; ++j) {
+      const float* p = c.training_poses.data() + int64_t(j) * 12;
+      poses.insert(poses.end(), p, p + 12);
+      float six[6];
+      test::rot6d_about_z(std::atan2(double(p[1]), double(p[0])) + std::atan2(double(p[7]), double(p[6])), six);
+      poses.insert(poses.end(), six, six + 6);
+    }
+    c.training_poses = poses;
+    c.pose_dim = 18;
+    const float zero[3] = {0, 0, 0}, x_axis[3] = {1, 0, 0};
+    c.joints.push_back(make_blob_joint("third", 0, true, zero, x_axis));
+    const std::vector<uint8_t> blob = write_blob(c);
+    BlobView view;
+    REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
+    REQUIRE(view.model.part_count == 2);
+    EstimatorConfig cfg;
+    cfg.method = EstimateMethod::kPartKnn;
+    cfg.filter = false;
+    auto est = std::make_unique<Estimator>();
+    REQUIRE(est->init(view, cfg).ok());
+    // The same model with its parts only: part-knn's limbs do not depend on the third joint.
+    const std::vector<uint8_t> blob2 = write_blob(test::two_bar_model(120, 0.1, 1.5, 77, 8, 4));
+    BlobView view2;
+    REQUIRE(open_blob(blob2.data(), blob2.size(), view2).ok());
+    auto est2 = std::make_unique<Estimator>();
+    REQUIRE(est2->init(view2, cfg).ok());
+    auto part = std::make_unique<Estimate>(), image = std::make_unique<Estimate>(), two = std::make_unique<Estimate>();
+    std::mt19937_64 rng(12);
+    std::uniform_real_distribution<double> angle(0.15, 1.45);
+    int differs = 0;
+    for (int i = 0; i < 20; ++i) {
+      const double a = angle(rng), b = angle(rng);
+      CAPTURE(a);
+      CAPTURE(b);
+      const std::vector<test::Mask> masks = test::two_bar_scene(a, b);
+      const FrameView frames[2] = {masks[0].view(), masks[1].view()};
+      REQUIRE(est->estimate(frames, 2, 1, 1, *part).ok());
+      REQUIRE(part->joint_count == 3);
+      REQUIRE(est->estimate_from_packed(est->packed(), view.model.words_per_image, EstimateMethod::kImageKnn, -1,
+                                        *image).ok());
+      REQUIRE(est2->estimate(frames, 2, 1, 1, *two).ok());
+      for (int c6 = 12; c6 < 18; ++c6) CHECK(part->pose[c6] == image->pose[c6]);
+      for (int c6 = 0; c6 < 12; ++c6) CHECK(part->pose[c6] == two->pose[c6]);
+      for (int c6 = 0; c6 < 12; ++c6) differs += part->pose[c6] != image->pose[c6];
+      // The image fields are part 0's, as with parts covering every joint.
+      for (int j = 0; j < part->k; ++j) CHECK(part->neighbours[j] == two->neighbours[j]);
+      CHECK(part->image_residual_bits == two->image_residual_bits);
+      CHECK(part->neighbour_hamming[0] == two->neighbour_hamming[0]);
+    }
+    CHECK(differs > 0);  // the limbs are part-knn's, not image-knn's
   }
 }

@@ -148,6 +148,112 @@ TEST_SUITE("firmware.knn") {
     CHECK(knn_hamming_masked(images.data(), images.data(), 3, words_per_image(1), ones.data(), 0, -1, out) == 0);
   }
 
+  TEST_CASE("hamming_masked and masked_popcount match a bit-by-bit count for every length up to the capacity") {
+    // Every length exercises the masked kernel's vector loop and its scalar tail (AVX-512 8, AVX2
+    // 4, NEON 2 words per step); the mask's first and last words are nonzero, so the span read is
+    // the whole length.
+    std::mt19937_64 rng(4);
+    std::vector<uint64_t> a(kMaxWordsPerImage), b(kMaxWordsPerImage), mask(kMaxWordsPerImage);
+    for (auto& v : a) v = rng();
+    for (auto& v : b) v = rng();
+    for (auto& v : mask) v = rng() | 1u;
+    for (int words = 0; words <= kMaxWordsPerImage; ++words) {
+      CAPTURE(words);
+      uint32_t ref = 0, ref_pc = 0;
+      for (int w = 0; w < words; ++w)
+        for (int bit = 0; bit < 64; ++bit) {
+          ref += (((a[w] ^ b[w]) & mask[w]) >> bit) & 1u;
+          ref_pc += ((a[w] & mask[w]) >> bit) & 1u;
+        }
+      CHECK(hamming_masked(a.data(), b.data(), mask.data(), words) == ref);
+      CHECK(masked_popcount(a.data(), mask.data(), words) == ref_pc);
+    }
+    // A mask that is one run of words inside the image (the bit-ordered parts): only the run
+    // counts, whatever lies outside it, for every start and length.
+    const int words = kMaxWordsPerImage;
+    for (int lo = 0; lo < 12; ++lo)
+      for (int len = 1; lo + len <= words; len += 7) {
+        CAPTURE(lo);
+        CAPTURE(len);
+        std::vector<uint64_t> run(static_cast<size_t>(words), 0);
+        for (int w = lo; w < lo + len; ++w) run[static_cast<size_t>(w)] = mask[static_cast<size_t>(w)];
+        uint32_t ref = 0;
+        for (int w = lo; w < lo + len; ++w)
+          for (int bit = 0; bit < 64; ++bit) ref += (((a[w] ^ b[w]) & run[w]) >> bit) & 1u;
+        CHECK(hamming_masked(a.data(), b.data(), run.data(), words) == ref);
+      }
+    // An empty mask counts nothing.
+    const std::vector<uint64_t> none(static_cast<size_t>(words), 0);
+    CHECK(hamming_masked(a.data(), b.data(), none.data(), words) == 0);
+    CHECK(masked_popcount(a.data(), none.data(), words) == 0);
+  }
+
+  TEST_CASE("masked Hamming k-NN with masked popcounts gives exactly the result without them") {
+    // Contiguous-run masks (as bit-ordered parts have), scattered ones, a tile half; sparse
+    // images so that many distances tie; with and without exclusion.
+    for (int m = 1; m <= kMaxCameras; ++m) {
+      CAPTURE(m);
+      const int n = 400, words = words_per_image(m);
+      const std::vector<uint64_t> images = test::random_images(n, m, 900 + m, 0.01);
+      const std::vector<uint64_t> queries = test::random_images(4, m, 1000 + m, 0.01);
+      std::mt19937_64 rng(1100 + m);
+      std::vector<std::vector<uint64_t>> masks = {test::random_images(1, m, 1200 + m, 0.5),
+                                                  test::random_images(1, m, 1300 + m, 0.05),
+                                                  test::tile_columns_mask(m, 0, kTileSide / 2)};
+      for (int r = 0; r < 4; ++r) {  // runs of whole words, and runs of bits starting mid-word
+        std::vector<uint64_t> run(static_cast<size_t>(words), 0);
+        const int bits = m * kTileBits;
+        const int first = static_cast<int>(rng() % static_cast<uint64_t>(bits));
+        const int last = first + static_cast<int>(rng() % static_cast<uint64_t>(bits - first));
+        for (int b = first; b <= last; ++b) run[static_cast<size_t>(b / 64)] |= uint64_t(1) << (b % 64);
+        masks.push_back(run);
+      }
+      for (const std::vector<uint64_t>& mask : masks) {
+        std::vector<uint16_t> pcs;
+        for (int j = 0; j < n; ++j) {
+          const uint32_t pc = masked_popcount(images.data() + j * words, mask.data(), words);
+          uint32_t ref = 0;
+          for (int w = 0; w < words; ++w)
+            for (int bit = 0; bit < 64; ++bit) ref += ((images[static_cast<size_t>(j * words + w)] & mask[w]) >> bit) & 1u;
+          REQUIRE(pc == ref);
+          pcs.push_back(static_cast<uint16_t>(pc));
+        }
+        for (int q = 0; q < 4; ++q)
+          for (int k : {1, 7, kMaxK}) {
+            const int exclude = q == 0 ? -1 : q * 53;
+            const uint64_t* query = queries.data() + q * words;
+            const auto ref = full_sort(query, images, n, words, exclude, mask.data());
+            HammingNeighbour plain[kMaxK], pruned[kMaxK];
+            REQUIRE(knn_hamming_masked(query, images.data(), n, words, mask.data(), k, exclude, plain) == k);
+            REQUIRE(knn_hamming_masked(query, images.data(), n, words, mask.data(), k, exclude, pruned, pcs.data()) == k);
+            for (int j = 0; j < k; ++j) {
+              CHECK(pruned[j].index == plain[j].index);
+              CHECK(pruned[j].distance == plain[j].distance);
+              CHECK(pruned[j].index == ref[static_cast<size_t>(j)].index);
+              CHECK(pruned[j].distance == ref[static_cast<size_t>(j)].distance);
+            }
+          }
+      }
+    }
+    // The query is a training image (distance 0 ties with its duplicates): exclusion keeps the
+    // duplicate, pruning or not.
+    const int m = 2, words = words_per_image(m), n = 50;
+    std::vector<uint64_t> images = test::random_images(n, m, 1400, 0.02);
+    std::copy(images.begin() + 3 * words, images.begin() + 4 * words, images.begin() + 30 * words);
+    const std::vector<uint64_t> mask = test::tile_columns_mask(m, 10, 40);
+    std::vector<uint16_t> pcs;
+    for (int j = 0; j < n; ++j) pcs.push_back(static_cast<uint16_t>(masked_popcount(images.data() + j * words, mask.data(), words)));
+    HammingNeighbour plain[kMaxK], pruned[kMaxK];
+    REQUIRE(knn_hamming_masked(images.data() + 3 * words, images.data(), n, words, mask.data(), 5, 3, plain) == 5);
+    REQUIRE(knn_hamming_masked(images.data() + 3 * words, images.data(), n, words, mask.data(), 5, 3, pruned, pcs.data()) == 5);
+    CHECK(plain[0].index == 30);
+    CHECK(plain[0].distance == 0);
+    for (int j = 0; j < 5; ++j) {
+      CHECK(pruned[j].index == plain[j].index);
+      CHECK(pruned[j].distance == plain[j].distance);
+    }
+  }
+
   TEST_CASE("k-NN returns fewer than k when there are fewer candidates and nothing for k < 1") {
     const std::vector<uint64_t> images = test::random_images(3, 1, 5);
     HammingNeighbour out[kMaxK];

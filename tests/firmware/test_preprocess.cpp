@@ -293,4 +293,73 @@ TEST_SUITE("firmware.preprocess") {
       if ((packed[b / 64] >> (b % 64)) & 1u) set.push_back(b);
     CHECK(set == std::vector<int>{119, 122, 7199});
   }
+
+  TEST_CASE("pack_tiles with a bit order puts tile bit b at bit_order[b], and preprocess_frames passes it through") {
+    // Random tiles, a random permutation: the reordered packing is the identity packing with
+    // each bit moved by hand; the pad bits stay zero.
+    const int m = 3, bits = m * kTileBits, words = words_per_image(m);
+    std::mt19937_64 rng(77);
+    std::vector<std::vector<uint8_t>> t(m, std::vector<uint8_t>(kTileBits));
+    for (auto& tile : t)
+      for (auto& v : tile) v = static_cast<uint8_t>(rng() & 1u);
+    const uint8_t* tiles[m] = {t[0].data(), t[1].data(), t[2].data()};
+    std::vector<uint16_t> order(static_cast<size_t>(bits));
+    for (int b = 0; b < bits; ++b) order[static_cast<size_t>(b)] = static_cast<uint16_t>(b);
+    std::shuffle(order.begin(), order.end(), rng);
+    uint64_t identity[kMaxWordsPerImage], reordered[kMaxWordsPerImage], expected[kMaxWordsPerImage] = {};
+    pack_tiles(tiles, m, identity);
+    std::fill(reordered, reordered + kMaxWordsPerImage, ~uint64_t(0));
+    pack_tiles(tiles, m, reordered, order.data());
+    for (int b = 0; b < bits; ++b)
+      if ((identity[b / 64] >> (b % 64)) & 1u) {
+        const int at = order[static_cast<size_t>(b)];
+        expected[at / 64] |= uint64_t(1) << (at % 64);
+      }
+    CHECK(std::equal(reordered, reordered + words, expected));
+    // The same bits, only moved: the popcount is kept.
+    int ones_identity = 0, ones_reordered = 0;
+    for (int w = 0; w < words; ++w) {
+      ones_identity += __builtin_popcountll(identity[w]);
+      ones_reordered += __builtin_popcountll(reordered[w]);
+    }
+    CHECK(ones_identity == ones_reordered);
+    CHECK(ones_identity > bits / 4);
+    // A single known bit: tile bit (r·m + cam)·S + c of camera 1, row 2, column 5 → order[that].
+    std::vector<uint8_t> z0(kTileBits, 0), z1(kTileBits, 0), z2(kTileBits, 0);
+    z1[2 * S + 5] = 1;
+    const uint8_t* one[m] = {z0.data(), z1.data(), z2.data()};
+    pack_tiles(one, m, reordered, order.data());
+    const int tile_bit = (2 * m + 1) * S + 5;
+    std::vector<int> set;
+    for (int b = 0; b < words * 64; ++b)
+      if ((reordered[b / 64] >> (b % 64)) & 1u) set.push_back(b);
+    CHECK(set == std::vector<int>{order[static_cast<size_t>(tile_bit)]});
+    // The identity order is the tile order.
+    for (int b = 0; b < bits; ++b) order[static_cast<size_t>(b)] = static_cast<uint16_t>(b);
+    pack_tiles(tiles, m, reordered, order.data());
+    CHECK(std::equal(reordered, reordered + words, identity));
+
+    // preprocess_frames: the frames' tiles, packed through the order (with and without crops).
+    Mask a = test::blank_mask(200, 100);
+    test::fill_rect(a, 20, 20, 60, 70);
+    Mask b2 = test::blank_mask(240, 120);
+    test::fill_ellipse(b2, 150, 60, 40, 30);
+    const FrameView frames[2] = {a.view(), b2.view()};
+    const PixelBox crops[2] = {{0, 0, 119, 99}, {100, 10, 219, 109}};
+    std::vector<uint16_t> order2(static_cast<size_t>(2 * kTileBits));
+    for (size_t i = 0; i < order2.size(); ++i) order2[i] = static_cast<uint16_t>(i);
+    std::shuffle(order2.begin(), order2.end(), rng);
+    for (const PixelBox* c : {static_cast<const PixelBox*>(nullptr), crops}) {
+      uint8_t t0[kTileBits], t1[kTileBits];
+      REQUIRE(preprocess_tile(frames[0], 1, t0, nullptr, c != nullptr ? &c[0] : nullptr).ok());
+      REQUIRE(preprocess_tile(frames[1], 1, t1, nullptr, c != nullptr ? &c[1] : nullptr).ok());
+      const uint8_t* two[2] = {t0, t1};
+      uint64_t want[kMaxWordsPerImage], got[kMaxWordsPerImage], plain[kMaxWordsPerImage];
+      pack_tiles(two, 2, want, order2.data());
+      REQUIRE(preprocess_frames(frames, 2, 1, got, c, order2.data()).ok());
+      CHECK(std::equal(got, got + words_per_image(2), want));
+      REQUIRE(preprocess_frames(frames, 2, 1, plain, c).ok());
+      CHECK_FALSE(std::equal(got, got + words_per_image(2), plain));  // the order was applied
+    }
+  }
 }

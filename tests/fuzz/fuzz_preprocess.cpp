@@ -1,6 +1,7 @@
 // Fuzzes preprocessing of arbitrary frames: the input chooses m, each frame's size, stride and the
 // threshold, and supplies the pixels. Any input must give a Status or a tile, never a read outside
-// the frames (ASan) or UB; an accepted image must have zero pad bits and 0/1 tiles.
+// the frames (ASan) or UB; an accepted image must have zero pad bits and 0/1 tiles, and packing
+// through a bit order must move its bits, nothing else.
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -46,6 +47,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const int32_t words = words_per_image(m);
     const int32_t spare = words * 64 - m * kTileBits;
     if (spare > 0 && (packed[words - 1] >> (64 - spare)) != 0) std::abort();
+    // Through a bit order (a fixed rotation of the bits, m·S·S entries): the same bits moved,
+    // each tile-order bit b set exactly when bit order[b] is, the pad bits still zero.
+    static uint16_t order[kMaxCameras * kTileBits];
+    const int32_t bits = m * kTileBits;
+    const int32_t shift = 1 + data[1] % 97;
+    for (int32_t b = 0; b < bits; ++b) order[b] = static_cast<uint16_t>((b + shift * 37) % bits);
+    uint64_t moved[kMaxWordsPerImage];
+    if (!preprocess_frames(frames, m, threshold, moved, nullptr, order).ok()) std::abort();
+    for (int32_t b = 0; b < bits; ++b)
+      if (((packed[b >> 6] >> (b & 63)) & 1u) != ((moved[order[b] >> 6] >> (order[b] & 63)) & 1u)) std::abort();
+    if (spare > 0 && (moved[words - 1] >> (64 - spare)) != 0) std::abort();
   }
   uint8_t tile[kTileBits];
   if (preprocess_tile(frames[0], threshold, tile).ok())

@@ -1,8 +1,11 @@
 // Writes the seed blob for fuzz_blob: a valid 20-sample synthetic model in the newest format, with
 // two parts and fixed crops (the two-bar model), so mutations reach the parts section and the
-// crops. Usage: fuzz_seed_blob PATH
+// crops and a bit order that is not the identity (the bits reversed, the images and masks stored
+// in that order), so estimate() packs the fuzzed frames through it. Usage: fuzz_seed_blob PATH
 #include <cstdio>
+#include <cstdint>
 #include <exception>
+#include <vector>
 
 #include "synthetic_model.h"
 
@@ -12,7 +15,24 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    mocap::save_blob(argv[1], mocap::test::two_bar_model(20, 0.1, 1.5, 3, 6, 4));
+    using namespace mocap;
+    BlobContents c = test::two_bar_model(20, 0.1, 1.5, 3, 6, 4);
+    const int32_t bits = c.m * kTileBits, words = words_per_image(c.m);
+    for (int32_t b = 0; b < bits; ++b) c.bit_order.push_back(static_cast<uint16_t>(bits - 1 - b));
+    auto reorder = [&](std::vector<uint64_t>& v) {
+      for (size_t at = 0; at < v.size(); at += static_cast<size_t>(words)) {
+        std::vector<uint64_t> out(static_cast<size_t>(words), 0);
+        for (int32_t b = 0; b < bits; ++b)
+          if ((v[at + static_cast<size_t>(b / 64)] >> (b % 64)) & 1u) {
+            const int32_t to = c.bit_order[static_cast<size_t>(b)];
+            out[static_cast<size_t>(to / 64)] |= uint64_t(1) << (to % 64);
+          }
+        for (int32_t w = 0; w < words; ++w) v[at + static_cast<size_t>(w)] = out[static_cast<size_t>(w)];
+      }
+    };
+    reorder(c.packed_images);
+    reorder(c.part_masks);
+    save_blob(argv[1], c);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fuzz_seed_blob: %s\n", e.what());
     return 1;
