@@ -140,7 +140,7 @@ int main(int argc, char** argv) {
                                                  "bvh-upper-body:...:4, an offset of 1 takes only frames it never saw")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--method", method_text, "estimator: oos or image-knn")->capture_default_str();
+  app.add_option("--method", method_text, "estimator: oos, image-knn or part-knn")->capture_default_str();
   app.add_option("--threads", threads, "render threads")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
