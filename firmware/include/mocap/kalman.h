@@ -11,14 +11,15 @@
 namespace mocap {
 
 // The defaults were tuned on the CMU train clips (data/bvh/train at 30 Hz, the frames between
-// those the protocol-B blob was trained on) by mocap-tune-filter: the least jitter whose mean
-// geodesic error stays within +0.5° of the unfiltered one. Only the ratio acceleration_psd /
-// measurement_std² (here 1000 / s³) changes the steady-state gain; at it the jitter fell to 0.36×
-// (3822 → 1377 °/s²) for +0.46° mean error (2.20° → 2.66°). Grid and held-out figures:
-// docs/temporal.md.
+// those the protocol-B blob was trained on) by mocap-tune-filter, with protocol B's default
+// method (part-knn): the least jitter whose mean geodesic error stays within +0.5° of the
+// unfiltered one. Only the ratio acceleration_psd / measurement_std² (here 2500 / s³) changes the
+// steady-state gain; at it the jitter fell to 0.44× (3405 → 1493 °/s²) for +0.30° mean error
+// (2.08° → 2.38°). part-knn's estimates are steadier than out-of-sample's, for which the grid
+// had chosen 1000 / s³ (0.1, 10). Grid and held-out figures: docs/temporal.md.
 struct KalmanConfig {
-  float measurement_std = 0.1f;         ///< per component, pose units
-  float acceleration_psd = 10.0f;       ///< white-acceleration spectral density, pose units² / s³
+  float measurement_std = 0.02f;        ///< per component, pose units
+  float acceleration_psd = 1.0f;        ///< white-acceleration spectral density, pose units² / s³
   uint64_t max_gap_ns = 100'000'000;    ///< a longer time gap (or a sequence jump) resets the filter
 };
 
