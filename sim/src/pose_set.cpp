@@ -297,7 +297,13 @@ PoseSet left_arm_motion_set(const std::string& spec, const SizeAndSeed& size, co
   return set;
 }
 
-PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const Body& body) {
+// Per side (0 = L, 1 = R), the forearm's roll about its own axis: a twist a silhouette cannot show.
+struct TwistPrior {
+  double forearm_rad[2] = {0, 0};
+};
+
+PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const Body& body,
+                       const TwistPrior& prior = TwistPrior{}) {
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
   const Arm arms[2] = {rest_arm(body, heads, "L", context), rest_arm(body, heads, "R", context)};
@@ -329,7 +335,9 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
       }
       const Eigen::Quaterniond shoulder = Eigen::Quaterniond::FromTwoVectors(arm.upper_direction, d) *
                                           Eigen::Quaterniond(Eigen::AngleAxisd(twist, arm.upper_direction));
-      const Eigen::Quaterniond elbow = elbow_rotation(arm, flexion);
+      // The forearm's twist turns it about itself: its direction, and so the collision test, stay.
+      const Eigen::Quaterniond elbow =
+          elbow_rotation(arm, flexion) * Eigen::Quaterniond(Eigen::AngleAxisd(prior.forearm_rad[side], arm.fore_direction));
       const Eigen::Vector3d elbow_m = arm.shoulder_m + arm.upper_length_m * d;
       const Eigen::Vector3d fore_direction = shoulder * (elbow * arm.fore_direction);
       const Eigen::Vector3d hand_end_m = elbow_m + (k_arm_axis_end_m - arm.upper_length_m) * fore_direction;
@@ -431,6 +439,38 @@ void mirror_upper_body(PoseSet& set, const Body& body) {
   }
 }
 
+// Signed angle (rad) of q's twist about the unit axis `axis` (swing-twist decomposition: q = swing · twist).
+double twist_about(const Eigen::Quaterniond& q, const Eigen::Vector3d& axis) {
+  const Eigen::Quaterniond swing = Eigen::Quaterniond::FromTwoVectors(axis, q * axis);
+  const Eigen::Quaterniond twist = swing.inverse() * q;
+  double angle = 2.0 * std::atan2(Eigen::Vector3d(twist.x(), twist.y(), twist.z()).dot(axis), twist.w());
+  if (angle > k_pi) angle -= 2.0 * k_pi;
+  if (angle < -k_pi) angle += 2.0 * k_pi;
+  return angle;
+}
+
+// "N:seed:FILE[:stride]" of upper-body-roll (pose_set.h): the upper-body sampler with the clips'
+// mean forearm roll.
+PoseSet upper_body_roll_set(const std::string& spec, const std::string& rest, const Body& body) {
+  const size_t first = rest.find(':');
+  const size_t second = first == std::string::npos ? std::string::npos : rest.find(':', first + 1);
+  if (second == std::string::npos) throw Error("spec '" + spec + "': expected upper-body-roll:N:seed:FILE[:stride]");
+  const SizeAndSeed size = parse_size_and_seed(spec, rest.substr(0, second));
+  const PoseSet clips = select_joints(bvh_set(spec, rest.substr(second + 1), body), upper_body_joints(), body);
+  const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
+  const std::string context = "spec '" + spec + "': body " + body.source_path;
+  TwistPrior prior;
+  for (int side = 0; side < 2; ++side) {
+    const Arm arm = rest_arm(body, heads, side == 0 ? "L" : "R", context);
+    double roll = 0;
+    for (const Pose& p : clips.poses) roll += twist_about(p.local_rotation[static_cast<size_t>(arm.elbow)], arm.fore_direction);
+    prior.forearm_rad[side] = roll / static_cast<double>(clips.poses.size());
+  }
+  PoseSet set = upper_body_set(spec, size, body, prior);
+  set.spec = spec;
+  return set;
+}
+
 // "N:seed:JITTER_DEG:FILE[:stride]" of bvh-upper-body-mixed (pose_set.h).
 PoseSet mixed_upper_body_set(const std::string& spec, const std::string& rest, const Body& body) {
   // Each field ends at a ':'; a missing one names the field that should follow.
@@ -491,6 +531,7 @@ PoseSet single_pose_set(const std::string& spec, const Body& body) {
   }
   if (kind == "bvh") return bvh_set(spec, rest, body);
   if (kind == "bvh-upper-body-mixed") return mixed_upper_body_set(spec, rest, body);
+  if (kind == "upper-body-roll") return upper_body_roll_set(spec, rest, body);
   if (kind == "bvh-upper-body" || kind == "bvh-upper-body-mirrored") {
     PoseSet set = select_joints(bvh_set(spec, rest, body), upper_body_joints(), body);
     set.spec = spec;
@@ -498,7 +539,7 @@ PoseSet single_pose_set(const std::string& spec, const Body& body) {
     return set;
   }
   throw Error("spec '" + spec + "': unknown kind '" + kind + "' (expected left-arm:N[:seed], left-arm-motion:N[:seed], "
-              "upper-body:N[:seed], bvh:FILE[:stride], bvh-upper-body[-mirrored]:FILE[:stride], bvh-upper-body-mixed:N:seed:JITTER_DEG:FILE[:stride], or SPEC+SPEC+...)");
+              "upper-body:N[:seed], bvh:FILE[:stride], bvh-upper-body[-mirrored]:FILE[:stride], bvh-upper-body-mixed:N:seed:JITTER_DEG:FILE[:stride], upper-body-roll:N:seed:FILE[:stride], or SPEC+SPEC+...)");
 }
 
 }  // namespace

@@ -7,6 +7,9 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cmath>
+
+#include <mocap/sim/skeleton.h>
 
 #include "sim_test_support.h"
 
@@ -29,6 +32,16 @@ bool same_pose(const Pose& a, const Pose& b) {
 bool is_upper_body_joint(const std::string& name) {
   const std::vector<std::string>& joints = upper_body_joints();
   return std::find(joints.begin(), joints.end(), name) != joints.end();
+}
+
+// Signed twist (rad) of q about the unit axis (q = swing · twist).
+double twist_about(const Eigen::Quaterniond& q, const Eigen::Vector3d& axis) {
+  const Eigen::Quaterniond swing = Eigen::Quaterniond::FromTwoVectors(axis, q * axis);
+  const Eigen::Quaterniond t = swing.inverse() * q;
+  double a = 2.0 * std::atan2(Eigen::Vector3d(t.x(), t.y(), t.z()).dot(axis), t.w());
+  if (a > M_PI) a -= 2 * M_PI;
+  if (a < -M_PI) a += 2 * M_PI;
+  return a;
 }
 
 TEST_SUITE("pose_set") {
@@ -170,6 +183,41 @@ TEST_SUITE("pose_set") {
     CHECK(error_message([&] { make_pose_set("bvh-upper-body-mixed:20:7:120:" + k_clip_02_01, body); })
               .find("JITTER_DEG must be a number in 0..90, got '120'") != std::string::npos);
     CHECK(error_message([&] { make_pose_set("bvh-upper-body-mixed:20:7", body); }).find("no JITTER_DEG") != std::string::npos);
+  }
+
+  TEST_CASE("upper-body-roll draws the poses of upper-body and rolls each forearm by the clips' mean forearm roll") {
+    // Given the plain sampler and the rolled one with the same seed, and a train clip's upper body
+    const Body& body = default_body();
+    const PoseSet plain = make_pose_set("upper-body:200:4", body);
+    const PoseSet rolled = make_pose_set("upper-body-roll:200:4:" + k_clip_02_01 + ":4", body);
+    const PoseSet clip = make_pose_set("bvh-upper-body:" + k_clip_02_01 + ":4", body);
+    REQUIRE(rolled.poses.size() == plain.poses.size());
+    CHECK(rolled.active_joints == plain.active_joints);
+    const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
+    for (const char* side : {"L", "R"}) {
+      CAPTURE(side);
+      const int32_t shoulder = body.skeleton.find(std::string("upperarm01.") + side);
+      const int32_t elbow = body.skeleton.find(std::string("lowerarm01.") + side);
+      const int32_t wrist = body.skeleton.find(std::string("wrist.") + side);
+      const Eigen::Vector3d fore = (heads[wrist] - heads[elbow]).normalized();
+      double clip_roll = 0;
+      for (const Pose& p : clip.poses) clip_roll += twist_about(p.local_rotation[elbow], fore);
+      clip_roll /= static_cast<double>(clip.poses.size());
+      // (the retargeted CMU clip carries a clear forearm roll)
+      CHECK(std::abs(clip_roll) > 5 * M_PI / 180);
+      for (size_t i = 0; i < plain.poses.size(); ++i) {
+        const Pose& a = plain.poses[i];
+        const Pose& b = rolled.poses[i];
+        // Then every pose keeps its shoulder and its forearm's direction (elbow flexion) ...
+        CHECK(a.local_rotation[shoulder].coeffs() == b.local_rotation[shoulder].coeffs());
+        CHECK((a.local_rotation[elbow] * fore - b.local_rotation[elbow] * fore).norm() < 1e-9);
+        // ... and its forearm roll is the clip's mean instead of none
+        CHECK(twist_about(a.local_rotation[elbow], fore) == doctest::Approx(0.0).epsilon(1e-9));
+        CHECK(twist_about(b.local_rotation[elbow], fore) == doctest::Approx(clip_roll).epsilon(1e-6));
+      }
+    }
+    // And a malformed spec names what is missing
+    CHECK(error_message([&] { (void)make_pose_set("upper-body-roll:200:4", body); }).find("upper-body-roll:N:seed:FILE") != std::string::npos);
   }
 }
 

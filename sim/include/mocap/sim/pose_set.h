@@ -28,6 +28,13 @@ struct PoseSet {
 ///    both elbows flexed 0–145° about their hinge axes, with the same collision rejection against
 ///    the body without arms, and the two arms' axes kept 8 cm apart (about 25 % kept). Active joints:
 ///    upperarm01.L, lowerarm01.L, upperarm01.R, lowerarm01.R.
+///  - "upper-body-roll:N:seed:FILE[:stride]": "upper-body:N:seed" (the same draws, so the same arm
+///    directions, twists and flexions) with each forearm rolled about its own axis by the mean
+///    forearm roll of the clips of "bvh-upper-body:FILE[:stride]", per side. A silhouette cannot
+///    show that roll, so the estimate takes whatever its training poses hold. The retargeted CMU
+///    clips keep about 13° in every frame (opposite signs on the two sides); the plain sampler has
+///    none. (Centring the upper arm's twist range on the clips' mean twist was tried too and was
+///    worse: docs/protocol_b.md.) The trainer refuses held-out clips here as everywhere.
 ///  - "bvh:FILE[:stride]": every stride-th frame of a clip retargeted onto the body (Retargeter),
 ///    root pinned: zero translation and identity rotation, so the body faces +Z as the rigs expect.
 ///    Active joints: every mapped body joint but the root. Held-out clips are accepted here; the
