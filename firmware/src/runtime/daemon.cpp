@@ -858,10 +858,11 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
     daemon->set_pose_recorder(&bvh);
   }
   std::fprintf(stderr,
-               "mocapd: blob %s (n=%d m=%d d=%d P=%d k=%d k_out=%d), camera %s, trigger %s, "
+               "mocapd: blob %s (n=%d m=%d d=%d P=%d k=%d k_out=%d), method %s%s, camera %s, trigger %s, "
                "filter %s\n",
                options.blob.c_str(), blob.model.n, blob.model.m, blob.model.d,
-               blob.model.pose_dim, blob.model.k, blob.model.k_out, options.camera.c_str(),
+               blob.model.pose_dim, blob.model.k, blob.model.k_out, estimate_method_name(estimator_config.method),
+               options.method.empty() ? " (the blob's default)" : "", options.camera.c_str(),
                options.trigger.c_str(), options.filter ? "on" : "off");
   // Last step of start-up (everything is allocated and touched): the real-time settings, so a
   // page fault or a late wake-up cannot land in the trigger loop.
