@@ -237,23 +237,16 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
   if (meta->default_method > max_method)
     return make_status(StatusCode::kBadValue, "metadata.default_method", meta->default_method, max_method);
 
-  // Parts: records, then masks. Each part a run of active joints, disjoint, in order; its mask
-  // inside the image bits (pad bits zero) and not empty.
+  // Parts: records, then masks. Each mask inside the image bits (pad bits zero) and not empty; the
+  // records' joint runs (disjoint, in order, within the active joints) are validate_model's.
   const int64_t part_count = h.part_count;
   const auto* parts = reinterpret_cast<const BlobPart*>(data + offsets[9]);
   const auto* part_masks = reinterpret_cast<const uint64_t*>(data + offsets[9] + part_count * sizeof(BlobPart));
-  int64_t next_joint = 0;
   for (int64_t i = 0; i < part_count; ++i) {
     const BlobPart& part = parts[i];
     if (!all_zero(part.reserved))
       return make_status(StatusCode::kNonzeroReserved, "parts.reserved",
                          static_cast<int64_t>(offsets[9] + i * sizeof(BlobPart) + offsetof(BlobPart, reserved)));
-    if (part.first_joint < next_joint || part.first_joint >= expected_active)
-      return make_status(StatusCode::kBadValue, "parts.first_joint", part.first_joint, next_joint);
-    if (part.joint_count < 1 || part.joint_count > expected_active - part.first_joint)
-      return make_status(StatusCode::kBadValue, "parts.joint_count", part.joint_count,
-                         expected_active - static_cast<int64_t>(part.first_joint));
-    next_joint = int64_t(part.first_joint) + part.joint_count;
     const uint64_t* mask = part_masks + i * words;
     if (spare > 0 && (mask[words - 1] & (~uint64_t(0) << (64 - spare))) != 0)
       return make_status(StatusCode::kBadValue, "parts mask pad bits (part)", i, -1);

@@ -73,6 +73,9 @@ Status Estimator::init(const ModelView& model, const EstimatorConfig& config,
   for (int32_t j = 0; j < model.n; ++j)
     image_popcounts_[j] = image_popcount(model.packed_images + int64_t(j) * model.words_per_image, model.words_per_image);
   for (int32_t p = 0; p < model.part_count; ++p)
+    mask_word_span(model.part_masks + int64_t(p) * model.words_per_image, model.words_per_image, part_span_[p][0],
+                   part_span_[p][1]);
+  for (int32_t p = 0; p < model.part_count; ++p)
     for (int32_t j = 0; j < model.n; ++j)
       part_popcounts_[p][j] = static_cast<uint16_t>(masked_popcount(model.packed_images + int64_t(j) * model.words_per_image,
                                                                     model.part_masks + int64_t(p) * model.words_per_image,
@@ -216,7 +219,10 @@ Status Estimator::neighbours_and_weights(const uint64_t* packed, int32_t part, i
                       [&](int32_t j, int32_t l) {
                         const uint64_t* a = images + int64_t(index[j]) * words;
                         const uint64_t* b = images + int64_t(index[l]) * words;
-                        return mask != nullptr ? hamming_masked(a, b, mask, words) : hamming(a, b, words);
+                        if (mask == nullptr) return hamming(a, b, words);
+                        // Only the part's words (init found them), so no pair rescans the mask.
+                        const int32_t lo = part_span_[part][0];
+                        return hamming_masked(a + lo, b + lo, mask + lo, part_span_[part][1] - lo);
                       },
                       gram);
   if (!reconstruction_weights<float>(gram, k, mv.reg, weights))

@@ -63,24 +63,17 @@ int32_t knn_hamming(const uint64_t* query, const uint64_t* images, int32_t n, in
   return count;
 }
 
-namespace {
-
-// The words [lo, hi) outside which `mask` is zero (lo = hi = 0 for an empty mask): the trainer
-// orders the bits so that a part's mask is one run (ModelView::bit_order), and the scans read
-// only that run.
-void mask_span(const uint64_t* mask, int32_t words, int32_t& lo, int32_t& hi) {
-  lo = 0;
-  while (lo < words && mask[lo] == 0) ++lo;
-  hi = words;
-  while (hi > lo && mask[hi - 1] == 0) --hi;
-  if (lo == hi) lo = hi = 0;
+void mask_word_span(const uint64_t* mask, int32_t words, int32_t& first, int32_t& end) {
+  first = 0;
+  while (first < words && mask[first] == 0) ++first;
+  end = words;
+  while (end > first && mask[end - 1] == 0) --end;
+  if (first == end) first = end = 0;
 }
-
-}  // namespace
 
 uint32_t hamming_masked(const uint64_t* a, const uint64_t* b, const uint64_t* mask, int32_t words) {
   int32_t lo, hi;
-  mask_span(mask, words, lo, hi);
+  mask_word_span(mask, words, lo, hi);
   return detail::hamming_masked_kernel(a + lo, b + lo, mask + lo, hi - lo);
 }
 
@@ -95,7 +88,7 @@ int32_t knn_hamming_masked(const uint64_t* query, const uint64_t* images, int32_
                            const uint16_t* masked_popcounts) {
   if (k < 1 || n < 1 || words < 0) return 0;
   int32_t lo, hi;
-  mask_span(mask, words, lo, hi);
+  mask_word_span(mask, words, lo, hi);
   const int32_t span = hi - lo, half = span / 2;
   const uint64_t* q = query + lo;
   const uint64_t* mk = mask + lo;

@@ -178,6 +178,7 @@ class Estimator {
   /// part-knn's scans. uint16 holds them (a mask has at most kMaxCameras·S·S = 28800 bits).
   uint16_t part_popcounts_[kMaxParts][kMaxN] = {};
   static_assert(kMaxCameras * kTileBits <= 65535, "part popcounts fit in uint16");
+  int32_t part_span_[kMaxParts][2] = {};  ///< per part, the words [first, end) its mask has bits in (init)
   alignas(64) uint8_t tiles_[kMaxCameras][kTileBits] = {};
 };
 

@@ -43,6 +43,10 @@ int32_t knn_hamming_masked(const uint64_t* query, const uint64_t* images, int32_
 /// |image and mask|, the set bits of one image inside a part's mask.
 uint32_t masked_popcount(const uint64_t* image, const uint64_t* mask, int32_t words);
 
+/// The words [first, end) outside which `mask` is zero (0, 0 for an empty mask): what the masked
+/// scans read.
+void mask_word_span(const uint64_t* mask, int32_t words, int32_t& first, int32_t& end);
+
 /// H_M(a, b) of knn_hamming_masked.
 uint32_t hamming_masked(const uint64_t* a, const uint64_t* b, const uint64_t* mask, int32_t words);
 
