@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -13,7 +14,6 @@
 
 #include "mocap/capacity.h"
 #include "mocap/estimator.h"
-#include <memory>
 #include "mocap/offline/align.h"
 #include "mocap/offline/model_blob.h"
 #include "mocap/offline/npy.h"
