@@ -38,19 +38,41 @@ Status Estimator::init(const BlobView& blob, const EstimatorConfig& config) {
   if (blob.header == nullptr || blob.joints == nullptr)
     return make_status(StatusCode::kInvalidArgument, "blob (not opened)");
   float rest[kMaxActiveJoints][3] = {};
+  int32_t skeleton_index[kMaxActiveJoints] = {};
   int32_t active = 0;
   for (int32_t j = 0; j < blob.joint_count; ++j) {
     if (blob.joints[j].active == 0) continue;
     if (active >= kMaxActiveJoints)
       return make_status(StatusCode::kAboveCapacity, "skeleton active joints", active + 1, kMaxActiveJoints);
     for (int c = 0; c < 3; ++c) rest[active][c] = blob.joints[j].rest_bone_direction[c];
+    skeleton_index[active] = j;
     ++active;
   }
-  return init(blob.model, config, &rest[0][0]);
+  // A limb part: its second joint's ancestors reach its first through inactive joints only. The
+  // walk is bounded by the joint count, whatever the parents say (open_blob checked their range).
+  bool limb[kMaxParts] = {};
+  const int32_t parts = blob.model.part_count < kMaxParts ? blob.model.part_count : kMaxParts;
+  for (int32_t p = 0; p < parts && blob.model.parts != nullptr; ++p) {
+    const BlobPart& part = blob.model.parts[p];
+    if (part.joint_count != 2 || part.first_joint + 1 >= static_cast<uint32_t>(active)) continue;
+    const int32_t upper = skeleton_index[part.first_joint], lower = skeleton_index[part.first_joint + 1];
+    int32_t j = blob.joints[lower].parent;
+    for (int32_t steps = 0; steps < blob.joint_count && j >= 0 && j < blob.joint_count && j != upper &&
+                            blob.joints[j].active == 0;
+         ++steps)
+      j = blob.joints[j].parent;
+    limb[p] = j == upper;
+  }
+  return init_model(blob.model, config, &rest[0][0], limb);
 }
 
 Status Estimator::init(const ModelView& model, const EstimatorConfig& config,
                        const float* rest_bone_directions) {
+  return init_model(model, config, rest_bone_directions, nullptr);
+}
+
+Status Estimator::init_model(const ModelView& model, const EstimatorConfig& config,
+                             const float* rest_bone_directions, const bool* part_is_limb) {
   initialised_ = false;
   Status st = validate_model(model);
   if (!st.ok()) return st;
@@ -94,6 +116,8 @@ Status Estimator::init(const ModelView& model, const EstimatorConfig& config,
     for (int32_t j = 0; j < joint_count_; ++j)
       for (int c = 0; c < 3; ++c) rest_bone_directions_[j][c] = rest_bone_directions[j * 3 + c];
   }
+  for (int32_t p = 0; p < kMaxParts; ++p)
+    part_is_limb_[p] = part_is_limb != nullptr && p < model.part_count && has_rest_directions_ && part_is_limb[p];
   calibrate_confidence();
   initialised_ = true;
   return ok_status();
@@ -231,6 +255,26 @@ Status Estimator::neighbours_and_weights(const uint64_t* packed, int32_t part, i
   return ok_status();
 }
 
+void Estimator::align_limb(int32_t part, const int32_t* index, const float* weights, float* pose) const {
+  const ModelView& mv = model_;
+  const int32_t a = static_cast<int32_t>(mv.parts[part].first_joint), b = a + 1;
+  float upper[3] = {}, lower[3] = {};
+  for (int32_t j = 0; j < k_; ++j) {
+    const float* six = mv.training_poses + int64_t(index[j]) * mv.pose_dim;
+    float ra[9], rb[9], bone[3], child[3];
+    if (!rotation_from_rot6d(six + 6 * a, ra) || !rotation_from_rot6d(six + 6 * b, rb)) continue;
+    limb_directions(ra, rb, rest_bone_directions_[a], rest_bone_directions_[b], bone, child);
+    for (int c = 0; c < 3; ++c) {
+      upper[c] += weights[j] * bone[c];
+      lower[c] += weights[j] * child[c];
+    }
+  }
+  float ra[9], rb[9];
+  if (!rotation_from_rot6d(pose + 6 * a, ra) || !rotation_from_rot6d(pose + 6 * b, rb)) return;  // project_pose reports it
+  if (align_limb_twist(ra, rb, rest_bone_directions_[a], rest_bone_directions_[b], upper, lower))
+    rot6d_from_rotation(ra, pose + 6 * a);
+}
+
 Status Estimator::estimate_parts(const uint64_t* packed, int32_t exclude_index, Estimate& out) const {
   const ModelView& mv = model_;
   const int32_t per_joint = pose_encoding_floats_per_joint(mv.pose_encoding);
@@ -249,6 +293,7 @@ Status Estimator::estimate_parts(const uint64_t* packed, int32_t exclude_index, 
       for (int32_t j = 0; j < k_; ++j) sum += w[j] * mv.training_poses[int64_t(index[j]) * mv.pose_dim + c];
       out.unfiltered_pose[c] = sum;
     }
+    if (part_is_limb_[p]) align_limb(p, index, w, out.unfiltered_pose);
     residual_sum += residual;
     nearest_sum += distance[0];
     if (p == 0) {

@@ -11,6 +11,40 @@ constexpr float kDegenerateNorm = 1e-6f;
 
 float dot3(const float* a, const float* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
+void cross3(const float* a, const float* b, float* out) {
+  out[0] = a[1] * b[2] - a[2] * b[1];
+  out[1] = a[2] * b[0] - a[0] * b[2];
+  out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+void mat_vec3(const float* r, const float* v, float* out) {
+  for (int row = 0; row < 3; ++row) out[row] = r[3 * row] * v[0] + r[3 * row + 1] * v[1] + r[3 * row + 2] * v[2];
+}
+
+// out = a·b (row-major 3×3); out may not alias b.
+void mat_mul3(const float* a, const float* b, float* out) {
+  for (int row = 0; row < 3; ++row)
+    for (int col = 0; col < 3; ++col)
+      out[3 * row + col] = a[3 * row] * b[col] + a[3 * row + 1] * b[3 + col] + a[3 * row + 2] * b[6 + col];
+}
+
+// Rodrigues: the rotation by `angle` about the unit `axis`.
+void axis_angle_rotation(const float* axis, float angle, float* r) {
+  const float c = std::cos(angle), s = std::sin(angle), t = 1.0f - c;
+  const float x = axis[0], y = axis[1], z = axis[2];
+  r[0] = t * x * x + c;     r[1] = t * x * y - s * z; r[2] = t * x * z + s * y;
+  r[3] = t * x * y + s * z; r[4] = t * y * y + c;     r[5] = t * y * z - s * x;
+  r[6] = t * x * z - s * y; r[7] = t * y * z + s * x; r[8] = t * z * z + c;
+}
+
+// r ← rotation(axis, angle) · r.
+void rotate_left(float* r, const float* axis, float angle) {
+  float turn[9], copy[9];
+  axis_angle_rotation(axis, angle, turn);
+  for (int i = 0; i < 9; ++i) copy[i] = r[i];
+  mat_mul3(turn, copy, r);
+}
+
 }  // namespace
 
 bool normalise3(float* v) {
@@ -101,6 +135,51 @@ void rotation_from_quaternion(const float* q, float* r_out) {
   r_out[6] = 2 * (x * z - w * y);
   r_out[7] = 2 * (y * z + w * x);
   r_out[8] = 1 - 2 * (x * x + y * y);
+}
+
+void limb_directions(const float* r_upper, const float* r_lower, const float* rest_upper, const float* rest_lower,
+                     float* upper_out, float* lower_out) {
+  float lower_rest[3];
+  mat_vec3(r_upper, rest_upper, upper_out);
+  mat_vec3(r_lower, rest_lower, lower_rest);
+  mat_vec3(r_upper, lower_rest, lower_out);
+}
+
+bool align_limb_twist(float* r_upper, const float* r_lower, const float* rest_upper, const float* rest_lower,
+                      const float* upper, const float* lower) {
+  float u[3] = {upper[0], upper[1], upper[2]}, l[3] = {lower[0], lower[1], lower[2]};
+  if (!normalise3(u) || !normalise3(l)) return false;
+  float r[9];
+  for (int i = 0; i < 9; ++i) r[i] = r_upper[i];
+  // Swing: the smallest turn that takes the upper bone onto u.
+  float bone[3], axis[3];
+  mat_vec3(r, rest_upper, bone);
+  if (!normalise3(bone)) return false;
+  cross3(bone, u, axis);
+  const float swing = std::atan2(std::sqrt(dot3(axis, axis)), dot3(bone, u));
+  if (normalise3(axis)) rotate_left(r, axis, swing);
+  // Twist about u: the child bone's and the target's components across u, each as long as the
+  // sine of its bend.
+  float swung[3], child[3];
+  limb_directions(r, r_lower, rest_upper, rest_lower, swung, child);
+  float across_child[3], across_target[3];
+  const float cu = dot3(child, u), lu = dot3(l, u);
+  for (int i = 0; i < 3; ++i) {
+    across_child[i] = child[i] - cu * u[i];
+    across_target[i] = l[i] - lu * u[i];
+  }
+  const float bend_sin = std::fmin(std::sqrt(dot3(across_child, across_child)) / std::sqrt(dot3(child, child)),
+                                   std::sqrt(dot3(across_target, across_target)));
+  const float share = std::fmin(1.0f, std::fmax(0.0f, (bend_sin - kLimbTwistBendSinZero) /
+                                                         (kLimbTwistBendSinFull - kLimbTwistBendSinZero)));
+  if (share > 0.0f) {
+    float c[3];
+    cross3(across_child, across_target, c);
+    const float twist = std::atan2(dot3(c, u), dot3(across_child, across_target));
+    rotate_left(r, u, share * twist);
+  }
+  for (int i = 0; i < 9; ++i) r_upper[i] = r[i];
+  return true;
 }
 
 float geodesic_angle_rad(const float* r_a, const float* r_b) {

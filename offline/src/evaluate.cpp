@@ -10,6 +10,8 @@
 #include <random>
 #include <unordered_set>
 
+#include <Eigen/Geometry>
+
 #include "mocap/estimator.h"
 #include "mocap/knn.h"
 #include "mocap/offline/align.h"
@@ -36,6 +38,15 @@ double percentile(std::vector<double> v, double p) {
 }
 
 }  // namespace
+
+double twist_error_deg(const float* r_true, const float* r_est, const float* axis) {
+  const Eigen::Matrix3d t = Eigen::Map<const Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(r_true).cast<double>();
+  const Eigen::Matrix3d e = Eigen::Map<const Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(r_est).cast<double>();
+  const Eigen::Quaterniond q(t.transpose() * e);
+  const Eigen::Vector3d b = Eigen::Vector3f(axis[0], axis[1], axis[2]).cast<double>().normalized();
+  const double along = q.vec().dot(b);
+  return 2.0 * std::atan2(std::abs(along), std::abs(q.w())) * kDegPerRad;  // q and −q: the same rotation
+}
 
 EvalMethod parse_eval_method(const std::string& text) {
   if (text == "oos") return EvalMethod::kOutOfSample;
@@ -149,7 +160,10 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
         d_est[row] = r_est[3 * row] * rest[j][0] + r_est[3 * row + 1] * rest[j][1] + r_est[3 * row + 2] * rest[j][2];
         d_true[row] = r_true[3 * row] * rest[j][0] + r_true[3 * row + 1] * rest[j][1] + r_true[3 * row + 2] * rest[j][2];
       }
-      direction_sum += direction_angle_rad(d_est, d_true) * kDegPerRad;
+      const double direction_deg = direction_angle_rad(d_est, d_true) * kDegPerRad;
+      direction_sum += direction_deg;
+      r.joint_direction_error_deg.push_back(direction_deg);
+      r.joint_twist_error_deg.push_back(twist_error_deg(r_true, r_est, rest[j].data()));
       const double geodesic_deg = geodesic_angle_rad(r_est, r_true) * kDegPerRad;
       geodesic_sum += geodesic_deg;
       r.joint_geodesic_error_deg.push_back(geodesic_deg);
@@ -166,9 +180,14 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   r.max_deg = *std::max_element(r.direction_error_deg.begin(), r.direction_error_deg.end());
   r.mean_geodesic_deg = std::accumulate(r.geodesic_error_deg.begin(), r.geodesic_error_deg.end(), 0.0) / test.n;
   r.frac_over_threshold = static_cast<double>(failed) / test.n;
-  r.mean_joint_geodesic_deg.assign(static_cast<size_t>(joints), 0.0);
-  for (size_t i = 0; i < r.joint_geodesic_error_deg.size(); ++i)
-    r.mean_joint_geodesic_deg[i % static_cast<size_t>(joints)] += r.joint_geodesic_error_deg[i] / test.n;
+  const auto per_joint_mean = [&](const std::vector<double>& values) {
+    std::vector<double> mean(static_cast<size_t>(joints), 0.0);
+    for (size_t i = 0; i < values.size(); ++i) mean[i % static_cast<size_t>(joints)] += values[i] / test.n;
+    return mean;
+  };
+  r.mean_joint_geodesic_deg = per_joint_mean(r.joint_geodesic_error_deg);
+  r.mean_joint_direction_deg = per_joint_mean(r.joint_direction_error_deg);
+  r.mean_joint_twist_deg = per_joint_mean(r.joint_twist_error_deg);
   return r;
 }
 

@@ -217,6 +217,8 @@ int main(int argc, char** argv) {
       std::string header = "method,index,mean_geodesic_deg";
       for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_deg";
       for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_end_mm";
+      for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_direction_deg";
+      for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_twist_deg";
       per_pose_csv = std::make_unique<std::ofstream>(open_csv(per_pose_csv_path, header.c_str()));
     }
     // Coverage (multi-joint sets): how far the nearest training pose is, whatever the images say.
@@ -244,29 +246,37 @@ int main(int argc, char** argv) {
         std::vector<double> end_mm, mean_end_mm(static_cast<size_t>(r.joints), 0.0);
         mpjpe_mm(body, pose_set.poses, test.active_joints, r, &end_mm);
         for (size_t e = 0; e < end_mm.size(); ++e) mean_end_mm[e % mean_end_mm.size()] += end_mm[e] / r.n_test;
-        std::string names = "[", deg = "[", mm = "[";
-        std::printf("  %-10s over %.0f deg: %.1f %% of poses; per joint (geodesic deg / segment end mm):",
-                    eval_method_name(r.method), kJointErrorThresholdDeg, 100.0 * r.frac_over_threshold);
+        std::string names = "[", deg = "[", mm = "[", dir = "[", twist = "[";
+        std::printf("  %-10s over %.0f deg: %.1f %% of poses; per joint (geodesic (direction, twist) deg / segment "
+                    "end mm):", eval_method_name(r.method), kJointErrorThresholdDeg, 100.0 * r.frac_over_threshold);
         for (int32_t a = 0; a < r.joints; ++a) {
           const std::string& name = body.skeleton.names[static_cast<size_t>(test.active_joints[static_cast<size_t>(a)])];
-          std::printf(" %s %.2f / %.1f", name.c_str(), r.mean_joint_geodesic_deg[static_cast<size_t>(a)],
+          std::printf(" %s %.2f (%.2f, %.2f) / %.1f", name.c_str(), r.mean_joint_geodesic_deg[static_cast<size_t>(a)],
+                      r.mean_joint_direction_deg[static_cast<size_t>(a)], r.mean_joint_twist_deg[static_cast<size_t>(a)],
                       mean_end_mm[static_cast<size_t>(a)]);
           const char* sep = a ? ", " : "";
           names += sep + ("\"" + name + "\"");
           deg += sep + std::to_string(r.mean_joint_geodesic_deg[static_cast<size_t>(a)]);
           mm += sep + std::to_string(mean_end_mm[static_cast<size_t>(a)]);
+          dir += sep + std::to_string(r.mean_joint_direction_deg[static_cast<size_t>(a)]);
+          twist += sep + std::to_string(r.mean_joint_twist_deg[static_cast<size_t>(a)]);
         }
         std::printf("\n");
         char fb[96];
         std::snprintf(fb, sizeof fb, ", \"frac_over_%.0fdeg\": %.6g", kJointErrorThresholdDeg, r.frac_over_threshold);
         joint_json = fb + (", \"nearest_training_pose_deg\": " + std::to_string(nearest_pose_deg) + ", \"joints\": " + names + "], \"mean_joint_geodesic_deg\": " + deg +
-                           "], \"mean_segment_end_mm\": " + mm + "]");
+                           "], \"mean_segment_end_mm\": " + mm + "], \"mean_joint_direction_deg\": " + dir +
+                           "], \"mean_joint_twist_deg\": " + twist + "]");
         if (per_pose_csv) {
           for (int32_t q = 0; q < r.n_test; ++q) {
             *per_pose_csv << eval_method_name(r.method) << "," << q << "," << r.geodesic_error_deg[static_cast<size_t>(q)];
             for (int32_t a = 0; a < r.joints; ++a)
               *per_pose_csv << "," << r.joint_geodesic_error_deg[static_cast<size_t>(q * r.joints + a)];
             for (int32_t a = 0; a < r.joints; ++a) *per_pose_csv << "," << end_mm[static_cast<size_t>(q * r.joints + a)];
+            for (int32_t a = 0; a < r.joints; ++a)
+              *per_pose_csv << "," << r.joint_direction_error_deg[static_cast<size_t>(q * r.joints + a)];
+            for (int32_t a = 0; a < r.joints; ++a)
+              *per_pose_csv << "," << r.joint_twist_error_deg[static_cast<size_t>(q * r.joints + a)];
             *per_pose_csv << "\n";
           }
         }

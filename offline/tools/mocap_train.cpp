@@ -48,7 +48,7 @@ ProtocolDefaults protocol_defaults(const std::string& protocol) {
   if (protocol == "A")
     return ProtocolDefaults{"left-arm:2000:1", MOCAP_DATA_DIR "/rigs/paper_2cam.toml", 12, 12, 3, 8, 12, "mean"};
   if (protocol == "B")
-    return ProtocolDefaults{"upper-body-roll:6000:1:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4+bvh-upper-body:" MOCAP_DATA_DIR
+    return ProtocolDefaults{"upper-body-elbow:6000:1:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4+bvh-upper-body:" MOCAP_DATA_DIR
                             "/bvh/train/*.bvh:4",
                             MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 12, 8, 12, "mean", "upper-body", "sides"};
   throw sim::Error("--protocol: unknown protocol '" + protocol + "' (known: A, B)");
@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
   app.add_option("--protocol", protocol, "experiment protocol; A = the paper's left-arm experiment: poses "
                                          "left-arm:2000:1, k = 12, k_pose = 12, d = 3, k_out validated in 8..12, "
                                          "paper rig and shipped body; B = the upper body (issue 6): poses "
-                                         "upper-body-roll:6000:1 (forearm roll from the train clips) + the shoulders "
+                                         "upper-body-elbow:6000:1 (elbow hinge and forearm roll from the train clips) + the shoulders "
                                          "and elbows of data/bvh/train/*.bvh every 4th frame, d = 12, four-camera ring, "
                                          "--crop upper-body, --parts sides")->capture_default_str();
   app.add_option("--k", k, "image neighbours of the training graph")->check(CLI::Range(2, kMaxK))->capture_default_str();

@@ -10,6 +10,8 @@
 #include <limits>
 #include <random>
 
+#include <Eigen/Eigenvalues>
+
 namespace mocap::sim {
 namespace {
 
@@ -297,16 +299,21 @@ PoseSet left_arm_motion_set(const std::string& spec, const SizeAndSeed& size, co
   return set;
 }
 
-// Per side (0 = L, 1 = R), the forearm's roll about its own axis: a twist a silhouette cannot show.
-struct TwistPrior {
+// Per side (0 = L, 1 = R), what the clips say about the elbow (upper-body-elbow): the forearm's
+// roll about its own axis (a twist a silhouette cannot show) and, with has_hinge, the hinge axis.
+struct ElbowPrior {
   double forearm_rad[2] = {0, 0};
+  bool has_hinge = false;
+  Eigen::Vector3d hinge_axis[2];  // per side, replaces Arm::hinge_axis when has_hinge
 };
 
 PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const Body& body,
-                       const TwistPrior& prior = TwistPrior{}) {
+                       const ElbowPrior& prior = ElbowPrior{}) {
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
-  const Arm arms[2] = {rest_arm(body, heads, "L", context), rest_arm(body, heads, "R", context)};
+  Arm arms[2] = {rest_arm(body, heads, "L", context), rest_arm(body, heads, "R", context)};
+  if (prior.has_hinge)
+    for (int side = 0; side < 2; ++side) arms[side].hinge_axis = prior.hinge_axis[side];
   const ClearanceGrid grid(obstacle_vertices(body, {arms[0].shoulder, arms[1].shoulder}), k_arm_clearance_m);
 
   PoseSet set;
@@ -336,8 +343,13 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
       const Eigen::Quaterniond shoulder = Eigen::Quaterniond::FromTwoVectors(arm.upper_direction, d) *
                                           Eigen::Quaterniond(Eigen::AngleAxisd(twist, arm.upper_direction));
       // The forearm's twist turns it about itself: its direction, and so the collision test, stay.
-      const Eigen::Quaterniond elbow =
-          elbow_rotation(arm, flexion) * Eigen::Quaterniond(Eigen::AngleAxisd(prior.forearm_rad[side], arm.fore_direction));
+      // With the clips' hinge the forearm bends from straight about it (the rest forearm is off
+      // that plane); otherwise about the rest geometry's axis, from the rest bend.
+      const Eigen::Quaterniond bend =
+          prior.has_hinge ? Eigen::Quaterniond::FromTwoVectors(arm.fore_direction,
+                                                               Eigen::AngleAxisd(flexion, arm.hinge_axis) * arm.upper_direction)
+                          : elbow_rotation(arm, flexion);
+      const Eigen::Quaterniond elbow = bend * Eigen::Quaterniond(Eigen::AngleAxisd(prior.forearm_rad[side], arm.fore_direction));
       const Eigen::Vector3d elbow_m = arm.shoulder_m + arm.upper_length_m * d;
       const Eigen::Vector3d fore_direction = shoulder * (elbow * arm.fore_direction);
       const Eigen::Vector3d hand_end_m = elbow_m + (k_arm_axis_end_m - arm.upper_length_m) * fore_direction;
@@ -449,21 +461,36 @@ double twist_about(const Eigen::Quaterniond& q, const Eigen::Vector3d& axis) {
   return angle;
 }
 
-// "N:seed:FILE[:stride]" of upper-body-roll (pose_set.h): the upper-body sampler with the clips'
+// "N:seed:FILE[:stride]" of upper-body-elbow (pose_set.h): the upper-body sampler with the clips'
 // mean forearm roll.
-PoseSet upper_body_roll_set(const std::string& spec, const std::string& rest, const Body& body) {
+PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, const Body& body) {
   const size_t first = rest.find(':');
   const size_t second = first == std::string::npos ? std::string::npos : rest.find(':', first + 1);
-  if (second == std::string::npos) throw Error("spec '" + spec + "': expected upper-body-roll:N:seed:FILE[:stride]");
+  if (second == std::string::npos) throw Error("spec '" + spec + "': expected upper-body-elbow:N:seed:FILE[:stride]");
   const SizeAndSeed size = parse_size_and_seed(spec, rest.substr(0, second));
   const PoseSet clips = select_joints(bvh_set(spec, rest.substr(second + 1), body), upper_body_joints(), body);
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
-  TwistPrior prior;
+  ElbowPrior prior;
+  prior.has_hinge = true;
   for (int side = 0; side < 2; ++side) {
     const Arm arm = rest_arm(body, heads, side == 0 ? "L" : "R", context);
+    // The clips' hinge: their forearm directions v (upper arm's frame) lie in one plane through
+    // the elbow, so the hinge is its normal, the direction of least Σ v vᵀ; it is kept square to
+    // the upper arm (a bone's hinge) and signed so that flexing turns the arm the rest's way.
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
     double roll = 0;
-    for (const Pose& p : clips.poses) roll += twist_about(p.local_rotation[static_cast<size_t>(arm.elbow)], arm.fore_direction);
+    for (const Pose& p : clips.poses) {
+      const Eigen::Quaterniond e = p.local_rotation[static_cast<size_t>(arm.elbow)];
+      const Eigen::Vector3d v = e * arm.fore_direction;
+      scatter += v * v.transpose();
+      roll += twist_about(e, arm.fore_direction);
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter);
+    Eigen::Vector3d hinge = eigen.eigenvectors().col(0);
+    hinge = (hinge - hinge.dot(arm.upper_direction) * arm.upper_direction).normalized();
+    if (hinge.cross(arm.upper_direction).dot(arm.fore_direction) < 0) hinge = -hinge;
+    prior.hinge_axis[side] = hinge;
     prior.forearm_rad[side] = roll / static_cast<double>(clips.poses.size());
   }
   PoseSet set = upper_body_set(spec, size, body, prior);
@@ -531,7 +558,7 @@ PoseSet single_pose_set(const std::string& spec, const Body& body) {
   }
   if (kind == "bvh") return bvh_set(spec, rest, body);
   if (kind == "bvh-upper-body-mixed") return mixed_upper_body_set(spec, rest, body);
-  if (kind == "upper-body-roll") return upper_body_roll_set(spec, rest, body);
+  if (kind == "upper-body-elbow") return upper_body_elbow_set(spec, rest, body);
   if (kind == "bvh-upper-body" || kind == "bvh-upper-body-mirrored") {
     PoseSet set = select_joints(bvh_set(spec, rest, body), upper_body_joints(), body);
     set.spec = spec;
@@ -539,7 +566,7 @@ PoseSet single_pose_set(const std::string& spec, const Body& body) {
     return set;
   }
   throw Error("spec '" + spec + "': unknown kind '" + kind + "' (expected left-arm:N[:seed], left-arm-motion:N[:seed], "
-              "upper-body:N[:seed], bvh:FILE[:stride], bvh-upper-body[-mirrored]:FILE[:stride], bvh-upper-body-mixed:N:seed:JITTER_DEG:FILE[:stride], upper-body-roll:N:seed:FILE[:stride], or SPEC+SPEC+...)");
+              "upper-body:N[:seed], bvh:FILE[:stride], bvh-upper-body[-mirrored]:FILE[:stride], bvh-upper-body-mixed:N:seed:JITTER_DEG:FILE[:stride], upper-body-elbow:N:seed:FILE[:stride], or SPEC+SPEC+...)");
 }
 
 }  // namespace

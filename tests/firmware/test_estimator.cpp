@@ -282,6 +282,51 @@ TEST_SUITE("firmware.estimator.part_knn") {
     CHECK(worst_deg[0] > worst_deg[1]);
   }
 
+  TEST_CASE("a part is a limb when its second joint hangs off its first through inactive joints only") {
+    // Given the two-limb model's two joints in one part, as siblings of the root
+    BlobContents c = test::two_bar_model(60, 0.1, 1.5, 77, 8, 4);
+    BlobPart both{};
+    both.first_joint = 0;
+    both.joint_count = 2;
+    c.parts = {both};
+    c.part_masks = test::tile_columns_mask(c.m, 0, kTileSide);
+    const float zero[3] = {0, 0, 0}, x_axis[3] = {1, 0, 0};
+    const auto limbs_of = [](const BlobContents& contents, bool& limb) {
+      const std::vector<uint8_t> bytes = write_blob(contents);
+      BlobView view;
+      REQUIRE(open_blob(bytes.data(), bytes.size(), view).ok());
+      EstimatorConfig cfg;
+      cfg.filter = false;
+      cfg.method = EstimateMethod::kPartKnn;
+      auto est = std::make_unique<Estimator>();
+      REQUIRE(est->init(view, cfg).ok());
+      limb = est->limb_parts()[0];
+      // and part-knn estimates either way
+      auto e = std::make_unique<Estimate>();
+      CHECK(est->estimate_from_packed(view.model.packed_images, view.model.words_per_image, EstimateMethod::kPartKnn, 0,
+                                      *e).ok());
+    };
+    bool limb = true;
+    limbs_of(c, limb);
+    CHECK_FALSE(limb);
+    // When the second hangs off the first through an inactive joint (root, left, mid, right)
+    c.joints = {make_blob_joint("root", -1, false, zero, zero), make_blob_joint("left", 0, true, zero, x_axis),
+                make_blob_joint("mid", 1, false, zero, x_axis), make_blob_joint("right", 2, true, zero, x_axis)};
+    limbs_of(c, limb);
+    CHECK(limb);
+    // and when it is the first's child
+    BlobContents direct = c;
+    direct.joints = {c.joints[0], c.joints[1], c.joints[3]};
+    direct.joints[2].parent = 1;
+    limbs_of(direct, limb);
+    CHECK(limb);
+    // But not when the part holds one joint
+    BlobContents single = c;
+    single.parts[0].joint_count = 1;
+    limbs_of(single, limb);
+    CHECK_FALSE(limb);
+  }
+
   TEST_CASE("a bit order changes nothing but speed: the reordered two-limb model gives the same part-knn estimates") {
     // The model as trained (bits in tile order, masks in tile order) and the same model with its
     // bits ordered by part: each part's bits, shuffled among themselves, form one run.

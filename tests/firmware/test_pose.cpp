@@ -28,6 +28,39 @@ void check_rotation(const float* r) {
   CHECK(det == doctest::Approx(1.0).epsilon(1e-5));
 }
 
+
+// The rotation by `deg` about a unit axis (row-major).
+void axis_rotation(const float* axis, float deg, float* r) {
+  const float h = deg * 3.14159265f / 360.0f;
+  const float q[4] = {std::cos(h), axis[0] * std::sin(h), axis[1] * std::sin(h), axis[2] * std::sin(h)};
+  rotation_from_quaternion(q, r);
+}
+
+void multiply(const float* a, const float* b, float* out) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) out[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+}
+
+void apply(const float* r, const float* v, float* out) {
+  for (int i = 0; i < 3; ++i) out[i] = r[3 * i] * v[0] + r[3 * i + 1] * v[1] + r[3 * i + 2] * v[2];
+}
+
+// A limb whose upper bone and lower bone both point along +x at rest: the upper joint turned by
+// `upper` (row-major), the lower bent by `bend_deg` about +z. Fills the segment directions.
+struct Limb {
+  float rest[3] = {1, 0, 0};
+  float lower[9];
+  float upper_direction[3], lower_direction[3];
+  Limb(const float* upper, float bend_deg) {
+    const float z[3] = {0, 0, 1};
+    axis_rotation(z, bend_deg, lower);
+    float child[3];
+    apply(lower, rest, child);
+    apply(upper, rest, upper_direction);
+    apply(upper, child, lower_direction);
+  }
+};
+
 }  // namespace
 
 TEST_SUITE("firmware.pose") {
@@ -82,6 +115,68 @@ TEST_SUITE("firmware.pose") {
       const float x[3] = {1, 0, 0}, d[3] = {std::cos(a), std::sin(a), 0};
       CHECK(direction_angle_rad(x, d) == doctest::Approx(a).epsilon(1e-4));
     }
+  }
+
+  TEST_CASE("align_limb_twist recovers the upper joint's twist from a bent limb's lower segment") {
+    // Given a true limb pose: the upper joint swung and twisted, the elbow bent 70°
+    std::mt19937_64 rng(3);
+    for (int trial = 0; trial < 20; ++trial) {
+      CAPTURE(trial);
+      float truth[9];
+      random_rotation(rng, truth);
+      const Limb limb(truth, 70.0f);
+      // and an estimate with the right lower joint but the upper one 4° off in swing and 35° in twist
+      float bone[3], twist[9], swing[9], estimate[9], tmp[9];
+      apply(truth, limb.rest, bone);
+      const float side[3] = {-bone[1], bone[0], 0};
+      float side_unit[3] = {side[0], side[1], side[2]};
+      REQUIRE(normalise3(side_unit));
+      axis_rotation(bone, 35.0f, twist);
+      axis_rotation(side_unit, 4.0f, swing);
+      multiply(twist, truth, tmp);
+      multiply(swing, tmp, estimate);
+      REQUIRE(geodesic_angle_rad(estimate, truth) > 0.5f);
+      // When it is aligned with the segment directions
+      REQUIRE(align_limb_twist(estimate, limb.lower, limb.rest, limb.rest, limb.upper_direction, limb.lower_direction));
+      // Then it is the true rotation
+      check_rotation(estimate);
+      CHECK(geodesic_angle_rad(estimate, truth) < 1e-3f);
+    }
+  }
+
+  TEST_CASE("align_limb_twist leaves a straight limb's twist, and scales the correction on the bend ramp") {
+    float truth[9];
+    std::mt19937_64 rng(4);
+    random_rotation(rng, truth);
+    float bone[3];
+    const float rest[3] = {1, 0, 0};
+    apply(truth, rest, bone);
+    for (float bend_deg : {0.0f, 5.0f, 17.0f, 40.0f}) {
+      CAPTURE(bend_deg);
+      const Limb limb(truth, bend_deg);
+      float twist[9], estimate[9];
+      axis_rotation(bone, 30.0f, twist);
+      multiply(twist, truth, estimate);
+      REQUIRE(align_limb_twist(estimate, limb.lower, limb.rest, limb.rest, limb.upper_direction, limb.lower_direction));
+      // The twist left is 30° times one minus the share the bend allows (kLimbTwistBend*)
+      const float bend_sin = std::sin(bend_deg * 3.14159265f / 180.0f);
+      const float share = std::fmin(1.0f, std::fmax(0.0f, (bend_sin - kLimbTwistBendSinZero) /
+                                                             (kLimbTwistBendSinFull - kLimbTwistBendSinZero)));
+      CHECK(geodesic_angle_rad(estimate, truth) * 180.0f / 3.14159265f == doctest::Approx(30.0f * (1.0f - share)).epsilon(1e-3).scale(1.0));
+      // and the bone still points along the upper segment
+      float moved[3];
+      apply(estimate, rest, moved);
+      CHECK(direction_angle_rad(moved, limb.upper_direction) < 1e-3f);
+    }
+  }
+
+  TEST_CASE("align_limb_twist refuses degenerate segment directions and leaves the rotation alone") {
+    const float id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    float r[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const float x[3] = {1, 0, 0}, zero[3] = {0, 0, 0}, nan3[3] = {NAN, 0, 0};
+    CHECK_FALSE(align_limb_twist(r, id, x, x, zero, x));
+    CHECK_FALSE(align_limb_twist(r, id, x, x, x, nan3));
+    for (int i = 0; i < 9; ++i) CHECK(r[i] == id[i]);
   }
 
   TEST_CASE("project_pose orthonormalises each joint and checks the encoding") {

@@ -100,6 +100,26 @@ TEST_SUITE("offline.protocol_b") {
     CHECK(chance > 30.0);
   }
 
+  TEST_CASE("twist_error_deg is the error's turn about the bone, whatever it swings") {
+    const Eigen::Matrix3d truth = (Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()) *
+                                   Eigen::AngleAxisd(-0.4, Eigen::Vector3d::UnitY())).toRotationMatrix();
+    const Eigen::Vector3d bone(2, 0, 0);  // any length
+    const auto error = [&](const Eigen::Matrix3d& estimate) {
+      Eigen::Matrix<float, 3, 3, Eigen::RowMajor> t = truth.cast<float>(), e = estimate.cast<float>();
+      const Eigen::Vector3f axis = bone.cast<float>();
+      return twist_error_deg(t.data(), e.data(), axis.data());
+    };
+    const double rad = 3.14159265358979323846 / 180;
+    // A turn about the bone is all twist, either way round; one square to it is none
+    CHECK(error(truth * Eigen::AngleAxisd(30 * rad, Eigen::Vector3d::UnitX()).toRotationMatrix()) == doctest::Approx(30).epsilon(1e-4));
+    CHECK(error(truth * Eigen::AngleAxisd(-130 * rad, Eigen::Vector3d::UnitX()).toRotationMatrix()) == doctest::Approx(130).epsilon(1e-4));
+    CHECK(error(truth * Eigen::AngleAxisd(25 * rad, Eigen::Vector3d::UnitZ()).toRotationMatrix()) < 1e-3);
+    // A swing after a twist keeps the twist
+    CHECK(error(truth * Eigen::AngleAxisd(25 * rad, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+                Eigen::AngleAxisd(40 * rad, Eigen::Vector3d::UnitX()).toRotationMatrix()) == doctest::Approx(40).epsilon(1e-4));
+    CHECK(error(truth) < 1e-3);
+  }
+
   TEST_CASE("the per-joint errors average to the pose error and the share over 15 deg counts poses with any joint above it") {
     // Given a small upper-body model on the paper rig (sampled poses and every 4th clip frame) and
     // the clip frames halfway between as test set
@@ -131,6 +151,14 @@ TEST_SUITE("offline.protocol_b") {
         const double e = r.joint_geodesic_error_deg[static_cast<size_t>(4 * q + a)];
         sum += e;
         worst = std::max(worst, e);
+        // The swing (bone direction) and the twist about the bone are each at most the whole
+        // rotation, and together at least it (error = swing · twist). To 0.05°: the geodesic angle
+        // is acos of a float trace, which cannot resolve less near zero.
+        const double swing = r.joint_direction_error_deg[static_cast<size_t>(4 * q + a)];
+        const double twist = r.joint_twist_error_deg[static_cast<size_t>(4 * q + a)];
+        CHECK(swing <= e + 0.05);
+        CHECK(twist <= e + 0.05);
+        CHECK(e <= swing + twist + 0.05);
       }
       CHECK(sum / 4 == doctest::Approx(r.geodesic_error_deg[static_cast<size_t>(q)]).epsilon(1e-12));
       over += worst > kJointErrorThresholdDeg ? 1 : 0;
@@ -145,6 +173,11 @@ TEST_SUITE("offline.protocol_b") {
     double joint_mean_sum = 0;
     for (double m : r.mean_joint_geodesic_deg) joint_mean_sum += m;
     CHECK(joint_mean_sum / 4 == doctest::Approx(r.mean_geodesic_deg).epsilon(1e-9));
+    double direction_mean_sum = 0;
+    for (double m : r.mean_joint_direction_deg) direction_mean_sum += m;
+    CHECK(direction_mean_sum / 4 == doctest::Approx(r.mean_deg).epsilon(1e-9));
+    REQUIRE(r.mean_joint_twist_deg.size() == 4);
+    for (size_t a = 0; a < 4; ++a) CHECK(r.mean_joint_twist_deg[a] <= r.mean_joint_geodesic_deg[a] + 0.05);
     CHECK(std::accumulate(end_mm.begin(), end_mm.end(), 0.0) / static_cast<double>(end_mm.size()) == doctest::Approx(mm).epsilon(1e-9));
   }
 }

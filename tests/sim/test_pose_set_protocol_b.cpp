@@ -5,6 +5,7 @@
 #include <mocap/sim/pose_set.h>
 
 #include <doctest/doctest.h>
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
@@ -185,39 +186,59 @@ TEST_SUITE("pose_set") {
     CHECK(error_message([&] { make_pose_set("bvh-upper-body-mixed:20:7", body); }).find("no JITTER_DEG") != std::string::npos);
   }
 
-  TEST_CASE("upper-body-roll draws the poses of upper-body and rolls each forearm by the clips' mean forearm roll") {
-    // Given the plain sampler and the rolled one with the same seed, and a train clip's upper body
+  TEST_CASE("upper-body-elbow samples like upper-body but builds each elbow like the clips': their hinge, their mean roll") {
+    // Given the plain sampler, the clip-elbow one, and a train clip's upper body
     const Body& body = default_body();
     const PoseSet plain = make_pose_set("upper-body:200:4", body);
-    const PoseSet rolled = make_pose_set("upper-body-roll:200:4:" + k_clip_02_01 + ":4", body);
+    const PoseSet sampled = make_pose_set("upper-body-elbow:200:4:" + k_clip_02_01 + ":4", body);
     const PoseSet clip = make_pose_set("bvh-upper-body:" + k_clip_02_01 + ":4", body);
-    REQUIRE(rolled.poses.size() == plain.poses.size());
-    CHECK(rolled.active_joints == plain.active_joints);
+    REQUIRE(sampled.poses.size() == plain.poses.size());
+    CHECK(sampled.active_joints == plain.active_joints);
     const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
     for (const char* side : {"L", "R"}) {
       CAPTURE(side);
       const int32_t shoulder = body.skeleton.find(std::string("upperarm01.") + side);
       const int32_t elbow = body.skeleton.find(std::string("lowerarm01.") + side);
       const int32_t wrist = body.skeleton.find(std::string("wrist.") + side);
+      const Eigen::Vector3d upper = (heads[elbow] - heads[shoulder]).normalized();
       const Eigen::Vector3d fore = (heads[wrist] - heads[elbow]).normalized();
+      // The clip's forearm directions (upper arm's frame) span a plane through the elbow that holds
+      // the upper arm: its normal n is the clip's hinge.
+      Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
       double clip_roll = 0;
-      for (const Pose& p : clip.poses) clip_roll += twist_about(p.local_rotation[elbow], fore);
-      clip_roll /= static_cast<double>(clip.poses.size());
-      // (the retargeted CMU clip carries a clear forearm roll)
-      CHECK(std::abs(clip_roll) > 5 * M_PI / 180);
-      for (size_t i = 0; i < plain.poses.size(); ++i) {
-        const Pose& a = plain.poses[i];
-        const Pose& b = rolled.poses[i];
-        // Then every pose keeps its shoulder and its forearm's direction (elbow flexion) ...
-        CHECK(a.local_rotation[shoulder].coeffs() == b.local_rotation[shoulder].coeffs());
-        CHECK((a.local_rotation[elbow] * fore - b.local_rotation[elbow] * fore).norm() < 1e-9);
-        // ... and its forearm roll is the clip's mean instead of none
-        CHECK(twist_about(a.local_rotation[elbow], fore) == doctest::Approx(0.0).epsilon(1e-9));
-        CHECK(twist_about(b.local_rotation[elbow], fore) == doctest::Approx(clip_roll).epsilon(1e-6));
+      for (const Pose& p : clip.poses) {
+        const Eigen::Vector3d v = p.local_rotation[elbow] * fore;
+        scatter += v * v.transpose();
+        clip_roll += twist_about(p.local_rotation[elbow], fore);
       }
+      clip_roll /= static_cast<double>(clip.poses.size());
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter);
+      REQUIRE(eigen.eigenvalues()(0) < 1e-9 * eigen.eigenvalues()(2));
+      const Eigen::Vector3d n = eigen.eigenvectors().col(0);
+      CHECK(std::abs(n.dot(upper)) < 1e-3);
+      // (the retargeted CMU clip carries a clear forearm roll, and its hinge is not the rest one:
+      // the body's rest forearm is off the clip's plane)
+      CHECK(std::abs(clip_roll) > 5 * M_PI / 180);
+      CHECK(std::abs(fore.dot(n)) > std::sin(10 * M_PI / 180));
+      double max_flexion = 0;
+      for (size_t i = 0; i < sampled.poses.size(); ++i) {
+        CAPTURE(i);
+        const Pose& b = sampled.poses[i];
+        const Eigen::Vector3d vb = b.local_rotation[elbow] * fore;
+        // Then every sampled elbow bends in the clip's hinge plane, from straight up to the
+        // sampler's limit, ...
+        CHECK(std::abs(vb.dot(n)) < 1e-6);
+        const double flexion = std::acos(std::clamp(vb.dot(upper), -1.0, 1.0));
+        CHECK(flexion <= 145.0 * M_PI / 180 + 1e-9);
+        max_flexion = std::max(max_flexion, flexion);
+        // ... and its forearm roll is the clip's mean (the plain sampler's is none)
+        CHECK(twist_about(b.local_rotation[elbow], fore) == doctest::Approx(clip_roll).epsilon(1e-6));
+        CHECK(twist_about(plain.poses[i].local_rotation[elbow], fore) == doctest::Approx(0.0).epsilon(1e-9));
+      }
+      CHECK(max_flexion > 120.0 * M_PI / 180);
     }
     // And a malformed spec names what is missing
-    CHECK(error_message([&] { (void)make_pose_set("upper-body-roll:200:4", body); }).find("upper-body-roll:N:seed:FILE") != std::string::npos);
+    CHECK(error_message([&] { (void)make_pose_set("upper-body-elbow:200:4", body); }).find("upper-body-elbow:N:seed:FILE") != std::string::npos);
   }
 }
 

@@ -111,7 +111,8 @@ class Estimator {
   /// model (k <= model k capacity and <= n, ...). On failure the Estimator is left uninitialised.
   [[nodiscard]] Status init(const BlobView& blob, const EstimatorConfig& config);
   /// The same from plain pointers (the trainer's matrices). `rest_bone_directions` (optional,
-  /// joint_count × 3) enables Estimate::joint_directions for rot6d.
+  /// joint_count × 3) enables Estimate::joint_directions for rot6d. Without the blob's skeleton
+  /// no part is known to be a limb, so part-knn does not align limb twists (see limb_parts).
   [[nodiscard]] Status init(const ModelView& model, const EstimatorConfig& config,
                             const float* rest_bone_directions = nullptr);
 
@@ -135,6 +136,13 @@ class Estimator {
   /// Forgets the filter's track.
   void reset_filter() { filter_.reset(); }
 
+  /// Parts that are limbs: two joints, the second hanging off the first with only inactive joints
+  /// between them in the blob's skeleton (an arm's shoulder and elbow). part-knn blends a limb's
+  /// neighbours' segment directions as well as their rotations and twists the upper joint so the
+  /// two agree (align_limb_twist): blended rotations keep the directions a silhouette shows but
+  /// not the twist that joins them. One flag per part, set by init from a BlobView.
+  const bool* limb_parts() const { return part_is_limb_; }
+
   bool initialised() const { return initialised_; }
   const ModelView& model() const { return model_; }
   const EstimatorConfig& config() const { return config_; }
@@ -144,6 +152,11 @@ class Estimator {
   const ConfidenceCalibration& confidence_calibration() const { return calibration_; }
 
  private:
+  [[nodiscard]] Status init_model(const ModelView& model, const EstimatorConfig& config,
+                                  const float* rest_bone_directions, const bool* part_is_limb);
+  /// part-knn on a limb part: aligns the blended pose's upper joint (align_limb_twist) with the
+  /// weighted mean of the neighbours' segment directions.
+  void align_limb(int32_t part, const int32_t* index, const float* weights, float* pose) const;
   [[nodiscard]] Status run(const uint64_t* packed, EstimateMethod method, int32_t exclude_index,
                            Estimate& out);
   /// The k_ nearest training images to `packed` (inside part `part`'s mask; -1 = whole image),
@@ -169,6 +182,7 @@ class Estimator {
   int32_t joint_count_ = 0;
   bool has_rest_directions_ = false;
   bool parts_cover_all_ = false;  ///< every active joint is in a part: part-knn needs no whole-image scan
+  bool part_is_limb_[kMaxParts] = {};
   float rest_bone_directions_[kMaxActiveJoints][3] = {};
   ConstantVelocityFilter filter_;
   ConfidenceCalibration calibration_;

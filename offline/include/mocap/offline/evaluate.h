@@ -39,11 +39,22 @@ struct EvaluationResult {
   int32_t joints = 0;                       ///< active joints (pose_dim / 6)
   std::vector<double> joint_geodesic_error_deg;  ///< n_test × joints, row-major: each joint's geodesic error
   std::vector<double> mean_joint_geodesic_deg;   ///< per joint (pose-vector order): mean over test poses
+  /// The geodesic error split the way a silhouette sees it: the error rotation R_true⁻¹·R_est
+  /// = swing · twist about the joint's rest bone direction. The swing moves the bone (its angle is the
+  /// bone direction error); the twist turns the bone about itself, which a silhouette shows only
+  /// through the child segment (a bent elbow) and the hand. n_test × joints, row-major, deg.
+  std::vector<double> joint_direction_error_deg, joint_twist_error_deg;
+  std::vector<double> mean_joint_direction_deg, mean_joint_twist_deg;  ///< per joint: mean over test poses
   double frac_over_threshold = 0;           ///< share of test poses with any joint's geodesic error
                                             ///< above kJointErrorThresholdDeg (issue 6)
   double seconds_per_query = 0;
   std::vector<float> estimates;             ///< n_test × pose_dim: the shipped pose vectors
 };
+
+/// |twist| (deg, [0, 180]) of the error rotation R_true⁻¹·R_est about the rest bone direction
+/// `axis` (any length): the angle of its swing-twist split's twist, from the quaternion's part
+/// along the axis. Row-major 3×3 rotations.
+double twist_error_deg(const float* r_true, const float* r_est, const float* axis);
 
 /// MPJPE (mm): for every test pose, the true pose with each active joint's local rotation replaced
 /// by the estimate's, forward kinematics on the body's skeleton, and the distance of each active

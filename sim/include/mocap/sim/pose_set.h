@@ -28,13 +28,18 @@ struct PoseSet {
 ///    both elbows flexed 0–145° about their hinge axes, with the same collision rejection against
 ///    the body without arms, and the two arms' axes kept 8 cm apart (about 25 % kept). Active joints:
 ///    upperarm01.L, lowerarm01.L, upperarm01.R, lowerarm01.R.
-///  - "upper-body-roll:N:seed:FILE[:stride]": "upper-body:N:seed" (the same draws, so the same arm
-///    directions, twists and flexions) with each forearm rolled about its own axis by the mean
-///    forearm roll of the clips of "bvh-upper-body:FILE[:stride]", per side. A silhouette cannot
-///    show that roll, so the estimate takes whatever its training poses hold. The retargeted CMU
-///    clips keep about 13° in every frame (opposite signs on the two sides); the plain sampler has
-///    none. (Centring the upper arm's twist range on the clips' mean twist was tried too and was
-///    worse: docs/protocol_b.md.) The trainer refuses held-out clips here as everywhere.
+///  - "upper-body-elbow:N:seed:FILE[:stride]": "upper-body:N:seed" (the same draws of arm direction,
+///    twist and flexion; the collision test keeps other ones, as the forearms point elsewhere)
+///    with each elbow built like the clips' of
+///    "bvh-upper-body:FILE[:stride]", per side. (1) The hinge: the clips' forearms, in the upper
+///    arm's frame, lie in one plane through the elbow (to 1e-12) whose normal is square to the upper
+///    arm and 21.6° from the rest geometry's upper × forearm axis, which "upper-body" uses (the
+///    body's rest forearm is 15.6° off that plane). The sampled forearm bends from straight about
+///    that normal. (2) The roll: each forearm is rolled about its own axis by the clips' mean roll
+///    (about 13°, opposite signs on the two sides), which a silhouette cannot show. With the rest
+///    axis, every clip-like elbow was 10–20° from any sampled one (docs/protocol_b.md). (Centring
+///    the upper arm's twist range on the clips' mean twist was tried too and was worse.) The
+///    trainer refuses held-out clips here as everywhere.
 ///  - "bvh:FILE[:stride]": every stride-th frame of a clip retargeted onto the body (Retargeter),
 ///    root pinned: zero translation and identity rotation, so the body faces +Z as the rigs expect.
 ///    Active joints: every mapped body joint but the root. Held-out clips are accepted here; the
