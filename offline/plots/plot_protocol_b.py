@@ -7,6 +7,9 @@
       per-joint mean geodesic error, one bar group per joint, one bar per LABEL and method
       (JSON from mocap-eval --json; its mean_joint_geodesic_deg and joints); several JSON files
       under one label (e.g. all held-out clips) are averaged weighted by their test frames.
+  plot_protocol_b.py split OUT.png METHOD LABEL=JSON[,JSON...] [...]
+      per joint, METHOD's mean geodesic error beside its two parts: the bone direction error and
+      the twist about the bone (mocap-eval's mean_joint_direction_deg / mean_joint_twist_deg).
   plot_protocol_b.py table LABEL=JSON[,JSON...] [...]
       prints the docs/protocol_b.md table rows (markdown); several files under one label are
       pooled the same way (means weighted by frames).
@@ -24,7 +27,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 def frames(csv_path, out_path, title):
     rows = list(csv.DictReader(open(csv_path)))
     methods = sorted({r["method"] for r in rows}, key=lambda m: [r["method"] for r in rows].index(m))
-    joints = [c[: -len("_deg")] for c in rows[0] if c.endswith("_deg") and c != "mean_geodesic_deg"]
+    joints = [c[: -len("_deg")] for c in rows[0] if c.endswith("_deg") and c != "mean_geodesic_deg"
+              and not c.endswith(("_direction_deg", "_twist_deg"))]
     fig, axes = plt.subplots(len(methods), 1, figsize=(10, 3.2 * len(methods)), sharex=True, squeeze=False)
     for ax, method in zip(axes[:, 0], methods):
         mine = [r for r in rows if r["method"] == method]
@@ -42,6 +46,7 @@ def frames(csv_path, out_path, title):
 
 
 POOLED = ["mean_geodesic_deg", "mean_deg", "mpjpe_mm", "frac_over_15deg", "nearest_training_pose_deg"]
+PER_JOINT = ["mean_joint_geodesic_deg", "mean_joint_direction_deg", "mean_joint_twist_deg"]
 
 
 def pooled(paths):
@@ -50,17 +55,19 @@ def pooled(paths):
     for path in paths.split(","):
         for e in json.load(open(path)):
             m = methods.setdefault(e["method"], {"method": e["method"], "joints": e["joints"], "n_test": 0,
-                                                 "mean_joint_geodesic_deg": [0.0] * len(e["joints"]),
+                                                 **{k: [0.0] * len(e["joints"]) for k in PER_JOINT},
                                                  **{k: 0.0 for k in POOLED}})
             n = e["n_test"]
             m["n_test"] += n
             for k in POOLED:
                 m[k] += n * e[k]
-            m["mean_joint_geodesic_deg"] = [a + n * b for a, b in zip(m["mean_joint_geodesic_deg"], e["mean_joint_geodesic_deg"])]
+            for k in PER_JOINT:  # (files from before the direction / twist split have only the first)
+                m[k] = [a + n * b for a, b in zip(m[k], e.get(k, [float("nan")] * len(e["joints"])))]
     for m in methods.values():
         for k in POOLED:
             m[k] /= m["n_test"]
-        m["mean_joint_geodesic_deg"] = [a / m["n_test"] for a in m["mean_joint_geodesic_deg"]]
+        for k in PER_JOINT:
+            m[k] = [a / m["n_test"] for a in m[k]]
     return list(methods.values())
 
 
@@ -86,6 +93,36 @@ def bars(out_path, pairs):
     fig.savefig(out_path, dpi=110)
 
 
+def split(out_path, method, pairs):
+    groups = []
+    joints = None
+    for pair in pairs:
+        label, paths = pair.split("=", 1)
+        for entry in pooled(paths):
+            if entry["method"] == method:
+                joints = joints or entry["joints"]
+                groups.append((label, entry))
+    if not groups:
+        sys.exit(f"split: no '{method}' entries in the files given")
+    parts = [("mean_joint_geodesic_deg", "geodesic"), ("mean_joint_direction_deg", "bone direction"),
+             ("mean_joint_twist_deg", "twist about the bone")]
+    width = 0.8 / (len(groups) * len(parts))
+    fig, ax = plt.subplots(figsize=(10, 4))
+    for g, (label, entry) in enumerate(groups):
+        for p, (key, name) in enumerate(parts):
+            i = g * len(parts) + p
+            ax.bar([j + i * width for j in range(len(joints))], entry[key], width, label=f"{label}: {name}",
+                   color=f"C{p}", alpha=1.0 - 0.45 * g)
+    ax.set_xticks([j + 0.4 - width / 2 for j in range(len(joints))])
+    ax.set_xticklabels(joints)
+    ax.set_ylabel(f"{method}: mean error (deg)")
+    ax.axhline(4.0, color="k", ls="--", lw=0.7, label="goal: 4 deg mean")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out_path, dpi=110)
+
+
 def table(pairs):
     print("| set | method | n_test | geodesic mean (deg) | bone direction mean (deg) | MPJPE (mm) | "
           "frames any joint > 15 deg | per joint (deg) | nearest training pose (deg) |")
@@ -104,6 +141,8 @@ if __name__ == "__main__":
         frames(sys.argv[2], sys.argv[3], sys.argv[4])
     elif len(sys.argv) >= 3 and sys.argv[1] == "table":
         table(sys.argv[2:])
+    elif len(sys.argv) >= 5 and sys.argv[1] == "split":
+        split(sys.argv[2], sys.argv[3], sys.argv[4:])
     elif len(sys.argv) >= 4 and sys.argv[1] == "bars":
         bars(sys.argv[2], sys.argv[3:])
     else:
