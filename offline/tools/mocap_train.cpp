@@ -306,11 +306,14 @@ int main(int argc, char** argv) {
       // The image methods never read the manifold; zeros keep the view valid.
       const std::vector<float> zeros(static_cast<size_t>(fit.n) * static_cast<size_t>(fit.d), 0.0f);
       fit.kernel_weights = fit.training_embedding = zeros.data();
+      // Through the blob's skeleton, as the firmware runs it (part-knn's limbs need the joints).
+      BlobView fit_blob = full;
+      fit_blob.model = fit;
       auto estimator = std::make_unique<Estimator>();
       EstimatorConfig config;
       config.filter = false;
       config.method = EstimateMethod::kImageKnn;
-      if (!estimator->init(fit, config).ok()) throw sim::Error("the validation model's estimator does not start");
+      if (!estimator->init(fit_blob, config).ok()) throw sim::Error("the validation model's estimator does not start");
       const PoseError error = geodesic_error_deg(joints);
       double best = oos_validation_mean;
       default_method = EstimateMethod::kOutOfSample;
