@@ -75,8 +75,22 @@ TEST_SUITE("firmware.zero_allocation") {
   }
 
   TEST_CASE("part-knn on a blob with parts and fixed crops allocates nothing: open, init, estimate, from packed") {
-    // Given a two-limb blob (two parts, fixed crops) and the frames of 20 angle pairs
-    const std::vector<uint8_t> blob = write_blob(test::two_bar_model(150, 0.1, 1.5, 31));
+    // Given a two-limb blob (two parts, fixed crops), or the same with both joints in one limb part
+    // (the second hanging off the first, so part-knn aligns its twist), and the frames of 20 angle pairs
+    bool limb = false;
+    SUBCASE("two one-joint parts") { limb = false; }
+    SUBCASE("one limb part") { limb = true; }
+    CAPTURE(limb);
+    BlobContents contents = test::two_bar_model(150, 0.1, 1.5, 31);
+    if (limb) {
+      BlobPart both{};
+      both.first_joint = 0;
+      both.joint_count = 2;
+      contents.parts = {both};
+      contents.part_masks = test::tile_columns_mask(contents.m, 0, kTileSide);
+      contents.joints[2].parent = 1;
+    }
+    const std::vector<uint8_t> blob = write_blob(contents);
     std::vector<std::vector<test::Mask>> scenes;
     for (int i = 0; i < 20; ++i) scenes.push_back(test::two_bar_scene(0.15 + 0.065 * i, 1.4 - 0.06 * i));
     const test::Mask empty = test::blank_mask(240, 120);
@@ -87,8 +101,8 @@ TEST_SUITE("firmware.zero_allocation") {
     const bool opened = open_blob(blob.data(), blob.size(), view).ok();
     EstimatorConfig cfg;
     cfg.method = EstimateMethod::kPartKnn;
-    const bool initialised = opened && view.model.part_count == 2 && view.model.fixed_crop &&
-                             g_estimator.init(view, cfg).ok();
+    const bool initialised = opened && view.model.part_count == (limb ? 1 : 2) && view.model.fixed_crop &&
+                             g_estimator.init(view, cfg).ok() && g_estimator.limb_parts()[0] == limb;
     int ok_count = 0, status_count = 0;
     uint64_t t_ns = 1'000'000'000ull;
     for (uint64_t seq = 0; initialised && seq < 500; ++seq, t_ns += 10'000'000) {
