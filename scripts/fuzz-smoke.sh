@@ -9,7 +9,7 @@ cmake --build --preset fuzz --target fuzz_blob fuzz_preprocess fuzz_seed_blob
 bin=build/fuzz/tests/fuzz
 corpus=build/fuzz/fuzz-corpus
 mkdir -p "$corpus/blob" "$corpus/preprocess"
-"$bin/fuzz_seed_blob" "$corpus/blob/seed.blob"
+"$bin/fuzz_seed_blob" "$corpus/blob/seed.blob" "$corpus/blob/seed_limb.blob"
 # One 200x160 frame with a filled box, as a preprocess seed: m=1, threshold 1, then the sizes.
 printf '\x00\x01\xc8\x00\xa0\x00\x00\x00\x00\x00\x00\xff\xff\x00' > "$corpus/preprocess/seed.bin"
 status=0

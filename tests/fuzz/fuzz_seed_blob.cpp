@@ -1,7 +1,10 @@
 // Writes the seed blob for fuzz_blob: a valid 20-sample synthetic model in the newest format, with
 // two parts and fixed crops (the two-bar model), so mutations reach the parts section and the
 // crops and a bit order that is not the identity (the bits reversed, the images and masks stored
-// in that order), so estimate() packs the fuzzed frames through it. Usage: fuzz_seed_blob PATH
+// in that order), so estimate() packs the fuzzed frames through it. With LIMB_PATH, also the same
+// model with both joints in one limb part (the second hanging off the first through an inactive
+// joint), so mutations reach Estimator::init's limb walk and part-knn's twist alignment.
+// Usage: fuzz_seed_blob PATH [LIMB_PATH]
 #include <cstdio>
 #include <cstdint>
 #include <exception>
@@ -10,13 +13,23 @@
 #include "synthetic_model.h"
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: %s PATH\n", argv[0]);
+  if (argc != 2 && argc != 3) {
+    std::fprintf(stderr, "usage: %s PATH [LIMB_PATH]\n", argv[0]);
     return 2;
   }
   try {
     using namespace mocap;
     BlobContents c = test::two_bar_model(20, 0.1, 1.5, 3, 6, 4);
+    BlobContents limb = c;
+    BlobPart both{};
+    both.first_joint = 0;
+    both.joint_count = 2;
+    limb.parts = {both};
+    limb.part_masks = test::tile_columns_mask(c.m, 0, kTileSide);
+    const float zero[3] = {0, 0, 0}, x_axis[3] = {1, 0, 0};
+    limb.joints = {c.joints[0], c.joints[1], make_blob_joint("mid", 1, false, zero, x_axis), c.joints[2]};
+    limb.joints[3].parent = 2;
+    if (argc == 3) save_blob(argv[2], limb);
     const int32_t bits = c.m * kTileBits, words = words_per_image(c.m);
     for (int32_t b = 0; b < bits; ++b) c.bit_order.push_back(static_cast<uint16_t>(bits - 1 - b));
     auto reorder = [&](std::vector<uint64_t>& v) {
