@@ -157,7 +157,14 @@ bool align_limb_twist(float* r_upper, const float* r_lower, const float* rest_up
   if (!normalise3(bone)) return false;
   cross3(bone, u, axis);
   const float swing = std::atan2(std::sqrt(dot3(axis, axis)), dot3(bone, u));
-  if (normalise3(axis)) rotate_left(r, axis, swing);
+  if (normalise3(axis)) {
+    rotate_left(r, axis, swing);
+  } else if (dot3(bone, u) < 0.0f) {
+    // Opposite directions: any axis square to the bone turns it over.
+    const float other[3] = {std::fabs(bone[0]) < 0.9f ? 1.0f : 0.0f, std::fabs(bone[0]) < 0.9f ? 0.0f : 1.0f, 0.0f};
+    cross3(bone, other, axis);
+    if (normalise3(axis)) rotate_left(r, axis, swing);
+  }
   // Twist about u: the child bone's and the target's components across u, each as long as the
   // sine of its bend.
   float swung[3], child[3];

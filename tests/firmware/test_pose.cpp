@@ -170,6 +170,19 @@ TEST_SUITE("firmware.pose") {
     }
   }
 
+  TEST_CASE("align_limb_twist turns a bone over onto the opposite direction") {
+    float r[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const float x[3] = {1, 0, 0}, minus_x[3] = {-1, 0, 0}, y[3] = {0, 1, 0};
+    float lower[9];
+    const float z[3] = {0, 0, 1};
+    axis_rotation(z, 60.0f, lower);
+    REQUIRE(align_limb_twist(r, lower, x, x, minus_x, y));
+    check_rotation(r);
+    float bone[3];
+    apply(r, x, bone);
+    CHECK(direction_angle_rad(bone, minus_x) < 1e-3f);
+  }
+
   TEST_CASE("align_limb_twist refuses degenerate segment directions and leaves the rotation alone") {
     const float id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
     float r[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
