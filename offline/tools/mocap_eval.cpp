@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
   app.add_option("--test", test_spec, "test pose set, e.g. left-arm:200:99 (disjoint seed from training)")->required();
   app.add_option("--rig", rig_path, "calibration.toml (default: the cameras stored in the blob)");
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
-  app.add_option("--method", methods, "oos, resolve, image-knn (repeatable)")->capture_default_str();
+  app.add_option("--method", methods, "oos, resolve, image-knn, part-knn (repeatable)")->capture_default_str();
   app.add_option("--k-out", k_out, "manifold neighbours (0 = the blob's)")->capture_default_str();
   app.add_option("--json", json_path, "write the summary as JSON to FILE");
   app.add_option("--per-pose-csv", per_pose_csv_path, "multi-joint sets: write every test pose's per-joint geodesic "
@@ -174,7 +174,7 @@ int main(int argc, char** argv) {
       if (!noise_text.empty()) throw sim::Error("--noise-sweep: give it without --noise (the sweep sets the noise)");
       for (const std::string& m : methods)
         if (parse_eval_method(m) != EvalMethod::kResolve) sweep_methods.push_back(parse_eval_method(m));
-      if (sweep_methods.empty()) throw sim::Error("--noise-sweep: needs --method oos or image-knn (resolve has no confidence)");
+      if (sweep_methods.empty()) throw sim::Error("--noise-sweep: needs --method oos, image-knn or part-knn (resolve has no confidence)");
       sweep_levels = sweep_text == "all" ? default_noise_levels(sweep_seed) : parse_noise_levels(sweep_text, sweep_seed);
     }
     if (noise.jitter_rotation_deg > 0 || noise.jitter_translation_mm > 0)
