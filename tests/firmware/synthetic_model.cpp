@@ -198,6 +198,19 @@ BlobContents two_bar_model(int32_t n, double lo_rad, double hi_rad, uint64_t see
   return c;
 }
 
+void join_two_bar_parts(BlobContents& c, bool chain) {
+  BlobPart both{};
+  both.first_joint = 0;
+  both.joint_count = 2;
+  c.parts = {both};
+  c.part_masks = tile_columns_mask(c.m, 0, kTileSide);
+  if (chain) {
+    const float zero[3] = {0, 0, 0}, x_axis[3] = {1, 0, 0};
+    c.joints = {c.joints[0], c.joints[1], make_blob_joint("mid", 1, false, zero, x_axis), c.joints[2]};
+    c.joints[3].parent = 2;
+  }
+}
+
 std::vector<uint64_t> random_images(int32_t n, int32_t m, uint64_t seed, double density) {
   const int32_t words = words_per_image(m);
   std::vector<uint64_t> images(static_cast<size_t>(n) * words, 0);

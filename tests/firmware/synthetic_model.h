@@ -59,6 +59,11 @@ void two_bar_crops(PixelBox* out);
 BlobContents two_bar_model(int32_t n, double lo_rad, double hi_rad, uint64_t seed, int32_t k = 8,
                            int32_t k_out = 4, std::vector<double>* angles_out = nullptr);
 
+/// Puts the two-bar model's two joints into one part (every tile bit in its mask). With `chain`
+/// the second joint also hangs off the first through an inactive joint "mid" (joints root, left,
+/// mid, right), which makes the part a limb (Estimator::limb_parts); without, they stay siblings.
+void join_two_bar_parts(BlobContents& c, bool chain);
+
 /// Random packed images with zero pad bits, seeded.
 std::vector<uint64_t> random_images(int32_t n, int32_t m, uint64_t seed, double density = 0.5);
 

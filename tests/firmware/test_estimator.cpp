@@ -284,13 +284,9 @@ TEST_SUITE("firmware.estimator.part_knn") {
 
   TEST_CASE("a part is a limb when its second joint hangs off its first through inactive joints only") {
     // Given the two-limb model's two joints in one part, as siblings of the root
-    BlobContents c = test::two_bar_model(60, 0.1, 1.5, 77, 8, 4);
-    BlobPart both{};
-    both.first_joint = 0;
-    both.joint_count = 2;
-    c.parts = {both};
-    c.part_masks = test::tile_columns_mask(c.m, 0, kTileSide);
-    const float zero[3] = {0, 0, 0}, x_axis[3] = {1, 0, 0};
+    const BlobContents model = test::two_bar_model(60, 0.1, 1.5, 77, 8, 4);
+    BlobContents c = model;
+    test::join_two_bar_parts(c, false);
     const auto limbs_of = [](const BlobContents& contents, bool& limb) {
       const std::vector<uint8_t> bytes = write_blob(contents);
       BlobView view;
@@ -310,8 +306,8 @@ TEST_SUITE("firmware.estimator.part_knn") {
     limbs_of(c, limb);
     CHECK_FALSE(limb);
     // When the second hangs off the first through an inactive joint (root, left, mid, right)
-    c.joints = {make_blob_joint("root", -1, false, zero, zero), make_blob_joint("left", 0, true, zero, x_axis),
-                make_blob_joint("mid", 1, false, zero, x_axis), make_blob_joint("right", 2, true, zero, x_axis)};
+    c = model;
+    test::join_two_bar_parts(c, true);
     limbs_of(c, limb);
     CHECK(limb);
     // and when it is the first's child

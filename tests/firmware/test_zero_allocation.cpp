@@ -82,14 +82,7 @@ TEST_SUITE("firmware.zero_allocation") {
     SUBCASE("one limb part") { limb = true; }
     CAPTURE(limb);
     BlobContents contents = test::two_bar_model(150, 0.1, 1.5, 31);
-    if (limb) {
-      BlobPart both{};
-      both.first_joint = 0;
-      both.joint_count = 2;
-      contents.parts = {both};
-      contents.part_masks = test::tile_columns_mask(contents.m, 0, kTileSide);
-      contents.joints[2].parent = 1;
-    }
+    if (limb) test::join_two_bar_parts(contents, true);
     const std::vector<uint8_t> blob = write_blob(contents);
     std::vector<std::vector<test::Mask>> scenes;
     for (int i = 0; i < 20; ++i) scenes.push_back(test::two_bar_scene(0.15 + 0.065 * i, 1.4 - 0.06 * i));

@@ -21,14 +21,7 @@ int main(int argc, char** argv) {
     using namespace mocap;
     BlobContents c = test::two_bar_model(20, 0.1, 1.5, 3, 6, 4);
     BlobContents limb = c;
-    BlobPart both{};
-    both.first_joint = 0;
-    both.joint_count = 2;
-    limb.parts = {both};
-    limb.part_masks = test::tile_columns_mask(c.m, 0, kTileSide);
-    const float zero[3] = {0, 0, 0}, x_axis[3] = {1, 0, 0};
-    limb.joints = {c.joints[0], c.joints[1], make_blob_joint("mid", 1, false, zero, x_axis), c.joints[2]};
-    limb.joints[3].parent = 2;
+    test::join_two_bar_parts(limb, true);
     if (argc == 3) save_blob(argv[2], limb);
     const int32_t bits = c.m * kTileBits, words = words_per_image(c.m);
     for (int32_t b = 0; b < bits; ++b) c.bit_order.push_back(static_cast<uint16_t>(bits - 1 - b));
