@@ -462,7 +462,7 @@ double twist_about(const Eigen::Quaterniond& q, const Eigen::Vector3d& axis) {
 }
 
 // "N:seed:FILE[:stride]" of upper-body-elbow (pose_set.h): the upper-body sampler with the clips'
-// mean forearm roll.
+// elbow hinge and mean forearm roll.
 PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, const Body& body) {
   const size_t first = rest.find(':');
   const size_t second = first == std::string::npos ? std::string::npos : rest.find(':', first + 1);
@@ -487,6 +487,10 @@ PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, c
       roll += twist_about(e, arm.fore_direction);
     }
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter);
+    // A plane needs two spread directions: clips whose elbow never bends fix no hinge.
+    if (!(eigen.eigenvalues()(1) > 1e-6 * eigen.eigenvalues()(2)))
+      throw Error("spec '" + spec + "': the clips' " + body.skeleton.names[static_cast<size_t>(arm.elbow)] +
+                  " hardly bends, so it gives no hinge axis");
     Eigen::Vector3d hinge = eigen.eigenvectors().col(0);
     hinge = (hinge - hinge.dot(arm.upper_direction) * arm.upper_direction).normalized();
     if (hinge.cross(arm.upper_direction).dot(arm.fore_direction) < 0) hinge = -hinge;

@@ -237,6 +237,9 @@ TEST_SUITE("pose_set") {
       }
       CHECK(max_flexion > 120.0 * M_PI / 180);
     }
+    // A single clip frame (a stride past the clip's end) spans no plane: the error names the joint
+    CHECK(error_message([&] { (void)make_pose_set("upper-body-elbow:20:4:" + k_clip_02_01 + ":100000", body); })
+              .find("lowerarm01.L hardly bends") != std::string::npos);
     // And a malformed spec names what is missing
     CHECK(error_message([&] { (void)make_pose_set("upper-body-elbow:200:4", body); }).find("upper-body-elbow:N:seed:FILE") != std::string::npos);
   }
