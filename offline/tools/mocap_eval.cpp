@@ -127,7 +127,8 @@ int main(int argc, char** argv) {
   app.add_option("--k-out", k_out, "manifold neighbours (0 = the blob's)")->capture_default_str();
   app.add_option("--json", json_path, "write the summary as JSON to FILE");
   app.add_option("--per-pose-csv", per_pose_csv_path, "multi-joint sets: write every test pose's per-joint geodesic "
-                                                      "error (deg) and segment-end distance (mm), per method, to FILE");
+                                                      "error (deg), segment-end distance (mm), bone direction error "
+                                                      "and twist about the bone (deg), per method, to FILE");
   app.add_option("--threads", threads, "render threads (0 = all cores)")->capture_default_str();
   app.add_option("--plots", plots_dir, "write the paper's figures (PNG, with their CSV data) to DIR");
   app.add_option("--noise", noise_text, "noise on the test images/cameras, e.g. flips=0.05,seed=3 (sim/noise.h); "
