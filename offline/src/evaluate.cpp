@@ -42,10 +42,8 @@ double percentile(std::vector<double> v, double p) {
 double twist_error_deg(const float* r_true, const float* r_est, const float* axis) {
   const Eigen::Matrix3d t = Eigen::Map<const Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(r_true).cast<double>();
   const Eigen::Matrix3d e = Eigen::Map<const Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(r_est).cast<double>();
-  const Eigen::Quaterniond q(t.transpose() * e);
   const Eigen::Vector3d b = Eigen::Vector3f(axis[0], axis[1], axis[2]).cast<double>().normalized();
-  const double along = q.vec().dot(b);
-  return 2.0 * std::atan2(std::abs(along), std::abs(q.w())) * kDegPerRad;  // q and −q: the same rotation
+  return std::abs(sim::twist_about(Eigen::Quaterniond(t.transpose() * e), b)) * kDegPerRad;
 }
 
 EvalMethod parse_eval_method(const std::string& text) {

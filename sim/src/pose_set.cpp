@@ -451,16 +451,6 @@ void mirror_upper_body(PoseSet& set, const Body& body) {
   }
 }
 
-// Signed angle (rad) of q's twist about the unit axis `axis` (swing-twist decomposition: q = swing · twist).
-double twist_about(const Eigen::Quaterniond& q, const Eigen::Vector3d& axis) {
-  const Eigen::Quaterniond swing = Eigen::Quaterniond::FromTwoVectors(axis, q * axis);
-  const Eigen::Quaterniond twist = swing.inverse() * q;
-  double angle = 2.0 * std::atan2(Eigen::Vector3d(twist.x(), twist.y(), twist.z()).dot(axis), twist.w());
-  if (angle > k_pi) angle -= 2.0 * k_pi;
-  if (angle < -k_pi) angle += 2.0 * k_pi;
-  return angle;
-}
-
 // "N:seed:FILE[:stride]" of upper-body-elbow (pose_set.h): the upper-body sampler with the clips'
 // elbow hinge and mean forearm roll.
 PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, const Body& body) {

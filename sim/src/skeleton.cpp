@@ -2,7 +2,12 @@
 
 #include <mocap/sim/error.h>
 
+#include <cmath>
+
 namespace mocap::sim {
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}  // namespace
 
 int32_t Skeleton::find(std::string_view name) const {
   for (size_t i = 0; i < names.size(); ++i) {
@@ -57,6 +62,15 @@ std::vector<Eigen::Vector3d> rest_heads_m(const Skeleton& skeleton) {
     heads[j] = skeleton.rest_offset_m[j] + (p < 0 ? Eigen::Vector3d::Zero() : heads[static_cast<size_t>(p)]);
   }
   return heads;
+}
+
+double twist_about(const Eigen::Quaterniond& q, const Eigen::Vector3d& axis) {
+  const Eigen::Quaterniond swing = Eigen::Quaterniond::FromTwoVectors(axis, q * axis);
+  const Eigen::Quaterniond twist = swing.inverse() * q;
+  double angle = 2.0 * std::atan2(Eigen::Vector3d(twist.x(), twist.y(), twist.z()).dot(axis), twist.w());
+  if (angle > kPi) angle -= 2.0 * kPi;
+  if (angle < -kPi) angle += 2.0 * kPi;
+  return angle;
 }
 
 }  // namespace mocap::sim

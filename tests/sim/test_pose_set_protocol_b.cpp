@@ -35,8 +35,9 @@ bool is_upper_body_joint(const std::string& name) {
   return std::find(joints.begin(), joints.end(), name) != joints.end();
 }
 
-// Signed twist (rad) of q about the unit axis (q = swing · twist).
-double twist_about(const Eigen::Quaterniond& q, const Eigen::Vector3d& axis) {
+// Signed twist (rad) of q about the unit axis (q = swing · twist): the test's own, independent of
+// sim::twist_about that the sampler uses.
+double reference_twist(const Eigen::Quaterniond& q, const Eigen::Vector3d& axis) {
   const Eigen::Quaterniond swing = Eigen::Quaterniond::FromTwoVectors(axis, q * axis);
   const Eigen::Quaterniond t = swing.inverse() * q;
   double a = 2.0 * std::atan2(Eigen::Vector3d(t.x(), t.y(), t.z()).dot(axis), t.w());
@@ -209,7 +210,7 @@ TEST_SUITE("pose_set") {
       for (const Pose& p : clip.poses) {
         const Eigen::Vector3d v = p.local_rotation[elbow] * fore;
         scatter += v * v.transpose();
-        clip_roll += twist_about(p.local_rotation[elbow], fore);
+        clip_roll += reference_twist(p.local_rotation[elbow], fore);
       }
       clip_roll /= static_cast<double>(clip.poses.size());
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter);
@@ -232,8 +233,8 @@ TEST_SUITE("pose_set") {
         CHECK(flexion <= 145.0 * M_PI / 180 + 1e-9);
         max_flexion = std::max(max_flexion, flexion);
         // ... and its forearm roll is the clip's mean (the plain sampler's is none)
-        CHECK(twist_about(b.local_rotation[elbow], fore) == doctest::Approx(clip_roll).epsilon(1e-6));
-        CHECK(twist_about(plain.poses[i].local_rotation[elbow], fore) == doctest::Approx(0.0).epsilon(1e-9));
+        CHECK(reference_twist(b.local_rotation[elbow], fore) == doctest::Approx(clip_roll).epsilon(1e-6));
+        CHECK(reference_twist(plain.poses[i].local_rotation[elbow], fore) == doctest::Approx(0.0).epsilon(1e-9));
       }
       CHECK(max_flexion > 120.0 * M_PI / 180);
     }

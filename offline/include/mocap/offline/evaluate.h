@@ -52,8 +52,8 @@ struct EvaluationResult {
 };
 
 /// |twist| (deg, [0, 180]) of the error rotation R_true⁻¹·R_est about the rest bone direction
-/// `axis` (any length): the angle of its swing-twist split's twist, from the quaternion's part
-/// along the axis. Row-major 3×3 rotations.
+/// `axis` (any length): the angle of its swing-twist split's twist (sim::twist_about). Row-major
+/// 3×3 rotations.
 double twist_error_deg(const float* r_true, const float* r_est, const float* axis);
 
 /// MPJPE (mm): for every test pose, the true pose with each active joint's local rotation replaced

@@ -41,4 +41,8 @@ void world_from_joint(const Skeleton& skeleton, const Pose& pose, std::vector<Ei
 /// Rest head positions (m) of all joints: the sum of rest offsets along the chain.
 std::vector<Eigen::Vector3d> rest_heads_m(const Skeleton& skeleton);
 
+/// Signed angle (rad, [−π, π]) of q's twist about the unit axis `axis`, from the swing-twist
+/// decomposition q = swing · twist (the swing takes `axis` to q·axis by the smallest turn).
+double twist_about(const Eigen::Quaterniond& q, const Eigen::Vector3d& axis);
+
 }  // namespace mocap::sim
