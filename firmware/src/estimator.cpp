@@ -90,6 +90,19 @@ Status Estimator::init_model(const ModelView& model, const EstimatorConfig& conf
                        config.method == EstimateMethod::kPartKnn ? "config.method (part-knn needs a blob with parts)"
                                                                  : "config.method",
                        static_cast<int64_t>(config.method), model.part_count > 0 ? 2 : 1);
+  coarse_ = config.coarse_candidates > 0 && model.part_count > 0;
+  if (coarse_ && config.coarse_candidates < k)
+    return make_status(StatusCode::kBelowMinimum, "config.coarse_candidates", config.coarse_candidates, k);
+  if (config.coarse_candidates > kMaxCoarseCandidates)
+    return make_status(StatusCode::kAboveCapacity, "config.coarse_candidates", config.coarse_candidates,
+                       kMaxCoarseCandidates);
+  if (config.coarse_candidates < 0)
+    return make_status(StatusCode::kBelowMinimum, "config.coarse_candidates", config.coarse_candidates, 0);
+  coarse_parts_.clear();
+  if (coarse_) {
+    st = coarse_parts_.build(model);
+    if (!st.ok()) return st;
+  }
   if (!filter_.configure(config.kalman, model.pose_dim))
     return make_status(StatusCode::kBadValue, "config.kalman", -1, 0);
   for (int32_t j = 0; j < model.n; ++j)
@@ -229,9 +242,20 @@ Status Estimator::neighbours_and_weights(const uint64_t* packed, int32_t part, i
   const int32_t words = mv.words_per_image;
   const uint64_t* mask = part >= 0 ? mv.part_masks + int64_t(part) * words : nullptr;
   HammingNeighbour nn[kMaxK];
-  const int32_t k = part >= 0 ? knn_hamming_masked(packed, mv.packed_images, mv.n, words, mask, k_, exclude_index, nn,
-                                                   part_popcounts_[part])
-                              : knn_hamming(packed, mv.packed_images, mv.n, words, k_, exclude_index, nn, image_popcounts_);
+  int32_t k = 0;
+  if (part >= 0 && coarse_) {
+    // Coarse to fine: the nearest candidates on the pooled bits, then the exact distance of those.
+    uint64_t pooled[(kMaxCoarseCells + 63) / 64];
+    HammingNeighbour candidates[kMaxCoarseCandidates];
+    coarse_parts_.pool(packed, part, pooled);
+    const int32_t found = knn_hamming(pooled, coarse_parts_.images(part), mv.n, coarse_parts_.words(part),
+                                      config_.coarse_candidates, exclude_index, candidates);
+    k = rerank_hamming_masked(packed, mv.packed_images, words, mask, candidates, found, k_, nn);
+  } else {
+    k = part >= 0 ? knn_hamming_masked(packed, mv.packed_images, mv.n, words, mask, k_, exclude_index, nn,
+                                       part_popcounts_[part])
+                  : knn_hamming(packed, mv.packed_images, mv.n, words, k_, exclude_index, nn, image_popcounts_);
+  }
   if (k < k_) return make_status(StatusCode::kAboveCapacity, part >= 0 ? "k (part candidates)" : "k (candidates)", k_, k);
   for (int32_t j = 0; j < k; ++j) {
     index[j] = nn[j].index;

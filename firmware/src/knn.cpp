@@ -114,6 +114,22 @@ int32_t knn_hamming_masked(const uint64_t* query, const uint64_t* images, int32_
   return count;
 }
 
+int32_t rerank_hamming_masked(const uint64_t* query, const uint64_t* images, int32_t words, const uint64_t* mask,
+                              const HammingNeighbour* candidates, int32_t count, int32_t k, HammingNeighbour* out) {
+  if (k < 1 || count < 1 || words < 0) return 0;
+  int32_t lo, hi;
+  mask_word_span(mask, words, lo, hi);
+  // Index as the tie-break, so the order does not depend on the candidates' (coarse) order.
+  const auto key = [](const HammingNeighbour& e) { return (uint64_t{e.distance} << 32) | static_cast<uint32_t>(e.index); };
+  int32_t found = 0;
+  for (int32_t c = 0; c < count; ++c) {
+    const int32_t j = candidates[c].index;
+    const HammingNeighbour entry{j, detail::hamming_masked_kernel(query + lo, images + int64_t(j) * words + lo, mask + lo, hi - lo)};
+    if (found < k || key(entry) < key(out[k - 1])) found = insert_sorted(out, found, k, entry, key);
+  }
+  return found;
+}
+
 int32_t knn_euclidean(const float* query, const float* points, int32_t n, int32_t d, int32_t k,
                       int32_t exclude_index, EuclideanNeighbour* out) {
   if (k < 1 || n < 1 || d < 1) return 0;

@@ -117,7 +117,7 @@ int main(int argc, char** argv) {
   std::string per_pose_csv_path;
   std::string blob_path, test_spec, rig_path, body_path = sim::default_body_path(), json_path, plots_dir, noise_text;
   std::vector<std::string> methods{"oos"};
-  int32_t k_out = 0, threads = 0;
+  int32_t k_out = 0, threads = 0, coarse_candidates = EstimatorConfig{}.coarse_candidates;
   bool quiet = false;
   app.add_option("--blob", blob_path, "model blob from mocap-train")->required();
   app.add_option("--test", test_spec, "test pose set, e.g. left-arm:200:99 (disjoint seed from training)")->required();
@@ -125,6 +125,9 @@ int main(int argc, char** argv) {
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
   app.add_option("--method", methods, "oos, resolve, image-knn, part-knn (repeatable)")->capture_default_str();
   app.add_option("--k-out", k_out, "manifold neighbours (0 = the blob's)")->capture_default_str();
+  app.add_option("--coarse-candidates", coarse_candidates,
+                 "part-knn: candidates of the 2x2-pooled first scan per part (0 = one exact scan)")
+      ->capture_default_str();
   app.add_option("--json", json_path, "write the summary as JSON to FILE");
   app.add_option("--per-pose-csv", per_pose_csv_path, "multi-joint sets: write every test pose's per-joint geodesic "
                                                       "error (deg), segment-end distance (mm), bone direction error "
@@ -232,7 +235,7 @@ int main(int argc, char** argv) {
     std::vector<EvaluationResult> results;
     std::printf("  %-10s %9s %9s %9s %12s %12s\n", "method", "mean_deg", "p95_deg", "max_deg", "geodesic_deg", "ms/query");
     for (size_t i = 0; i < methods.size(); ++i) {
-      results.push_back(evaluate_blob(blob, test, parse_eval_method(methods[i]), k_out, &body));
+      results.push_back(evaluate_blob(blob, test, parse_eval_method(methods[i]), k_out, &body, coarse_candidates));
       const EvaluationResult& r = results.back();
       // MPJPE only where it says more than the angle: sets with several joints (elbows, wrists).
       const bool multi_joint = test.active_joints.size() > 1;

@@ -197,8 +197,24 @@ int main(int argc, char** argv) {
     // Every method the blob allows, on the same queries, one after another: the default method
     // beside its peers in one run on one machine state.
     std::string methods_json;
-    for (EstimateMethod method : {EstimateMethod::kOutOfSample, EstimateMethod::kImageKnn, EstimateMethod::kPartKnn}) {
+    // part-knn twice: with the coarse-to-fine scan (the default) and with one exact scan, its peer;
+    // the exact run also counts how many of its first part's k neighbours the coarse run found.
+    struct Run {
+      EstimateMethod method;
+      bool exact;
+    };
+    int32_t coarse_words = 0;  // all parts' pooled words per training image
+    for (int32_t p = 0; p < g_estimator.coarse_parts().part_count(); ++p) coarse_words += g_estimator.coarse_parts().words(p);
+    std::vector<std::vector<int32_t>> coarse_neighbours;
+    int64_t exact_neighbours = 0, found_neighbours = 0;
+    for (const Run run : {Run{EstimateMethod::kOutOfSample, false}, Run{EstimateMethod::kImageKnn, false},
+                          Run{EstimateMethod::kPartKnn, false}, Run{EstimateMethod::kPartKnn, true}}) {
+      const EstimateMethod method = run.method;
       if (method == EstimateMethod::kPartKnn && view.model.part_count == 0) continue;
+      if (run.exact) {
+        config.coarse_candidates = 0;
+        if (!g_estimator.init(view, config).ok()) return 1;
+      }
       std::vector<double> total_us;
       for (int32_t f = -20; f < frames; ++f) {  // 20 warm-up frames; queries spread over the set
         const int32_t i = static_cast<int32_t>((static_cast<int64_t>(f + 20) * 7919) % n);
@@ -208,18 +224,33 @@ int main(int argc, char** argv) {
         const auto t1 = Clock::now();
         if (!ok) ++failures;
         if (f >= 0) total_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+        if (f >= 0 && ok && method == EstimateMethod::kPartKnn) {
+          if (!run.exact) {
+            coarse_neighbours.emplace_back(g_estimate.neighbours, g_estimate.neighbours + g_estimate.k);
+          } else if (static_cast<size_t>(f) < coarse_neighbours.size()) {
+            const std::vector<int32_t>& coarse = coarse_neighbours[static_cast<size_t>(f)];
+            for (int32_t j = 0; j < g_estimate.k; ++j) {
+              ++exact_neighbours;
+              found_neighbours += std::count(coarse.begin(), coarse.end(), g_estimate.neighbours[j]) > 0;
+            }
+          }
+        }
       }
       char entry[256];
-      std::snprintf(entry, sizeof entry, "%s{\"method\": \"%s\", \"p50_us\": %.1f, \"p99_us\": %.1f, \"max_us\": %.1f}",
-                    methods_json.empty() ? "" : ", ", estimate_method_name(method), percentile(total_us, 0.5),
-                    percentile(total_us, 0.99), *std::max_element(total_us.begin(), total_us.end()));
+      std::snprintf(entry, sizeof entry, "%s{\"method\": \"%s%s\", \"p50_us\": %.1f, \"p99_us\": %.1f, \"max_us\": %.1f}",
+                    methods_json.empty() ? "" : ", ", estimate_method_name(method), run.exact ? "-exact" : "",
+                    percentile(total_us, 0.5), percentile(total_us, 0.99),
+                    *std::max_element(total_us.begin(), total_us.end()));
       methods_json += entry;
     }
     std::printf("{\"benchmark\": \"bench_estimator\", \"blob\": \"%s\", \"n\": %d, \"m\": %d, \"d\": %d, \"k\": %d, "
                 "\"k_out\": %d, \"parts\": %d, \"default_method\": \"%s\", \"frames\": %d, \"popcount_backend\": \"%s\", "
-                "\"methods\": [%s], \"failures\": %d, \"load_average_1min_at_start\": %.2f, \"load_average_1min_at_end\": %.2f}\n",
+                "\"methods\": [%s], \"coarse_candidates\": %d, \"coarse_words_per_image\": %d, \"part_knn_neighbour_recall\": %.4f, \"failures\": %d, "
+                "\"load_average_1min_at_start\": %.2f, \"load_average_1min_at_end\": %.2f}\n",
                 blob_path.c_str(), n, view.model.m, view.model.d, view.model.k, view.model.k_out, view.model.part_count,
                 estimate_method_name(Estimator::default_method(view)), frames, popcount_backend(), methods_json.c_str(),
+                EstimatorConfig{}.coarse_candidates, coarse_words,
+                exact_neighbours > 0 ? static_cast<double>(found_neighbours) / static_cast<double>(exact_neighbours) : 1.0,
                 failures, load_start, load_average());
     return failures == 0 ? 0 : 1;
   }

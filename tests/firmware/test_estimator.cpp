@@ -282,6 +282,86 @@ TEST_SUITE("firmware.estimator.part_knn") {
     CHECK(worst_deg[0] > worst_deg[1]);
   }
 
+  TEST_CASE("part-knn's coarse scan gives the exact scan's estimate when every image is a candidate") {
+    TwoBarFixture f;
+    REQUIRE(f.view.model.n <= kMaxCoarseCandidates);
+    EstimatorConfig cfg;
+    cfg.method = EstimateMethod::kPartKnn;
+    cfg.filter = false;
+    auto exact = std::make_unique<Estimator>();
+    cfg.coarse_candidates = 0;
+    REQUIRE(exact->init(f.view, cfg).ok());
+    cfg.coarse_candidates = kMaxCoarseCandidates;
+    REQUIRE(f.estimator->init(f.view, cfg).ok());
+    auto e = std::make_unique<Estimate>();
+    const ModelView& mv = f.view.model;
+    for (int32_t j = 0; j < mv.n; j += 7) {
+      const uint64_t* packed = mv.packed_images + int64_t(j) * mv.words_per_image;
+      REQUIRE(exact->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *e).ok());
+      REQUIRE(f.estimator->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *f.estimate).ok());
+      for (int c = 0; c < 12; ++c) CHECK(f.estimate->pose[c] == e->pose[c]);
+      for (int i = 0; i < e->k; ++i) CHECK(f.estimate->neighbours[i] == e->neighbours[i]);
+      CHECK(f.estimate->confidence == e->confidence);
+    }
+  }
+
+  TEST_CASE("with fewer candidates than images the coarse scan finds the exact neighbours and angles") {
+    // 1000 training pairs, queries never trained: the pooled bits must still rank the right images
+    // among the first 64 (the default) of 999.
+    const std::vector<uint8_t> blob = write_blob(test::two_bar_model(1000, 0.1, 1.5, 78, 8, 4));
+    BlobView view;
+    REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
+    EstimatorConfig cfg;
+    cfg.method = EstimateMethod::kPartKnn;
+    cfg.filter = false;
+    REQUIRE(cfg.coarse_candidates == 64);
+    auto coarse = std::make_unique<Estimator>(), exact = std::make_unique<Estimator>();
+    REQUIRE(coarse->init(view, cfg).ok());
+    cfg.coarse_candidates = 0;
+    REQUIRE(exact->init(view, cfg).ok());
+    auto a = std::make_unique<Estimate>(), b = std::make_unique<Estimate>();
+    std::mt19937_64 rng(6);
+    std::uniform_real_distribution<double> angle(0.15, 1.45);
+    int32_t found = 0, total = 0;
+    double worst_difference_deg = 0;
+    for (int i = 0; i < 40; ++i) {
+      const std::vector<test::Mask> masks = test::two_bar_scene(angle(rng), angle(rng));
+      const FrameView frames[2] = {masks[0].view(), masks[1].view()};
+      REQUIRE(coarse->estimate(frames, 2, 1, 1, *a).ok());
+      REQUIRE(exact->estimate(frames, 2, 1, 1, *b).ok());
+      for (int j = 0; j < b->k; ++j) {
+        ++total;
+        found += std::count(a->neighbours, a->neighbours + a->k, b->neighbours[j]) > 0 ? 1 : 0;
+      }
+      for (int joint = 0; joint < 2; ++joint)
+        worst_difference_deg = std::fmax(worst_difference_deg, std::abs(joint_angle(*a, joint) - joint_angle(*b, joint)) * 180 / kPi);
+    }
+    const double recall = static_cast<double>(found) / total;
+    MESSAGE("part 0 neighbours found by the coarse scan: " << recall << "; largest angle difference " << worst_difference_deg << " deg");
+    CHECK(recall > 0.95);
+    CHECK(worst_difference_deg < 0.5);
+  }
+
+  TEST_CASE("init checks coarse_candidates against k and the capacity") {
+    TwoBarFixture f;
+    EstimatorConfig cfg;
+    cfg.method = EstimateMethod::kPartKnn;
+    cfg.coarse_candidates = f.view.model.k - 1;
+    Status st = f.estimator->init(f.view, cfg);
+    CHECK(st.code == StatusCode::kBelowMinimum);
+    CHECK(std::string(st.field) == "config.coarse_candidates");
+    CHECK(st.limit == f.view.model.k);
+    CHECK_FALSE(f.estimator->initialised());
+    cfg.coarse_candidates = kMaxCoarseCandidates + 1;
+    st = f.estimator->init(f.view, cfg);
+    CHECK(st.code == StatusCode::kAboveCapacity);
+    CHECK(st.limit == kMaxCoarseCandidates);
+    cfg.coarse_candidates = -1;
+    CHECK(f.estimator->init(f.view, cfg).code == StatusCode::kBelowMinimum);
+    cfg.coarse_candidates = f.view.model.k;
+    CHECK(f.estimator->init(f.view, cfg).ok());
+  }
+
   TEST_CASE("a part is a limb when its second joint hangs off its first through inactive joints only") {
     // Given the two-limb model's two joints in one part, as siblings of the root
     const BlobContents model = test::two_bar_model(60, 0.1, 1.5, 77, 8, 4);

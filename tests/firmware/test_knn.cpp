@@ -123,6 +123,43 @@ TEST_SUITE("firmware.knn") {
     }
   }
 
+  TEST_CASE("reranking candidates by the masked distance equals a stable full sort of those candidates, in any order") {
+    std::mt19937_64 rng(11);
+    for (int m = 1; m <= kMaxCameras; ++m) {
+      const int n = 300, words = words_per_image(m);
+      const std::vector<uint64_t> images = test::random_images(n, m, 700 + m, 0.01);  // sparse: many ties
+      const std::vector<uint64_t> query = test::random_images(1, m, 800 + m, 0.01);
+      const std::vector<uint64_t> mask = test::random_images(1, m, 900 + m, 0.3);
+      const auto ref = full_sort(query.data(), images, n, words, -1, mask.data());
+      // Every image a candidate, shuffled: exactly the exact scan's result.
+      std::vector<HammingNeighbour> all;
+      for (int j = 0; j < n; ++j) all.push_back({j, 0});
+      std::shuffle(all.begin(), all.end(), rng);
+      for (int k : {1, 7, kMaxK}) {
+        HammingNeighbour out[kMaxK];
+        REQUIRE(rerank_hamming_masked(query.data(), images.data(), words, mask.data(), all.data(), n, k, out) == k);
+        for (int j = 0; j < k; ++j) {
+          CHECK(out[j].index == ref[static_cast<size_t>(j)].index);
+          CHECK(out[j].distance == ref[static_cast<size_t>(j)].distance);
+        }
+      }
+      // A subset (every third image): the full sort restricted to it.
+      std::vector<HammingNeighbour> some;
+      for (int j = n - 1; j >= 0; j -= 3) some.push_back({j, 0});
+      std::vector<HammingNeighbour> ref_some;
+      for (const HammingNeighbour& e : ref)
+        if ((n - 1 - e.index) % 3 == 0) ref_some.push_back(e);
+      HammingNeighbour out[kMaxK];
+      REQUIRE(rerank_hamming_masked(query.data(), images.data(), words, mask.data(), some.data(),
+                                    static_cast<int32_t>(some.size()), kMaxK, out) == kMaxK);
+      for (int j = 0; j < kMaxK; ++j) CHECK(out[j].index == ref_some[static_cast<size_t>(j)].index);
+      // Fewer candidates than k: all of them; none, or k < 1: nothing.
+      CHECK(rerank_hamming_masked(query.data(), images.data(), words, mask.data(), some.data(), 3, kMaxK, out) == 3);
+      CHECK(rerank_hamming_masked(query.data(), images.data(), words, mask.data(), some.data(), 0, kMaxK, out) == 0);
+      CHECK(rerank_hamming_masked(query.data(), images.data(), words, mask.data(), some.data(), 3, 0, out) == 0);
+    }
+  }
+
   TEST_CASE("masked Hamming k-NN with an all-ones mask equals the unmasked k-NN") {
     for (int m : {1, 2, kMaxCameras}) {
       const int n = 300, words = words_per_image(m);

@@ -2,9 +2,10 @@
 // all of its working memory (members sized by the capacities in capacity.h) and allocates nothing;
 // the model (a BlobView or ModelView) is read in place and must outlive the Estimator.
 //
-// Size: sizeof(Estimator) is about 260 kB with the default capacities (the blob is not copied; the
-// largest members are one popcount per training image, 4·kMaxN bytes, and one per part and image,
-// 2·kMaxParts·kMaxN bytes, for the exact pruning of the scans). Keep it static or allocate it once at start-up; never put it on the stack.
+// Size: sizeof(Estimator) is about 10.6 MB with the default capacities (the blob is not copied).
+// The largest member is part-knn's pooled copy of the parts' bits (CoarseParts, 8·kMaxN·
+// kMaxCoarseWords bytes); then one popcount per training image, 4·kMaxN bytes, and one per part
+// and image, 2·kMaxParts·kMaxN bytes, for the exact pruning of the scans. Keep it static or allocate it once at start-up; never put it on the stack.
 //
 // One Estimator is not thread-safe; use one per thread (they may share a model).
 #pragma once
@@ -13,6 +14,7 @@
 
 #include "mocap/blob.h"
 #include "mocap/capacity.h"
+#include "mocap/coarse.h"
 #include "mocap/kalman.h"
 #include "mocap/pose.h"
 #include "mocap/preprocess.h"
@@ -41,6 +43,10 @@ struct EstimatorConfig {
   int32_t k = 0;           ///< image neighbours; 0 = the model's k
   int32_t k_out = 0;       ///< manifold neighbours; 0 = the model's k_out
   bool filter = true;      ///< run the Kalman filter in estimate() (never in estimate_from_packed)
+  /// part-knn: each part's scan first keeps this many candidates on the 2×2-pooled bits
+  /// (CoarseParts), then measures only those at full resolution; 0 = one exact full-resolution
+  /// scan. At least k, at most kMaxCoarseCandidates.
+  int32_t coarse_candidates = 64;
   KalmanConfig kalman;
 };
 
@@ -148,6 +154,8 @@ class Estimator {
   const EstimatorConfig& config() const { return config_; }
   /// The packed image of the last estimate() that got past preprocessing.
   const uint64_t* packed() const { return packed_; }
+  /// part-knn's pooled part images (empty unless part-knn scans coarse to fine).
+  const CoarseParts& coarse_parts() const { return coarse_parts_; }
   /// The normalisation of Estimate::confidence found by init.
   const ConfidenceCalibration& confidence_calibration() const { return calibration_; }
 
@@ -193,6 +201,8 @@ class Estimator {
   uint16_t part_popcounts_[kMaxParts][kMaxN] = {};
   static_assert(kMaxCameras * kTileBits <= 65535, "part popcounts fit in uint16");
   int32_t part_span_[kMaxParts][2] = {};  ///< per part, the words [first, end) its mask has bits in (init)
+  bool coarse_ = false;     ///< part-knn scans coarse_parts_ first (config.coarse_candidates > 0)
+  CoarseParts coarse_parts_;
   alignas(64) uint8_t tiles_[kMaxCameras][kTileBits] = {};
 };
 

@@ -40,6 +40,12 @@ int32_t knn_hamming_masked(const uint64_t* query, const uint64_t* images, int32_
                            const uint64_t* mask, int32_t k, int32_t exclude_index, HammingNeighbour* out,
                            const uint16_t* masked_popcounts = nullptr);
 
+/// The k nearest by H_M (knn_hamming_masked's distance) among `count` candidates (their indices,
+/// e.g. a coarse scan's, CoarseParts), nearest first and equal distances by index: the exact
+/// scan's result whenever the candidates hold its k nearest. Returns min(k, count).
+int32_t rerank_hamming_masked(const uint64_t* query, const uint64_t* images, int32_t words, const uint64_t* mask,
+                              const HammingNeighbour* candidates, int32_t count, int32_t k, HammingNeighbour* out);
+
 /// |image and mask|, the set bits of one image inside a part's mask.
 uint32_t masked_popcount(const uint64_t* image, const uint64_t* mask, int32_t words);
 

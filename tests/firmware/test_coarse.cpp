@@ -1,0 +1,151 @@
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <memory>
+#include <numeric>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "mocap/coarse.h"
+#include "mocap/popcount.h"
+#include "synthetic_model.h"
+
+using namespace mocap;
+
+namespace {
+
+uint32_t bit_of(const uint64_t* v, int32_t b) { return static_cast<uint32_t>((v[b >> 6] >> (b & 63)) & 1u); }
+
+// A model of random images and part masks, packed through a random bit order (or none).
+struct RandomPartModel {
+  int32_t n, m, words;
+  std::vector<uint64_t> images, masks;
+  std::vector<uint16_t> order;
+  ModelView view;
+  RandomPartModel(int32_t n_, int32_t m_, int32_t parts, bool reorder, uint64_t seed)
+      : n(n_), m(m_), words(words_per_image(m_)) {
+    images = test::random_images(n, m, seed, 0.4);
+    // A dense mask and a sparse one: cells at the sparse mask's edges hold pixels outside it.
+    masks = test::random_images(1, m, seed + 1, 0.6);
+    for (int32_t p = 1; p < parts; ++p) {
+      const std::vector<uint64_t> sparse = test::random_images(1, m, seed + 1 + p, 0.02);
+      masks.insert(masks.end(), sparse.begin(), sparse.end());
+    }
+    if (reorder) {
+      order.resize(static_cast<size_t>(m) * kTileBits);
+      std::iota(order.begin(), order.end(), uint16_t{0});
+      std::mt19937_64 rng(seed + 9);
+      std::shuffle(order.begin(), order.end(), rng);
+    }
+    view.n = n;
+    view.m = m;
+    view.words_per_image = words;
+    view.packed_images = images.data();
+    view.part_count = parts;
+    view.part_masks = masks.data();
+    view.bit_order = reorder ? order.data() : nullptr;
+  }
+  int32_t packed_position(int32_t row, int32_t column) const {
+    const int32_t tile_bit = row * m * kTileSide + column;
+    return order.empty() ? tile_bit : order[static_cast<size_t>(tile_bit)];
+  }
+};
+
+}  // namespace
+
+TEST_SUITE("firmware.coarse") {
+  TEST_CASE("each part's pooled images are the 2x2 majority of the cells its mask touches, in tile order") {
+    auto coarse = std::make_unique<CoarseParts>();  // ~10 MB: not on the stack
+    for (int32_t m = 1; m <= kMaxCameras; ++m)
+      for (bool reorder : {false, true}) {
+        CAPTURE(m);
+        CAPTURE(reorder);
+        const RandomPartModel model(40, m, 2, reorder, 50 + static_cast<uint64_t>(m));
+        REQUIRE(coarse->build(model.view).ok());
+        REQUIRE(coarse->part_count() == 2);
+        for (int32_t p = 0; p < 2; ++p) {
+          const uint64_t* mask = model.masks.data() + int64_t(p) * model.words;
+          // The reference: walk the cells row by row across the tiles, as a picture.
+          std::vector<std::vector<uint8_t>> expect(static_cast<size_t>(model.n));
+          for (int32_t r = 0; r < kCoarseSide; ++r)
+            for (int32_t c = 0; c < m * kCoarseSide; ++c) {
+              const int32_t at[4] = {model.packed_position(2 * r, 2 * c), model.packed_position(2 * r, 2 * c + 1),
+                                     model.packed_position(2 * r + 1, 2 * c), model.packed_position(2 * r + 1, 2 * c + 1)};
+              if (bit_of(mask, at[0]) + bit_of(mask, at[1]) + bit_of(mask, at[2]) + bit_of(mask, at[3]) == 0) continue;
+              for (int32_t j = 0; j < model.n; ++j) {
+                const uint64_t* image = model.images.data() + int64_t(j) * model.words;
+                const uint32_t set = bit_of(image, at[0]) + bit_of(image, at[1]) + bit_of(image, at[2]) + bit_of(image, at[3]);
+                expect[static_cast<size_t>(j)].push_back(set >= 2 ? 1 : 0);
+              }
+            }
+          const int32_t cells = static_cast<int32_t>(expect[0].size());
+          REQUIRE(cells > 0);
+          REQUIRE(coarse->words(p) == (cells + 63) / 64);
+          std::vector<uint64_t> pooled(static_cast<size_t>(coarse->words(p)));
+          for (int32_t j = 0; j < model.n; ++j) {
+            const uint64_t* row = coarse->images(p) + int64_t(j) * coarse->words(p);
+            for (int32_t b = 0; b < coarse->words(p) * 64; ++b)
+              CHECK(bit_of(row, b) == (b < cells ? expect[static_cast<size_t>(j)][static_cast<size_t>(b)] : 0u));
+            // A query is pooled the same way as the training images.
+            coarse->pool(model.images.data() + int64_t(j) * model.words, p, pooled.data());
+            CHECK(std::equal(pooled.begin(), pooled.end(), row));
+          }
+        }
+      }
+  }
+
+  TEST_CASE("a bit order moves no pooled bit, and a model without parts builds an empty index") {
+    auto plain = std::make_unique<CoarseParts>(), reordered = std::make_unique<CoarseParts>();
+    RandomPartModel a(30, 2, 2, false, 7), b(30, 2, 2, true, 7);
+    // b holds a's images and masks, packed through b's order.
+    for (std::vector<uint64_t>* v : {&b.images, &b.masks}) {
+      const std::vector<uint64_t>& from = v == &b.images ? a.images : a.masks;
+      std::fill(v->begin(), v->end(), 0);
+      for (size_t i = 0; i < from.size() / static_cast<size_t>(a.words); ++i)
+        for (int32_t t = 0; t < 2 * kTileBits; ++t)
+          if (bit_of(from.data() + i * static_cast<size_t>(a.words), t)) {
+            const int32_t at = b.order[static_cast<size_t>(t)];
+            (*v)[i * static_cast<size_t>(a.words) + static_cast<size_t>(at >> 6)] |= uint64_t{1} << (at & 63);
+          }
+    }
+    REQUIRE(plain->build(a.view).ok());
+    REQUIRE(reordered->build(b.view).ok());
+    for (int32_t p = 0; p < 2; ++p) {
+      REQUIRE(plain->words(p) == reordered->words(p));
+      CHECK(std::equal(plain->images(p), plain->images(p) + int64_t(a.n) * plain->words(p), reordered->images(p)));
+    }
+    a.view.part_count = 0;
+    REQUIRE(plain->build(a.view).ok());
+    CHECK(plain->part_count() == 0);
+  }
+
+  TEST_CASE("parts whose pooled images exceed the capacity are refused, naming it") {
+    // kMaxParts parts of full masks over kMaxCameras tiles: the most words a part can have.
+    const int32_t per_part = (kMaxCoarseCells + 63) / 64;
+    const int64_t n64 = int64_t(kMaxN) * kMaxCoarseWords / (int64_t(kMaxParts) * per_part) + 1;
+    if (n64 > kMaxN) {
+      MESSAGE("the capacities hold every part at every n: nothing to refuse");
+      return;
+    }
+    const int32_t n = static_cast<int32_t>(n64), words = words_per_image(kMaxCameras);
+    std::vector<uint64_t> images(static_cast<size_t>(n) * words, 0);
+    std::vector<uint64_t> masks = test::tile_columns_mask(kMaxCameras, 0, kTileSide);
+    for (int32_t p = 1; p < kMaxParts; ++p) masks.insert(masks.end(), masks.begin(), masks.begin() + words);
+    ModelView view;
+    view.n = n;
+    view.m = kMaxCameras;
+    view.words_per_image = words;
+    view.packed_images = images.data();
+    view.part_count = kMaxParts;
+    view.part_masks = masks.data();
+    auto coarse = std::make_unique<CoarseParts>();
+    const Status st = coarse->build(view);
+    CHECK(st.code == StatusCode::kAboveCapacity);
+    CHECK(std::string(st.field).find("coarse words") != std::string::npos);
+    CHECK(st.value == int64_t(n) * kMaxParts * per_part);
+    CHECK(coarse->part_count() == 0);
+    view.n = n - 1;  // one sample fewer fits
+    CHECK(coarse->build(view).ok());
+  }
+}
