@@ -86,24 +86,25 @@ TrainedManifold train_manifold(const LleProblem& problem, double mu, const Eigen
   t0 = std::chrono::steady_clock::now();
   EigenSolverOptions options = eigen;
   options.dim = problem.dim;
-  t.image_spectrum = smallest_eigenvectors(t.m_image, options);
-  t.pose_spectrum = smallest_eigenvectors(t.m_pose, options);
+  t.image_spectrum = smallest_eigenvectors(t.m_image, options, problem.progress ? "eigen M^X" : "");
+  t.pose_spectrum = smallest_eigenvectors(t.m_pose, options, problem.progress ? "eigen M^p" : "");
   t.scale_image = embedding_cost(t.m_image, t.pose_spectrum.vectors);
   t.scale_pose = spectral_scale(t.pose_spectrum);
   if (!(t.scale_image > 0) || !(t.scale_pose > 0))
     throw sim::Error("train_manifold: a scale is not positive (image " + std::to_string(t.scale_image) +
                      ", pose " + std::to_string(t.scale_pose) + "): degenerate image or pose set");
   t.scales_s = seconds_since(t0);
-  retrain_for_mu(t, mu, options);
+  retrain_for_mu(t, mu, options, problem.progress ? "eigen aligned" : "");
   return t;
 }
 
-void retrain_for_mu(TrainedManifold& t, double mu, const EigenSolverOptions& eigen) {
+void retrain_for_mu(TrainedManifold& t, double mu, const EigenSolverOptions& eigen, const std::string& progress_stage) {
   const auto t0 = std::chrono::steady_clock::now();
   t.mu = mu;
   EigenSolverOptions options = eigen;
   options.dim = static_cast<int32_t>(t.image_spectrum.values.size());
-  t.embedding = smallest_eigenvectors(aligned_matrix(t.m_image, t.scale_image, t.m_pose, t.scale_pose, mu), options);
+  t.embedding = smallest_eigenvectors(aligned_matrix(t.m_image, t.scale_image, t.m_pose, t.scale_pose, mu), options,
+                                     progress_stage);
   t.kernel_weights = kernel_weights(t.embedding);
   t.eigen_s = seconds_since(t0);
 }

@@ -1,7 +1,10 @@
 #include "mocap/offline/eigensolver.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SparseCholesky>
@@ -21,13 +24,17 @@ namespace {
 class LdltShiftSolve {
  public:
   using Scalar = double;
-  explicit LdltShiftSolve(const SparseMatrix& m) : m_(m) {}
+  LdltShiftSolve(const SparseMatrix& m, std::string progress_stage) : m_(m), stage_(std::move(progress_stage)) {}
   Eigen::Index rows() const { return m_.rows(); }
   Eigen::Index cols() const { return m_.cols(); }
   void set_shift(double sigma) {
     SparseMatrix shifted = m_;
     for (Eigen::Index i = 0; i < shifted.rows(); ++i) shifted.coeffRef(i, i) -= sigma;
+    if (!stage_.empty()) std::fprintf(stderr, "%s: factorising M - sigma I (n = %lld)...\r", stage_.c_str(), static_cast<long long>(m_.rows()));
+    start_ = last_draw_ = std::chrono::steady_clock::now();
     ldlt_.compute(shifted);
+    factorise_s_ = seconds(start_);
+    start_ = std::chrono::steady_clock::now();
     if (ldlt_.info() != Eigen::Success)
       throw sim::Error("eigensolver: the sparse LDLT of M - sigma*I failed (sigma = " + std::to_string(sigma) + ")");
   }
@@ -37,13 +44,36 @@ class LdltShiftSolve {
     y = ldlt_.solve((x.array() - x.mean()).matrix());
     y.array() -= y.mean();
     ++operations_;
+    if (!stage_.empty() && std::chrono::steady_clock::now() - last_draw_ > std::chrono::milliseconds(250)) {
+      last_draw_ = std::chrono::steady_clock::now();
+      draw(false);
+    }
   }
   int64_t operations() const { return operations_; }
+  /// The final line: factorisation and solves.
+  void finish() const {
+    if (!stage_.empty()) draw(true);
+  }
 
  private:
+  static double seconds(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  void draw(bool final_line) const {
+    const double t = seconds(start_);
+    std::fprintf(stderr, "%s: factorised in %.1f s, %lld solves %s %.1f s (%.2f/s)%s\033[K%s", stage_.c_str(), factorise_s_,
+                 static_cast<long long>(operations_), final_line ? "in" : "so far,", t,
+                 t > 0 ? static_cast<double>(operations_) / t : 0.0, final_line ? "" : ", until Spectra converges",
+                 final_line ? "\n" : "\r");
+  }
+
   const SparseMatrix& m_;
+  std::string stage_;
   Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_;
   mutable int64_t operations_ = 0;
+  std::chrono::steady_clock::time_point start_;
+  mutable std::chrono::steady_clock::time_point last_draw_;
+  double factorise_s_ = 0;
 };
 
 double infinity_norm(const SparseMatrix& m) {
@@ -85,7 +115,8 @@ Spectrum from_sorted(const SparseMatrix& m, const Eigen::VectorXd& values, const
 
 }  // namespace
 
-Spectrum smallest_eigenvectors(const SparseMatrix& m, const EigenSolverOptions& options) {
+Spectrum smallest_eigenvectors(const SparseMatrix& m, const EigenSolverOptions& options,
+                               const std::string& progress_stage) {
   const int32_t n = static_cast<int32_t>(m.rows());
   const int32_t nev = options.dim + 1;
   if (options.dim < 1 || nev + 1 >= n)
@@ -93,10 +124,11 @@ Spectrum smallest_eigenvectors(const SparseMatrix& m, const EigenSolverOptions& 
   if (options.shift > 0) throw sim::Error("eigensolver: the shift must be negative (M is positive semi-definite)");
   const double sigma = options.shift < 0 ? options.shift : -kAutoShiftFactor * infinity_norm(m);
   const int32_t ncv = std::min(n, options.ncv > 0 ? std::max(options.ncv, nev + 1) : std::max(2 * nev + 1, 24));
-  LdltShiftSolve op(m);
+  LdltShiftSolve op(m, progress_stage);
   Spectra::SymEigsShiftSolver<LdltShiftSolve> eigs(op, nev, ncv, sigma);
   eigs.init();
   eigs.compute(Spectra::SortRule::LargestMagn, options.max_iterations, options.tolerance, Spectra::SortRule::SmallestAlge);
+  op.finish();
   if (eigs.info() != Spectra::CompInfo::Successful)
     throw sim::Error("eigensolver: Spectra did not converge in " + std::to_string(options.max_iterations) +
                      " restarts (n = " + std::to_string(n) + ", shift " + std::to_string(sigma) + ")");

@@ -75,7 +75,9 @@ struct TrainedManifold {
 TrainedManifold train_manifold(const LleProblem& problem, double mu, const EigenSolverOptions& eigen);
 
 /// Re-solves the aligned embedding of an already trained manifold for another mu.
-void retrain_for_mu(TrainedManifold& trained, double mu, const EigenSolverOptions& eigen);
+/// `progress_stage`: as smallest_eigenvectors'.
+void retrain_for_mu(TrainedManifold& trained, double mu, const EigenSolverOptions& eigen,
+                    const std::string& progress_stage = {});
 
 /// Error of a shipped pose estimate (P floats, projected onto valid rotations by the firmware's
 /// project_pose) against the true pose vector (P doubles). An empty function means the Euclidean

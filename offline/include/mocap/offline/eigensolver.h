@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 
 #include <Eigen/Core>
 
@@ -46,7 +47,11 @@ struct Spectrum {
 /// M must be an LLE matrix (M·1 = 0). Throws mocap::sim::Error when the factorisation fails or
 /// Spectra does not converge. Check connectivity first: a disconnected graph has more zero
 /// eigenvalues and its embedding is meaningless.
-Spectrum smallest_eigenvectors(const SparseMatrix& m, const EigenSolverOptions& options);
+/// A non-empty `progress_stage` prints progress on stderr under that name: the factorisation's
+/// time, then the solves' count and rate (no ETA: Spectra restarts until it converges). At
+/// n ≈ 20 000 one problem takes minutes.
+Spectrum smallest_eigenvectors(const SparseMatrix& m, const EigenSolverOptions& options,
+                               const std::string& progress_stage = {});
 
 /// The same from a dense SelfAdjointEigenSolver: O(n^3), the reference for tests.
 Spectrum smallest_eigenvectors_dense(const SparseMatrix& m, int32_t dim);
