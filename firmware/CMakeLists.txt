@@ -2,7 +2,7 @@
 # targets, the runtime backends and mocapd. Nothing here includes offline/ or sim/.
 set(MOCAP_MAX_N 20000 CACHE STRING "Capacity: maximum training samples n")
 set(MOCAP_MAX_CAMERAS 4 CACHE STRING "Capacity: maximum cameras m")
-set(MOCAP_MAX_K 16 CACHE STRING "Capacity: maximum image neighbours k")
+set(MOCAP_MAX_K 32 CACHE STRING "Capacity: maximum image neighbours k")
 set(MOCAP_MAX_K_OUT 16 CACHE STRING "Capacity: maximum manifold neighbours k_out")
 set(MOCAP_MAX_DIM 16 CACHE STRING "Capacity: maximum embedding dimension d")
 set(MOCAP_MAX_POSE_DIM 48 CACHE STRING "Capacity: maximum pose vector length P")

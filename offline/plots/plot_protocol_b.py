@@ -10,6 +10,9 @@
   plot_protocol_b.py split OUT.png METHOD LABEL=JSON[,JSON...] [...]
       per joint, METHOD's mean geodesic error beside its two parts: the bone direction error and
       the twist about the bone (mocap-eval's mean_joint_direction_deg / mean_joint_twist_deg).
+  plot_protocol_b.py k_n OUT.png N:K=JSON [N:K=JSON ...]
+      part-knn's mean geodesic error and MPJPE against k (the image neighbours), one line per
+      training-set size N (JSON from mocap-eval --json --k K on one test set).
   plot_protocol_b.py table LABEL=JSON[,JSON...] [...]
       prints the docs/protocol_b.md table rows (markdown); several files under one label are
       pooled the same way (means weighted by frames).
@@ -123,6 +126,30 @@ def split(out_path, method, pairs):
     fig.savefig(out_path, dpi=110)
 
 
+def k_n(out_path, pairs):
+    lines = {}
+    for pair in pairs:
+        key, path = pair.split("=", 1)
+        n, k = (int(v) for v in key.split(":"))
+        r = [r for r in json.load(open(path)) if r["method"] == "part-knn"][0]
+        lines.setdefault(n, []).append((k, r["mean_geodesic_deg"], r["mpjpe_mm"]))
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    for n in sorted(lines):
+        pts = sorted(lines[n])
+        a.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=f"n = {n}")
+        b.plot([p[0] for p in pts], [p[2] for p in pts], "o-", label=f"n = {n}")
+    a.set_xlabel("k (image neighbours)")
+    a.set_ylabel("part-knn mean geodesic error (deg)")
+    b.set_xlabel("k (image neighbours)")
+    b.set_ylabel("part-knn MPJPE (mm)")
+    for ax in (a, b):
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.suptitle("development clip (cmu_13_29, left out of training): error against k and n")
+    fig.tight_layout()
+    fig.savefig(out_path, dpi=110)
+
+
 def table(pairs):
     print("| set | method | n_test | geodesic mean (deg) | bone direction mean (deg) | MPJPE (mm) | "
           "frames any joint > 15 deg | per joint (deg) | nearest training pose (deg) |")
@@ -143,6 +170,8 @@ if __name__ == "__main__":
         table(sys.argv[2:])
     elif len(sys.argv) >= 5 and sys.argv[1] == "split":
         split(sys.argv[2], sys.argv[3], sys.argv[4:])
+    elif len(sys.argv) >= 4 and sys.argv[1] == "k_n":
+        k_n(sys.argv[2], sys.argv[3:])
     elif len(sys.argv) >= 4 and sys.argv[1] == "bars":
         bars(sys.argv[2], sys.argv[3:])
     else:

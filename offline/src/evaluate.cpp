@@ -90,7 +90,7 @@ LleProblem lle_problem_from_model(const ModelView& mv) {
 }
 
 EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out,
-                               const sim::Body* body, int32_t coarse_candidates) {
+                               const sim::Body* body, const EvalEstimatorOptions& estimator_options) {
   const ModelView& mv = blob.model;
   if (test.words_per_image != mv.words_per_image || test.poses.cols() != mv.pose_dim)
     throw sim::Error("evaluate: the test set (" + std::to_string(test.cameras) + " cameras, pose dim " +
@@ -107,7 +107,8 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   EstimatorConfig config;
   config.filter = false;
   config.k_out = k_out;
-  config.coarse_candidates = coarse_candidates;
+  config.k = estimator_options.k;
+  config.coarse_candidates = estimator_options.coarse_candidates;
   auto estimator_storage = std::make_unique<Estimator>();  // ~10 MB: not on the stack
   Estimator& estimator = *estimator_storage;
   if (const Status s = estimator.init(blob, config); !s.ok()) fail("Estimator::init", -1, s);

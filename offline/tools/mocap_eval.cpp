@@ -117,7 +117,8 @@ int main(int argc, char** argv) {
   std::string per_pose_csv_path;
   std::string blob_path, test_spec, rig_path, body_path = sim::default_body_path(), json_path, plots_dir, noise_text;
   std::vector<std::string> methods{"oos"};
-  int32_t k_out = 0, threads = 0, coarse_candidates = EstimatorConfig{}.coarse_candidates;
+  int32_t k_out = 0, threads = 0;
+  EvalEstimatorOptions estimator_options;
   bool quiet = false;
   app.add_option("--blob", blob_path, "model blob from mocap-train")->required();
   app.add_option("--test", test_spec, "test pose set, e.g. left-arm:200:99 (disjoint seed from training)")->required();
@@ -125,7 +126,9 @@ int main(int argc, char** argv) {
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
   app.add_option("--method", methods, "oos, resolve, image-knn, part-knn (repeatable)")->capture_default_str();
   app.add_option("--k-out", k_out, "manifold neighbours (0 = the blob's)")->capture_default_str();
-  app.add_option("--coarse-candidates", coarse_candidates,
+  app.add_option("--k", estimator_options.k, "image neighbours of image-knn, part-knn and the projection (0 = the blob's)")
+      ->capture_default_str();
+  app.add_option("--coarse-candidates", estimator_options.coarse_candidates,
                  "part-knn: candidates of the 2x2-pooled first scan per part (0 = one exact scan)")
       ->capture_default_str();
   app.add_option("--json", json_path, "write the summary as JSON to FILE");
@@ -212,7 +215,7 @@ int main(int argc, char** argv) {
     std::string json = "[";
     std::printf("mocap-eval: %s on %d test poses (%s), n_train %d, protocol %s, mu %g, k %d, k_out %d, noise '%s'\n",
                 blob_path.c_str(), test.n, test_spec.c_str(), blob.model.n, blob.metadata->protocol, blob.metadata->mu,
-                blob.model.k, blob.model.k_out, (noise_text + (noise_text.empty() ? "" : " on " + noise_on)).c_str());
+                estimator_options.k > 0 ? estimator_options.k : blob.model.k, k_out > 0 ? k_out : blob.model.k_out, (noise_text + (noise_text.empty() ? "" : " on " + noise_on)).c_str());
     std::vector<NoiseSweep> sweeps;
     if (!sweep_text.empty())
       sweeps = run_noise_sweep(blob, rig, body, pose_set, sweep_levels, sweep_methods, k_out, threads, !quiet);
@@ -235,7 +238,7 @@ int main(int argc, char** argv) {
     std::vector<EvaluationResult> results;
     std::printf("  %-10s %9s %9s %9s %12s %12s\n", "method", "mean_deg", "p95_deg", "max_deg", "geodesic_deg", "ms/query");
     for (size_t i = 0; i < methods.size(); ++i) {
-      results.push_back(evaluate_blob(blob, test, parse_eval_method(methods[i]), k_out, &body, coarse_candidates));
+      results.push_back(evaluate_blob(blob, test, parse_eval_method(methods[i]), k_out, &body, estimator_options));
       const EvaluationResult& r = results.back();
       // MPJPE only where it says more than the angle: sets with several joints (elbows, wrists).
       const bool multi_joint = test.active_joints.size() > 1;

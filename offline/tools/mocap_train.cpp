@@ -42,15 +42,19 @@ struct ProtocolDefaults {
   std::string criterion = "mean";
   std::string crop = "silhouette";  // the paper's per-frame box
   std::string parts = "none";
+  int32_t k_project = 0;  // 0 = the graph's k
 };
 
 ProtocolDefaults protocol_defaults(const std::string& protocol) {
   if (protocol == "A")
     return ProtocolDefaults{"left-arm:2000:1", MOCAP_DATA_DIR "/rigs/paper_2cam.toml", 12, 12, 3, 8, 12, "mean"};
   if (protocol == "B")
-    return ProtocolDefaults{"upper-body-elbow:6000:1:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4+bvh-upper-body:" MOCAP_DATA_DIR
+    // 16 500 sampled arms (n = 19 796 with the clips, inside kMaxN) and k = 24 at run time: both
+    // chosen on the development clip (docs/protocol_b.md, session 5); part-knn's coarse-to-fine
+    // scan keeps that n inside the latency budget.
+    return ProtocolDefaults{"upper-body-elbow:16500:1:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4+bvh-upper-body:" MOCAP_DATA_DIR
                             "/bvh/train/*.bvh:4",
-                            MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 12, 8, 12, "mean", "upper-body", "sides"};
+                            MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 12, 8, 12, "mean", "upper-body", "sides", 24};
   throw sim::Error("--protocol: unknown protocol '" + protocol + "' (known: A, B)");
 }
 
@@ -106,11 +110,13 @@ int main(int argc, char** argv) {
   app.add_option("--protocol", protocol, "experiment protocol; A = the paper's left-arm experiment: poses "
                                          "left-arm:2000:1, k = 12, k_pose = 12, d = 3, k_out validated in 8..12, "
                                          "paper rig and shipped body; B = the upper body (issue 6): poses "
-                                         "upper-body-elbow:6000:1 (elbow hinge and forearm roll from the train clips) + the shoulders "
-                                         "and elbows of data/bvh/train/*.bvh every 4th frame, d = 12, four-camera ring, "
+                                         "upper-body-elbow:16500:1 (elbow hinge and forearm roll from the train clips) + the shoulders "
+                                         "and elbows of data/bvh/train/*.bvh every 4th frame, d = 12, projection k = 24, "
+                                         "four-camera ring, "
                                          "--crop upper-body, --parts sides")->capture_default_str();
   app.add_option("--k", k, "image neighbours of the training graph")->check(CLI::Range(2, kMaxK))->capture_default_str();
-  app.add_option("--k-project", k_project, "image neighbours of the shipped projection (blob k); 0 = --k")
+  app.add_option("--k-project", k_project, "image neighbours of the shipped projection and k-NN methods (blob k); 0 = the "
+                                            "protocol's (B 24) unless --k is given, then --k")
       ->check(CLI::Range(0, kMaxK))->capture_default_str();
   app.add_option("--k-pose", k_pose, "pose neighbours")->check(CLI::Range(2, kMaxK))->capture_default_str();
   app.add_option("--dim", dim, "embedding dimension d")->check(CLI::Range(1, kMaxDim))->capture_default_str();
@@ -142,6 +148,7 @@ int main(int argc, char** argv) {
     if (app.count("--k") == 0) k = defaults.k;
     if (app.count("--k-pose") == 0) k_pose = defaults.k_pose;
     if (app.count("--dim") == 0) dim = defaults.dim;
+    if (app.count("--k-project") == 0 && app.count("--k") == 0) k_project = defaults.k_project;
     if (k_project == 0) k_project = k;
     if (criterion_text.empty()) criterion_text = defaults.criterion;
     if (crop_text.empty()) crop_text = frames_dir.empty() ? defaults.crop : "silhouette";

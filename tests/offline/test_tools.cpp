@@ -195,6 +195,7 @@ TEST_SUITE("offline.tools") {
     CHECK(view.model.fixed_crop);
     CHECK(view.model.part_count == 2);
     CHECK(view.model.bit_order != nullptr);
+    CHECK(view.model.k == 24);  // the protocol's projection k, not the graph's 12
     for (int32_t c = 0; c < view.model.m; ++c) {
       CHECK(view.model.crop[c].x0 >= 0);
       CHECK(view.model.crop[c].x1 < static_cast<int32_t>(view.cameras[c].width_px));

@@ -74,10 +74,13 @@ LleProblem lle_problem_from_model(const ModelView& mv);
 
 /// `body` (the blob's body) is needed by resolve only: its pose graph is retrained, like mocap-train's, on
 /// the segment-end positions of the blob's poses (segment_end_features); resolve without it throws.
-/// `coarse_candidates` is EstimatorConfig::coarse_candidates (part-knn's coarse scan; 0 = exact).
+/// The estimator settings an evaluation may override (EstimatorConfig's).
+struct EvalEstimatorOptions {
+  int32_t k = 0;  ///< image neighbours; 0 = the blob's
+  int32_t coarse_candidates = EstimatorConfig{}.coarse_candidates;  ///< part-knn's coarse scan; 0 = exact
+};
 EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out = 0,
-                               const sim::Body* body = nullptr,
-                               int32_t coarse_candidates = EstimatorConfig{}.coarse_candidates);
+                               const sim::Body* body = nullptr, const EvalEstimatorOptions& estimator = {});
 
 /// How well the training poses cover a test set: per test pose, the mean per-joint geodesic error
 /// (deg) of the training pose nearest to it in the 6-D pose space. No method that returns a
