@@ -135,7 +135,7 @@ double roc_auc(const std::vector<double>& positive, const std::vector<double>& n
 std::vector<NoiseSweep> run_noise_sweep(const BlobView& blob, const sim::Rig& rig, const sim::Body& body,
                                         const sim::PoseSet& test_poses, const std::vector<NoiseLevel>& levels,
                                         const std::vector<EvalMethod>& methods, int32_t k_out, int32_t threads,
-                                        bool progress) {
+                                        bool progress, const EvalEstimatorOptions& estimator) {
   if (levels.empty() || levels.front().kind != "clean") throw sim::Error("noise sweep: the first level must be clean");
   std::vector<NoiseSweep> sweeps;
   for (EvalMethod method : methods) {
@@ -158,7 +158,7 @@ std::vector<NoiseSweep> run_noise_sweep(const BlobView& blob, const sim::Rig& ri
                                                  render_options);
     for (size_t m = 0; m < methods.size(); ++m) {
       NoiseSweep& sweep = sweeps[m];
-      const EvaluationResult r = evaluate_blob(blob, test, methods[m], k_out);
+      const EvaluationResult r = evaluate_blob(blob, test, methods[m], k_out, nullptr, estimator);
       NoiseSweepRow row;
       row.noise = level;
       row.error_deg = r.direction_error_deg;

@@ -218,7 +218,8 @@ int main(int argc, char** argv) {
                 estimator_options.k > 0 ? estimator_options.k : blob.model.k, k_out > 0 ? k_out : blob.model.k_out, (noise_text + (noise_text.empty() ? "" : " on " + noise_on)).c_str());
     std::vector<NoiseSweep> sweeps;
     if (!sweep_text.empty())
-      sweeps = run_noise_sweep(blob, rig, body, pose_set, sweep_levels, sweep_methods, k_out, threads, !quiet);
+      sweeps = run_noise_sweep(blob, rig, body, pose_set, sweep_levels, sweep_methods, k_out, threads, !quiet,
+                               estimator_options);
     std::unique_ptr<std::ofstream> per_pose_csv;
     if (!per_pose_csv_path.empty()) {
       std::string header = "method,index,mean_geodesic_deg";

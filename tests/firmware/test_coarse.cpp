@@ -17,6 +17,20 @@ namespace {
 
 uint32_t bit_of(const uint64_t* v, int32_t b) { return static_cast<uint32_t>((v[b >> 6] >> (b & 63)) & 1u); }
 
+// The ModelView fields CoarseParts reads: images, parts' masks, bit order (null = tile order).
+ModelView part_view(int32_t n, int32_t m, const std::vector<uint64_t>& images, const std::vector<uint64_t>& masks,
+                    int32_t parts, const uint16_t* bit_order) {
+  ModelView view;
+  view.n = n;
+  view.m = m;
+  view.words_per_image = words_per_image(m);
+  view.packed_images = images.data();
+  view.part_count = parts;
+  view.part_masks = masks.data();
+  view.bit_order = bit_order;
+  return view;
+}
+
 // A model of random images and part masks, packed through a random bit order (or none).
 struct RandomPartModel {
   int32_t n, m, words;
@@ -38,13 +52,7 @@ struct RandomPartModel {
       std::mt19937_64 rng(seed + 9);
       std::shuffle(order.begin(), order.end(), rng);
     }
-    view.n = n;
-    view.m = m;
-    view.words_per_image = words;
-    view.packed_images = images.data();
-    view.part_count = parts;
-    view.part_masks = masks.data();
-    view.bit_order = reorder ? order.data() : nullptr;
+    view = part_view(n, m, images, masks, parts, reorder ? order.data() : nullptr);
   }
   int32_t packed_position(int32_t row, int32_t column) const {
     const int32_t tile_bit = row * m * kTileSide + column;
@@ -132,13 +140,7 @@ TEST_SUITE("firmware.coarse") {
     std::vector<uint64_t> images(static_cast<size_t>(n) * words, 0);
     std::vector<uint64_t> masks = test::tile_columns_mask(kMaxCameras, 0, kTileSide);
     for (int32_t p = 1; p < kMaxParts; ++p) masks.insert(masks.end(), masks.begin(), masks.begin() + words);
-    ModelView view;
-    view.n = n;
-    view.m = kMaxCameras;
-    view.words_per_image = words;
-    view.packed_images = images.data();
-    view.part_count = kMaxParts;
-    view.part_masks = masks.data();
+    ModelView view = part_view(n, kMaxCameras, images, masks, kMaxParts, nullptr);
     auto coarse = std::make_unique<CoarseParts>();
     const Status st = coarse->build(view);
     CHECK(st.code == StatusCode::kAboveCapacity);

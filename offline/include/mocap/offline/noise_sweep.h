@@ -70,7 +70,7 @@ struct NoiseSweep {
 std::vector<NoiseSweep> run_noise_sweep(const BlobView& blob, const sim::Rig& rig, const sim::Body& body,
                                         const sim::PoseSet& test_poses, const std::vector<NoiseLevel>& levels,
                                         const std::vector<EvalMethod>& methods, int32_t k_out, int32_t threads,
-                                        bool progress);
+                                        bool progress, const EvalEstimatorOptions& estimator = {});
 
 /// ROC AUC (Mann–Whitney, ties count one half) of telling `positive` scores from `negative` ones
 /// when a *higher* score means positive. 0.5 = chance, 1 = every positive above every negative.
