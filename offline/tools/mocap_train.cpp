@@ -43,6 +43,8 @@ struct ProtocolDefaults {
   std::string crop = "silhouette";  // the paper's per-frame box
   std::string parts = "none";
   int32_t k_project = 0;  // 0 = the graph's k
+  std::string mu = "auto";  // "auto": validated on the training set
+  int32_t k_out = 0;        // 0: validated in k_out_min..k_out_max
 };
 
 ProtocolDefaults protocol_defaults(const std::string& protocol) {
@@ -51,10 +53,13 @@ ProtocolDefaults protocol_defaults(const std::string& protocol) {
   if (protocol == "B")
     // 16 500 sampled arms (n = 19 796 with the clips, inside kMaxN) and k = 24 at run time: both
     // chosen on the development clip (docs/protocol_b.md, session 5); part-knn's coarse-to-fine
-    // scan keeps that n inside the latency budget.
+    // scan keeps that n inside the latency budget. mu 0.01 and k_out 8 are what the training-set
+    // validation chose at n = 9296 (session 4); they only steer out-of-sample, not part-knn, and
+    // validating them again at this n would cost hours (each of 13 factorisations takes minutes).
     return ProtocolDefaults{"upper-body-elbow:16500:1:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4+bvh-upper-body:" MOCAP_DATA_DIR
                             "/bvh/train/*.bvh:4",
-                            MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 12, 8, 12, "mean", "upper-body", "sides", 24};
+                            MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 12, 8, 12, "mean", "upper-body", "sides", 24,
+                            "0.01", 8};
   throw sim::Error("--protocol: unknown protocol '" + protocol + "' (known: A, B)");
 }
 
@@ -113,7 +118,8 @@ int main(int argc, char** argv) {
                                          "upper-body-elbow:16500:1 (elbow hinge and forearm roll from the train clips) + the shoulders "
                                          "and elbows of data/bvh/train/*.bvh every 4th frame, d = 12, projection k = 24, "
                                          "four-camera ring, "
-                                         "--crop upper-body, --parts sides")->capture_default_str();
+                                         "--crop upper-body, --parts sides, mu 0.01, k_out 8 (validated at n = 9296; --mu auto --k-out 0 "
+                                         "validates them again)")->capture_default_str();
   app.add_option("--k", k, "image neighbours of the training graph")->check(CLI::Range(2, kMaxK))->capture_default_str();
   app.add_option("--k-project", k_project, "image neighbours of the shipped projection and k-NN methods (blob k); 0 = the "
                                             "protocol's (B 24) unless --k is given, then --k")
@@ -150,6 +156,8 @@ int main(int argc, char** argv) {
     if (app.count("--dim") == 0) dim = defaults.dim;
     if (app.count("--k-project") == 0 && app.count("--k") == 0) k_project = defaults.k_project;
     if (k_project == 0) k_project = k;
+    if (app.count("--mu") == 0) mu_text = defaults.mu;
+    if (app.count("--k-out") == 0) k_out = defaults.k_out;
     if (criterion_text.empty()) criterion_text = defaults.criterion;
     if (crop_text.empty()) crop_text = frames_dir.empty() ? defaults.crop : "silhouette";
     if (parts_text.empty()) parts_text = frames_dir.empty() ? defaults.parts : "none";

@@ -175,8 +175,10 @@ TEST_SUITE("offline.tools") {
     const fs::path dir = fs::temp_directory_path() / ("mocap_protocol_b_tool_" + std::to_string(std::random_device{}()));
     fs::create_directories(dir);
     const std::string blob = (dir / "b.blob").string(), json = (dir / "b.json").string();
-    // When a small protocol B model is trained with its defaults (crop upper-body, parts sides, d = 12)
-    const std::string train = std::string("'") + MOCAP_TRAIN_EXE + "' --protocol B --poses upper-body:400:3 --threads 2 --out '" +
+    // When a small protocol B model is trained with its defaults (crop upper-body, parts sides, d = 12),
+    // but with mu and k_out validated again (the protocol fixes them at 0.01 and 8)
+    const std::string train = std::string("'") + MOCAP_TRAIN_EXE +
+                              "' --protocol B --poses upper-body:400:3 --mu auto --k-out 0 --threads 2 --out '" +
                               blob + "' > '" + (dir / "train.log").string() + "' 2>&1";
     REQUIRE(std::system(train.c_str()) == 0);
     const std::string log = read_text(dir / "train.log");
@@ -196,6 +198,7 @@ TEST_SUITE("offline.tools") {
     CHECK(view.model.part_count == 2);
     CHECK(view.model.bit_order != nullptr);
     CHECK(view.model.k == 24);  // the protocol's projection k, not the graph's 12
+    CHECK(log.find("validation (") != std::string::npos);
     for (int32_t c = 0; c < view.model.m; ++c) {
       CHECK(view.model.crop[c].x0 >= 0);
       CHECK(view.model.crop[c].x1 < static_cast<int32_t>(view.cameras[c].width_px));
@@ -210,6 +213,28 @@ TEST_SUITE("offline.tools") {
     INFO(summary);
     CHECK(summary.find("\"method\": \"part-knn\"") != std::string::npos);
     CHECK(summary.find("\"protocol\": \"B\"") != std::string::npos);
+    fs::remove_all(dir);
+  }
+
+  TEST_CASE("mocap-train --protocol B fixes mu 0.01 and k_out 8 unless asked to validate them, and ships part-knn") {
+    const fs::path dir = fs::temp_directory_path() / ("mocap_b_fixed_" + std::to_string(std::random_device{}()));
+    fs::create_directories(dir);
+    const std::string blob = (dir / "b.blob").string();
+    const std::string train = std::string("'") + MOCAP_TRAIN_EXE + "' --protocol B --poses upper-body:300:3 --threads 2 --out '" +
+                              blob + "' > '" + (dir / "train.log").string() + "' 2>&1";
+    REQUIRE(std::system(train.c_str()) == 0);
+    const std::string log = read_text(dir / "train.log");
+    INFO(log);
+    CHECK(log.find("validation (") == std::string::npos);
+    CHECK(log.find("aligned (mu 0.01)") != std::string::npos);
+    mocap::MappedFile file;
+    REQUIRE(file.open(blob.c_str()).ok());
+    mocap::BlobView view;
+    REQUIRE(mocap::open_blob(file.data(), file.size(), view).ok());
+    CHECK(view.metadata->mu == doctest::Approx(0.01));
+    CHECK(view.model.k_out == 8);
+    CHECK(view.model.k == 24);
+    CHECK(mocap::Estimator::default_method(view) == mocap::EstimateMethod::kPartKnn);
     fs::remove_all(dir);
   }
 
