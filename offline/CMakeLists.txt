@@ -11,7 +11,14 @@ target_include_directories(mocap_offline PUBLIC include)
 # names_heldout_clip knows where the shipped held-out clips are.
 target_compile_definitions(mocap_offline PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
 # The simulator renders the training set; its Error is the host tools' error type.
-target_link_libraries(mocap_offline PUBLIC mocap_sim mocap_core mocap_blob_writer Eigen3::Eigen Spectra::Spectra Threads::Threads mocap_warnings)
+# CHOLMOD (SuiteSparse; Debian's libsuitesparse-dev, which ships no CMake config in 5.12): the
+# eigensolver's supernodal sparse Cholesky.
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+find_library(SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
+target_include_directories(mocap_offline SYSTEM PUBLIC ${CHOLMOD_INCLUDE_DIR})
+target_link_libraries(mocap_offline PUBLIC mocap_sim mocap_core mocap_blob_writer Eigen3::Eigen Spectra::Spectra Threads::Threads mocap_warnings
+                      ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY})
 # With AVX-512 code generation (MOCAP_CORE_ARCH_FLAGS=-march=native, which mocap_core passes on to
 # its users) GCC 12 reports -Wmaybe-uninitialized inside its own _mm512 intrinsics as inlined into
 # Eigen's and Spectra's reductions (GCC bug 105593); it is not about our code.

@@ -5,7 +5,7 @@ set -euo pipefail
 
 host_packages=(
   build-essential cmake ninja-build pkg-config git
-  libeigen3-dev libembree-dev libopenexr-dev python3-imath libspectra-dev doctest-dev
+  libeigen3-dev libembree-dev libopenexr-dev python3-imath libspectra-dev libsuitesparse-dev doctest-dev
   libtinygltf-dev nlohmann-json3-dev libstb-dev libtomlplusplus-dev libcli11-dev libbenchmark-dev
   libgpiod-dev gpiod
   crossbuild-essential-arm64 crossbuild-essential-armhf qemu-user-static

@@ -7,7 +7,7 @@
 #include <string>
 
 #include <Eigen/Eigenvalues>
-#include <Eigen/SparseCholesky>
+#include <Eigen/CholmodSupport>
 #include <Spectra/SymEigsShiftSolver.h>
 
 #include "mocap/sim/error.h"
@@ -15,16 +15,16 @@
 namespace mocap::offline {
 namespace {
 
-// Spectra's shift-solve operator concept: y = P (M − σI)^{-1} P x through one sparse LDLT, with
+// Spectra's shift-solve operator concept: y = P (M − σI)^{-1} P x through one sparse Cholesky, with
 // P = I − 11^T/n. The constant vector is an exact null vector of M (rows of W sum to 1), so P
 // commutes with M and the operator keeps every other eigenpair while mapping the constant one to 0.
 // Deflating it explicitly matters when the graph is nearly disconnected: then λ_1 is so close to 0
 // that the constant vector and the first non-trivial one cannot be told apart numerically, and
 // "compute d + 1, drop the smallest" returns a mixture of the two.
-class LdltShiftSolve {
+class CholeskyShiftSolve {
  public:
   using Scalar = double;
-  LdltShiftSolve(const SparseMatrix& m, std::string progress_stage) : m_(m), stage_(std::move(progress_stage)) {}
+  CholeskyShiftSolve(const SparseMatrix& m, std::string progress_stage) : m_(m), stage_(std::move(progress_stage)) {}
   Eigen::Index rows() const { return m_.rows(); }
   Eigen::Index cols() const { return m_.cols(); }
   void set_shift(double sigma) {
@@ -32,16 +32,16 @@ class LdltShiftSolve {
     for (Eigen::Index i = 0; i < shifted.rows(); ++i) shifted.coeffRef(i, i) -= sigma;
     if (!stage_.empty()) std::fprintf(stderr, "%s: factorising M - sigma I (n = %lld)...\r", stage_.c_str(), static_cast<long long>(m_.rows()));
     start_ = last_draw_ = std::chrono::steady_clock::now();
-    ldlt_.compute(shifted);
+    cholesky_.compute(shifted);
     factorise_s_ = seconds(start_);
     start_ = std::chrono::steady_clock::now();
-    if (ldlt_.info() != Eigen::Success)
-      throw sim::Error("eigensolver: the sparse LDLT of M - sigma*I failed (sigma = " + std::to_string(sigma) + ")");
+    if (cholesky_.info() != Eigen::Success)
+      throw sim::Error("eigensolver: the sparse Cholesky factorisation of M - sigma*I failed (sigma = " + std::to_string(sigma) + ")");
   }
   void perform_op(const double* x_in, double* y_out) const {
     Eigen::Map<const Eigen::VectorXd> x(x_in, m_.rows());
     Eigen::Map<Eigen::VectorXd> y(y_out, m_.rows());
-    y = ldlt_.solve((x.array() - x.mean()).matrix());
+    y = cholesky_.solve((x.array() - x.mean()).matrix());
     y.array() -= y.mean();
     ++operations_;
     if (!stage_.empty() && std::chrono::steady_clock::now() - last_draw_ > std::chrono::milliseconds(250)) {
@@ -69,7 +69,7 @@ class LdltShiftSolve {
 
   const SparseMatrix& m_;
   std::string stage_;
-  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_;
+  Eigen::CholmodSupernodalLLT<SparseMatrix, Eigen::Lower> cholesky_;
   mutable int64_t operations_ = 0;
   std::chrono::steady_clock::time_point start_;
   mutable std::chrono::steady_clock::time_point last_draw_;
@@ -124,8 +124,8 @@ Spectrum smallest_eigenvectors(const SparseMatrix& m, const EigenSolverOptions& 
   if (options.shift > 0) throw sim::Error("eigensolver: the shift must be negative (M is positive semi-definite)");
   const double sigma = options.shift < 0 ? options.shift : -kAutoShiftFactor * infinity_norm(m);
   const int32_t ncv = std::min(n, options.ncv > 0 ? std::max(options.ncv, nev + 1) : std::max(2 * nev + 1, 24));
-  LdltShiftSolve op(m, progress_stage);
-  Spectra::SymEigsShiftSolver<LdltShiftSolve> eigs(op, nev, ncv, sigma);
+  CholeskyShiftSolve op(m, progress_stage);
+  Spectra::SymEigsShiftSolver<CholeskyShiftSolve> eigs(op, nev, ncv, sigma);
   eigs.init();
   eigs.compute(Spectra::SortRule::LargestMagn, options.max_iterations, options.tolerance, Spectra::SortRule::SmallestAlge);
   op.finish();

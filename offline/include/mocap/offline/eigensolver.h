@@ -1,11 +1,13 @@
 // The d smallest non-trivial eigenvectors of a sparse symmetric positive semi-definite LLE matrix
 // (DESIGN §4.5): Spectra's Lanczos solver in shift-invert mode, (M − σI)^{-1} applied through a
-// sparse LDLT factorisation (Eigen::SimplicialLDLT) at a small negative shift σ.
+// sparse Cholesky factorisation (CHOLMOD's supernodal LLT through Eigen::CholmodSupernodalLLT) at a
+// small negative shift σ. Supernodal, because the LLE graphs' factors fill in heavily: at n ≈ 20 000
+// Eigen's SimplicialLDLT took about 5 minutes per factorisation, CHOLMOD seconds.
 //
 // Numerics: M^X has eigenvalues down to 1e-10 while its largest are O(1..100). In shift-invert mode
 // the operator's eigenvalues are 1/(λ − σ); Lanczos separates the wanted λ_1..λ_d from λ_{d+1} at
 // the rate (λ_d − σ)/(λ_{d+1} − σ), so σ must be small against the wanted eigenvalues, while
-// M − σI stays positive definite (an LDLT of a positive definite matrix is backward stable at any
+// M − σI stays positive definite (a Cholesky factorisation of a positive definite matrix is backward stable at any
 // condition number, so a tiny |σ| costs no accuracy beyond what the problem itself has: a backward
 // error of eps·||M|| moves the eigenvalues by that much, for any solver, dense ones included).
 #pragma once
@@ -39,7 +41,7 @@ struct Spectrum {
   double next_value = 0.0;   ///< the (d+1)-th non-trivial eigenvalue: eigengap = next_value / values(d−1)
   double shift = 0.0;        ///< σ used
   int32_t iterations = 0;    ///< Spectra restarts
-  int64_t operations = 0;    ///< LDLT solves
+  int64_t operations = 0;    ///< shift-invert solves (one per Lanczos step)
 };
 
 /// Computes the d + 1 smallest non-trivial eigenpairs (the d wanted and one more for the eigengap)
@@ -48,8 +50,7 @@ struct Spectrum {
 /// Spectra does not converge. Check connectivity first: a disconnected graph has more zero
 /// eigenvalues and its embedding is meaningless.
 /// A non-empty `progress_stage` prints progress on stderr under that name: the factorisation's
-/// time, then the solves' count and rate (no ETA: Spectra restarts until it converges). At
-/// n ≈ 20 000 one problem takes minutes.
+/// time, then the solves' count and rate (no ETA: Spectra restarts until it converges).
 Spectrum smallest_eigenvectors(const SparseMatrix& m, const EigenSolverOptions& options,
                                const std::string& progress_stage = {});
 
