@@ -55,7 +55,7 @@ ProtocolDefaults protocol_defaults(const std::string& protocol) {
     // chosen on the development clip (docs/protocol_b.md, session 5); part-knn's coarse-to-fine
     // scan keeps that n inside the latency budget. mu 0.01 and k_out 8 are what the training-set
     // validation chose at n = 9296 (session 4); they only steer out-of-sample, not part-knn, and
-    // validating them again at this n would cost hours (each of 13 factorisations takes minutes).
+    // validating 13 mu values again at this n would add about 12 minutes to a 5-minute training.
     return ProtocolDefaults{"upper-body-elbow:16500:1:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4+bvh-upper-body:" MOCAP_DATA_DIR
                             "/bvh/train/*.bvh:4",
                             MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 12, 8, 12, "mean", "upper-body", "sides", 24,
