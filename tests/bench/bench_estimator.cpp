@@ -224,10 +224,12 @@ int main(int argc, char** argv) {
         const auto t1 = Clock::now();
         if (!ok) ++failures;
         if (f >= 0) total_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
-        if (f >= 0 && ok && method == EstimateMethod::kPartKnn) {
+        if (f >= 0 && method == EstimateMethod::kPartKnn) {
+          // One entry per frame, empty on a failure, so frame f of the exact run meets frame f.
           if (!run.exact) {
-            coarse_neighbours.emplace_back(g_estimate.neighbours, g_estimate.neighbours + g_estimate.k);
-          } else if (static_cast<size_t>(f) < coarse_neighbours.size()) {
+            coarse_neighbours.emplace_back();
+            if (ok) coarse_neighbours.back().assign(g_estimate.neighbours, g_estimate.neighbours + g_estimate.k);
+          } else if (ok && static_cast<size_t>(f) < coarse_neighbours.size()) {
             const std::vector<int32_t>& coarse = coarse_neighbours[static_cast<size_t>(f)];
             for (int32_t j = 0; j < g_estimate.k; ++j) {
               ++exact_neighbours;
