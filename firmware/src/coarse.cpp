@@ -7,7 +7,8 @@ inline uint32_t bit_at(const uint64_t* v, uint32_t b) { return static_cast<uint3
 
 }  // namespace
 
-Status CoarseParts::build(const ModelView& model) {
+template <int32_t Side, int32_t MaxWords>
+Status PooledParts<Side, MaxWords>::build(const ModelView& model, const char* capacity_name) {
   part_count_ = 0;
   const int32_t row_bits = model.m * kTileSide;  // tile order: row-major over the m tiles side by side
   const int32_t words = model.words_per_image;
@@ -20,22 +21,24 @@ Status CoarseParts::build(const ModelView& model) {
   for (int32_t p = 0; p < parts; ++p) {
     const uint64_t* mask = model.part_masks + int64_t(p) * words;
     int32_t cells = 0;
-    for (int32_t r = 0; r < kCoarseSide; ++r)
-      for (int32_t c = 0; c < model.m * kCoarseSide; ++c) {
-        uint16_t at[4] = {packed_position(2 * r, 2 * c), packed_position(2 * r, 2 * c + 1),
-                          packed_position(2 * r + 1, 2 * c), packed_position(2 * r + 1, 2 * c + 1)};
-        if ((bit_at(mask, at[0]) | bit_at(mask, at[1]) | bit_at(mask, at[2]) | bit_at(mask, at[3])) == 0) continue;
-        for (int i = 0; i < 4; ++i) pixels_[p][cells][i] = at[i];
-        ++cells;
+    for (int32_t r = 0; r < kCellsAcross; ++r)
+      for (int32_t c = 0; c < model.m * kCellsAcross; ++c) {
+        uint16_t* at = pixels_[p] + int64_t(cells) * kCellPixels;
+        uint32_t in_mask = 0;
+        for (int32_t i = 0; i < Side; ++i)
+          for (int32_t j = 0; j < Side; ++j) {
+            at[i * Side + j] = packed_position(Side * r + i, Side * c + j);
+            in_mask |= bit_at(mask, at[i * Side + j]);
+          }
+        if (in_mask != 0) ++cells;  // otherwise the next cell overwrites these pixels
       }
     cells_[p] = cells;
     words_[p] = (cells + 63) / 64;
     offset_[p] = total_words * model.n;
     total_words += words_[p];
   }
-  if (total_words * model.n > int64_t(kMaxN) * kMaxCoarseWords)
-    return make_status(StatusCode::kAboveCapacity, "coarse words (n x the parts' pooled words)", total_words * model.n,
-                       int64_t(kMaxN) * kMaxCoarseWords);
+  if (total_words * model.n > int64_t(kMaxN) * MaxWords)
+    return make_status(StatusCode::kAboveCapacity, capacity_name, total_words * model.n, int64_t(kMaxN) * MaxWords);
   for (int32_t p = 0; p < parts; ++p)
     for (int32_t j = 0; j < model.n; ++j)
       pool(model.packed_images + int64_t(j) * words, p, images_ + offset_[p] + int64_t(j) * words_[p]);
@@ -43,13 +46,18 @@ Status CoarseParts::build(const ModelView& model) {
   return ok_status();
 }
 
-void CoarseParts::pool(const uint64_t* packed, int32_t part, uint64_t* out) const {
+template <int32_t Side, int32_t MaxWords>
+void PooledParts<Side, MaxWords>::pool(const uint64_t* packed, int32_t part, uint64_t* out) const {
   for (int32_t w = 0; w < words_[part]; ++w) out[w] = 0;
   for (int32_t cell = 0; cell < cells_[part]; ++cell) {
-    const uint16_t* at = pixels_[part][cell];
-    const uint32_t set = bit_at(packed, at[0]) + bit_at(packed, at[1]) + bit_at(packed, at[2]) + bit_at(packed, at[3]);
-    if (set >= 2) out[cell >> 6] |= uint64_t{1} << (cell & 63);
+    const uint16_t* at = pixels_[part] + int64_t(cell) * kCellPixels;
+    uint32_t set = 0;
+    for (int32_t i = 0; i < kCellPixels; ++i) set += bit_at(packed, at[i]);
+    if (2 * set >= kCellPixels) out[cell >> 6] |= uint64_t{1} << (cell & 63);
   }
 }
+
+template class PooledParts<2, kMaxCoarseWords>;
+template class PooledParts<4, kMaxCoarserWords>;
 
 }  // namespace mocap

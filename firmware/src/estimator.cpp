@@ -98,11 +98,26 @@ Status Estimator::init_model(const ModelView& model, const EstimatorConfig& conf
                        kMaxCoarseCandidates);
   if (config.coarse_candidates < 0)
     return make_status(StatusCode::kBelowMinimum, "config.coarse_candidates", config.coarse_candidates, 0);
+  coarser_ = coarse_ && config.coarser_candidates > 0;
+  if (coarser_ && config.coarser_candidates < config.coarse_candidates)
+    return make_status(StatusCode::kBelowMinimum, "config.coarser_candidates", config.coarser_candidates,
+                       config.coarse_candidates);
+  if (config.coarser_candidates > kMaxCoarserCandidates)
+    return make_status(StatusCode::kAboveCapacity, "config.coarser_candidates", config.coarser_candidates,
+                       kMaxCoarserCandidates);
+  if (config.coarser_candidates < 0)
+    return make_status(StatusCode::kBelowMinimum, "config.coarser_candidates", config.coarser_candidates, 0);
   coarse_parts_.clear();
+  coarser_parts_.clear();
   if (coarse_) {
-    st = coarse_parts_.build(model);
+    st = coarse_parts_.build(model, "coarse words (n x the parts' 2x2-pooled words)");
     if (!st.ok()) return st;
   }
+  if (coarser_) {
+    st = coarser_parts_.build(model, "coarser words (n x the parts' 4x4-pooled words)");
+    if (!st.ok()) return st;
+  }
+  static_assert(CoarserParts::kMaxPartWords <= kMaxSelectWords, "select_hamming takes any part's 4x4 rows");
   if (!filter_.configure(config.kalman, model.pose_dim))
     return make_status(StatusCode::kBadValue, "config.kalman", -1, 0);
   for (int32_t j = 0; j < model.n; ++j)
@@ -244,12 +259,24 @@ Status Estimator::neighbours_and_weights(const uint64_t* packed, int32_t part, i
   HammingNeighbour nn[kMaxK];
   int32_t k = 0;
   if (part >= 0 && coarse_) {
-    // Coarse to fine: the nearest candidates on the pooled bits, then the exact distance of those.
-    uint64_t pooled[(kMaxCoarseCells + 63) / 64];
+    // Coarse to fine: the nearest candidates on the pooled bits (4×4, then 2×2 among those), then
+    // the exact distance of the 2×2 level's.
+    uint64_t pooled[CoarseParts::kMaxPartWords];
     HammingNeighbour candidates[kMaxCoarseCandidates];
     coarse_parts_.pool(packed, part, pooled);
-    const int32_t found = knn_hamming(pooled, coarse_parts_.images(part), mv.n, coarse_parts_.words(part),
-                                      config_.coarse_candidates, exclude_index, candidates);
+    int32_t found = 0;
+    if (coarser_) {
+      uint64_t pooled_4x4[CoarserParts::kMaxPartWords];
+      HammingNeighbour wide[kMaxCoarserCandidates];
+      coarser_parts_.pool(packed, part, pooled_4x4);
+      const int32_t many = select_hamming(pooled_4x4, coarser_parts_.images(part), mv.n, coarser_parts_.words(part),
+                                          config_.coarser_candidates, exclude_index, wide, coarser_distances_);
+      found = rerank_hamming(pooled, coarse_parts_.images(part), coarse_parts_.words(part), wide, many,
+                             config_.coarse_candidates, candidates);
+    } else {
+      found = knn_hamming(pooled, coarse_parts_.images(part), mv.n, coarse_parts_.words(part),
+                          config_.coarse_candidates, exclude_index, candidates);
+    }
     k = rerank_hamming_masked(packed, mv.packed_images, words, mask, candidates, found, k_, nn);
   } else {
     k = part >= 0 ? knn_hamming_masked(packed, mv.packed_images, mv.n, words, mask, k_, exclude_index, nn,

@@ -114,20 +114,100 @@ int32_t knn_hamming_masked(const uint64_t* query, const uint64_t* images, int32_
   return count;
 }
 
-int32_t rerank_hamming_masked(const uint64_t* query, const uint64_t* images, int32_t words, const uint64_t* mask,
-                              const HammingNeighbour* candidates, int32_t count, int32_t k, HammingNeighbour* out) {
-  if (k < 1 || count < 1 || words < 0) return 0;
-  int32_t lo, hi;
-  mask_word_span(mask, words, lo, hi);
+namespace {
+
+// The k nearest of `count` candidates by `distance_of(index)`, nearest first, ties by index.
+template <typename DistanceOf>
+int32_t rerank(const HammingNeighbour* candidates, int32_t count, int32_t k, HammingNeighbour* out,
+               DistanceOf distance_of) {
+  if (k < 1 || count < 1) return 0;
   // Index as the tie-break, so the order does not depend on the candidates' (coarse) order.
   const auto key = [](const HammingNeighbour& e) { return (uint64_t{e.distance} << 32) | static_cast<uint32_t>(e.index); };
   int32_t found = 0;
   for (int32_t c = 0; c < count; ++c) {
     const int32_t j = candidates[c].index;
-    const HammingNeighbour entry{j, detail::hamming_masked_kernel(query + lo, images + int64_t(j) * words + lo, mask + lo, hi - lo)};
+    const HammingNeighbour entry{j, distance_of(j)};
     if (found < k || key(entry) < key(out[k - 1])) found = insert_sorted(out, found, k, entry, key);
   }
   return found;
+}
+
+}  // namespace
+
+int32_t rerank_hamming_masked(const uint64_t* query, const uint64_t* images, int32_t words, const uint64_t* mask,
+                              const HammingNeighbour* candidates, int32_t count, int32_t k, HammingNeighbour* out) {
+  if (words < 0) return 0;
+  int32_t lo, hi;
+  mask_word_span(mask, words, lo, hi);
+  return rerank(candidates, count, k, out, [&](int32_t j) {
+    return detail::hamming_masked_kernel(query + lo, images + int64_t(j) * words + lo, mask + lo, hi - lo);
+  });
+}
+
+int32_t rerank_hamming(const uint64_t* query, const uint64_t* images, int32_t words, const HammingNeighbour* candidates,
+                       int32_t count, int32_t k, HammingNeighbour* out) {
+  if (words < 0) return 0;
+  return rerank(candidates, count, k, out,
+                [&](int32_t j) { return detail::hamming_kernel(query, images + int64_t(j) * words, words); });
+}
+
+namespace {
+
+// Every row's distance into `distances` (exclude_index gets UINT16_MAX: never taken) and its
+// histogram, 4 interleaved copies so that equal neighbouring distances (similar images sit side by
+// side) do not serialise on one counter. W > 0: the row length known at compile time, unrolled;
+// short rows are all this is for, so plain POPCNT beats the vector kernel's set-up per row.
+template <int32_t W>
+void distances_and_histogram(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words,
+                             int32_t exclude_index, uint16_t* distances, uint32_t (*histogram)[64 * kMaxSelectWords + 1]) {
+  const int32_t length = W > 0 ? W : words;
+  const uint64_t* row = images;
+  for (int32_t j = 0; j < n; ++j, row += length) {
+    uint32_t dist = 0;
+    for (int32_t w = 0; w < length; ++w) dist += detail::popcount64(query[w] ^ row[w]);
+    distances[j] = static_cast<uint16_t>(dist);
+    ++histogram[j & 3][dist];
+  }
+  if (exclude_index >= 0 && exclude_index < n) {
+    --histogram[exclude_index & 3][distances[exclude_index]];
+    distances[exclude_index] = UINT16_MAX;
+  }
+}
+
+}  // namespace
+
+int32_t select_hamming(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words, int32_t k,
+                       int32_t exclude_index, HammingNeighbour* out, uint16_t* distances) {
+  if (k < 1 || n < 1 || words < 0 || words > kMaxSelectWords) return 0;
+  constexpr int32_t kBins = 64 * kMaxSelectWords + 1;
+  static_assert(kBins < UINT16_MAX, "distances fit in uint16 below the exclusion mark");
+  uint32_t histogram[4][kBins];
+  const int32_t bins = 64 * words + 1;
+  for (auto& h : histogram)
+    for (int32_t b = 0; b < bins; ++b) h[b] = 0;
+  switch (words) {
+    case 4: distances_and_histogram<4>(query, images, n, words, exclude_index, distances, histogram); break;
+    case 5: distances_and_histogram<5>(query, images, n, words, exclude_index, distances, histogram); break;
+    case 6: distances_and_histogram<6>(query, images, n, words, exclude_index, distances, histogram); break;
+    case 7: distances_and_histogram<7>(query, images, n, words, exclude_index, distances, histogram); break;
+    case 8: distances_and_histogram<8>(query, images, n, words, exclude_index, distances, histogram); break;
+    default: distances_and_histogram<0>(query, images, n, words, exclude_index, distances, histogram); break;
+  }
+  // The k-th distance: every image below it is taken, and the earliest `at_cut` at it.
+  int32_t below = 0, cut = 0;
+  while (cut < bins) {
+    const int32_t here = static_cast<int32_t>(histogram[0][cut] + histogram[1][cut] + histogram[2][cut] + histogram[3][cut]);
+    if (below + here >= k) break;
+    below += here;
+    ++cut;
+  }
+  int32_t at_cut = cut < bins ? k - below : 0;
+  int32_t count = 0;
+  for (int32_t j = 0; j < n; ++j) {
+    const int32_t dist = distances[j];
+    if (dist < cut || (dist == cut && at_cut-- > 0)) out[count++] = HammingNeighbour{j, static_cast<uint32_t>(dist)};
+  }
+  return count;
 }
 
 int32_t knn_euclidean(const float* query, const float* points, int32_t n, int32_t d, int32_t k,

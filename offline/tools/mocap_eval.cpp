@@ -129,7 +129,10 @@ int main(int argc, char** argv) {
   app.add_option("--k", estimator_options.k, "image neighbours of image-knn, part-knn and the projection (0 = the blob's)")
       ->capture_default_str();
   app.add_option("--coarse-candidates", estimator_options.coarse_candidates,
-                 "part-knn: candidates of the 2x2-pooled first scan per part (0 = one exact scan)")
+                 "part-knn: candidates of the 2x2-pooled scan per part (0 = one exact scan)")
+      ->capture_default_str();
+  app.add_option("--coarser-candidates", estimator_options.coarser_candidates,
+                 "part-knn: candidates of the 4x4-pooled first scan per part (0 = start at 2x2)")
       ->capture_default_str();
   app.add_option("--json", json_path, "write the summary as JSON to FILE");
   app.add_option("--per-pose-csv", per_pose_csv_path, "multi-joint sets: write every test pose's per-joint geodesic "

@@ -51,12 +51,12 @@ ProtocolDefaults protocol_defaults(const std::string& protocol) {
   if (protocol == "A")
     return ProtocolDefaults{"left-arm:2000:1", MOCAP_DATA_DIR "/rigs/paper_2cam.toml", 12, 12, 3, 8, 12, "mean"};
   if (protocol == "B")
-    // 16 500 sampled arms (n = 19 796 with the clips, inside kMaxN) and k = 24 at run time: both
-    // chosen on the development clip (docs/protocol_b.md, session 5); part-knn's coarse-to-fine
-    // scan keeps that n inside the latency budget. mu 0.01 and k_out 8 are what the training-set
+    // 36 500 sampled arms (n = 39 796 with the clips, inside kMaxN) and k = 24 at run time: both
+    // chosen on the development clip (docs/protocol_b.md, sessions 5 and 6); part-knn's
+    // coarse-to-fine scan from the 4×4-pooled bits keeps that n inside the latency budget. mu 0.01 and k_out 8 are what the training-set
     // validation chose at n = 9296 (session 4); they only steer out-of-sample, not part-knn, and
     // validating 13 mu values again at this n would add about 12 minutes to a 5-minute training.
-    return ProtocolDefaults{"upper-body-elbow:16500:1:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4+bvh-upper-body:" MOCAP_DATA_DIR
+    return ProtocolDefaults{"upper-body-elbow:36500:1:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4+bvh-upper-body:" MOCAP_DATA_DIR
                             "/bvh/train/*.bvh:4",
                             MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 12, 8, 12, "mean", "upper-body", "sides", 24,
                             "0.01", 8};
@@ -115,7 +115,7 @@ int main(int argc, char** argv) {
   app.add_option("--protocol", protocol, "experiment protocol; A = the paper's left-arm experiment: poses "
                                          "left-arm:2000:1, k = 12, k_pose = 12, d = 3, k_out validated in 8..12, "
                                          "paper rig and shipped body; B = the upper body (issue 6): poses "
-                                         "upper-body-elbow:16500:1 (elbow hinge and forearm roll from the train clips) + the shoulders "
+                                         "upper-body-elbow:36500:1 (elbow hinge and forearm roll from the train clips) + the shoulders "
                                          "and elbows of data/bvh/train/*.bvh every 4th frame, d = 12, projection k = 24, "
                                          "four-camera ring, "
                                          "--crop upper-body, --parts sides, mu 0.01, k_out 8 (validated at n = 9296; --mu auto --k-out 0 "

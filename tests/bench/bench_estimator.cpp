@@ -197,22 +197,36 @@ int main(int argc, char** argv) {
     // Every method the blob allows, on the same queries, one after another: the default method
     // beside its peers in one run on one machine state.
     std::string methods_json;
-    // part-knn twice: with the coarse-to-fine scan (the default) and with one exact scan, its peer;
-    // the exact run also counts how many of its first part's k neighbours the coarse run found.
+    // part-knn three times: coarse to fine from the 4×4 level (the default), from the 2×2 level,
+    // and one exact scan, their peer; the exact run, last, counts how many of its first part's k
+    // neighbours each coarse run found.
     struct Run {
       EstimateMethod method;
-      bool exact;
+      const char* variant;  // "", "-2x2" (no 4×4 level) or "-exact"
+      int32_t coarse_candidates, coarser_candidates;
     };
-    int32_t coarse_words = 0;  // all parts' pooled words per training image
+    const EstimatorConfig defaults;
+    int32_t coarse_words = 0, coarser_words = 0;  // all parts' pooled words per training image
     for (int32_t p = 0; p < g_estimator.coarse_parts().part_count(); ++p) coarse_words += g_estimator.coarse_parts().words(p);
-    std::vector<std::vector<int32_t>> coarse_neighbours;
-    int64_t exact_neighbours = 0, found_neighbours = 0;
-    for (const Run run : {Run{EstimateMethod::kOutOfSample, false}, Run{EstimateMethod::kImageKnn, false},
-                          Run{EstimateMethod::kPartKnn, false}, Run{EstimateMethod::kPartKnn, true}}) {
+    for (int32_t p = 0; p < g_estimator.coarser_parts().part_count(); ++p)
+      coarser_words += g_estimator.coarser_parts().words(p);
+    // Per coarse run (0: from 4×4, 1: from 2×2), one neighbour list per frame, empty on a failure,
+    // so frame f of the exact run meets frame f.
+    std::vector<std::vector<int32_t>> coarse_neighbours[2];
+    int64_t exact_neighbours = 0, found_neighbours[2] = {0, 0};
+    const Run runs[] = {{EstimateMethod::kOutOfSample, "", defaults.coarse_candidates, defaults.coarser_candidates},
+                        {EstimateMethod::kImageKnn, "", defaults.coarse_candidates, defaults.coarser_candidates},
+                        {EstimateMethod::kPartKnn, "", defaults.coarse_candidates, defaults.coarser_candidates},
+                        {EstimateMethod::kPartKnn, "-2x2", defaults.coarse_candidates, 0},
+                        {EstimateMethod::kPartKnn, "-exact", 0, 0}};
+    for (const Run& run : runs) {
       const EstimateMethod method = run.method;
       if (method == EstimateMethod::kPartKnn && view.model.part_count == 0) continue;
-      if (run.exact) {
-        config.coarse_candidates = 0;
+      const bool exact = run.coarse_candidates == 0;
+      const int32_t coarse_run = run.coarser_candidates > 0 ? 0 : 1;
+      if (config.coarse_candidates != run.coarse_candidates || config.coarser_candidates != run.coarser_candidates) {
+        config.coarse_candidates = run.coarse_candidates;
+        config.coarser_candidates = run.coarser_candidates;
         if (!g_estimator.init(view, config).ok()) return 1;
       }
       std::vector<double> total_us;
@@ -225,34 +239,39 @@ int main(int argc, char** argv) {
         if (!ok) ++failures;
         if (f >= 0) total_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
         if (f >= 0 && method == EstimateMethod::kPartKnn) {
-          // One entry per frame, empty on a failure, so frame f of the exact run meets frame f.
-          if (!run.exact) {
-            coarse_neighbours.emplace_back();
-            if (ok) coarse_neighbours.back().assign(g_estimate.neighbours, g_estimate.neighbours + g_estimate.k);
-          } else if (ok && static_cast<size_t>(f) < coarse_neighbours.size()) {
-            const std::vector<int32_t>& coarse = coarse_neighbours[static_cast<size_t>(f)];
+          if (!exact) {
+            coarse_neighbours[coarse_run].emplace_back();
+            if (ok) coarse_neighbours[coarse_run].back().assign(g_estimate.neighbours, g_estimate.neighbours + g_estimate.k);
+          } else if (ok) {
             for (int32_t j = 0; j < g_estimate.k; ++j) {
               ++exact_neighbours;
-              found_neighbours += std::count(coarse.begin(), coarse.end(), g_estimate.neighbours[j]) > 0;
+              for (int c = 0; c < 2; ++c) {
+                if (static_cast<size_t>(f) >= coarse_neighbours[c].size()) continue;
+                const std::vector<int32_t>& coarse = coarse_neighbours[c][static_cast<size_t>(f)];
+                found_neighbours[c] += std::count(coarse.begin(), coarse.end(), g_estimate.neighbours[j]) > 0;
+              }
             }
           }
         }
       }
       char entry[256];
       std::snprintf(entry, sizeof entry, "%s{\"method\": \"%s%s\", \"p50_us\": %.1f, \"p99_us\": %.1f, \"max_us\": %.1f}",
-                    methods_json.empty() ? "" : ", ", estimate_method_name(method), run.exact ? "-exact" : "",
+                    methods_json.empty() ? "" : ", ", estimate_method_name(method), run.variant,
                     percentile(total_us, 0.5), percentile(total_us, 0.99),
                     *std::max_element(total_us.begin(), total_us.end()));
       methods_json += entry;
     }
+    const auto recall = [&](int c) {
+      return exact_neighbours > 0 ? static_cast<double>(found_neighbours[c]) / static_cast<double>(exact_neighbours) : 1.0;
+    };
     std::printf("{\"benchmark\": \"bench_estimator\", \"blob\": \"%s\", \"n\": %d, \"m\": %d, \"d\": %d, \"k\": %d, "
                 "\"k_out\": %d, \"parts\": %d, \"default_method\": \"%s\", \"frames\": %d, \"popcount_backend\": \"%s\", "
-                "\"methods\": [%s], \"coarse_candidates\": %d, \"coarse_words_per_image\": %d, \"part_knn_neighbour_recall\": %.4f, \"failures\": %d, "
-                "\"load_average_1min_at_start\": %.2f, \"load_average_1min_at_end\": %.2f}\n",
+                "\"methods\": [%s], \"coarse_candidates\": %d, \"coarser_candidates\": %d, \"coarse_words_per_image\": %d, "
+                "\"coarser_words_per_image\": %d, \"part_knn_neighbour_recall\": %.4f, \"part_knn_2x2_neighbour_recall\": %.4f, "
+                "\"failures\": %d, \"load_average_1min_at_start\": %.2f, \"load_average_1min_at_end\": %.2f}\n",
                 blob_path.c_str(), n, view.model.m, view.model.d, view.model.k, view.model.k_out, view.model.part_count,
                 estimate_method_name(Estimator::default_method(view)), frames, popcount_backend(), methods_json.c_str(),
-                EstimatorConfig{}.coarse_candidates, coarse_words,
-                exact_neighbours > 0 ? static_cast<double>(found_neighbours) / static_cast<double>(exact_neighbours) : 1.0,
+                defaults.coarse_candidates, defaults.coarser_candidates, coarse_words, coarser_words, recall(0), recall(1),
                 failures, load_start, load_average());
     return failures == 0 ? 0 : 1;
   }

@@ -62,45 +62,61 @@ struct RandomPartModel {
 
 }  // namespace
 
-TEST_SUITE("firmware.coarse") {
-  TEST_CASE("each part's pooled images are the 2x2 majority of the cells its mask touches, in tile order") {
-    auto coarse = std::make_unique<CoarseParts>();  // ~10 MB: not on the stack
-    for (int32_t m = 1; m <= kMaxCameras; ++m)
-      for (bool reorder : {false, true}) {
-        CAPTURE(m);
-        CAPTURE(reorder);
-        const RandomPartModel model(40, m, 2, reorder, 50 + static_cast<uint64_t>(m));
-        REQUIRE(coarse->build(model.view).ok());
-        REQUIRE(coarse->part_count() == 2);
-        for (int32_t p = 0; p < 2; ++p) {
-          const uint64_t* mask = model.masks.data() + int64_t(p) * model.words;
-          // The reference: walk the cells row by row across the tiles, as a picture.
-          std::vector<std::vector<uint8_t>> expect(static_cast<size_t>(model.n));
-          for (int32_t r = 0; r < kCoarseSide; ++r)
-            for (int32_t c = 0; c < m * kCoarseSide; ++c) {
-              const int32_t at[4] = {model.packed_position(2 * r, 2 * c), model.packed_position(2 * r, 2 * c + 1),
-                                     model.packed_position(2 * r + 1, 2 * c), model.packed_position(2 * r + 1, 2 * c + 1)};
-              if (bit_of(mask, at[0]) + bit_of(mask, at[1]) + bit_of(mask, at[2]) + bit_of(mask, at[3]) == 0) continue;
-              for (int32_t j = 0; j < model.n; ++j) {
-                const uint64_t* image = model.images.data() + int64_t(j) * model.words;
-                const uint32_t set = bit_of(image, at[0]) + bit_of(image, at[1]) + bit_of(image, at[2]) + bit_of(image, at[3]);
-                expect[static_cast<size_t>(j)].push_back(set >= 2 ? 1 : 0);
-              }
+// Each part's pooled images of Level are the Side×Side majority of the cells its mask touches,
+// in tile order, for every camera count, with and without a bit order; a query pools the same way.
+template <typename Level>
+void check_pooling(const char* capacity_name) {
+  constexpr int32_t side = Level::kSide, across = Level::kCellsAcross;
+  auto coarse = std::make_unique<Level>();  // megabytes: not on the stack
+  for (int32_t m = 1; m <= kMaxCameras; ++m)
+    for (bool reorder : {false, true}) {
+      CAPTURE(side);
+      CAPTURE(m);
+      CAPTURE(reorder);
+      const RandomPartModel model(40, m, 2, reorder, 50 + static_cast<uint64_t>(m));
+      REQUIRE(coarse->build(model.view, capacity_name).ok());
+      REQUIRE(coarse->part_count() == 2);
+      for (int32_t p = 0; p < 2; ++p) {
+        const uint64_t* mask = model.masks.data() + int64_t(p) * model.words;
+        // The reference: walk the cells row by row across the tiles, as a picture.
+        std::vector<std::vector<uint8_t>> expect(static_cast<size_t>(model.n));
+        for (int32_t r = 0; r < across; ++r)
+          for (int32_t c = 0; c < m * across; ++c) {
+            std::vector<int32_t> at;
+            for (int32_t i = 0; i < side; ++i)
+              for (int32_t j = 0; j < side; ++j) at.push_back(model.packed_position(side * r + i, side * c + j));
+            uint32_t in_mask = 0;
+            for (int32_t b : at) in_mask += bit_of(mask, b);
+            if (in_mask == 0) continue;
+            for (int32_t j = 0; j < model.n; ++j) {
+              const uint64_t* image = model.images.data() + int64_t(j) * model.words;
+              uint32_t set = 0;
+              for (int32_t b : at) set += bit_of(image, b);
+              expect[static_cast<size_t>(j)].push_back(2 * set >= at.size() ? 1 : 0);
             }
-          const int32_t cells = static_cast<int32_t>(expect[0].size());
-          REQUIRE(cells > 0);
-          REQUIRE(coarse->words(p) == (cells + 63) / 64);
-          std::vector<uint64_t> pooled(static_cast<size_t>(coarse->words(p)));
-          for (int32_t j = 0; j < model.n; ++j) {
-            const uint64_t* row = coarse->images(p) + int64_t(j) * coarse->words(p);
-            for (int32_t b = 0; b < coarse->words(p) * 64; ++b)
-              CHECK(bit_of(row, b) == (b < cells ? expect[static_cast<size_t>(j)][static_cast<size_t>(b)] : 0u));
-            // A query is pooled the same way as the training images.
-            coarse->pool(model.images.data() + int64_t(j) * model.words, p, pooled.data());
-            CHECK(std::equal(pooled.begin(), pooled.end(), row));
           }
+        const int32_t cells = static_cast<int32_t>(expect[0].size());
+        REQUIRE(cells > 0);
+        REQUIRE(coarse->words(p) == (cells + 63) / 64);
+        std::vector<uint64_t> pooled(static_cast<size_t>(coarse->words(p)));
+        for (int32_t j = 0; j < model.n; ++j) {
+          const uint64_t* row = coarse->images(p) + int64_t(j) * coarse->words(p);
+          for (int32_t b = 0; b < coarse->words(p) * 64; ++b)
+            CHECK(bit_of(row, b) == (b < cells ? expect[static_cast<size_t>(j)][static_cast<size_t>(b)] : 0u));
+          coarse->pool(model.images.data() + int64_t(j) * model.words, p, pooled.data());
+          CHECK(std::equal(pooled.begin(), pooled.end(), row));
         }
       }
+    }
+}
+
+TEST_SUITE("firmware.coarse") {
+  TEST_CASE("each part's pooled images are the 2x2 majority of the cells its mask touches, in tile order") {
+    check_pooling<CoarseParts>("coarse");
+  }
+
+  TEST_CASE("each part's 4x4-pooled images are the majority of 16 pixels of the cells its mask touches") {
+    check_pooling<CoarserParts>("coarser");
   }
 
   TEST_CASE("a bit order moves no pooled bit, and a model without parts builds an empty index") {
@@ -117,20 +133,20 @@ TEST_SUITE("firmware.coarse") {
             (*v)[i * static_cast<size_t>(a.words) + static_cast<size_t>(at >> 6)] |= uint64_t{1} << (at & 63);
           }
     }
-    REQUIRE(plain->build(a.view).ok());
-    REQUIRE(reordered->build(b.view).ok());
+    REQUIRE(plain->build(a.view, "coarse").ok());
+    REQUIRE(reordered->build(b.view, "coarse").ok());
     for (int32_t p = 0; p < 2; ++p) {
       REQUIRE(plain->words(p) == reordered->words(p));
       CHECK(std::equal(plain->images(p), plain->images(p) + int64_t(a.n) * plain->words(p), reordered->images(p)));
     }
     a.view.part_count = 0;
-    REQUIRE(plain->build(a.view).ok());
+    REQUIRE(plain->build(a.view, "coarse").ok());
     CHECK(plain->part_count() == 0);
   }
 
   TEST_CASE("parts whose pooled images exceed the capacity are refused, naming it") {
     // kMaxParts parts of full masks over kMaxCameras tiles: the most words a part can have.
-    const int32_t per_part = (kMaxCoarseCells + 63) / 64;
+    const int32_t per_part = CoarseParts::kMaxPartWords;
     const int64_t n64 = int64_t(kMaxN) * kMaxCoarseWords / (int64_t(kMaxParts) * per_part) + 1;
     if (n64 > kMaxN) {
       MESSAGE("the capacities hold every part at every n: nothing to refuse");
@@ -142,12 +158,12 @@ TEST_SUITE("firmware.coarse") {
     for (int32_t p = 1; p < kMaxParts; ++p) masks.insert(masks.end(), masks.begin(), masks.begin() + words);
     ModelView view = part_view(n, kMaxCameras, images, masks, kMaxParts, nullptr);
     auto coarse = std::make_unique<CoarseParts>();
-    const Status st = coarse->build(view);
+    const Status st = coarse->build(view, "coarse words");
     CHECK(st.code == StatusCode::kAboveCapacity);
-    CHECK(std::string(st.field).find("coarse words") != std::string::npos);
+    CHECK(std::string(st.field) == "coarse words");
     CHECK(st.value == int64_t(n) * kMaxParts * per_part);
     CHECK(coarse->part_count() == 0);
     view.n = n - 1;  // one sample fewer fits
-    CHECK(coarse->build(view).ok());
+    CHECK(coarse->build(view, "coarse words").ok());
   }
 }

@@ -291,58 +291,74 @@ TEST_SUITE("firmware.estimator.part_knn") {
     auto exact = std::make_unique<Estimator>();
     cfg.coarse_candidates = 0;
     REQUIRE(exact->init(f.view, cfg).ok());
-    cfg.coarse_candidates = kMaxCoarseCandidates;
-    REQUIRE(f.estimator->init(f.view, cfg).ok());
-    auto e = std::make_unique<Estimate>();
-    const ModelView& mv = f.view.model;
-    for (int32_t j = 0; j < mv.n; j += 7) {
-      const uint64_t* packed = mv.packed_images + int64_t(j) * mv.words_per_image;
-      REQUIRE(exact->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *e).ok());
-      REQUIRE(f.estimator->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *f.estimate).ok());
-      for (int c = 0; c < 12; ++c) CHECK(f.estimate->pose[c] == e->pose[c]);
-      for (int i = 0; i < e->k; ++i) CHECK(f.estimate->neighbours[i] == e->neighbours[i]);
-      CHECK(f.estimate->confidence == e->confidence);
+    // Both levels (4x4 then 2x2), and the 2x2 level alone.
+    for (int32_t coarser : {kMaxCoarserCandidates, 0}) {
+      CAPTURE(coarser);
+      cfg.coarse_candidates = kMaxCoarseCandidates;
+      cfg.coarser_candidates = coarser;
+      REQUIRE(f.estimator->init(f.view, cfg).ok());
+      CHECK(f.estimator->coarser_parts().part_count() == (coarser > 0 ? f.view.model.part_count : 0));
+      auto e = std::make_unique<Estimate>();
+      const ModelView& mv = f.view.model;
+      for (int32_t j = 0; j < mv.n; j += 7) {
+        const uint64_t* packed = mv.packed_images + int64_t(j) * mv.words_per_image;
+        REQUIRE(exact->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *e).ok());
+        REQUIRE(f.estimator->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *f.estimate).ok());
+        for (int c = 0; c < 12; ++c) CHECK(f.estimate->pose[c] == e->pose[c]);
+        for (int i = 0; i < e->k; ++i) CHECK(f.estimate->neighbours[i] == e->neighbours[i]);
+        CHECK(f.estimate->confidence == e->confidence);
+      }
     }
   }
 
   TEST_CASE("with fewer candidates than images the coarse scan finds the exact neighbours and angles") {
-    // 1000 training pairs, queries never trained: the pooled bits must still rank the right images
-    // among the first 64 (the default) of 999.
-    const std::vector<uint8_t> blob = write_blob(test::two_bar_model(1000, 0.1, 1.5, 78, 8, 4));
+    // 4000 training pairs, queries never trained: the pooled bits must still rank the right images
+    // among the first 64 (the default) of 3999, with the 4x4 level's 512 (the default) before
+    // them, or fewer.
+    const std::vector<uint8_t> blob = write_blob(test::two_bar_model(4000, 0.1, 1.5, 78, 8, 4));
     BlobView view;
     REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
     EstimatorConfig cfg;
     cfg.method = EstimateMethod::kPartKnn;
     cfg.filter = false;
     REQUIRE(cfg.coarse_candidates == 64);
-    auto coarse = std::make_unique<Estimator>(), exact = std::make_unique<Estimator>();
-    REQUIRE(coarse->init(view, cfg).ok());
+    REQUIRE(cfg.coarser_candidates == 512);
+    auto exact = std::make_unique<Estimator>();
     cfg.coarse_candidates = 0;
     REQUIRE(exact->init(view, cfg).ok());
-    auto a = std::make_unique<Estimate>(), b = std::make_unique<Estimate>();
-    std::mt19937_64 rng(6);
-    std::uniform_real_distribution<double> angle(0.15, 1.45);
-    int32_t found = 0, total = 0;
-    double worst_difference_deg = 0;
-    for (int i = 0; i < 40; ++i) {
-      const std::vector<test::Mask> masks = test::two_bar_scene(angle(rng), angle(rng));
-      const FrameView frames[2] = {masks[0].view(), masks[1].view()};
-      REQUIRE(coarse->estimate(frames, 2, 1, 1, *a).ok());
-      REQUIRE(exact->estimate(frames, 2, 1, 1, *b).ok());
-      for (int j = 0; j < b->k; ++j) {
-        ++total;
-        found += std::count(a->neighbours, a->neighbours + a->k, b->neighbours[j]) > 0 ? 1 : 0;
+    for (int32_t coarser : {512, 0, 128}) {
+      CAPTURE(coarser);
+      cfg.coarse_candidates = 64;
+      cfg.coarser_candidates = coarser;
+      auto coarse = std::make_unique<Estimator>();
+      REQUIRE(coarse->init(view, cfg).ok());
+      auto a = std::make_unique<Estimate>(), b = std::make_unique<Estimate>();
+      std::mt19937_64 rng(6);
+      std::uniform_real_distribution<double> angle(0.15, 1.45);
+      int32_t found = 0, total = 0;
+      double worst_difference_deg = 0;
+      for (int i = 0; i < 40; ++i) {
+        const std::vector<test::Mask> masks = test::two_bar_scene(angle(rng), angle(rng));
+        const FrameView frames[2] = {masks[0].view(), masks[1].view()};
+        REQUIRE(coarse->estimate(frames, 2, 1, 1, *a).ok());
+        REQUIRE(exact->estimate(frames, 2, 1, 1, *b).ok());
+        for (int j = 0; j < b->k; ++j) {
+          ++total;
+          found += std::count(a->neighbours, a->neighbours + a->k, b->neighbours[j]) > 0 ? 1 : 0;
+        }
+        for (int joint = 0; joint < 2; ++joint)
+          worst_difference_deg =
+              std::fmax(worst_difference_deg, std::abs(joint_angle(*a, joint) - joint_angle(*b, joint)) * 180 / kPi);
       }
-      for (int joint = 0; joint < 2; ++joint)
-        worst_difference_deg = std::fmax(worst_difference_deg, std::abs(joint_angle(*a, joint) - joint_angle(*b, joint)) * 180 / kPi);
+      const double recall = static_cast<double>(found) / total;
+      MESSAGE("4x4 candidates " << coarser << ": part 0 neighbours found by the coarse scan: " << recall
+                                << "; largest angle difference " << worst_difference_deg << " deg");
+      CHECK(recall > 0.95);
+      CHECK(worst_difference_deg < 0.5);
     }
-    const double recall = static_cast<double>(found) / total;
-    MESSAGE("part 0 neighbours found by the coarse scan: " << recall << "; largest angle difference " << worst_difference_deg << " deg");
-    CHECK(recall > 0.95);
-    CHECK(worst_difference_deg < 0.5);
   }
 
-  TEST_CASE("init checks coarse_candidates against k and the capacity") {
+  TEST_CASE("init checks coarse_candidates and coarser_candidates against k, each other and the capacities") {
     TwoBarFixture f;
     EstimatorConfig cfg;
     cfg.method = EstimateMethod::kPartKnn;
@@ -360,6 +376,21 @@ TEST_SUITE("firmware.estimator.part_knn") {
     CHECK(f.estimator->init(f.view, cfg).code == StatusCode::kBelowMinimum);
     cfg.coarse_candidates = f.view.model.k;
     CHECK(f.estimator->init(f.view, cfg).ok());
+    // The 4x4 level hands the 2x2 one at least its own count.
+    cfg.coarser_candidates = f.view.model.k - 1;
+    st = f.estimator->init(f.view, cfg);
+    CHECK(st.code == StatusCode::kBelowMinimum);
+    CHECK(std::string(st.field) == "config.coarser_candidates");
+    CHECK(st.limit == f.view.model.k);
+    cfg.coarser_candidates = kMaxCoarserCandidates + 1;
+    st = f.estimator->init(f.view, cfg);
+    CHECK(st.code == StatusCode::kAboveCapacity);
+    CHECK(st.limit == kMaxCoarserCandidates);
+    cfg.coarser_candidates = -1;
+    CHECK(f.estimator->init(f.view, cfg).code == StatusCode::kBelowMinimum);
+    cfg.coarser_candidates = 0;
+    CHECK(f.estimator->init(f.view, cfg).ok());
+    CHECK(f.estimator->coarser_parts().part_count() == 0);
   }
 
   TEST_CASE("a part is a limb when its second joint hangs off its first through inactive joints only") {

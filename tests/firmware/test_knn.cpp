@@ -160,6 +160,63 @@ TEST_SUITE("firmware.knn") {
     }
   }
 
+  TEST_CASE("reranking candidates on whole rows equals a stable full sort of those candidates") {
+    std::mt19937_64 rng(12);
+    for (int words : {1, 5, 15, 37}) {
+      const int n = 400;
+      std::vector<uint64_t> images(static_cast<size_t>(n) * words), query(static_cast<size_t>(words));
+      for (uint64_t& w : images) w = rng() & rng() & rng();  // sparse: many ties
+      for (uint64_t& w : query) w = rng() & rng() & rng();
+      const auto ref = full_sort(query.data(), images, n, words, -1);
+      std::vector<HammingNeighbour> all;
+      for (int j = 0; j < n; ++j) all.push_back({j, 0});
+      std::shuffle(all.begin(), all.end(), rng);
+      HammingNeighbour out[kMaxK];
+      REQUIRE(rerank_hamming(query.data(), images.data(), words, all.data(), n, kMaxK, out) == kMaxK);
+      for (int j = 0; j < kMaxK; ++j) {
+        CHECK(out[j].index == ref[static_cast<size_t>(j)].index);
+        CHECK(out[j].distance == ref[static_cast<size_t>(j)].distance);
+      }
+      CHECK(rerank_hamming(query.data(), images.data(), words, all.data(), 2, kMaxK, out) == 2);
+      CHECK(rerank_hamming(query.data(), images.data(), words, all.data(), 0, kMaxK, out) == 0);
+    }
+  }
+
+  TEST_CASE("selecting the k nearest by a histogram takes the first k of a stable full sort, in index order") {
+    std::mt19937_64 rng(13);
+    for (int words : {1, 4, 5, 6, 7, 8, 15, kMaxSelectWords}) {
+      const int n = 3000;
+      std::vector<uint64_t> images(static_cast<size_t>(n) * words), query(static_cast<size_t>(words));
+      for (uint64_t& w : images) w = rng() & rng();  // many ties at every distance
+      for (uint64_t& w : query) w = rng() & rng();
+      for (int exclude : {-1, 17}) {
+        const auto ref = full_sort(query.data(), images, n, words, exclude);
+        for (int k : {1, 64, 512, 2048, n - 1, n + 5}) {
+          CAPTURE(words);
+          CAPTURE(exclude);
+          CAPTURE(k);
+          std::vector<HammingNeighbour> out(static_cast<size_t>(std::min(k, n)));
+          std::vector<uint16_t> scratch(static_cast<size_t>(n));
+          const int expected = std::min<int>(k, static_cast<int>(ref.size()));
+          REQUIRE(select_hamming(query.data(), images.data(), n, words, k, exclude, out.data(), scratch.data()) == expected);
+          std::vector<HammingNeighbour> want(ref.begin(), ref.begin() + expected);
+          std::sort(want.begin(), want.end(), [](auto& a, auto& b) { return a.index < b.index; });
+          for (int j = 0; j < expected; ++j) {
+            CHECK(out[static_cast<size_t>(j)].index == want[static_cast<size_t>(j)].index);
+            CHECK(out[static_cast<size_t>(j)].distance == want[static_cast<size_t>(j)].distance);
+          }
+        }
+      }
+    }
+    // Rows longer than its histogram, k < 1 or no rows: nothing.
+    std::vector<uint64_t> wide(static_cast<size_t>(kMaxSelectWords + 1) * 4, 1);
+    HammingNeighbour out[4];
+    uint16_t scratch[4];
+    CHECK(select_hamming(wide.data(), wide.data(), 4, kMaxSelectWords + 1, 4, -1, out, scratch) == 0);
+    CHECK(select_hamming(wide.data(), wide.data(), 4, 1, 0, -1, out, scratch) == 0);
+    CHECK(select_hamming(wide.data(), wide.data(), 0, 1, 4, -1, out, scratch) == 0);
+  }
+
   TEST_CASE("masked Hamming k-NN with an all-ones mask equals the unmasked k-NN") {
     for (int m : {1, 2, kMaxCameras}) {
       const int n = 300, words = words_per_image(m);

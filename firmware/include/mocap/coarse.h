@@ -1,8 +1,9 @@
-// part-knn's coarse-to-fine search (DESIGN §4 step 7): a first scan over each part's bits pooled
-// 2×2 (a quarter of the bytes) keeps the nearest candidates, and only those are measured exactly.
-// The scan's time is the bytes it streams: at n ≈ 9300 the full-resolution part bits (17 MB) no
-// longer fit the cache, so n could not grow within the 1 ms budget. The pooled copy is derived
-// from the model at init (no blob format change) and lives in the CoarseParts object (static size).
+// part-knn's coarse-to-fine search (DESIGN §4 step 7): scans over each part's bits pooled 2×2 (a
+// quarter of the bytes) and, before that, 4×4 (a sixteenth) keep the nearest candidates, and only
+// those are measured at the next finer level. The scan's time is the bytes it streams: at
+// n ≈ 9300 the full-resolution part bits (17 MB) no longer fit the cache, and at n ≈ 40 000 the
+// 2×2-pooled ones (12 MB) no longer do either. The pooled copies are derived from the model at init
+// (no blob format change) and live in the PooledParts objects (static size).
 #pragma once
 
 #include <cstdint>
@@ -13,18 +14,29 @@
 
 namespace mocap {
 
-/// One pooled cell: 2×2 tile pixels of one camera, set when at least 2 of its 4 pixels are.
-inline constexpr int32_t kCoarseSide = kTileSide / 2;
-inline constexpr int32_t kMaxCoarseCells = kMaxCameras * kCoarseSide * kCoarseSide;  ///< per part
-/// Candidates the coarse scan may hand to the exact one (EstimatorConfig::coarse_candidates).
+/// Candidates the 2×2 scan may hand to the exact one (EstimatorConfig::coarse_candidates).
 inline constexpr int32_t kMaxCoarseCandidates = 256;
+/// Candidates the 4×4 scan may hand to the 2×2 one (EstimatorConfig::coarser_candidates).
+inline constexpr int32_t kMaxCoarserCandidates = 2048;
 
-class CoarseParts {
+/// Each part's training images pooled Side×Side: one cell of Side×Side tile pixels of one camera
+/// is set when at least half of its pixels are. A part's cells are those with a pixel in the
+/// part's mask, in tile order (row by row across the cameras' tiles side by side); its pooled
+/// image is one run of words. MaxWords bounds n × the parts' words, as MaxWords per image at kMaxN.
+template <int32_t Side, int32_t MaxWords>
+class PooledParts {
  public:
-  /// Pools every training image of `model` for each of its parts: a part's cells are those with a
-  /// pixel in the part's mask. kAboveCapacity ("coarse words") when n × the parts' words exceed
-  /// kMaxN × kMaxCoarseWords. A model without parts builds an empty index (part_count() 0).
-  [[nodiscard]] Status build(const ModelView& model);
+  static_assert(kTileSide % Side == 0, "cells tile the silhouette");
+  static constexpr int32_t kSide = Side;
+  static constexpr int32_t kCellsAcross = kTileSide / Side;                    ///< per tile, per row
+  static constexpr int32_t kCellPixels = Side * Side;
+  static constexpr int32_t kMaxCells = kMaxCameras * kCellsAcross * kCellsAcross;  ///< per part
+  static constexpr int32_t kMaxPartWords = (kMaxCells + 63) / 64;
+
+  /// Pools every training image of `model` for each of its parts. kAboveCapacity naming
+  /// `capacity_name` when n × the parts' words exceed kMaxN × MaxWords. A model without parts
+  /// builds an empty index (part_count() 0).
+  [[nodiscard]] Status build(const ModelView& model, const char* capacity_name);
   /// Forgets the parts (part_count() 0); the storage stays.
   void clear() { part_count_ = 0; }
   int32_t part_count() const { return part_count_; }
@@ -40,9 +52,17 @@ class CoarseParts {
   int32_t words_[kMaxParts] = {};
   int32_t cells_[kMaxParts] = {};
   int64_t offset_[kMaxParts] = {};
-  /// Per part and cell, where its 4 pixels sit in the packed image (the model's bit order).
-  uint16_t pixels_[kMaxParts][kMaxCoarseCells][4] = {};
-  alignas(64) uint64_t images_[int64_t(kMaxN) * kMaxCoarseWords] = {};
+  /// Per part and cell, where its kCellPixels pixels sit in the packed image (the model's bit order).
+  uint16_t pixels_[kMaxParts][kMaxCells * kCellPixels] = {};
+  alignas(64) uint64_t images_[int64_t(kMaxN) * MaxWords] = {};
 };
+
+/// The 2×2 level: its candidates are measured exactly (rerank_hamming_masked).
+using CoarseParts = PooledParts<2, kMaxCoarseWords>;
+/// The 4×4 level: its candidates are measured on CoarseParts' rows (rerank_hamming).
+using CoarserParts = PooledParts<4, kMaxCoarserWords>;
+
+extern template class PooledParts<2, kMaxCoarseWords>;
+extern template class PooledParts<4, kMaxCoarserWords>;
 
 }  // namespace mocap

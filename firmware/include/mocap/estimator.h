@@ -3,8 +3,8 @@
 // the model (a BlobView or ModelView) is read in place and must outlive the Estimator.
 //
 // Size: sizeof(Estimator) is about 10.6 MB with the default capacities (the blob is not copied).
-// The largest member is part-knn's pooled copy of the parts' bits (CoarseParts, 8·kMaxN·
-// kMaxCoarseWords bytes); then one popcount per training image, 4·kMaxN bytes, and one per part
+// The largest members are part-knn's pooled copies of the parts' bits (CoarseParts, 8·kMaxN·
+// kMaxCoarseWords bytes, and CoarserParts, 8·kMaxN·kMaxCoarserWords bytes); then one popcount per training image, 4·kMaxN bytes, and one per part
 // and image, 2·kMaxParts·kMaxN bytes, for the exact pruning of the scans. Keep it static or allocate it once at start-up; never put it on the stack.
 //
 // One Estimator is not thread-safe; use one per thread (they may share a model).
@@ -47,6 +47,10 @@ struct EstimatorConfig {
   /// (CoarseParts), then measures only those at full resolution; 0 = one exact full-resolution
   /// scan. At least k, at most kMaxCoarseCandidates.
   int32_t coarse_candidates = 64;
+  /// part-knn with coarse_candidates > 0: before the 2×2 scan, a scan of the 4×4-pooled bits
+  /// (CoarserParts) keeps this many candidates, and the 2×2 level measures only those; 0 = the
+  /// 2×2 level scans every image. At least coarse_candidates, at most kMaxCoarserCandidates.
+  int32_t coarser_candidates = 512;
   KalmanConfig kalman;
 };
 
@@ -156,6 +160,8 @@ class Estimator {
   const uint64_t* packed() const { return packed_; }
   /// part-knn's pooled part images (empty unless part-knn scans coarse to fine).
   const CoarseParts& coarse_parts() const { return coarse_parts_; }
+  /// part-knn's 4×4-pooled part images (empty unless its scan starts there).
+  const CoarserParts& coarser_parts() const { return coarser_parts_; }
   /// The normalisation of Estimate::confidence found by init.
   const ConfidenceCalibration& confidence_calibration() const { return calibration_; }
 
@@ -202,7 +208,12 @@ class Estimator {
   static_assert(kMaxCameras * kTileBits <= 65535, "part popcounts fit in uint16");
   int32_t part_span_[kMaxParts][2] = {};  ///< per part, the words [first, end) its mask has bits in (init)
   bool coarse_ = false;     ///< part-knn scans coarse_parts_ first (config.coarse_candidates > 0)
+  bool coarser_ = false;    ///< and coarser_parts_ before that (config.coarser_candidates > 0)
   CoarseParts coarse_parts_;
+  CoarserParts coarser_parts_;
+  /// select_hamming's scratch for the 4×4 scan: written and read within one part's search, so the
+  /// const estimate path may use it (one Estimator is one thread's).
+  mutable uint16_t coarser_distances_[kMaxN] = {};
   alignas(64) uint8_t tiles_[kMaxCameras][kTileBits] = {};
 };
 

@@ -46,6 +46,23 @@ int32_t knn_hamming_masked(const uint64_t* query, const uint64_t* images, int32_
 int32_t rerank_hamming_masked(const uint64_t* query, const uint64_t* images, int32_t words, const uint64_t* mask,
                               const HammingNeighbour* candidates, int32_t count, int32_t k, HammingNeighbour* out);
 
+/// rerank_hamming_masked on whole rows (every bit of `words` counts): a coarser level's candidates
+/// measured on a finer level's rows (CoarserParts → CoarseParts).
+int32_t rerank_hamming(const uint64_t* query, const uint64_t* images, int32_t words, const HammingNeighbour* candidates,
+                       int32_t count, int32_t k, HammingNeighbour* out);
+
+/// Rows of at most this many words for select_hamming (its histogram of distances is on the stack).
+inline constexpr int32_t kMaxSelectWords = 16;
+
+/// The same k images as knn_hamming (the first k of a stable sort by distance), but in index order
+/// and for a large k: one pass over the rows puts every distance into `distances` (n entries, the
+/// caller's scratch) and a histogram, whose k-th distance then picks the images below it and the
+/// earliest ones at it. It costs O(n) whatever k, where knn_hamming's sorted insertion costs O(k)
+/// per image that enters: for a coarse first stage handing on hundreds of candidates. Returns
+/// min(k, candidates); 0 also when words > kMaxSelectWords.
+int32_t select_hamming(const uint64_t* query, const uint64_t* images, int32_t n, int32_t words, int32_t k,
+                       int32_t exclude_index, HammingNeighbour* out, uint16_t* distances);
+
 /// |image and mask|, the set bits of one image inside a part's mask.
 uint32_t masked_popcount(const uint64_t* image, const uint64_t* mask, int32_t words);
 

@@ -78,6 +78,7 @@ LleProblem lle_problem_from_model(const ModelView& mv);
 struct EvalEstimatorOptions {
   int32_t k = 0;  ///< image neighbours; 0 = the blob's
   int32_t coarse_candidates = EstimatorConfig{}.coarse_candidates;  ///< part-knn's coarse scan; 0 = exact
+  int32_t coarser_candidates = EstimatorConfig{}.coarser_candidates;  ///< its 4×4 first scan; 0 = none
 };
 EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out = 0,
                                const sim::Body* body = nullptr, const EvalEstimatorOptions& estimator = {});
