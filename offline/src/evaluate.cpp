@@ -110,7 +110,7 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   config.k = estimator_options.k;
   config.coarse_candidates = estimator_options.coarse_candidates;
   config.coarser_candidates = estimator_options.coarser_candidates;
-  auto estimator_storage = std::make_unique<Estimator>();  // ~10 MB: not on the stack
+  auto estimator_storage = std::make_unique<Estimator>();  // ~26 MB: not on the stack
   Estimator& estimator = *estimator_storage;
   if (const Status s = estimator.init(blob, config); !s.ok()) fail("Estimator::init", -1, s);
 
@@ -152,8 +152,10 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
     r.confidence.push_back(method == EvalMethod::kResolve ? std::nan("") : static_cast<double>(est.confidence));
     double direction_sum = 0, geodesic_sum = 0;
     bool over = false;
+    float truth_rotations[kMaxActiveJoints][9];
     for (int32_t j = 0; j < joints; ++j) {
-      float truth6[6], r_est[9], r_true[9];
+      float truth6[6], r_est[9];
+      float* r_true = truth_rotations[j];
       for (int32_t c = 0; c < 6; ++c) truth6[c] = static_cast<float>(test.poses(q, 6 * j + c));
       if (!rotation_from_rot6d(pose.data() + 6 * j, r_est) || !rotation_from_rot6d(truth6, r_true))
         throw sim::Error("evaluate: degenerate rotation at test pose " + std::to_string(q));
@@ -170,6 +172,14 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
       geodesic_sum += geodesic_deg;
       r.joint_geodesic_error_deg.push_back(geodesic_deg);
       over = over || geodesic_deg > kJointErrorThresholdDeg;
+    }
+    for (int32_t j = 0; j < joints; ++j) r.limb_bend_deg.push_back(std::nan(""));
+    for (int32_t p = 0; p < mv.part_count; ++p) {
+      if (!estimator.limb_parts()[p]) continue;
+      const int32_t a = static_cast<int32_t>(mv.parts[p].first_joint);
+      float bone[3], child[3];
+      limb_directions(truth_rotations[a], truth_rotations[a + 1], rest[a].data(), rest[a + 1].data(), bone, child);
+      r.limb_bend_deg[static_cast<size_t>(q * joints + a)] = direction_angle_rad(bone, child) * kDegPerRad;
     }
     failed += over ? 1 : 0;
     r.estimates.insert(r.estimates.end(), pose.begin(), pose.end());

@@ -3,6 +3,7 @@
 // reports mean / p95 / max error (degrees) per method, as text and optionally as JSON.
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
@@ -230,6 +231,7 @@ int main(int argc, char** argv) {
       for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_end_mm";
       for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_direction_deg";
       for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_twist_deg";
+      for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_truth_bend_deg";
       per_pose_csv = std::make_unique<std::ofstream>(open_csv(per_pose_csv_path, header.c_str()));
     }
     // Coverage (multi-joint sets): how far the nearest training pose is, whatever the images say.
@@ -288,6 +290,12 @@ int main(int argc, char** argv) {
               *per_pose_csv << "," << r.joint_direction_error_deg[static_cast<size_t>(q * r.joints + a)];
             for (int32_t a = 0; a < r.joints; ++a)
               *per_pose_csv << "," << r.joint_twist_error_deg[static_cast<size_t>(q * r.joints + a)];
+            // Empty where the joint is not a limb's upper joint (no bend to show its twist by).
+            for (int32_t a = 0; a < r.joints; ++a) {
+              const double bend = r.limb_bend_deg[static_cast<size_t>(q * r.joints + a)];
+              *per_pose_csv << ",";
+              if (!std::isnan(bend)) *per_pose_csv << bend;
+            }
             *per_pose_csv << "\n";
           }
         }

@@ -11,6 +11,7 @@
 //                       out in turn, through estimate_from_packed with every method the blob
 //                       allows (oos, image-knn, part-knn with parts), so the scan sees real
 //                       silhouettes; preprocessing is not included (see preprocess_p50_us above)
+//     --coarser-candidates N  with --blob: the 4×4 level's candidates of the default part-knn run
 //
 // Training images are random bits: without pruning the scan's cost does not depend on their
 // content. One more configuration (n = 20k, m = 2, "bars") trains on drawn bar silhouettes, where
@@ -164,14 +165,16 @@ int main(int argc, char** argv) {
   bool quick = false;
   int32_t count_frames = -1;
   std::string blob_path;
+  int32_t coarser_candidates = EstimatorConfig{}.coarser_candidates;  // --blob runs: the default part-knn run's 4x4 count
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--frames" && i + 1 < argc) frames = std::atoi(argv[++i]);
     else if (arg == "--quick") quick = true;
     else if (arg == "--count-frames" && i + 1 < argc) count_frames = std::atoi(argv[++i]);
     else if (arg == "--blob" && i + 1 < argc) blob_path = argv[++i];
+    else if (arg == "--coarser-candidates" && i + 1 < argc) coarser_candidates = std::atoi(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--frames N] [--quick] [--count-frames N] [--blob FILE]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--frames N] [--quick] [--count-frames N] [--blob FILE [--coarser-candidates N]]\n", argv[0]);
       return 2;
     }
   }
@@ -190,6 +193,7 @@ int main(int argc, char** argv) {
     }
     EstimatorConfig config;
     config.filter = false;
+    config.coarser_candidates = coarser_candidates;
     if (!g_estimator.init(view, config).ok()) return 1;
     const int32_t n = view.model.n, words = view.model.words_per_image;
     int32_t failures = 0;
@@ -205,7 +209,8 @@ int main(int argc, char** argv) {
       const char* variant;  // "", "-2x2" (no 4×4 level) or "-exact"
       int32_t coarse_candidates, coarser_candidates;
     };
-    const EstimatorConfig defaults;
+    EstimatorConfig defaults;
+    defaults.coarser_candidates = coarser_candidates;
     int32_t coarse_words = 0, coarser_words = 0;  // all parts' pooled words per training image
     for (int32_t p = 0; p < g_estimator.coarse_parts().part_count(); ++p) coarse_words += g_estimator.coarse_parts().words(p);
     for (int32_t p = 0; p < g_estimator.coarser_parts().part_count(); ++p)

@@ -269,5 +269,48 @@ TEST_SUITE("offline.protocol_b.parts") {
     // (measured: 15.7 against 27.6 deg, 51 against 105 mm)
     CHECK(part_mm < 0.6 * knn_mm);
     CHECK(part.mean_geodesic_deg < 0.75 * knn.mean_geodesic_deg);
+    // And each arm's true elbow bend is reported in its shoulder's column (the joints are
+    // shoulder, elbow per side): the angle between the blob's two segment directions, R_s·rest_s
+    // and R_s·R_e·rest_e; the elbows' columns have none
+    REQUIRE(part.limb_bend_deg.size() == static_cast<size_t>(4 * test.n));
+    std::vector<Eigen::Vector3d> rest;
+    for (int32_t j = 0; j < blob.joint_count; ++j)
+      if (blob.joints[j].active)
+        rest.emplace_back(blob.joints[j].rest_bone_direction[0], blob.joints[j].rest_bone_direction[1],
+                          blob.joints[j].rest_bone_direction[2]);
+    REQUIRE(rest.size() == 4);
+    const auto rotation = [&](int32_t q, int32_t joint) {
+      const Eigen::Vector3d a = test.poses.row(q).segment<3>(6 * joint).transpose();
+      const Eigen::Vector3d b = test.poses.row(q).segment<3>(6 * joint + 3).transpose();
+      Eigen::Matrix3d r;  // Gram-Schmidt of the 6-D form's two columns
+      r.col(0) = a.normalized();
+      r.col(1) = (b - r.col(0).dot(b) * r.col(0)).normalized();
+      r.col(2) = r.col(0).cross(r.col(1));
+      return r;
+    };
+    const auto angle_deg = [](const Eigen::Vector3d& u, const Eigen::Vector3d& v) {
+      return std::atan2(u.cross(v).norm(), u.dot(v)) * 180.0 / 3.14159265358979323846;
+    };
+    // The skeleton's own geometry agrees to the bend its twist bones put between the rest segment
+    // directions (upperarm01 → upperarm02 → lowerarm01 is not straight: 1.8–1.9° on this body).
+    const Eigen::MatrixXd ends = segment_end_features(body, test.active_joints, test.poses);
+    const std::vector<Eigen::Vector3d> heads = mocap::sim::rest_heads_m(body.skeleton);
+    double largest_bend = 0, largest_skeleton_difference = 0;
+    for (int32_t q = 0; q < test.n; ++q)
+      for (int32_t side = 0; side < 2; ++side) {
+        const int32_t s = 2 * side, e = 2 * side + 1;
+        const Eigen::Matrix3d rs = rotation(q, s), re = rotation(q, e);
+        const double expect = angle_deg(rs * rest[static_cast<size_t>(s)], rs * re * rest[static_cast<size_t>(e)]);
+        CHECK(part.limb_bend_deg[static_cast<size_t>(4 * q + s)] == doctest::Approx(expect).epsilon(1e-3));
+        CHECK(std::isnan(part.limb_bend_deg[static_cast<size_t>(4 * q + e)]));
+        const Eigen::Vector3d shoulder = heads[static_cast<size_t>(test.active_joints[static_cast<size_t>(s)])];
+        const Eigen::Vector3d elbow = ends.row(q).segment<3>(3 * s).transpose();
+        const Eigen::Vector3d wrist = ends.row(q).segment<3>(3 * e).transpose();
+        largest_skeleton_difference = std::max(largest_skeleton_difference, std::abs(angle_deg(elbow - shoulder, wrist - elbow) - expect));
+        largest_bend = std::max(largest_bend, expect);
+      }
+    MESSAGE("largest bend " << largest_bend << " deg; largest difference from the skeleton's " << largest_skeleton_difference << " deg");
+    CHECK(largest_skeleton_difference < 2.5);
+    CHECK(largest_bend > 45.0);  // the clip's elbows do bend: the check is not all zeros
   }
 }

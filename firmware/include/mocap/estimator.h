@@ -2,10 +2,12 @@
 // all of its working memory (members sized by the capacities in capacity.h) and allocates nothing;
 // the model (a BlobView or ModelView) is read in place and must outlive the Estimator.
 //
-// Size: sizeof(Estimator) is about 10.6 MB with the default capacities (the blob is not copied).
+// Size: sizeof(Estimator) is about 26.4 MB with the default capacities (the blob is not copied).
 // The largest members are part-knn's pooled copies of the parts' bits (CoarseParts, 8·kMaxN·
-// kMaxCoarseWords bytes, and CoarserParts, 8·kMaxN·kMaxCoarserWords bytes); then one popcount per training image, 4·kMaxN bytes, and one per part
-// and image, 2·kMaxParts·kMaxN bytes, for the exact pruning of the scans. Keep it static or allocate it once at start-up; never put it on the stack.
+// kMaxCoarseWords bytes, and CoarserParts, 8·kMaxN·kMaxCoarserWords bytes); then one popcount per
+// training image, 4·kMaxN bytes, one per part and image, 2·kMaxParts·kMaxN bytes, for the exact
+// pruning of the scans, and the 4×4 scan's distances, 2·kMaxN bytes. Keep it static or allocate it
+// once at start-up; never put it on the stack.
 //
 // One Estimator is not thread-safe; use one per thread (they may share a model).
 #pragma once

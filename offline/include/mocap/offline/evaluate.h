@@ -45,6 +45,10 @@ struct EvaluationResult {
   /// through the child segment (a bent elbow) and the hand. n_test × joints, row-major, deg.
   std::vector<double> joint_direction_error_deg, joint_twist_error_deg;
   std::vector<double> mean_joint_direction_deg, mean_joint_twist_deg;  ///< per joint: mean over test poses
+  /// The true pose's bend between a limb's two segments (Estimator::limb_parts; an elbow's
+  /// flexion, 0 = straight), in the limb's upper joint's column; NaN for the other joints.
+  /// n_test × joints, row-major, deg: how well the silhouette can show that joint's twist.
+  std::vector<double> limb_bend_deg;
   double frac_over_threshold = 0;           ///< share of test poses with any joint's geodesic error
                                             ///< above kJointErrorThresholdDeg (issue 6)
   double seconds_per_query = 0;
