@@ -7,8 +7,8 @@ inline uint32_t bit_at(const uint64_t* v, uint32_t b) { return static_cast<uint3
 
 }  // namespace
 
-template <int32_t Side, int32_t MaxWords>
-Status PooledParts<Side, MaxWords>::build(const ModelView& model, const char* capacity_name) {
+template <int32_t Side, int32_t Levels, int32_t MaxWords>
+Status PooledParts<Side, Levels, MaxWords>::build(const ModelView& model, const char* capacity_name) {
   part_count_ = 0;
   const int32_t row_bits = model.m * kTileSide;  // tile order: row-major over the m tiles side by side
   const int32_t words = model.words_per_image;
@@ -33,7 +33,7 @@ Status PooledParts<Side, MaxWords>::build(const ModelView& model, const char* ca
         if (in_mask != 0) ++cells;  // otherwise the next cell overwrites these pixels
       }
     cells_[p] = cells;
-    words_[p] = (cells + 63) / 64;
+    words_[p] = (Levels * cells + 63) / 64;
     offset_[p] = total_words * model.n;
     total_words += words_[p];
   }
@@ -46,18 +46,22 @@ Status PooledParts<Side, MaxWords>::build(const ModelView& model, const char* ca
   return ok_status();
 }
 
-template <int32_t Side, int32_t MaxWords>
-void PooledParts<Side, MaxWords>::pool(const uint64_t* packed, int32_t part, uint64_t* out) const {
+template <int32_t Side, int32_t Levels, int32_t MaxWords>
+void PooledParts<Side, Levels, MaxWords>::pool(const uint64_t* packed, int32_t part, uint64_t* out) const {
   for (int32_t w = 0; w < words_[part]; ++w) out[w] = 0;
   for (int32_t cell = 0; cell < cells_[part]; ++cell) {
     const uint16_t* at = pixels_[part] + int64_t(cell) * kCellPixels;
     uint32_t set = 0;
     for (int32_t i = 0; i < kCellPixels; ++i) set += bit_at(packed, at[i]);
-    if (2 * set >= kCellPixels) out[cell >> 6] |= uint64_t{1} << (cell & 63);
+    for (int32_t l = 0; l < Levels; ++l) {
+      if (int32_t(set) * (Levels + 1) < (l + 1) * kCellPixels) break;
+      const int32_t bit = l * cells_[part] + cell;
+      out[bit >> 6] |= uint64_t{1} << (bit & 63);
+    }
   }
 }
 
-template class PooledParts<2, kMaxCoarseWords>;
-template class PooledParts<4, kMaxCoarserWords>;
+template class PooledParts<2, 1, kMaxCoarseWords>;
+template class PooledParts<4, 2, kMaxCoarserWords>;
 
 }  // namespace mocap

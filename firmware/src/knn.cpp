@@ -191,6 +191,9 @@ int32_t select_hamming(const uint64_t* query, const uint64_t* images, int32_t n,
     case 6: distances_and_histogram<6>(query, images, n, words, exclude_index, distances, histogram); break;
     case 7: distances_and_histogram<7>(query, images, n, words, exclude_index, distances, histogram); break;
     case 8: distances_and_histogram<8>(query, images, n, words, exclude_index, distances, histogram); break;
+    case 10: distances_and_histogram<10>(query, images, n, words, exclude_index, distances, histogram); break;
+    case 11: distances_and_histogram<11>(query, images, n, words, exclude_index, distances, histogram); break;
+    case 12: distances_and_histogram<12>(query, images, n, words, exclude_index, distances, histogram); break;
     default: distances_and_histogram<0>(query, images, n, words, exclude_index, distances, histogram); break;
   }
   // The k-th distance: every image below it is taken, and the earliest `at_cut` at it.

@@ -62,11 +62,12 @@ struct RandomPartModel {
 
 }  // namespace
 
-// Each part's pooled images of Level are the Side×Side majority of the cells its mask touches,
+// Each part's pooled images of Level are the thermometer codes of the Side×Side cells its mask
+// touches (bit l·cells + cell when count·(Levels + 1) ≥ (l + 1)·Side²; one level: the majority),
 // in tile order, for every camera count, with and without a bit order; a query pools the same way.
 template <typename Level>
 void check_pooling(const char* capacity_name) {
-  constexpr int32_t side = Level::kSide, across = Level::kCellsAcross;
+  constexpr int32_t side = Level::kSide, across = Level::kCellsAcross, levels = Level::kLevels;
   auto coarse = std::make_unique<Level>();  // megabytes: not on the stack
   for (int32_t m = 1; m <= kMaxCameras; ++m)
     for (bool reorder : {false, true}) {
@@ -79,7 +80,7 @@ void check_pooling(const char* capacity_name) {
       for (int32_t p = 0; p < 2; ++p) {
         const uint64_t* mask = model.masks.data() + int64_t(p) * model.words;
         // The reference: walk the cells row by row across the tiles, as a picture.
-        std::vector<std::vector<uint8_t>> expect(static_cast<size_t>(model.n));
+        std::vector<std::vector<uint32_t>> counts(static_cast<size_t>(model.n));  // per cell
         for (int32_t r = 0; r < across; ++r)
           for (int32_t c = 0; c < m * across; ++c) {
             std::vector<int32_t> at;
@@ -92,17 +93,22 @@ void check_pooling(const char* capacity_name) {
               const uint64_t* image = model.images.data() + int64_t(j) * model.words;
               uint32_t set = 0;
               for (int32_t b : at) set += bit_of(image, b);
-              expect[static_cast<size_t>(j)].push_back(2 * set >= at.size() ? 1 : 0);
+              counts[static_cast<size_t>(j)].push_back(set);
             }
           }
-        const int32_t cells = static_cast<int32_t>(expect[0].size());
+        const int32_t cells = static_cast<int32_t>(counts[0].size());
         REQUIRE(cells > 0);
-        REQUIRE(coarse->words(p) == (cells + 63) / 64);
+        REQUIRE(coarse->words(p) == (levels * cells + 63) / 64);
+        const auto expect = [&](int32_t j, int32_t b) -> uint32_t {
+          if (b >= levels * cells) return 0;  // pad bits
+          const uint32_t count = counts[static_cast<size_t>(j)][static_cast<size_t>(b % cells)];
+          return count * (levels + 1) >= static_cast<uint32_t>((b / cells + 1) * side * side) ? 1u : 0u;
+        };
         std::vector<uint64_t> pooled(static_cast<size_t>(coarse->words(p)));
         for (int32_t j = 0; j < model.n; ++j) {
           const uint64_t* row = coarse->images(p) + int64_t(j) * coarse->words(p);
           for (int32_t b = 0; b < coarse->words(p) * 64; ++b)
-            CHECK(bit_of(row, b) == (b < cells ? expect[static_cast<size_t>(j)][static_cast<size_t>(b)] : 0u));
+            CHECK(bit_of(row, b) == expect(j, b));
           coarse->pool(model.images.data() + int64_t(j) * model.words, p, pooled.data());
           CHECK(std::equal(pooled.begin(), pooled.end(), row));
         }
@@ -115,7 +121,8 @@ TEST_SUITE("firmware.coarse") {
     check_pooling<CoarseParts>("coarse");
   }
 
-  TEST_CASE("each part's 4x4-pooled images are the majority of 16 pixels of the cells its mask touches") {
+  TEST_CASE("each part's 4x4-pooled images are two-level thermometer codes (6 and 11 of 16 pixels) of the cells its mask touches") {
+    REQUIRE(CoarserParts::kLevels == 2);
     check_pooling<CoarserParts>("coarser");
   }
 

@@ -20,18 +20,23 @@ inline constexpr int32_t kMaxCoarseCandidates = 256;
 inline constexpr int32_t kMaxCoarserCandidates = 2048;
 
 /// Each part's training images pooled Side×Side: one cell of Side×Side tile pixels of one camera
-/// is set when at least half of its pixels are. A part's cells are those with a pixel in the
-/// part's mask, in tile order (row by row across the cameras' tiles side by side); its pooled
-/// image is one run of words. MaxWords bounds n × the parts' words, as MaxWords per image at kMaxN.
-template <int32_t Side, int32_t MaxWords>
+/// gives Levels bits, a thermometer code of how many of its pixels are set: bit l when
+/// count·(Levels + 1) ≥ (l + 1)·Side² (Levels 1: at least half). The Hamming distance of two codes
+/// is then the difference of their quantised counts, so a cell an edge crosses partly still
+/// counts. A part's cells are those with a pixel in the part's mask, in tile order (row by row
+/// across the cameras' tiles side by side); its pooled image is one run of words, level after level
+/// (bit l·cells + cell). MaxWords bounds n × the parts' words, as MaxWords per image at kMaxN.
+template <int32_t Side, int32_t Levels, int32_t MaxWords>
 class PooledParts {
  public:
   static_assert(kTileSide % Side == 0, "cells tile the silhouette");
+  static_assert(Levels >= 1 && Levels < Side * Side, "a level per distinct count at most");
   static constexpr int32_t kSide = Side;
+  static constexpr int32_t kLevels = Levels;
   static constexpr int32_t kCellsAcross = kTileSide / Side;                    ///< per tile, per row
   static constexpr int32_t kCellPixels = Side * Side;
   static constexpr int32_t kMaxCells = kMaxCameras * kCellsAcross * kCellsAcross;  ///< per part
-  static constexpr int32_t kMaxPartWords = (kMaxCells + 63) / 64;
+  static constexpr int32_t kMaxPartWords = (Levels * kMaxCells + 63) / 64;
 
   /// Pools every training image of `model` for each of its parts. kAboveCapacity naming
   /// `capacity_name` when n × the parts' words exceed kMaxN × MaxWords. A model without parts
@@ -40,7 +45,7 @@ class PooledParts {
   /// Forgets the parts (part_count() 0); the storage stays.
   void clear() { part_count_ = 0; }
   int32_t part_count() const { return part_count_; }
-  /// Words of part p's pooled image (its cells / 64, rounded up; pad bits zero).
+  /// Words of part p's pooled image (Levels × its cells / 64, rounded up; pad bits zero).
   int32_t words(int32_t part) const { return words_[part]; }
   /// Part p's pooled training images, n rows of words(p), contiguous.
   const uint64_t* images(int32_t part) const { return images_ + offset_[part]; }
@@ -57,12 +62,15 @@ class PooledParts {
   alignas(64) uint64_t images_[int64_t(kMaxN) * MaxWords] = {};
 };
 
-/// The 2×2 level: its candidates are measured exactly (rerank_hamming_masked).
-using CoarseParts = PooledParts<2, kMaxCoarseWords>;
-/// The 4×4 level: its candidates are measured on CoarseParts' rows (rerank_hamming).
-using CoarserParts = PooledParts<4, kMaxCoarserWords>;
+/// The 2×2 level, one bit a cell (2 of 4 pixels): its candidates are measured exactly
+/// (rerank_hamming_masked).
+using CoarseParts = PooledParts<2, 1, kMaxCoarseWords>;
+/// The 4×4 level, two bits a cell (6 and 11 of 16 pixels): its candidates are measured on
+/// CoarseParts' rows (rerank_hamming). One majority bit of 16 pixels lost too much: on protocol B's
+/// two-camera model a third of the exact neighbours fell out of 512 candidates (docs/protocol_b.md).
+using CoarserParts = PooledParts<4, 2, kMaxCoarserWords>;
 
-extern template class PooledParts<2, kMaxCoarseWords>;
-extern template class PooledParts<4, kMaxCoarserWords>;
+extern template class PooledParts<2, 1, kMaxCoarseWords>;
+extern template class PooledParts<4, 2, kMaxCoarserWords>;
 
 }  // namespace mocap

@@ -52,7 +52,7 @@ int32_t rerank_hamming(const uint64_t* query, const uint64_t* images, int32_t wo
                        int32_t count, int32_t k, HammingNeighbour* out);
 
 /// Rows of at most this many words for select_hamming (its histogram of distances is on the stack).
-inline constexpr int32_t kMaxSelectWords = 16;
+inline constexpr int32_t kMaxSelectWords = 32;
 
 /// The same k images as knn_hamming (the first k of a stable sort by distance), but in index order
 /// and for a large k: one pass over the rows puts every distance into `distances` (n entries, the
