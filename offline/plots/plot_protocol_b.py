@@ -13,6 +13,10 @@
   plot_protocol_b.py k_n OUT.png N:K=JSON [N:K=JSON ...]
       part-knn's mean geodesic error and MPJPE against k (the image neighbours), one line per
       training-set size N (JSON from mocap-eval --json --k K on one test set).
+  plot_protocol_b.py bend OUT.png METHOD LABEL=CSV[,CSV...] [...]
+      per side, METHOD's upper-arm twist and direction errors against the true elbow bend (the
+      per-pose CSV's *_truth_bend_deg), binned: whether the twist error is where a straight elbow
+      hides the twist. Prints the bins as a markdown table as well.
   plot_protocol_b.py table LABEL=JSON[,JSON...] [...]
       prints the docs/protocol_b.md table rows (markdown); several files under one label are
       pooled the same way (means weighted by frames).
@@ -163,6 +167,44 @@ def table(pairs):
                   f"{e['nearest_training_pose_deg']:.2f} |")
 
 
+BEND_BINS = [0, 10, 25, 45, 90, 180]
+
+
+def bend(out_path, method, pairs):
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    print("| set | side | elbow bend (°) | share of frames | twist error (°) | direction error (°) |")
+    print("|---|---|---|---|---|---|")
+    for pair in pairs:
+        label, files = pair.split("=", 1)
+        rows = []
+        for path in files.split(","):
+            with open(path, newline="") as f:
+                rows += [r for r in csv.DictReader(f) if r["method"] == method]
+        for axis, side in zip(axes, ["L", "R"]):
+            joint = f"upperarm01.{side}"
+            centres, twists, directions = [], [], []
+            for lo, hi in zip(BEND_BINS[:-1], BEND_BINS[1:]):
+                sel = [r for r in rows if lo <= float(r[joint + "_truth_bend_deg"]) < hi]
+                if not sel:
+                    continue
+                twist = sum(float(r[joint + "_twist_deg"]) for r in sel) / len(sel)
+                direction = sum(float(r[joint + "_direction_deg"]) for r in sel) / len(sel)
+                centres.append((lo + hi) / 2)
+                twists.append(twist)
+                directions.append(direction)
+                print(f"| {label} | {side} | {lo}–{hi} | {100 * len(sel) / len(rows):.1f} % | {twist:.2f} | {direction:.2f} |")
+            line = axis.plot(centres, twists, "o-", label=f"{label}: twist")[0]
+            axis.plot(centres, directions, "s--", color=line.get_color(), label=f"{label}: direction")
+            axis.set_title(f"{joint} ({method})")
+            axis.set_xlabel("true elbow bend (deg, bin centres: " + ", ".join(
+                f"{lo}-{hi}" for lo, hi in zip(BEND_BINS[:-1], BEND_BINS[1:])) + ")", fontsize=8)
+            axis.grid(alpha=0.3)
+    axes[0].set_ylabel("mean error (deg)")
+    axes[1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out_path, dpi=120)
+
+
 if __name__ == "__main__":
     if len(sys.argv) >= 5 and sys.argv[1] == "frames":
         frames(sys.argv[2], sys.argv[3], sys.argv[4])
@@ -172,6 +214,8 @@ if __name__ == "__main__":
         split(sys.argv[2], sys.argv[3], sys.argv[4:])
     elif len(sys.argv) >= 4 and sys.argv[1] == "k_n":
         k_n(sys.argv[2], sys.argv[3:])
+    elif len(sys.argv) >= 5 and sys.argv[1] == "bend":
+        bend(sys.argv[2], sys.argv[3], sys.argv[4:])
     elif len(sys.argv) >= 4 and sys.argv[1] == "bars":
         bars(sys.argv[2], sys.argv[3:])
     else:

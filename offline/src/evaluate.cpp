@@ -110,7 +110,7 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   config.k = estimator_options.k;
   config.coarse_candidates = estimator_options.coarse_candidates;
   config.coarser_candidates = estimator_options.coarser_candidates;
-  auto estimator_storage = std::make_unique<Estimator>();  // ~26 MB: not on the stack
+  auto estimator_storage = std::make_unique<Estimator>();  // ~32 MB: not on the stack
   Estimator& estimator = *estimator_storage;
   if (const Status s = estimator.init(blob, config); !s.ok()) fail("Estimator::init", -1, s);
 
