@@ -362,32 +362,30 @@ TEST_SUITE("firmware.estimator.part_knn") {
     TwoBarFixture f;
     EstimatorConfig cfg;
     cfg.method = EstimateMethod::kPartKnn;
-    cfg.coarse_candidates = f.view.model.k - 1;
-    Status st = f.estimator->init(f.view, cfg);
-    CHECK(st.code == StatusCode::kBelowMinimum);
-    CHECK(std::string(st.field) == "config.coarse_candidates");
-    CHECK(st.limit == f.view.model.k);
-    CHECK_FALSE(f.estimator->initialised());
-    cfg.coarse_candidates = kMaxCoarseCandidates + 1;
-    st = f.estimator->init(f.view, cfg);
-    CHECK(st.code == StatusCode::kAboveCapacity);
-    CHECK(st.limit == kMaxCoarseCandidates);
-    cfg.coarse_candidates = -1;
-    CHECK(f.estimator->init(f.view, cfg).code == StatusCode::kBelowMinimum);
-    cfg.coarse_candidates = f.view.model.k;
-    CHECK(f.estimator->init(f.view, cfg).ok());
-    // The 4x4 level hands the 2x2 one at least its own count.
-    cfg.coarser_candidates = f.view.model.k - 1;
-    st = f.estimator->init(f.view, cfg);
-    CHECK(st.code == StatusCode::kBelowMinimum);
-    CHECK(std::string(st.field) == "config.coarser_candidates");
-    CHECK(st.limit == f.view.model.k);
-    cfg.coarser_candidates = kMaxCoarserCandidates + 1;
-    st = f.estimator->init(f.view, cfg);
-    CHECK(st.code == StatusCode::kAboveCapacity);
-    CHECK(st.limit == kMaxCoarserCandidates);
-    cfg.coarser_candidates = -1;
-    CHECK(f.estimator->init(f.view, cfg).code == StatusCode::kBelowMinimum);
+    const int32_t k = f.view.model.k;
+    // One below the minimum, one above the capacity and a negative count are refused, naming the
+    // field; the minimum itself is taken.
+    const auto check_bounds = [&](int32_t EstimatorConfig::*count, const char* name, int32_t minimum, int32_t capacity) {
+      CAPTURE(name);
+      cfg.*count = minimum - 1;
+      Status st = f.estimator->init(f.view, cfg);
+      CHECK(st.code == StatusCode::kBelowMinimum);
+      CHECK(std::string(st.field) == name);
+      CHECK(st.limit == minimum);
+      CHECK_FALSE(f.estimator->initialised());
+      cfg.*count = capacity + 1;
+      st = f.estimator->init(f.view, cfg);
+      CHECK(st.code == StatusCode::kAboveCapacity);
+      CHECK(st.limit == capacity);
+      cfg.*count = -1;
+      CHECK(f.estimator->init(f.view, cfg).code == StatusCode::kBelowMinimum);
+      cfg.*count = minimum;
+      CHECK(f.estimator->init(f.view, cfg).ok());
+    };
+    check_bounds(&EstimatorConfig::coarse_candidates, "config.coarse_candidates", k, kMaxCoarseCandidates);
+    // The 4x4 level hands the 2x2 one at least the 2x2 level's own count (k here).
+    check_bounds(&EstimatorConfig::coarser_candidates, "config.coarser_candidates", cfg.coarse_candidates,
+                 kMaxCoarserCandidates);
     cfg.coarser_candidates = 0;
     CHECK(f.estimator->init(f.view, cfg).ok());
     CHECK(f.estimator->coarser_parts().part_count() == 0);
