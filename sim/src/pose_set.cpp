@@ -21,6 +21,16 @@ constexpr double k_arm_axis_end_m = 0.64;     // shoulder to fingertips, elbow s
 constexpr double k_arm_clearance_m = 0.045;
 constexpr double k_axis_step_m = 0.01;
 constexpr double k_twist_limit_rad = 60.0 * k_pi / 180.0;
+// The left upper arm's twist range; the right arm's is its mirror image, [-hi, -lo].
+struct TwistRange {
+  double lo_rad, hi_rad;
+};
+constexpr TwistRange k_twist_range{-k_twist_limit_rad, k_twist_limit_rad};
+// upper-body-elbow's (protocol B's) range: -60..90° on the left, -90..60° on the right. The clips
+// twist up to 90° (cmu_02_10: 42 % of its right arm's frames beyond 60°), mostly the way their
+// mean leans (left +18..+39°, right -11..-49° in seven of the eight). Chosen by leaving one train
+// clip out of training at a time, over ±60°, ±90° and this (docs/protocol_b.md, session 6).
+constexpr TwistRange k_clip_twist_range{-60.0 * k_pi / 180.0, 90.0 * k_pi / 180.0};
 constexpr double k_elbow_flexion_max_rad = 145.0 * k_pi / 180.0;
 // Shoulder swing cone for upper-body: around the horizontal lateral-forward axis, wide enough for
 // arms up, down, forward and across the chest, excluding directions straight behind the back.
@@ -308,7 +318,7 @@ struct ElbowPrior {
 };
 
 PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const Body& body,
-                       const ElbowPrior& prior = ElbowPrior{}) {
+                       const ElbowPrior& prior = ElbowPrior{}, const TwistRange& twist_range = k_twist_range) {
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
   Arm arms[2] = {rest_arm(body, heads, "L", context), rest_arm(body, heads, "R", context)};
@@ -332,7 +342,8 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
       const Arm& arm = arms[side];
       // The same number of draws per arm whatever is rejected, so poses depend only on the seed.
       const Eigen::Vector3d d = random.direction();
-      const double twist = random.uniform(-k_twist_limit_rad, k_twist_limit_rad);
+      const double twist = side == 0 ? random.uniform(twist_range.lo_rad, twist_range.hi_rad)
+                                     : random.uniform(-twist_range.hi_rad, -twist_range.lo_rad);
       const double flexion = random.uniform(0.0, k_elbow_flexion_max_rad);
       if (!ok) continue;
       const Eigen::Vector3d lateral = Eigen::Vector3d(arm.upper_direction.x() > 0 ? 1.0 : -1.0, 0.0, 1.0).normalized();
@@ -487,7 +498,7 @@ PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, c
     prior.hinge_axis[side] = hinge;
     prior.forearm_rad[side] = roll / static_cast<double>(clips.poses.size());
   }
-  PoseSet set = upper_body_set(spec, size, body, prior);
+  PoseSet set = upper_body_set(spec, size, body, prior, k_clip_twist_range);
   set.spec = spec;
   return set;
 }

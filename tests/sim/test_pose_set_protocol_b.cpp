@@ -238,6 +238,29 @@ TEST_SUITE("pose_set") {
       }
       CHECK(max_flexion > 120.0 * M_PI / 180);
     }
+    // The upper arms twist (about their rest direction, signed) over -60..90° on the left and its
+    // mirror image, -90..60°, on the right, and use the range; the plain sampler keeps ±60°
+    const PoseSet wide = make_pose_set("upper-body-elbow:2000:4:" + k_clip_02_01 + ":4", body);
+    for (int side = 0; side < 2; ++side) {
+      CAPTURE(side);
+      const int32_t shoulder = body.skeleton.find(side == 0 ? "upperarm01.L" : "upperarm01.R");
+      const int32_t elbow = body.skeleton.find(side == 0 ? "lowerarm01.L" : "lowerarm01.R");
+      const Eigen::Vector3d upper = (heads[elbow] - heads[shoulder]).normalized();
+      const double sign = side == 0 ? 1.0 : -1.0;  // the right arm's twist, mirrored onto the left's
+      double lowest = 1e9, highest = -1e9, plain_largest = 0;
+      for (const Pose& p : wide.poses) {
+        const double t = sign * reference_twist(p.local_rotation[shoulder], upper) * 180 / M_PI;
+        lowest = std::min(lowest, t);
+        highest = std::max(highest, t);
+      }
+      for (const Pose& p : plain.poses)
+        plain_largest = std::max(plain_largest, std::abs(reference_twist(p.local_rotation[shoulder], upper)) * 180 / M_PI);
+      CHECK(lowest >= -60.0 - 1e-6);
+      CHECK(highest <= 90.0 + 1e-6);
+      CHECK(lowest < -55.0);
+      CHECK(highest > 85.0);
+      CHECK(plain_largest <= 60.0 + 1e-6);
+    }
     // A single clip frame (a stride past the clip's end) spans no plane: the error names the joint
     CHECK(error_message([&] { (void)make_pose_set("upper-body-elbow:20:4:" + k_clip_02_01 + ":100000", body); })
               .find("lowerarm01.L hardly bends") != std::string::npos);

@@ -37,9 +37,12 @@ struct PoseSet {
 ///    body's rest forearm is 15.6° off that plane). The sampled forearm bends from straight about
 ///    that normal. (2) The roll: each forearm is rolled about its own axis by the clips' mean roll
 ///    (about 13°, opposite signs on the two sides), which a silhouette cannot show. With the rest
-///    axis, every clip-like elbow was 10–20° from any sampled one (docs/protocol_b.md). (Centring
-///    the upper arm's twist range on the clips' mean twist was tried too and was worse.) The
-///    trainer refuses held-out clips here as everywhere.
+///    axis, every clip-like elbow was 10–20° from any sampled one (docs/protocol_b.md). (3) The
+///    upper arm's twist: -60..90° on the left and -90..60° on the right (the mirror image)
+///    instead of ±60°, as the clips twist up to 90°, mostly the way their mean leans; chosen by
+///    leaving one train clip out at a time over ±60°, ±90° and this. (Centring a ±60° range on
+///    the clips' mean twist was tried in session 4 and was worse.) The trainer refuses held-out
+///    clips here as everywhere.
 ///  - "bvh:FILE[:stride]": every stride-th frame of a clip retargeted onto the body (Retargeter),
 ///    root pinned: zero translation and identity rotation, so the body faces +Z as the rigs expect.
 ///    Active joints: every mapped body joint but the root. Held-out clips are accepted here; the
