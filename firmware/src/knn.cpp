@@ -163,8 +163,7 @@ void distances_and_histogram(const uint64_t* query, const uint64_t* images, int3
   const int32_t length = W > 0 ? W : words;
   const uint64_t* row = images;
   for (int32_t j = 0; j < n; ++j, row += length) {
-    uint32_t dist = 0;
-    for (int32_t w = 0; w < length; ++w) dist += detail::popcount64(query[w] ^ row[w]);
+    const uint32_t dist = detail::hamming_scalar(query, row, length);
     distances[j] = static_cast<uint16_t>(dist);
     ++histogram[j & 3][dist];
   }
@@ -191,6 +190,7 @@ int32_t select_hamming(const uint64_t* query, const uint64_t* images, int32_t n,
     case 6: distances_and_histogram<6>(query, images, n, words, exclude_index, distances, histogram); break;
     case 7: distances_and_histogram<7>(query, images, n, words, exclude_index, distances, histogram); break;
     case 8: distances_and_histogram<8>(query, images, n, words, exclude_index, distances, histogram); break;
+    case 9: distances_and_histogram<9>(query, images, n, words, exclude_index, distances, histogram); break;
     case 10: distances_and_histogram<10>(query, images, n, words, exclude_index, distances, histogram); break;
     case 11: distances_and_histogram<11>(query, images, n, words, exclude_index, distances, histogram); break;
     case 12: distances_and_histogram<12>(query, images, n, words, exclude_index, distances, histogram); break;
