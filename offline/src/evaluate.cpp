@@ -5,6 +5,7 @@
 #include <memory>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include <random>
@@ -237,27 +238,75 @@ double mpjpe_mm(const sim::Body& body, const std::vector<sim::Pose>& truth, cons
   return 1e3 * sum_m / static_cast<double>(truth.size() * active_joints.size());
 }
 
-std::vector<double> nearest_training_pose_error_deg(const ModelView& mv, const TrainingSet& test) {
-  if (test.poses.cols() != mv.pose_dim) throw sim::Error("nearest_training_pose_error_deg: pose dimensions differ");
+namespace {
+
+// Per test pose and joint, the geodesic error (deg) of the training pose nearest on the joints of
+// the group the joint is in (groups: [first joint, end joint) ranges covering every joint once).
+std::vector<double> nearest_training_group_error_deg(const ModelView& mv, const TrainingSet& test,
+                                                     const std::vector<std::array<int32_t, 2>>& groups,
+                                                     const char* context) {
+  if (test.poses.cols() != mv.pose_dim) throw sim::Error(std::string(context) + ": pose dimensions differ");
+  if (mv.n < 1) throw sim::Error(std::string(context) + ": no training pose");
   const int32_t joints = mv.pose_dim / 6;
-  std::vector<double> out;
+  std::vector<double> out(static_cast<size_t>(test.n) * static_cast<size_t>(joints), 0.0);
   std::vector<float> query(static_cast<size_t>(mv.pose_dim));
-  EuclideanNeighbour nearest[1];
   for (int32_t q = 0; q < test.n; ++q) {
     for (int32_t c = 0; c < mv.pose_dim; ++c) query[static_cast<size_t>(c)] = static_cast<float>(test.poses(q, c));
-    if (knn_euclidean(query.data(), mv.training_poses, mv.n, mv.pose_dim, 1, -1, nearest) != 1)
-      throw sim::Error("nearest_training_pose_error_deg: no training pose");
-    const float* train = mv.training_poses + static_cast<size_t>(nearest[0].index) * mv.pose_dim;
-    double sum = 0;
-    for (int32_t j = 0; j < joints; ++j) {
-      float r_train[9], r_true[9];
-      if (!rotation_from_rot6d(train + 6 * j, r_train) || !rotation_from_rot6d(query.data() + 6 * j, r_true))
-        throw sim::Error("nearest_training_pose_error_deg: degenerate rotation at test pose " + std::to_string(q));
-      sum += geodesic_angle_rad(r_train, r_true) * kDegPerRad;
+    for (const std::array<int32_t, 2>& g : groups) {
+      const int32_t lo = 6 * g[0], hi = 6 * g[1];
+      int32_t best = 0;
+      float best_d = std::numeric_limits<float>::infinity();
+      for (int32_t i = 0; i < mv.n; ++i) {
+        const float* t = mv.training_poses + static_cast<size_t>(i) * mv.pose_dim;
+        float d = 0;
+        for (int32_t c = lo; c < hi; ++c) d += (t[c] - query[static_cast<size_t>(c)]) * (t[c] - query[static_cast<size_t>(c)]);
+        if (d < best_d) {  // the first of equals, like knn_euclidean
+          best_d = d;
+          best = i;
+        }
+      }
+      const float* train = mv.training_poses + static_cast<size_t>(best) * mv.pose_dim;
+      for (int32_t j = g[0]; j < g[1]; ++j) {
+        float r_train[9], r_true[9];
+        if (!rotation_from_rot6d(train + 6 * j, r_train) || !rotation_from_rot6d(query.data() + 6 * j, r_true))
+          throw sim::Error(std::string(context) + ": degenerate rotation at test pose " + std::to_string(q));
+        out[static_cast<size_t>(q) * joints + j] = geodesic_angle_rad(r_train, r_true) * kDegPerRad;
+      }
     }
-    out.push_back(sum / joints);
   }
   return out;
+}
+
+// The per-joint errors averaged over each pose's joints.
+std::vector<double> mean_over_joints(const std::vector<double>& per_joint, int32_t joints) {
+  std::vector<double> out(per_joint.size() / static_cast<size_t>(joints), 0.0);
+  for (size_t e = 0; e < per_joint.size(); ++e) out[e / static_cast<size_t>(joints)] += per_joint[e] / joints;
+  return out;
+}
+
+}  // namespace
+
+std::vector<double> nearest_training_pose_error_deg(const ModelView& mv, const TrainingSet& test) {
+  const int32_t joints = mv.pose_dim / 6;
+  return mean_over_joints(nearest_training_group_error_deg(mv, test, {{0, joints}}, "nearest_training_pose_error_deg"),
+                          joints);
+}
+
+std::vector<double> nearest_training_part_pose_error_deg(const ModelView& mv, const TrainingSet& test) {
+  const int32_t joints = mv.pose_dim / 6;
+  std::vector<std::array<int32_t, 2>> groups;
+  std::vector<bool> in_part(static_cast<size_t>(joints), false);
+  for (int32_t p = 0; p < mv.part_count; ++p) {
+    const int32_t first = static_cast<int32_t>(mv.parts[p].first_joint);
+    const int32_t end = first + static_cast<int32_t>(mv.parts[p].joint_count);
+    if (first < 0 || end > joints) throw sim::Error("nearest_training_part_pose_error_deg: part outside the pose");
+    groups.push_back({first, end});
+    for (int32_t j = first; j < end; ++j) in_part[static_cast<size_t>(j)] = true;
+  }
+  // Joints outside every part come from image-knn's whole-image neighbours: one group of their own.
+  for (int32_t j = 0; j < joints; ++j)
+    if (!in_part[static_cast<size_t>(j)]) groups.push_back({j, j + 1});
+  return nearest_training_group_error_deg(mv, test, groups, "nearest_training_part_pose_error_deg");
 }
 
 NeighbourPrecision neighbour_precision(const ModelView& mv, int32_t queries, int32_t found, int32_t truth,

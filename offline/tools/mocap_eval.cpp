@@ -232,14 +232,30 @@ int main(int argc, char** argv) {
       for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_direction_deg";
       for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_twist_deg";
       for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_truth_bend_deg";
+      if (blob.model.part_count > 0)
+        for (int32_t j : test.active_joints) header += "," + body.skeleton.names[static_cast<size_t>(j)] + "_nearest_part_deg";
       per_pose_csv = std::make_unique<std::ofstream>(open_csv(per_pose_csv_path, header.c_str()));
     }
     // Coverage (multi-joint sets): how far the nearest training pose is, whatever the images say.
     double nearest_pose_deg = 0;
+    std::vector<double> nearest_part;  // per pose and joint; part blobs only
+    std::vector<double> nearest_part_joint_deg(test.active_joints.size(), 0.0);
+    double nearest_part_deg = 0;
     if (test.active_joints.size() > 1) {
       const std::vector<double> nearest = nearest_training_pose_error_deg(blob.model, test);
       for (double e : nearest) nearest_pose_deg += e / static_cast<double>(nearest.size());
       std::printf("  nearest training pose (pose space): mean geodesic %.3f deg\n", nearest_pose_deg);
+      if (blob.model.part_count > 0) {
+        nearest_part = nearest_training_part_pose_error_deg(blob.model, test);
+        for (size_t e = 0; e < nearest_part.size(); ++e)
+          nearest_part_joint_deg[e % nearest_part_joint_deg.size()] += nearest_part[e] / test.n;
+        for (double e : nearest_part_joint_deg) nearest_part_deg += e / static_cast<double>(nearest_part_joint_deg.size());
+        std::printf("  nearest training pose per part: mean geodesic %.3f deg; per joint", nearest_part_deg);
+        for (size_t a = 0; a < test.active_joints.size(); ++a)
+          std::printf(" %s %.2f", body.skeleton.names[static_cast<size_t>(test.active_joints[a])].c_str(),
+                      nearest_part_joint_deg[a]);
+        std::printf("\n");
+      }
     }
     std::vector<EvaluationResult> results;
     std::printf("  %-10s %9s %9s %9s %12s %12s\n", "method", "mean_deg", "p95_deg", "max_deg", "geodesic_deg", "ms/query");
@@ -277,7 +293,15 @@ int main(int argc, char** argv) {
         std::printf("\n");
         char fb[96];
         std::snprintf(fb, sizeof fb, ", \"frac_over_%.0fdeg\": %.6g", kJointErrorThresholdDeg, r.frac_over_threshold);
-        joint_json = fb + (", \"nearest_training_pose_deg\": " + std::to_string(nearest_pose_deg) + ", \"joints\": " + names + "], \"mean_joint_geodesic_deg\": " + deg +
+        std::string part_json;
+        if (!nearest_part.empty()) {
+          part_json = ", \"nearest_training_part_pose_deg\": " + std::to_string(nearest_part_deg) +
+                      ", \"nearest_training_part_joint_deg\": [";
+          for (size_t a = 0; a < nearest_part_joint_deg.size(); ++a)
+            part_json += (a ? ", " : "") + std::to_string(nearest_part_joint_deg[a]);
+          part_json += "]";
+        }
+        joint_json = fb + (", \"nearest_training_pose_deg\": " + std::to_string(nearest_pose_deg) + part_json + ", \"joints\": " + names + "], \"mean_joint_geodesic_deg\": " + deg +
                            "], \"mean_segment_end_mm\": " + mm + "], \"mean_joint_direction_deg\": " + dir +
                            "], \"mean_joint_twist_deg\": " + twist + "]");
         if (per_pose_csv) {
@@ -296,6 +320,8 @@ int main(int argc, char** argv) {
               *per_pose_csv << ",";
               if (!std::isnan(bend)) *per_pose_csv << bend;
             }
+            if (!nearest_part.empty())
+              for (int32_t a = 0; a < r.joints; ++a) *per_pose_csv << "," << nearest_part[static_cast<size_t>(q * r.joints + a)];
             *per_pose_csv << "\n";
           }
         }

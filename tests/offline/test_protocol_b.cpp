@@ -312,5 +312,27 @@ TEST_SUITE("offline.protocol_b.parts") {
     MESSAGE("largest bend " << largest_bend << " deg; largest difference from the skeleton's " << largest_skeleton_difference << " deg");
     CHECK(largest_skeleton_difference < 2.5);
     CHECK(largest_bend > 45.0);  // the clip's elbows do bend: the check is not all zeros
+    // And the nearest training pose per part is nearer, joint by joint on average, than the
+    // nearest whole pose (the arms were drawn independently)
+    const std::vector<double> whole = nearest_training_pose_error_deg(blob.model, test);
+    const std::vector<double> per_part = nearest_training_part_pose_error_deg(blob.model, test);
+    REQUIRE(whole.size() == static_cast<size_t>(test.n));
+    REQUIRE(per_part.size() == static_cast<size_t>(4 * test.n));
+    const double whole_mean = std::accumulate(whole.begin(), whole.end(), 0.0) / test.n;
+    const double part_mean = std::accumulate(per_part.begin(), per_part.end(), 0.0) / (4.0 * test.n);
+    MESSAGE("nearest training pose " << whole_mean << " deg, per part " << part_mean << " deg");
+    CHECK(part_mean < whole_mean);
+    CHECK(part_mean > 0.0);
+    // And a pose whose left arm is one training pose's and whose right arm another's is covered
+    // exactly per part, but not as a whole
+    TrainingSet mixed;
+    mixed.n = 1;
+    mixed.poses.resize(1, blob.model.pose_dim);
+    const float* left = blob.model.training_poses + 3 * blob.model.pose_dim;
+    const float* right = blob.model.training_poses + 11 * blob.model.pose_dim;
+    for (int32_t c = 0; c < blob.model.pose_dim; ++c) mixed.poses(0, c) = c < 12 ? left[c] : right[c];
+    const std::vector<double> mixed_part = nearest_training_part_pose_error_deg(blob.model, mixed);
+    for (double e : mixed_part) CHECK(e < 0.1);  // the same floats: zero up to acos's rounding
+    CHECK(nearest_training_pose_error_deg(blob.model, mixed)[0] > 1.0);
   }
 }

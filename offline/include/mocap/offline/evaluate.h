@@ -92,6 +92,12 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
 /// training pose does better than this on average (blends of poses can); it separates missing
 /// training poses from ambiguous silhouettes.
 std::vector<double> nearest_training_pose_error_deg(const ModelView& model, const TrainingSet& test);
+/// The same per part (part-knn's bound): per test pose and active joint (q · joints + joint), the
+/// geodesic error (deg) of the training pose nearest on the joints of the joint's part, each part
+/// on its own (a joint outside every part is a part of its own). No method that returns each
+/// part's joints from one training pose does better; the gap to part-knn's error is what the
+/// images leave ambiguous or the blend misses.
+std::vector<double> nearest_training_part_pose_error_deg(const ModelView& model, const TrainingSet& test);
 
 /// Neighbour precision (PROTOTYPE-FINDINGS 6): for `queries` random training points (seeded), the
 /// fraction of their `found` nearest neighbours on the manifold (the blob's training embedding), and
