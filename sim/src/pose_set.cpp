@@ -36,8 +36,27 @@ constexpr double k_elbow_flexion_max_rad = 145.0 * k_pi / 180.0;
 // arms up, down, forward and across the chest, excluding directions straight behind the back.
 constexpr double k_swing_cone_half_angle_rad = 120.0 * k_pi / 180.0;
 constexpr int32_t k_max_set_size = 10'000'000;
-// Two arm axes closer than this would put one limb inside the other (about two forearm radii).
-constexpr double k_arm_arm_clearance_m = 0.08;
+// How near the arm axes may come to the rest of the body (non-arm vertices) and to each other.
+struct ArmContact {
+  // false: every axis point keeps clearance_m from every non-arm vertex. true: an axis point may
+  // come as near as it likes but lie at most depth_m below the skin (signed along the nearest
+  // vertex's normal, looked up within clearance_m).
+  bool signed_depth;
+  double depth_m;
+  // Two arm axes closer than this would put one limb inside the other.
+  double arm_arm_clearance_m;
+};
+// The sampled sets' rule: arms clear of the body by about an arm's radius, axes two forearm radii
+// apart.
+constexpr ArmContact k_arm_contact{false, 0.0, 0.08};
+// upper-body-elbow's (protocol B's) rule, from the train clips (docs/protocol_b.md, session 7):
+// their arms rest on the body, so 52 % of their frames failed the rule above (cmu_13_29 0.7 %,
+// cmu_02_10 91 %, cmu_12_03 100 %). In 99 % of their arm frames the axes lie at most 1.2 cm
+// (upper arms) and 2.1 cm (forearm and hand) below the skin, and in 99 % of frames the two arms
+// stay 3.5 cm apart. 2.5 and 3 cm keep 97.5 % of the frames (all of seven clips; cmu_02_10 loses
+// 12 %: elbows bent past 145°, forearms deeper than 2.5 cm, hands that meet). Chosen over the rule above by leaving
+// one train clip out at a time.
+constexpr ArmContact k_clip_arm_contact{true, 0.025, 0.03};
 
 struct Segment {
   Eigen::Vector3d a = Eigen::Vector3d::Zero();
@@ -90,11 +109,16 @@ class Random {
   std::mt19937_64 engine_;
 };
 
-// Non-arm vertices at rest in a uniform grid with cells of the clearance size, so a point's
-// clearance test looks at 27 cells.
+// Non-arm vertices at rest (with their normals) in a uniform grid with cells of the clearance
+// size, so a point's test looks at 27 cells.
+struct Obstacles {
+  std::vector<Eigen::Vector3d> points, normals;  // normals: unit, outward (area-weighted)
+};
 class ClearanceGrid {
  public:
-  ClearanceGrid(const std::vector<Eigen::Vector3d>& points, double clearance_m) : cell_m_(clearance_m), clearance_m_(clearance_m) {
+  ClearanceGrid(const Obstacles& obstacles, double clearance_m, const ArmContact& contact)
+      : cell_m_(clearance_m), clearance_m_(clearance_m), contact_(contact) {
+    const std::vector<Eigen::Vector3d>& points = obstacles.points;
     lo_ = Eigen::Vector3d::Constant(std::numeric_limits<double>::max());
     Eigen::Vector3d hi = -lo_;
     for (const auto& p : points) {
@@ -103,22 +127,31 @@ class ClearanceGrid {
     }
     for (int a = 0; a < 3; ++a) size_[a] = std::max(1, static_cast<int>(std::ceil((hi[a] - lo_[a]) / cell_m_)) + 1);
     cells_.resize(static_cast<size_t>(size_[0]) * static_cast<size_t>(size_[1]) * static_cast<size_t>(size_[2]));
-    for (const auto& p : points) cells_[cell_index(cell_of(p))].push_back(p);
+    for (size_t i = 0; i < points.size(); ++i) cells_[cell_index(cell_of(points[i]))].push_back({points[i], obstacles.normals[i]});
   }
+  // Whether an axis point keeps the rule (ArmContact).
   bool clear(const Eigen::Vector3d& q) const {
+    const Vertex* nearest = nullptr;
+    double best = clearance_m_ * clearance_m_;
     const Eigen::Vector3i c = cell_of(q);
     for (int dz = -1; dz <= 1; ++dz) {
       for (int dy = -1; dy <= 1; ++dy) {
         for (int dx = -1; dx <= 1; ++dx) {
           const Eigen::Vector3i n = c + Eigen::Vector3i(dx, dy, dz);
           if ((n.array() < 0).any() || n[0] >= size_[0] || n[1] >= size_[1] || n[2] >= size_[2]) continue;
-          for (const auto& p : cells_[cell_index(n)]) {
-            if ((p - q).squaredNorm() < clearance_m_ * clearance_m_) return false;
+          for (const Vertex& v : cells_[cell_index(n)]) {
+            const double d = (v.point - q).squaredNorm();
+            if (d >= best) continue;
+            if (!contact_.signed_depth) return false;
+            best = d;
+            nearest = &v;
           }
         }
       }
     }
-    return true;
+    // Farther than the clearance from every vertex: outside, or (for a segment that starts
+    // outside) never reached without passing nearer first.
+    return nearest == nullptr || (q - nearest->point).dot(nearest->normal) >= -contact_.depth_m;
   }
   // Whether the segment a -> b (sampled every k_axis_step_m) keeps its clearance.
   bool clear_segment(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
@@ -138,11 +171,15 @@ class ClearanceGrid {
     return (static_cast<size_t>(c[2]) * static_cast<size_t>(size_[1]) + static_cast<size_t>(c[1])) * static_cast<size_t>(size_[0]) +
            static_cast<size_t>(c[0]);
   }
+  struct Vertex {
+    Eigen::Vector3d point, normal;
+  };
   double cell_m_;
   double clearance_m_;
+  ArmContact contact_;
   Eigen::Vector3d lo_;
   int size_[3] = {1, 1, 1};
-  std::vector<std::vector<Eigen::Vector3d>> cells_;
+  std::vector<std::vector<Vertex>> cells_;
 };
 
 // One arm's rest geometry.
@@ -184,7 +221,8 @@ Eigen::Quaterniond elbow_rotation(const Arm& arm, double flexion_rad) {
 // Rest vertices that do not move with any of the moving arms: a vertex with any skin weight on a
 // joint of an arm (upperarm01 and below) moves with it, so it is no obstacle. (The paper-style
 // prototype used this rule: it keeps 69 % of the sphere for the left arm.)
-std::vector<Eigen::Vector3d> obstacle_vertices(const Body& body, const std::vector<int32_t>& arm_roots) {
+// Each comes with its outward normal (the area-weighted sum of its triangles', counter-clockwise).
+Obstacles obstacle_vertices(const Body& body, const std::vector<int32_t>& arm_roots) {
   const Skeleton& sk = body.skeleton;
   std::vector<bool> on_arm(static_cast<size_t>(sk.joint_count()), false);
   for (int32_t j = 0; j < sk.joint_count(); ++j) {
@@ -192,13 +230,23 @@ std::vector<Eigen::Vector3d> obstacle_vertices(const Body& body, const std::vect
       on_arm[static_cast<size_t>(j)] = std::find(arm_roots.begin(), arm_roots.end(), a) != arm_roots.end();
     }
   }
-  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector3d> normals(body.rest_positions_m.size(), Eigen::Vector3d::Zero());
+  for (const auto& t : body.triangles) {
+    const Eigen::Vector3d a = body.rest_positions_m[t[0]].cast<double>(), b = body.rest_positions_m[t[1]].cast<double>(),
+                          c = body.rest_positions_m[t[2]].cast<double>();
+    const Eigen::Vector3d n = (b - a).cross(c - a);
+    for (uint32_t v : t) normals[v] += n;
+  }
+  Obstacles out;
   for (size_t v = 0; v < body.rest_positions_m.size(); ++v) {
     bool moves = false;
     for (size_t k = 0; k < 4; ++k) moves = moves || (body.skin_weights[v][k] > 0 && on_arm[body.skin_joints[v][k]]);
-    if (!moves) points.push_back(body.rest_positions_m[v].cast<double>());
+    if (moves) continue;
+    out.points.push_back(body.rest_positions_m[v].cast<double>());
+    // A vertex in no triangle has no side: zero, so it never counts as below the skin.
+    out.normals.push_back(normals[v].squaredNorm() > 0 ? normals[v].normalized() : Eigen::Vector3d::Zero());
   }
-  return points;
+  return out;
 }
 
 struct SizeAndSeed {
@@ -240,7 +288,7 @@ PoseSet left_arm_set(const std::string& spec, const SizeAndSeed& size, const Bod
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
   const Arm arm = rest_arm(body, heads, "L", context);
-  const ClearanceGrid grid(obstacle_vertices(body, {arm.shoulder}), k_arm_clearance_m);
+  const ClearanceGrid grid(obstacle_vertices(body, {arm.shoulder}), k_arm_clearance_m, k_arm_contact);
   Pose base = rest_pose(body.skeleton);
   base.local_rotation[static_cast<size_t>(arm.elbow)] = elbow_rotation(arm, 0.0);
 
@@ -270,7 +318,7 @@ PoseSet left_arm_motion_set(const std::string& spec, const SizeAndSeed& size, co
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
   const Arm arm = rest_arm(body, heads, "L", context);
-  const ClearanceGrid grid(obstacle_vertices(body, {arm.shoulder}), k_arm_clearance_m);
+  const ClearanceGrid grid(obstacle_vertices(body, {arm.shoulder}), k_arm_clearance_m, k_arm_contact);
   const auto clear = [&](const Eigen::Vector3d& d) {
     return grid.clear_segment(arm.shoulder_m + k_arm_axis_start_m * d, arm.shoulder_m + k_arm_axis_end_m * d);
   };
@@ -318,13 +366,14 @@ struct ElbowPrior {
 };
 
 PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const Body& body,
-                       const ElbowPrior& prior = ElbowPrior{}, const TwistRange& twist_range = k_twist_range) {
+                       const ElbowPrior& prior = ElbowPrior{}, const TwistRange& twist_range = k_twist_range,
+                       const ArmContact& contact = k_arm_contact) {
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
   Arm arms[2] = {rest_arm(body, heads, "L", context), rest_arm(body, heads, "R", context)};
   if (prior.has_hinge)
     for (int side = 0; side < 2; ++side) arms[side].hinge_axis = prior.hinge_axis[side];
-  const ClearanceGrid grid(obstacle_vertices(body, {arms[0].shoulder, arms[1].shoulder}), k_arm_clearance_m);
+  const ClearanceGrid grid(obstacle_vertices(body, {arms[0].shoulder, arms[1].shoulder}), k_arm_clearance_m, contact);
 
   PoseSet set;
   set.spec = spec;
@@ -375,7 +424,7 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
     }
     // The arms must not pass through each other (hands may meet: clearance between axes only).
     for (int a = 0; a < 2 && ok; ++a) {
-      for (int b = 0; b < 2 && ok; ++b) ok = segment_distance_m(axes[0][a], axes[1][b]) >= k_arm_arm_clearance_m;
+      for (int b = 0; b < 2 && ok; ++b) ok = segment_distance_m(axes[0][a], axes[1][b]) >= contact.arm_arm_clearance_m;
     }
     if (ok) {
       set.poses.push_back(std::move(pose));
@@ -498,7 +547,7 @@ PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, c
     prior.hinge_axis[side] = hinge;
     prior.forearm_rad[side] = roll / static_cast<double>(clips.poses.size());
   }
-  PoseSet set = upper_body_set(spec, size, body, prior, k_clip_twist_range);
+  PoseSet set = upper_body_set(spec, size, body, prior, k_clip_twist_range, k_clip_arm_contact);
   set.spec = spec;
   return set;
 }

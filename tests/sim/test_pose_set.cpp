@@ -40,43 +40,18 @@ double elbow_flexion_deg(const Body& body, const Pose& pose, const std::string& 
   return angle_deg(head(body, world, e.c_str()) - head(body, world, s.c_str()), head(body, world, w.c_str()) - head(body, world, e.c_str()));
 }
 
-// Rest vertices with no skin weight on either arm (upperarm01 and below): the obstacles.
-std::vector<Eigen::Vector3d> body_without_arms(const Body& body) {
-  const Skeleton& sk = body.skeleton;
-  std::vector<bool> on_arm(static_cast<size_t>(sk.joint_count()), false);
-  for (int32_t j = 0; j < sk.joint_count(); ++j) {
-    for (int32_t a = j; a >= 0; a = sk.parent[static_cast<size_t>(a)]) {
-      if (sk.names[static_cast<size_t>(a)] == "upperarm01.L" || sk.names[static_cast<size_t>(a)] == "upperarm01.R") on_arm[static_cast<size_t>(j)] = true;
-    }
-  }
-  std::vector<Eigen::Vector3d> points;
-  for (size_t v = 0; v < body.rest_positions_m.size(); ++v) {
-    bool moves = false;
-    for (size_t k = 0; k < 4; ++k) moves = moves || (body.skin_weights[v][k] > 0 && on_arm[body.skin_joints[v][k]]);
-    if (!moves) points.push_back(body.rest_positions_m[v].cast<double>());
-  }
-  return points;
-}
-
-// Closest approach (m) of one arm's axis, 0.12–0.64 m along shoulder -> elbow -> forearm, to `points`.
-double arm_clearance_m(const Body& body, const Pose& pose, const std::string& side, const std::vector<Eigen::Vector3d>& points) {
-  const std::vector<Eigen::Isometry3d> world = world_from_joint(body.skeleton, pose);
-  const Eigen::Vector3d s = head(body, world, ("upperarm01." + side).c_str());
-  const Eigen::Vector3d e = head(body, world, ("lowerarm01." + side).c_str());
-  const Eigen::Vector3d fore = (head(body, world, ("wrist." + side).c_str()) - e).normalized();
-  const double upper_m = (e - s).norm();
+// Closest approach (m) of one arm's axis, 0.12–0.64 m along shoulder -> elbow -> forearm, to the obstacles.
+double arm_clearance_m(const Body& body, const Pose& pose, const std::string& side, const test::ArmObstacles& obstacles) {
   double closest = 1e9;
-  for (double t = 0.12; t <= 0.64 + 1e-9; t += 0.01) {
-    const Eigen::Vector3d q = t <= upper_m ? Eigen::Vector3d(s + (e - s) * (t / upper_m)) : Eigen::Vector3d(e + fore * (t - upper_m));
-    for (const auto& p : points) closest = std::min(closest, (p - q).norm());
-  }
+  for (const Eigen::Vector3d& q : test::arm_axis_points(body, pose, side, 0.12, 0.01))
+    for (const auto& p : obstacles.points) closest = std::min(closest, (p - q).norm());
   return closest;
 }
 
 TEST_SUITE("pose_set") {
   TEST_CASE("sampled arms keep 4.5 cm from the rest of the body along their whole axis") {
     const Body& body = default_body();
-    const std::vector<Eigen::Vector3d> obstacles = body_without_arms(body);
+    const test::ArmObstacles obstacles = test::body_without_arms(body);
     // The left-arm set also avoids the resting right arm; the body-without-arms check is a
     // necessary condition for both sets. The sets sample their axes every 1 cm, this test at other
     // points: between two samples the distance can dip by at most 0.3 mm, hence 1 mm of slack.

@@ -267,6 +267,66 @@ TEST_SUITE("pose_set") {
     // And a malformed spec names what is missing
     CHECK(error_message([&] { (void)make_pose_set("upper-body-elbow:200:4", body); }).find("upper-body-elbow:N:seed:FILE") != std::string::npos);
   }
+
+  TEST_CASE("upper-body-elbow lets the arms rest on the body as the clips' do: at most 2.5 cm below its skin, 3 cm apart") {
+    // Given the clip-elbow sampler, the plain one, a train clip whose arms hang at the sides, and
+    // the body without its arms
+    const Body& body = default_body();
+    const test::ArmObstacles obstacles = test::body_without_arms(body);
+    const PoseSet sampled = make_pose_set("upper-body-elbow:150:4:" + k_clip_02_01 + ":4", body);
+    const PoseSet plain = make_pose_set("upper-body:150:4", body);
+    const PoseSet clip = make_pose_set(std::string("bvh-upper-body:") + MOCAP_DATA_DIR "/bvh/train/cmu_02_05_from_amc.bvh:8", body);
+    // Per pose: the deepest axis point below the skin, the nearest approach to a non-arm vertex,
+    // and the arms' nearest approach to each other (points 5 mm apart: at least the axes' distance)
+    struct Contact {
+      double depth_m = 0, clearance_m = 1e9, arms_m = 1e9;
+    };
+    const auto contact = [&](const Pose& pose) {
+      Contact c;
+      std::vector<Eigen::Vector3d> axis[2];
+      for (int side = 0; side < 2; ++side) {
+        const std::string x = side == 0 ? "L" : "R";
+        for (const Eigen::Vector3d& q : test::arm_axis_points(body, pose, x, 0.12, 0.01)) {
+          c.depth_m = std::max(c.depth_m, test::depth_below_skin_m(obstacles, q, 0.045));
+          for (const Eigen::Vector3d& p : obstacles.points) c.clearance_m = std::min(c.clearance_m, (p - q).norm());
+        }
+        axis[side] = test::arm_axis_points(body, pose, x, 0.0, 0.005);
+      }
+      for (const Eigen::Vector3d& a : axis[0])
+        for (const Eigen::Vector3d& b : axis[1]) c.arms_m = std::min(c.arms_m, (a - b).norm());
+      return c;
+    };
+    int32_t touching = 0, near_arms = 0;
+    for (size_t i = 0; i < sampled.poses.size(); ++i) {
+      CAPTURE(i);
+      const Contact c = contact(sampled.poses[i]);
+      // Then no sampled axis goes deeper than 2.5 cm below the skin of the nearest vertex within
+      // 4.5 cm (the sampler tests every 1 cm, this test at other points: 3 mm of slack) and the
+      // arms keep 3 cm apart, ...
+      CHECK(c.depth_m <= 0.025 + 0.003);
+      CHECK(c.arms_m >= 0.03 - 1e-9);
+      touching += c.clearance_m < 0.045 ? 1 : 0;
+      near_arms += c.arms_m < 0.08 ? 1 : 0;
+    }
+    // ... many sampled arms come nearer the body than the plain sampler's 4.5 cm, some arm pairs
+    // nearer each other than its 8 cm, and the plain sampler keeps its rule
+    MESSAGE("upper-body-elbow: " << touching << " of " << sampled.poses.size() << " poses within 4.5 cm of the body, "
+                                 << near_arms << " with the arms within 8 cm");
+    CHECK(touching > static_cast<int32_t>(sampled.poses.size()) / 5);
+    CHECK(near_arms > 0);
+    for (const Pose& p : plain.poses) CHECK(contact(p).clearance_m >= 0.045 - 0.001);
+    // And the clip's frames, three quarters of which come nearer the body than 4.5 cm, keep the new
+    // rule (measured: 73 % of cmu_02_05's frames fail the plain rule, none this one)
+    int32_t clip_near = 0, clip_deep = 0;
+    for (const Pose& p : clip.poses) {
+      const Contact c = contact(p);
+      clip_near += c.clearance_m < 0.045 ? 1 : 0;
+      clip_deep += c.depth_m > 0.025 ? 1 : 0;
+    }
+    MESSAGE("cmu_02_05: " << clip_near << " of " << clip.poses.size() << " frames within 4.5 cm, " << clip_deep << " deeper than 2.5 cm");
+    CHECK(clip_near > static_cast<int32_t>(clip.poses.size()) / 2);
+    CHECK(clip_deep == 0);
+  }
 }
 
 }  // namespace

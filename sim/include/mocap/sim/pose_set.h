@@ -41,8 +41,13 @@ struct PoseSet {
 ///    upper arm's twist: -60..90° on the left and -90..60° on the right (the mirror image)
 ///    instead of ±60°, as the clips twist up to 90°, mostly the way their mean leans; chosen by
 ///    leaving one train clip out at a time over ±60°, ±90° and this. (Centring a ±60° range on
-///    the clips' mean twist was tried in session 4 and was worse.) The trainer refuses held-out
-///    clips here as everywhere.
+///    the clips' mean twist was tried in session 4 and was worse.) (4) Contact: the arms may rest on
+///    the body as the clips' do. An arm axis may touch the body and lie up to 2.5 cm below its skin
+///    (signed along the normal of the nearest non-arm vertex within 4.5 cm), and the two arms' axes
+///    keep 3 cm apart instead of 8. The 4.5 cm clearance of "upper-body" rejected 52 % of the train
+///    clips' frames (cmu_12_03 all, cmu_02_10 91 %); this rule keeps 97.5 % (about 43 % of the
+///    candidates kept, against 24 %). Chosen on the same folds (docs/protocol_b.md, session 7).
+///    The trainer refuses held-out clips here as everywhere.
 ///  - "bvh:FILE[:stride]": every stride-th frame of a clip retargeted onto the body (Retargeter),
 ///    root pinned: zero translation and identity rotation, so the body faces +Z as the rigs expect.
 ///    Active joints: every mapped body joint but the root. Held-out clips are accepted here; the
