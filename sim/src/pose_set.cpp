@@ -54,8 +54,8 @@ constexpr ArmContact k_arm_contact{false, 0.0, 0.08};
 // cmu_02_10 91 %, cmu_12_03 100 %). In 99 % of their arm frames the axes lie at most 1.2 cm
 // (upper arms) and 2.1 cm (forearm and hand) below the skin, and in 99 % of frames the two arms
 // stay 3.5 cm apart. 2.5 and 3 cm keep 97.5 % of the frames (all of seven clips; cmu_02_10 loses
-// 12 %: elbows bent past 145°, forearms deeper than 2.5 cm, hands that meet). Chosen over the rule above by leaving
-// one train clip out at a time.
+// 12 %: elbows bent past 145°, forearms deeper than 2.5 cm, hands that meet). Chosen over the
+// rule above by leaving one train clip out at a time.
 constexpr ArmContact k_clip_arm_contact{true, 0.025, 0.03};
 
 struct Segment {
