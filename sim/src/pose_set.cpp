@@ -51,9 +51,9 @@ struct ArmContact {
 constexpr ArmContact k_arm_contact{false, 0.0, 0.08};
 // upper-body-elbow's (protocol B's) rule, from the train clips (docs/protocol_b.md, session 7):
 // their arms rest on the body, so 52 % of their frames failed the rule above (cmu_13_29 0.7 %,
-// cmu_02_10 91 %, cmu_12_03 100 %). In 99 % of their arm frames the axes lie at most 1.2 cm
-// (upper arms) and 2.1 cm (forearm and hand) below the skin, and in 99 % of frames the two arms
-// stay 3.5 cm apart. 2.5 and 3 cm keep 97.5 % of the frames (all of seven clips; cmu_02_10 loses
+// cmu_02_10 91 %, cmu_12_03 100 %). Their upper-arm axes stay outside the skin, their forearm
+// and hand axes lie at most 2.1 cm below it in 99 % of arm frames (4.1 cm at most), and in 99 %
+// of frames the two arms stay 3.5 cm apart. 2.5 and 3 cm keep 97.5 % of the frames (all of seven clips; cmu_02_10 loses
 // 12 %: elbows bent past 145°, forearms deeper than 2.5 cm, hands that meet). Chosen over the
 // rule above by leaving one train clip out at a time.
 constexpr ArmContact k_clip_arm_contact{true, 0.025, 0.03};
