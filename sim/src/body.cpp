@@ -127,6 +127,19 @@ std::vector<uint8_t> Body::vertex_part() const {
   return parts;
 }
 
+std::vector<Eigen::Vector3d> Body::rest_normals() const {
+  std::vector<Eigen::Vector3d> normals(rest_positions_m.size(), Eigen::Vector3d::Zero());
+  for (const auto& t : triangles) {
+    const Eigen::Vector3d a = rest_positions_m[t[0]].cast<double>();
+    // The cross product's length is twice the area: the sum weights each triangle by its area.
+    const Eigen::Vector3d n = (rest_positions_m[t[1]].cast<double>() - a).cross(rest_positions_m[t[2]].cast<double>() - a);
+    for (uint32_t v : t) normals[v] += n;
+  }
+  for (Eigen::Vector3d& n : normals)
+    if (n.squaredNorm() > 0) n.normalize();
+  return normals;
+}
+
 uint8_t find_part(const Body& body, std::string_view name) {
   for (size_t i = 1; i < body.part_names.size(); ++i) {
     if (body.part_names[i] == name) return static_cast<uint8_t>(i);

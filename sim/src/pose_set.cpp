@@ -221,7 +221,7 @@ Eigen::Quaterniond elbow_rotation(const Arm& arm, double flexion_rad) {
 // Rest vertices that do not move with any of the moving arms: a vertex with any skin weight on a
 // joint of an arm (upperarm01 and below) moves with it, so it is no obstacle. (The paper-style
 // prototype used this rule: it keeps 69 % of the sphere for the left arm.)
-// Each comes with its outward normal (the area-weighted sum of its triangles', counter-clockwise).
+// Each comes with its outward normal (Body::rest_normals).
 Obstacles obstacle_vertices(const Body& body, const std::vector<int32_t>& arm_roots) {
   const Skeleton& sk = body.skeleton;
   std::vector<bool> on_arm(static_cast<size_t>(sk.joint_count()), false);
@@ -230,21 +230,15 @@ Obstacles obstacle_vertices(const Body& body, const std::vector<int32_t>& arm_ro
       on_arm[static_cast<size_t>(j)] = std::find(arm_roots.begin(), arm_roots.end(), a) != arm_roots.end();
     }
   }
-  std::vector<Eigen::Vector3d> normals(body.rest_positions_m.size(), Eigen::Vector3d::Zero());
-  for (const auto& t : body.triangles) {
-    const Eigen::Vector3d a = body.rest_positions_m[t[0]].cast<double>(), b = body.rest_positions_m[t[1]].cast<double>(),
-                          c = body.rest_positions_m[t[2]].cast<double>();
-    const Eigen::Vector3d n = (b - a).cross(c - a);
-    for (uint32_t v : t) normals[v] += n;
-  }
+  const std::vector<Eigen::Vector3d> normals = body.rest_normals();
   Obstacles out;
   for (size_t v = 0; v < body.rest_positions_m.size(); ++v) {
     bool moves = false;
     for (size_t k = 0; k < 4; ++k) moves = moves || (body.skin_weights[v][k] > 0 && on_arm[body.skin_joints[v][k]]);
     if (moves) continue;
     out.points.push_back(body.rest_positions_m[v].cast<double>());
-    // A vertex in no triangle has no side: zero, so it never counts as below the skin.
-    out.normals.push_back(normals[v].squaredNorm() > 0 ? normals[v].normalized() : Eigen::Vector3d::Zero());
+    // A vertex in no triangle has no side (zero): it never counts as below the skin.
+    out.normals.push_back(normals[v]);
   }
   return out;
 }

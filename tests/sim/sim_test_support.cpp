@@ -35,19 +35,14 @@ ArmObstacles body_without_arms(const Body& body) {
       if (sk.names[static_cast<size_t>(a)] == "upperarm01.L" || sk.names[static_cast<size_t>(a)] == "upperarm01.R") on_arm[static_cast<size_t>(j)] = true;
     }
   }
-  std::vector<Eigen::Vector3d> normals(body.rest_positions_m.size(), Eigen::Vector3d::Zero());
-  for (const auto& t : body.triangles) {
-    const Eigen::Vector3d a = body.rest_positions_m[t[0]].cast<double>();
-    const Eigen::Vector3d n = (body.rest_positions_m[t[1]].cast<double>() - a).cross(body.rest_positions_m[t[2]].cast<double>() - a);
-    for (uint32_t v : t) normals[v] += n;
-  }
+  const std::vector<Eigen::Vector3d> normals = body.rest_normals();
   ArmObstacles out;
   for (size_t v = 0; v < body.rest_positions_m.size(); ++v) {
     bool moves = false;
     for (size_t k = 0; k < 4; ++k) moves = moves || (body.skin_weights[v][k] > 0 && on_arm[body.skin_joints[v][k]]);
     if (moves) continue;
     out.points.push_back(body.rest_positions_m[v].cast<double>());
-    out.normals.push_back(normals[v].squaredNorm() > 0 ? normals[v].normalized() : Eigen::Vector3d::Zero());
+    out.normals.push_back(normals[v]);
   }
   return out;
 }

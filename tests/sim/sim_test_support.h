@@ -21,8 +21,7 @@ double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
 std::string error_message(const std::function<void()>& f);
 
 /// Rest vertices with no skin weight on either arm (upperarm01 and below): what the arm samplers
-/// keep their arms from. Each with its outward normal (area-weighted over its triangles; zero for
-/// a vertex in none).
+/// keep their arms from. Each with its outward normal (Body::rest_normals).
 struct ArmObstacles {
   std::vector<Eigen::Vector3d> points, normals;
 };

@@ -120,6 +120,34 @@ TEST_SUITE("body") {
     CHECK(g_allocations.load() == before);
   }
 
+  TEST_CASE("the rest normals are unit vectors that point out of the body") {
+    const Body& body = default_body();
+    const std::vector<Eigen::Vector3d> normals = body.rest_normals();
+    REQUIRE(normals.size() == body.rest_positions_m.size());
+    // Out of the body: a point 5 mm along the normal is farther from the torso's axis (the
+    // vertical through the hips' and neck's mean) than the vertex, for nearly every torso vertex
+    const std::vector<uint8_t> part = body.vertex_part();
+    const uint8_t torso = find_part(body, "torso");
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    int32_t torso_vertices = 0, outward = 0, unit = 0;
+    for (size_t v = 0; v < normals.size(); ++v) {
+      unit += std::abs(normals[v].norm() - 1.0) < 1e-9 ? 1 : 0;
+      if (part[v] != torso) continue;
+      centre += body.rest_positions_m[v].cast<double>();
+      ++torso_vertices;
+    }
+    centre /= torso_vertices;
+    const auto radius = [&](const Eigen::Vector3d& p) { return Eigen::Vector2d(p.x() - centre.x(), p.z() - centre.z()).norm(); };
+    for (size_t v = 0; v < normals.size(); ++v) {
+      if (part[v] != torso) continue;
+      const Eigen::Vector3d p = body.rest_positions_m[v].cast<double>();
+      outward += radius(p + 0.005 * normals[v]) > radius(p) ? 1 : 0;
+    }
+    MESSAGE(unit << " of " << normals.size() << " normals unit; " << outward << " of " << torso_vertices << " torso normals outward");
+    CHECK(unit == static_cast<int32_t>(normals.size()));
+    CHECK(outward > 0.9 * torso_vertices);
+  }
+
   TEST_CASE("every triangle has a body part and the parts cover head, torso, arms, hands, legs and feet") {
     const Body& body = default_body();
     REQUIRE(body.triangle_part.size() == body.triangles.size());

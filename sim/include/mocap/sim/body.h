@@ -33,6 +33,9 @@ struct Body {
   int32_t vertex_count() const { return static_cast<int32_t>(rest_positions_m.size()); }
   /// Part id of each vertex (its dominant joint's part).
   std::vector<uint8_t> vertex_part() const;
+  /// Unit outward normal of each bind-pose vertex: the area-weighted sum of its triangles'
+  /// (counter-clockwise) normals; zero for a vertex in no triangle.
+  std::vector<Eigen::Vector3d> rest_normals() const;
 };
 
 /// Loads a glTF 2.0 file (.gltf or .glb) holding one skinned mesh (triangles, POSITION, JOINTS_0,
