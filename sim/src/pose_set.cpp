@@ -111,12 +111,9 @@ class Random {
 
 // Non-arm vertices at rest (with their normals) in a uniform grid with cells of the clearance
 // size, so a point's test looks at 27 cells.
-struct Obstacles {
-  std::vector<Eigen::Vector3d> points, normals;  // normals: unit, outward (area-weighted)
-};
 class ClearanceGrid {
  public:
-  ClearanceGrid(const Obstacles& obstacles, double clearance_m, const ArmContact& contact)
+  ClearanceGrid(const ArmObstacles& obstacles, double clearance_m, const ArmContact& contact)
       : cell_m_(clearance_m), clearance_m_(clearance_m), contact_(contact) {
     const std::vector<Eigen::Vector3d>& points = obstacles.points;
     lo_ = Eigen::Vector3d::Constant(std::numeric_limits<double>::max());
@@ -218,30 +215,6 @@ Eigen::Quaterniond elbow_rotation(const Arm& arm, double flexion_rad) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(flexion_rad - arm.rest_flexion_rad, arm.hinge_axis));
 }
 
-// Rest vertices that do not move with any of the moving arms: a vertex with any skin weight on a
-// joint of an arm (upperarm01 and below) moves with it, so it is no obstacle. (The paper-style
-// prototype used this rule: it keeps 69 % of the sphere for the left arm.)
-// Each comes with its outward normal (Body::rest_normals).
-Obstacles obstacle_vertices(const Body& body, const std::vector<int32_t>& arm_roots) {
-  const Skeleton& sk = body.skeleton;
-  std::vector<bool> on_arm(static_cast<size_t>(sk.joint_count()), false);
-  for (int32_t j = 0; j < sk.joint_count(); ++j) {
-    for (int32_t a = j; a >= 0 && !on_arm[static_cast<size_t>(j)]; a = sk.parent[static_cast<size_t>(a)]) {
-      on_arm[static_cast<size_t>(j)] = std::find(arm_roots.begin(), arm_roots.end(), a) != arm_roots.end();
-    }
-  }
-  const std::vector<Eigen::Vector3d> normals = body.rest_normals();
-  Obstacles out;
-  for (size_t v = 0; v < body.rest_positions_m.size(); ++v) {
-    bool moves = false;
-    for (size_t k = 0; k < 4; ++k) moves = moves || (body.skin_weights[v][k] > 0 && on_arm[body.skin_joints[v][k]]);
-    if (moves) continue;
-    out.points.push_back(body.rest_positions_m[v].cast<double>());
-    // A vertex in no triangle has no side (zero): it never counts as below the skin.
-    out.normals.push_back(normals[v]);
-  }
-  return out;
-}
 
 struct SizeAndSeed {
   int32_t count = 0;
@@ -282,7 +255,7 @@ PoseSet left_arm_set(const std::string& spec, const SizeAndSeed& size, const Bod
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
   const Arm arm = rest_arm(body, heads, "L", context);
-  const ClearanceGrid grid(obstacle_vertices(body, {arm.shoulder}), k_arm_clearance_m, k_arm_contact);
+  const ClearanceGrid grid(arm_obstacles(body, {arm.shoulder}), k_arm_clearance_m, k_arm_contact);
   Pose base = rest_pose(body.skeleton);
   base.local_rotation[static_cast<size_t>(arm.elbow)] = elbow_rotation(arm, 0.0);
 
@@ -312,7 +285,7 @@ PoseSet left_arm_motion_set(const std::string& spec, const SizeAndSeed& size, co
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
   const Arm arm = rest_arm(body, heads, "L", context);
-  const ClearanceGrid grid(obstacle_vertices(body, {arm.shoulder}), k_arm_clearance_m, k_arm_contact);
+  const ClearanceGrid grid(arm_obstacles(body, {arm.shoulder}), k_arm_clearance_m, k_arm_contact);
   const auto clear = [&](const Eigen::Vector3d& d) {
     return grid.clear_segment(arm.shoulder_m + k_arm_axis_start_m * d, arm.shoulder_m + k_arm_axis_end_m * d);
   };
@@ -367,7 +340,7 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
   Arm arms[2] = {rest_arm(body, heads, "L", context), rest_arm(body, heads, "R", context)};
   if (prior.has_hinge)
     for (int side = 0; side < 2; ++side) arms[side].hinge_axis = prior.hinge_axis[side];
-  const ClearanceGrid grid(obstacle_vertices(body, {arms[0].shoulder, arms[1].shoulder}), k_arm_clearance_m, contact);
+  const ClearanceGrid grid(arm_obstacles(body, {arms[0].shoulder, arms[1].shoulder}), k_arm_clearance_m, contact);
 
   PoseSet set;
   set.spec = spec;
@@ -622,6 +595,29 @@ PoseSet single_pose_set(const std::string& spec, const Body& body) {
 const std::vector<std::string>& upper_body_joints() {
   static const std::vector<std::string> joints = {"upperarm01.L", "lowerarm01.L", "upperarm01.R", "lowerarm01.R"};
   return joints;
+}
+
+// A vertex with any skin weight on a joint of an arm moves with it, so it is no obstacle. (The
+// paper-style prototype used this rule: it keeps 69 % of the sphere for the left arm.)
+ArmObstacles arm_obstacles(const Body& body, const std::vector<int32_t>& arm_roots) {
+  const Skeleton& sk = body.skeleton;
+  std::vector<bool> on_arm(static_cast<size_t>(sk.joint_count()), false);
+  for (int32_t j = 0; j < sk.joint_count(); ++j) {
+    for (int32_t a = j; a >= 0 && !on_arm[static_cast<size_t>(j)]; a = sk.parent[static_cast<size_t>(a)]) {
+      on_arm[static_cast<size_t>(j)] = std::find(arm_roots.begin(), arm_roots.end(), a) != arm_roots.end();
+    }
+  }
+  const std::vector<Eigen::Vector3d> normals = body.rest_normals();
+  ArmObstacles out;
+  for (size_t v = 0; v < body.rest_positions_m.size(); ++v) {
+    bool moves = false;
+    for (size_t k = 0; k < 4; ++k) moves = moves || (body.skin_weights[v][k] > 0 && on_arm[body.skin_joints[v][k]]);
+    if (moves) continue;
+    out.points.push_back(body.rest_positions_m[v].cast<double>());
+    // A vertex in no triangle has no side (zero): it never counts as below the skin.
+    out.normals.push_back(normals[v]);
+  }
+  return out;
 }
 
 PoseSet select_joints(const PoseSet& set, const std::vector<std::string>& joints, const Body& body) {

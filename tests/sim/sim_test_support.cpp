@@ -28,23 +28,7 @@ std::string error_message(const std::function<void()>& f) {
 }
 
 ArmObstacles body_without_arms(const Body& body) {
-  const Skeleton& sk = body.skeleton;
-  std::vector<bool> on_arm(static_cast<size_t>(sk.joint_count()), false);
-  for (int32_t j = 0; j < sk.joint_count(); ++j) {
-    for (int32_t a = j; a >= 0; a = sk.parent[static_cast<size_t>(a)]) {
-      if (sk.names[static_cast<size_t>(a)] == "upperarm01.L" || sk.names[static_cast<size_t>(a)] == "upperarm01.R") on_arm[static_cast<size_t>(j)] = true;
-    }
-  }
-  const std::vector<Eigen::Vector3d> normals = body.rest_normals();
-  ArmObstacles out;
-  for (size_t v = 0; v < body.rest_positions_m.size(); ++v) {
-    bool moves = false;
-    for (size_t k = 0; k < 4; ++k) moves = moves || (body.skin_weights[v][k] > 0 && on_arm[body.skin_joints[v][k]]);
-    if (moves) continue;
-    out.points.push_back(body.rest_positions_m[v].cast<double>());
-    out.normals.push_back(normals[v]);
-  }
-  return out;
+  return arm_obstacles(body, {body.skeleton.find("upperarm01.L"), body.skeleton.find("upperarm01.R")});
 }
 
 std::vector<Eigen::Vector3d> arm_axis_points(const Body& body, const Pose& pose, const std::string& side, double start_m,

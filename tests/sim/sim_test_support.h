@@ -20,11 +20,7 @@ double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
 /// The message of the mocap::sim::Error that `f` throws, or "(no error)" if it returns.
 std::string error_message(const std::function<void()>& f);
 
-/// Rest vertices with no skin weight on either arm (upperarm01 and below): what the arm samplers
-/// keep their arms from. Each with its outward normal (Body::rest_normals).
-struct ArmObstacles {
-  std::vector<Eigen::Vector3d> points, normals;
-};
+/// The body without both arms (arm_obstacles of upperarm01.L and .R).
 ArmObstacles body_without_arms(const Body& body);
 
 /// Points every `step_m` along one arm's axis ("L" or "R"), from `start_m` to 0.64 m along

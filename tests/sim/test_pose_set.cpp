@@ -41,7 +41,7 @@ double elbow_flexion_deg(const Body& body, const Pose& pose, const std::string& 
 }
 
 // Closest approach (m) of one arm's axis, 0.12–0.64 m along shoulder -> elbow -> forearm, to the obstacles.
-double arm_clearance_m(const Body& body, const Pose& pose, const std::string& side, const test::ArmObstacles& obstacles) {
+double arm_clearance_m(const Body& body, const Pose& pose, const std::string& side, const ArmObstacles& obstacles) {
   double closest = 1e9;
   for (const Eigen::Vector3d& q : test::arm_axis_points(body, pose, side, 0.12, 0.01))
     for (const auto& p : obstacles.points) closest = std::min(closest, (p - q).norm());
@@ -51,7 +51,7 @@ double arm_clearance_m(const Body& body, const Pose& pose, const std::string& si
 TEST_SUITE("pose_set") {
   TEST_CASE("sampled arms keep 4.5 cm from the rest of the body along their whole axis") {
     const Body& body = default_body();
-    const test::ArmObstacles obstacles = test::body_without_arms(body);
+    const ArmObstacles obstacles = test::body_without_arms(body);
     // The left-arm set also avoids the resting right arm; the body-without-arms check is a
     // necessary condition for both sets. The sets sample their axes every 1 cm, this test at other
     // points: between two samples the distance can dip by at most 0.3 mm, hence 1 mm of slack.

@@ -272,7 +272,7 @@ TEST_SUITE("pose_set") {
     // Given the clip-elbow sampler, the plain one, a train clip whose arms hang at the sides, and
     // the body without its arms
     const Body& body = default_body();
-    const test::ArmObstacles obstacles = test::body_without_arms(body);
+    const ArmObstacles obstacles = test::body_without_arms(body);
     const PoseSet sampled = make_pose_set("upper-body-elbow:150:4:" + k_clip_02_01 + ":4", body);
     const PoseSet plain = make_pose_set("upper-body:150:4", body);
     const PoseSet clip = make_pose_set(std::string("bvh-upper-body:") + MOCAP_DATA_DIR "/bvh/train/cmu_02_05_from_amc.bvh:8", body);
