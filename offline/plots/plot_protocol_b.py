@@ -17,6 +17,10 @@
       per side, METHOD's upper-arm twist and direction errors against the true elbow bend (the
       per-pose CSV's *_truth_bend_deg), binned: whether the twist error is where a straight elbow
       hides the twist. Prints the bins as a markdown table as well.
+  plot_protocol_b.py bound OUT.png METHOD LABEL=JSON[,JSON...] [...]
+      per joint, METHOD's mean geodesic error beside the nearest training pose per part (the
+      JSON's nearest_training_part_joint_deg): below it, the blend places poses between the
+      samples; above it, the images led the search away from poses the training set has.
   plot_protocol_b.py table LABEL=JSON[,JSON...] [...]
       prints the docs/protocol_b.md table rows (markdown); several files under one label are
       pooled the same way (means weighted by frames).
@@ -35,7 +39,7 @@ def frames(csv_path, out_path, title):
     rows = list(csv.DictReader(open(csv_path)))
     methods = sorted({r["method"] for r in rows}, key=lambda m: [r["method"] for r in rows].index(m))
     joints = [c[: -len("_deg")] for c in rows[0] if c.endswith("_deg") and c != "mean_geodesic_deg"
-              and not c.endswith(("_direction_deg", "_twist_deg"))]
+              and not c.endswith(("_direction_deg", "_twist_deg", "_truth_bend_deg", "_nearest_part_deg"))]
     fig, axes = plt.subplots(len(methods), 1, figsize=(10, 3.2 * len(methods)), sharex=True, squeeze=False)
     for ax, method in zip(axes[:, 0], methods):
         mine = [r for r in rows if r["method"] == method]
@@ -58,24 +62,30 @@ PER_JOINT = ["mean_joint_geodesic_deg", "mean_joint_direction_deg", "mean_joint_
 
 def pooled(paths):
     """Per method: the frame-weighted means of several mocap-eval JSON files."""
+    entries = [e for path in paths.split(",") for e in json.load(open(path))]
     methods = {}
-    for path in paths.split(","):
-        for e in json.load(open(path)):
-            m = methods.setdefault(e["method"], {"method": e["method"], "joints": e["joints"], "n_test": 0,
-                                                 **{k: [0.0] * len(e["joints"]) for k in PER_JOINT},
-                                                 **{k: 0.0 for k in POOLED}})
-            n = e["n_test"]
-            m["n_test"] += n
-            for k in POOLED:
-                m[k] += n * e[k]
-            for k in PER_JOINT:  # (files from before the direction / twist split have only the first)
-                m[k] = [a + n * b for a, b in zip(m[k], e.get(k, [float("nan")] * len(e["joints"])))]
-    for m in methods.values():
+    for e in entries:
+        methods.setdefault(e["method"], []).append(e)
+    return [pooled_entries(v) for v in methods.values()]
+
+
+def pooled_entries(entries):
+    """The frame-weighted means of mocap-eval JSON entries of one method."""
+    first = entries[0]
+    m = {"method": first["method"], "joints": first["joints"], "n_test": 0,
+         **{k: [0.0] * len(first["joints"]) for k in PER_JOINT}, **{k: 0.0 for k in POOLED}}
+    for e in entries:
+        n = e["n_test"]
+        m["n_test"] += n
         for k in POOLED:
-            m[k] /= m["n_test"]
-        for k in PER_JOINT:
-            m[k] = [a / m["n_test"] for a in m[k]]
-    return list(methods.values())
+            m[k] += n * e[k]
+        for k in PER_JOINT:  # (files from before the direction / twist split have only the first)
+            m[k] = [a + n * b for a, b in zip(m[k], e.get(k, [float("nan")] * len(e["joints"])))]
+    for k in POOLED:
+        m[k] /= m["n_test"]
+    for k in PER_JOINT:
+        m[k] = [a / m["n_test"] for a in m[k]]
+    return m
 
 
 def bars(out_path, pairs):
@@ -123,6 +133,43 @@ def split(out_path, method, pairs):
     ax.set_xticks([j + 0.4 - width / 2 for j in range(len(joints))])
     ax.set_xticklabels(joints)
     ax.set_ylabel(f"{method}: mean error (deg)")
+    ax.axhline(4.0, color="k", ls="--", lw=0.7, label="goal: 4 deg mean")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out_path, dpi=110)
+
+
+def bound(out_path, method, pairs):
+    groups = []
+    for pair in pairs:
+        label, paths = pair.split("=", 1)
+        entries, nearest, n = [], None, 0
+        for path in paths.split(","):
+            for e in json.load(open(path)):
+                if e["method"] != method:
+                    continue
+                if "nearest_training_part_joint_deg" not in e:
+                    sys.exit(f"bound: {path} has no nearest_training_part_joint_deg (mocap-eval before session 7)")
+                k = e["n_test"]
+                nearest = [a + k * b for a, b in zip(nearest or [0.0] * len(e["joints"]), e["nearest_training_part_joint_deg"])]
+                n += k
+                entries.append(e)
+        if not entries:
+            sys.exit(f"bound: no '{method}' entries under {label}")
+        entry = pooled_entries(entries)
+        groups.append((label, entry, [a / n for a in nearest]))
+    joints = groups[0][1]["joints"]
+    width = 0.8 / (2 * len(groups))
+    fig, ax = plt.subplots(figsize=(10, 4))
+    for g, (label, entry, nearest) in enumerate(groups):
+        ax.bar([j + (2 * g) * width for j in range(len(joints))], entry["mean_joint_geodesic_deg"], width,
+               label=f"{label}: {method}", color=f"C{g}")
+        ax.bar([j + (2 * g + 1) * width for j in range(len(joints))], nearest, width,
+               label=f"{label}: nearest training pose per part", color=f"C{g}", alpha=0.4, hatch="//")
+    ax.set_xticks([j + 0.4 - width / 2 for j in range(len(joints))])
+    ax.set_xticklabels(joints)
+    ax.set_ylabel("mean geodesic error (deg)")
     ax.axhline(4.0, color="k", ls="--", lw=0.7, label="goal: 4 deg mean")
     ax.legend(fontsize=7, ncol=2)
     ax.grid(axis="y", alpha=0.3)
@@ -214,6 +261,8 @@ if __name__ == "__main__":
         split(sys.argv[2], sys.argv[3], sys.argv[4:])
     elif len(sys.argv) >= 4 and sys.argv[1] == "k_n":
         k_n(sys.argv[2], sys.argv[3:])
+    elif len(sys.argv) >= 5 and sys.argv[1] == "bound":
+        bound(sys.argv[2], sys.argv[3], sys.argv[4:])
     elif len(sys.argv) >= 5 and sys.argv[1] == "bend":
         bend(sys.argv[2], sys.argv[3], sys.argv[4:])
     elif len(sys.argv) >= 4 and sys.argv[1] == "bars":
