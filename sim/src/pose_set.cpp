@@ -325,9 +325,13 @@ PoseSet left_arm_motion_set(const std::string& spec, const SizeAndSeed& size, co
 }
 
 // Per side (0 = L, 1 = R), what the clips say about the elbow (upper-body-elbow): the forearm's
-// roll about its own axis (a twist a silhouette cannot show) and, with has_hinge, the hinge axis.
+// roll about its own axis and, with has_hinge, the hinge axis. The roll is a line in the flexion,
+// forearm_rad + roll_per_flexion · flexion: the clips' elbows turn about an axis oblique to the
+// rest forearm, so the twist their turn carries about it grows with the bend (the train clips: a
+// line to 0.4–0.6° rms, r = 1.00, about 0.15° per degree of bend).
 struct ElbowPrior {
   double forearm_rad[2] = {0, 0};
+  double roll_per_flexion[2] = {0, 0};
   bool has_hinge = false;
   Eigen::Vector3d hinge_axis[2];  // per side, replaces Arm::hinge_axis when has_hinge
 };
@@ -376,7 +380,8 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
           prior.has_hinge ? Eigen::Quaterniond::FromTwoVectors(arm.fore_direction,
                                                                Eigen::AngleAxisd(flexion, arm.hinge_axis) * arm.upper_direction)
                           : elbow_rotation(arm, flexion);
-      const Eigen::Quaterniond elbow = bend * Eigen::Quaterniond(Eigen::AngleAxisd(prior.forearm_rad[side], arm.fore_direction));
+      const double roll = prior.forearm_rad[side] + prior.roll_per_flexion[side] * flexion;
+      const Eigen::Quaterniond elbow = bend * Eigen::Quaterniond(Eigen::AngleAxisd(roll, arm.fore_direction));
       const Eigen::Vector3d elbow_m = arm.shoulder_m + arm.upper_length_m * d;
       const Eigen::Vector3d fore_direction = shoulder * (elbow * arm.fore_direction);
       const Eigen::Vector3d hand_end_m = elbow_m + (k_arm_axis_end_m - arm.upper_length_m) * fore_direction;
@@ -479,7 +484,7 @@ void mirror_upper_body(PoseSet& set, const Body& body) {
 }
 
 // "N:seed:FILE[:stride]" of upper-body-elbow (pose_set.h): the upper-body sampler with the clips'
-// elbow hinge and mean forearm roll.
+// elbow hinge and their forearm roll as a line in the bend.
 PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, const Body& body) {
   const size_t first = rest.find(':');
   const size_t second = first == std::string::npos ? std::string::npos : rest.find(':', first + 1);
@@ -495,13 +500,19 @@ PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, c
     // The clips' hinge: their forearm directions v (upper arm's frame) lie in one plane through
     // the elbow, so the hinge is its normal, the direction of least Σ v vᵀ; it is kept square to
     // the upper arm (a bone's hinge) and signed so that flexing turns the arm the rest's way.
+    // The roll: least squares of roll = forearm_rad + roll_per_flexion · bend over the frames,
+    // bend being the angle from straight, as the sampler's flexion.
     Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-    double roll = 0;
+    Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d moment = Eigen::Vector2d::Zero();
     for (const Pose& p : clips.poses) {
       const Eigen::Quaterniond e = p.local_rotation[static_cast<size_t>(arm.elbow)];
       const Eigen::Vector3d v = e * arm.fore_direction;
       scatter += v * v.transpose();
-      roll += twist_about(e, arm.fore_direction);
+      const double bend = std::acos(std::clamp(v.dot(arm.upper_direction), -1.0, 1.0));
+      const Eigen::Vector2d row(1.0, bend);
+      normal += row * row.transpose();
+      moment += row * twist_about(e, arm.fore_direction);
     }
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter);
     // A plane needs two spread directions: clips whose elbow never bends fix no hinge.
@@ -512,7 +523,10 @@ PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, c
     hinge = (hinge - hinge.dot(arm.upper_direction) * arm.upper_direction).normalized();
     if (hinge.cross(arm.upper_direction).dot(arm.fore_direction) < 0) hinge = -hinge;
     prior.hinge_axis[side] = hinge;
-    prior.forearm_rad[side] = roll / static_cast<double>(clips.poses.size());
+    // The bends spread (the hinge check above), so the 2×2 system is regular.
+    const Eigen::Vector2d line = normal.ldlt().solve(moment);
+    prior.forearm_rad[side] = line(0);
+    prior.roll_per_flexion[side] = line(1);
   }
   PoseSet set = upper_body_set(spec, size, body, prior, k_clip_twist_range, k_clip_arm_contact);
   set.spec = spec;

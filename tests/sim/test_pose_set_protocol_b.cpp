@@ -187,7 +187,7 @@ TEST_SUITE("pose_set") {
     CHECK(error_message([&] { make_pose_set("bvh-upper-body-mixed:20:7", body); }).find("no JITTER_DEG") != std::string::npos);
   }
 
-  TEST_CASE("upper-body-elbow samples like upper-body but builds each elbow like the clips': their hinge, their mean roll") {
+  TEST_CASE("upper-body-elbow samples like upper-body but builds each elbow like the clips': their hinge, their roll") {
     // Given the plain sampler, the clip-elbow one, and a train clip's upper body
     const Body& body = default_body();
     const PoseSet plain = make_pose_set("upper-body:200:4", body);
@@ -205,14 +205,32 @@ TEST_SUITE("pose_set") {
       const Eigen::Vector3d fore = (heads[wrist] - heads[elbow]).normalized();
       // The clip's forearm directions (upper arm's frame) span a plane through the elbow that holds
       // the upper arm: its normal n is the clip's hinge.
+      // Their roll about the forearm is a line in the bend (least squares, the test's own).
       Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+      Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
+      Eigen::Vector2d moment = Eigen::Vector2d::Zero();
       double clip_roll = 0;
       for (const Pose& p : clip.poses) {
         const Eigen::Vector3d v = p.local_rotation[elbow] * fore;
         scatter += v * v.transpose();
-        clip_roll += reference_twist(p.local_rotation[elbow], fore);
+        const double roll = reference_twist(p.local_rotation[elbow], fore);
+        const Eigen::Vector2d row(1.0, std::acos(std::clamp(v.dot(upper), -1.0, 1.0)));
+        normal += row * row.transpose();
+        moment += row * roll;
+        clip_roll += roll;
       }
       clip_roll /= static_cast<double>(clip.poses.size());
+      const Eigen::Vector2d line = normal.ldlt().solve(moment);
+      double misfit = 0;
+      for (const Pose& p : clip.poses) {
+        const Eigen::Vector3d v = p.local_rotation[elbow] * fore;
+        const double bend = std::acos(std::clamp(v.dot(upper), -1.0, 1.0));
+        misfit = std::max(misfit, std::abs(reference_twist(p.local_rotation[elbow], fore) - line(0) - line(1) * bend));
+      }
+      // (the line holds to well under a degree, and its slope is not small: the roll changes by
+      // more than 10° over the bends)
+      CHECK(misfit < 1.0 * M_PI / 180);
+      CHECK(std::abs(line(1)) * 120.0 * M_PI / 180 > 10.0 * M_PI / 180);
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter);
       REQUIRE(eigen.eigenvalues()(0) < 1e-9 * eigen.eigenvalues()(2));
       const Eigen::Vector3d n = eigen.eigenvectors().col(0);
@@ -232,8 +250,8 @@ TEST_SUITE("pose_set") {
         const double flexion = std::acos(std::clamp(vb.dot(upper), -1.0, 1.0));
         CHECK(flexion <= 145.0 * M_PI / 180 + 1e-9);
         max_flexion = std::max(max_flexion, flexion);
-        // ... and its forearm roll is the clip's mean (the plain sampler's is none)
-        CHECK(reference_twist(b.local_rotation[elbow], fore) == doctest::Approx(clip_roll).epsilon(1e-6));
+        // ... and its forearm roll is the clip's line at that bend (the plain sampler's is none)
+        CHECK(reference_twist(b.local_rotation[elbow], fore) == doctest::Approx(line(0) + line(1) * flexion).epsilon(1e-6));
         CHECK(reference_twist(plain.poses[i].local_rotation[elbow], fore) == doctest::Approx(0.0).epsilon(1e-9));
       }
       CHECK(max_flexion > 120.0 * M_PI / 180);

@@ -35,8 +35,11 @@ struct PoseSet {
 ///    arm's frame, lie in one plane through the elbow (to 1e-12) whose normal is square to the upper
 ///    arm and 21.6° from the rest geometry's upper × forearm axis, which "upper-body" uses (the
 ///    body's rest forearm is 15.6° off that plane). The sampled forearm bends from straight about
-///    that normal. (2) The roll: each forearm is rolled about its own axis by the clips' mean roll
-///    (about 13°, opposite signs on the two sides), which a silhouette cannot show. With the rest
+///    that normal. (2) The roll: each forearm is rolled about its own axis by the clips' roll at
+///    that bend, a line in the bend fitted to the clips (to 0.4–0.6° rms on the train clips: their
+///    elbows turn about an axis oblique to the rest forearm), from about 22° at a straight elbow to
+///    about 0° at 145°, opposite signs on the two sides. Until session 7 it was the clips' mean
+///    (about 13°), which left 3–4° of roll error on the elbows. With the rest
 ///    axis, every clip-like elbow was 10–20° from any sampled one (docs/protocol_b.md). (3) The
 ///    upper arm's twist: -60..90° on the left and -90..60° on the right (the mirror image)
 ///    instead of ±60°, as the clips twist up to 90°, mostly the way their mean leans; chosen by
