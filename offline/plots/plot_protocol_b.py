@@ -88,6 +88,18 @@ def pooled_entries(entries):
     return m
 
 
+def finish_joint_bars(fig, ax, joints, width, ylabel, out_path):
+    """Labels a bar chart of one bar group per joint, marks the 4 deg goal and writes the PNG."""
+    ax.set_xticks([j + 0.4 - width / 2 for j in range(len(joints))])
+    ax.set_xticklabels(joints)
+    ax.set_ylabel(ylabel)
+    ax.axhline(4.0, color="k", ls="--", lw=0.7, label="goal: 4 deg mean")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out_path, dpi=110)
+
+
 def bars(out_path, pairs):
     series = []
     joints = None
@@ -100,14 +112,7 @@ def bars(out_path, pairs):
     fig, ax = plt.subplots(figsize=(10, 4))
     for i, (label, values) in enumerate(series):
         ax.bar([j + i * width for j in range(len(joints))], values, width, label=label)
-    ax.set_xticks([j + 0.4 - width / 2 for j in range(len(joints))])
-    ax.set_xticklabels(joints)
-    ax.set_ylabel("mean geodesic error (deg)")
-    ax.axhline(4.0, color="k", ls="--", lw=0.7, label="goal: 4 deg mean")
-    ax.legend(fontsize=7, ncol=2)
-    ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out_path, dpi=110)
+    finish_joint_bars(fig, ax, joints, width, "mean geodesic error (deg)", out_path)
 
 
 def split(out_path, method, pairs):
@@ -130,14 +135,7 @@ def split(out_path, method, pairs):
             i = g * len(parts) + p
             ax.bar([j + i * width for j in range(len(joints))], entry[key], width, label=f"{label}: {name}",
                    color=f"C{p}", alpha=1.0 - 0.45 * g)
-    ax.set_xticks([j + 0.4 - width / 2 for j in range(len(joints))])
-    ax.set_xticklabels(joints)
-    ax.set_ylabel(f"{method}: mean error (deg)")
-    ax.axhline(4.0, color="k", ls="--", lw=0.7, label="goal: 4 deg mean")
-    ax.legend(fontsize=7, ncol=2)
-    ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out_path, dpi=110)
+    finish_joint_bars(fig, ax, joints, width, f"{method}: mean error (deg)", out_path)
 
 
 def bound(out_path, method, pairs):
@@ -167,14 +165,7 @@ def bound(out_path, method, pairs):
                label=f"{label}: {method}", color=f"C{g}")
         ax.bar([j + (2 * g + 1) * width for j in range(len(joints))], nearest, width,
                label=f"{label}: nearest training pose per part", color=f"C{g}", alpha=0.4, hatch="//")
-    ax.set_xticks([j + 0.4 - width / 2 for j in range(len(joints))])
-    ax.set_xticklabels(joints)
-    ax.set_ylabel("mean geodesic error (deg)")
-    ax.axhline(4.0, color="k", ls="--", lw=0.7, label="goal: 4 deg mean")
-    ax.legend(fontsize=7, ncol=2)
-    ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out_path, dpi=110)
+    finish_joint_bars(fig, ax, joints, width, "mean geodesic error (deg)", out_path)
 
 
 def k_n(out_path, pairs):
