@@ -38,9 +38,9 @@ constexpr double k_swing_cone_half_angle_rad = 120.0 * k_pi / 180.0;
 constexpr int32_t k_max_set_size = 10'000'000;
 // How near the arm axes may come to the rest of the body (non-arm vertices) and to each other.
 struct ArmContact {
-  // false: every axis point keeps clearance_m from every non-arm vertex. true: an axis point may
-  // come as near as it likes but lie at most depth_m below the skin (signed along the nearest
-  // vertex's normal, looked up within clearance_m).
+  // false: every axis point keeps the grid's clearance (k_arm_clearance_m) from every non-arm
+  // vertex. true: an axis point may come as near as it likes but lie at most depth_m below the
+  // skin (signed along the normal of the nearest vertex within that clearance).
   bool signed_depth;
   double depth_m;
   // Two arm axes closer than this would put one limb inside the other.
@@ -53,9 +53,9 @@ constexpr ArmContact k_arm_contact{false, 0.0, 0.08};
 // their arms rest on the body, so 52 % of their frames failed the rule above (cmu_13_29 0.7 %,
 // cmu_02_10 91 %, cmu_12_03 100 %). Their upper-arm axes stay outside the skin, their forearm
 // and hand axes lie at most 2.1 cm below it in 99 % of arm frames (4.1 cm at most), and in 99 %
-// of frames the two arms stay 3.5 cm apart. 2.5 and 3 cm keep 97.5 % of the frames (all of seven clips; cmu_02_10 loses
-// 12 %: elbows bent past 145°, forearms deeper than 2.5 cm, hands that meet). Chosen over the
-// rule above by leaving one train clip out at a time.
+// of frames the two arms stay 3.5 cm apart. 2.5 and 3 cm keep 97.5 % of the frames (all of seven
+// clips; cmu_02_10 loses 12 %: elbows bent past 145°, forearms deeper than 2.5 cm, hands that
+// meet). Chosen over the rule above by leaving one train clip out at a time.
 constexpr ArmContact k_clip_arm_contact{true, 0.025, 0.03};
 
 struct Segment {
@@ -214,7 +214,6 @@ Arm rest_arm(const Body& body, const std::vector<Eigen::Vector3d>& heads, const 
 Eigen::Quaterniond elbow_rotation(const Arm& arm, double flexion_rad) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(flexion_rad - arm.rest_flexion_rad, arm.hinge_axis));
 }
-
 
 struct SizeAndSeed {
   int32_t count = 0;
