@@ -5,7 +5,6 @@
 #include <memory>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <numeric>
 
 #include <random>
@@ -246,26 +245,25 @@ std::vector<double> nearest_training_group_error_deg(const ModelView& mv, const 
                                                      const std::vector<std::array<int32_t, 2>>& groups,
                                                      const char* context) {
   if (test.poses.cols() != mv.pose_dim) throw sim::Error(std::string(context) + ": pose dimensions differ");
-  if (mv.n < 1) throw sim::Error(std::string(context) + ": no training pose");
   const int32_t joints = mv.pose_dim / 6;
   std::vector<double> out(static_cast<size_t>(test.n) * static_cast<size_t>(joints), 0.0);
   std::vector<float> query(static_cast<size_t>(mv.pose_dim));
+  // Each group's columns of the training poses, contiguous, for knn_euclidean.
+  std::vector<std::vector<float>> columns;
+  for (const std::array<int32_t, 2>& g : groups) {
+    const int32_t lo = 6 * g[0], dims = 6 * (g[1] - g[0]);
+    std::vector<float>& c = columns.emplace_back(static_cast<size_t>(mv.n) * static_cast<size_t>(dims));
+    for (int32_t i = 0; i < mv.n; ++i)
+      std::copy_n(mv.training_poses + static_cast<size_t>(i) * mv.pose_dim + lo, dims, c.begin() + static_cast<ptrdiff_t>(i) * dims);
+  }
   for (int32_t q = 0; q < test.n; ++q) {
     for (int32_t c = 0; c < mv.pose_dim; ++c) query[static_cast<size_t>(c)] = static_cast<float>(test.poses(q, c));
-    for (const std::array<int32_t, 2>& g : groups) {
-      const int32_t lo = 6 * g[0], hi = 6 * g[1];
-      int32_t best = 0;
-      float best_d = std::numeric_limits<float>::infinity();
-      for (int32_t i = 0; i < mv.n; ++i) {
-        const float* t = mv.training_poses + static_cast<size_t>(i) * mv.pose_dim;
-        float d = 0;
-        for (int32_t c = lo; c < hi; ++c) d += (t[c] - query[static_cast<size_t>(c)]) * (t[c] - query[static_cast<size_t>(c)]);
-        if (d < best_d) {  // the first of equals, like knn_euclidean
-          best_d = d;
-          best = i;
-        }
-      }
-      const float* train = mv.training_poses + static_cast<size_t>(best) * mv.pose_dim;
+    for (size_t gi = 0; gi < groups.size(); ++gi) {
+      const std::array<int32_t, 2>& g = groups[gi];
+      EuclideanNeighbour nearest[1];
+      if (knn_euclidean(query.data() + 6 * g[0], columns[gi].data(), mv.n, 6 * (g[1] - g[0]), 1, -1, nearest) != 1)
+        throw sim::Error(std::string(context) + ": no training pose");
+      const float* train = mv.training_poses + static_cast<size_t>(nearest[0].index) * mv.pose_dim;
       for (int32_t j = g[0]; j < g[1]; ++j) {
         float r_train[9], r_true[9];
         if (!rotation_from_rot6d(train + 6 * j, r_train) || !rotation_from_rot6d(query.data() + 6 * j, r_true))
