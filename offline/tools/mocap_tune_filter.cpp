@@ -5,7 +5,9 @@
 // and without it, per clip and over all clips.
 //
 // With a grid (--measurement-std / --acceleration-psd lists) it chooses: the least filtered jitter
-// whose mean geodesic error is at most the unfiltered one + --max-error-increase-deg. Choosing is
+// whose mean geodesic error is at most the unfiltered one + --max-error-increase-deg, or with
+// --max-jitter-ratio R the least filtered error whose jitter is at most R × the unfiltered one
+// (the goal read the other way round: halve the jitter at the least cost). Choosing is
 // training, so the held-out clips are refused there; with one --config it only reports (any clip).
 #include <algorithm>
 #include <cstdio>
@@ -118,7 +120,7 @@ int main(int argc, char** argv) {
   CLI::App app{"mocap-tune-filter: jitter and error of clips with and without the temporal filter; a grid chooses its config"};
   std::string blob_path, clips_text, body_path = sim::default_body_path(), std_text, psd_text, config_text, json_path,
                                      csv_path, trace_dir;
-  double rate_hz = 30, max_increase_deg = 0.5;
+  double rate_hz = 30, max_increase_deg = 0.5, max_jitter_ratio = 0;
   int32_t threads = 2;
   std::string method_text = "oos";
   int32_t frame_offset = 0;
@@ -131,6 +133,11 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_text, "one filter config, e.g. measurement_std=0.05,acceleration_psd=50 "
                                           "(default: the firmware defaults); no grid, report only");
   app.add_option("--max-error-increase-deg", max_increase_deg, "grid: allowed rise of the mean geodesic error")
+      ->capture_default_str();
+  app.add_option("--max-jitter-ratio", max_jitter_ratio,
+                 "grid: choose the least filtered error among the configs whose jitter is at most this share of the "
+                 "unfiltered one (0: the least jitter within --max-error-increase-deg)")
+      ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   app.add_option("--json", json_path, "write the grid (or the report) and the per-clip rows as JSON to FILE");
   app.add_option("--csv", csv_path, "write the grid rows as CSV to FILE (for plot_temporal.py)");
@@ -230,20 +237,23 @@ int main(int argc, char** argv) {
       if (ec) throw sim::error_at(trace_dir, 0, "cannot create the trace directory: " + ec.message());
     }
     int32_t chosen = -1;
-    double chosen_jitter = 0;
+    double chosen_score = 0;
+    const bool by_ratio = max_jitter_ratio > 0;
     std::vector<Totals> totals(configs.size());
     for (size_t g = 0; g < configs.size(); ++g) {
       Totals& t = totals[g];
       for (const Clip& c : clips) t.add(filter_report(blob, c.test, c.frame_time_s, c.unfiltered, configs[g]));
       const double e = t.error_geodesic_deg / t.frames, ef = t.error_filtered_geodesic_deg / t.frames;
       const double j = t.jitter / t.terms, jf = t.jitter_filtered / t.terms, jt = t.jitter_truth / t.terms;
-      const bool admissible = ef <= e + max_increase_deg;
-      if (admissible && (chosen < 0 || jf < chosen_jitter)) {
+      const bool admissible = by_ratio ? jf <= max_jitter_ratio * j : ef <= e + max_increase_deg;
+      const double score = by_ratio ? ef : jf;
+      if (admissible && (chosen < 0 || score < chosen_score)) {
         chosen = static_cast<int32_t>(g);
-        chosen_jitter = jf;
+        chosen_score = score;
       }
       std::printf("  %-15g %-16g %11.3f %11.3f %14.0f %14.0f %12.0f %8.3f%s\n", static_cast<double>(configs[g].measurement_std),
-                  static_cast<double>(configs[g].acceleration_psd), e, ef, j, jf, jt, jf / j, admissible ? "" : "  (error)");
+                  static_cast<double>(configs[g].acceleration_psd), e, ef, j, jf, jt, jf / j,
+                  admissible ? "" : by_ratio ? "  (jitter)" : "  (error)");
       char buf[512];
       std::snprintf(buf, sizeof buf,
                     "%s{\"measurement_std\": %g, \"acceleration_psd\": %g, \"mean_geodesic_deg\": %.6g, "
@@ -261,7 +271,12 @@ int main(int argc, char** argv) {
     }
     json += "]";
     const int32_t shown = grid ? chosen : 0;
-    if (grid && chosen < 0) std::printf("  no configuration keeps the mean error within +%.2f deg\n", max_increase_deg);
+    if (grid && chosen < 0) {
+      if (by_ratio)
+        std::printf("  no configuration brings the jitter to %.2f x the unfiltered\n", max_jitter_ratio);
+      else
+        std::printf("  no configuration keeps the mean error within +%.2f deg\n", max_increase_deg);
+    }
     if (shown >= 0) {
       const KalmanConfig& c = configs[static_cast<size_t>(shown)];
       if (grid) std::printf("  chosen: %s\n", format_kalman_config(c).c_str());

@@ -248,6 +248,41 @@ SizeAndSeed parse_size_and_seed(const std::string& spec, const std::string& rest
   return out;
 }
 
+// "N:seed[:JITTER_DEG]:FILE[:stride]" (kind names the spec in errors; with_jitter, the field is
+// there): the sets drawn around clips.
+struct SizedClipSpec {
+  SizeAndSeed size;
+  double jitter_deg = 0;
+  std::string file;  // FILE[:stride], for bvh_set
+};
+
+SizedClipSpec parse_sized_clip_spec(const std::string& spec, const std::string& rest, const std::string& kind,
+                                    bool with_jitter) {
+  const std::string expected = "expected " + kind + ":N:seed:" + (with_jitter ? "JITTER_DEG:" : "") + "FILE[:stride]";
+  // Each field ends at a ':'; a missing one names the field that should follow.
+  size_t begin = 0;
+  const auto field = [&](const char* next) {
+    const size_t colon = rest.find(':', begin);
+    if (colon == std::string::npos) throw Error("spec '" + spec + "': " + expected + ", no " + next);
+    const std::string text = rest.substr(begin, colon - begin);
+    begin = colon + 1;
+    return text;
+  };
+  const std::string n_text = field("seed");
+  const std::string seed_text = field(with_jitter ? "JITTER_DEG" : "FILE");
+  SizedClipSpec out;
+  out.size = parse_size_and_seed(spec, n_text + ":" + seed_text);
+  if (with_jitter) {
+    const std::string jitter_text = field("FILE");
+    char* end = nullptr;
+    out.jitter_deg = std::strtod(jitter_text.c_str(), &end);
+    if (jitter_text.empty() || end != jitter_text.c_str() + jitter_text.size() || !(out.jitter_deg >= 0) || out.jitter_deg > 90)
+      throw Error("spec '" + spec + "': JITTER_DEG must be a number in 0..90, got '" + jitter_text + "'");
+  }
+  out.file = rest.substr(begin);
+  return out;
+}
+
 int64_t attempt_limit(int32_t count) { return 1000 * static_cast<int64_t>(count) + 10000; }
 
 PoseSet left_arm_set(const std::string& spec, const SizeAndSeed& size, const Body& body) {
@@ -335,9 +370,39 @@ struct ElbowPrior {
   Eigen::Vector3d hinge_axis[2];  // per side, replaces Arm::hinge_axis when has_hinge
 };
 
+// One arm as the sampler draws it: the upper arm's direction, its twist about the rest upper-arm
+// direction, and the elbow's flexion from straight.
+struct ArmDraw {
+  Eigen::Vector3d direction;
+  double twist_rad = 0;
+  double flexion_rad = 0;
+};
+
+// upper-body-elbow-near's source: per side, the clips' arms as draws, each sampled arm one of them
+// (picked at random) moved by up to jitter_rad in direction, twist and flexion.
+struct NearClips {
+  std::vector<ArmDraw> arms[2];
+  double jitter_rad = 0;
+};
+
+// A clip arm picked at random, its direction moved uniformly within a cap of jitter_rad, its twist
+// and flexion by up to ±jitter_rad (the flexion reflected into 0..145°, the sampler's range).
+ArmDraw draw_near(Random& random, const std::vector<ArmDraw>& from, double jitter_rad) {
+  const ArmDraw& clip = from[std::min(from.size() - 1, static_cast<size_t>(random.uniform() * static_cast<double>(from.size())))];
+  const double angle = std::acos(1.0 - random.uniform() * (1.0 - std::cos(jitter_rad)));
+  const double phi = random.uniform(0.0, 2.0 * k_pi);
+  const double twist_step = random.uniform(-jitter_rad, jitter_rad);
+  const double flexion_step = random.uniform(-jitter_rad, jitter_rad);
+  const Eigen::Vector3d e1 = clip.direction.unitOrthogonal(), e2 = clip.direction.cross(e1);
+  const Eigen::Vector3d axis = std::cos(phi) * e1 + std::sin(phi) * e2;
+  double flexion = std::abs(clip.flexion_rad + flexion_step);
+  if (flexion > k_elbow_flexion_max_rad) flexion = std::max(0.0, 2.0 * k_elbow_flexion_max_rad - flexion);
+  return {Eigen::AngleAxisd(angle, axis) * clip.direction, clip.twist_rad + twist_step, flexion};
+}
+
 PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const Body& body,
                        const ElbowPrior& prior = ElbowPrior{}, const TwistRange& twist_range = k_twist_range,
-                       const ArmContact& contact = k_arm_contact) {
+                       const ArmContact& contact = k_arm_contact, const NearClips* near = nullptr) {
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
   Arm arms[2] = {rest_arm(body, heads, "L", context), rest_arm(body, heads, "R", context)};
@@ -360,10 +425,13 @@ PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const B
     for (int side = 0; side < 2; ++side) {
       const Arm& arm = arms[side];
       // The same number of draws per arm whatever is rejected, so poses depend only on the seed.
-      const Eigen::Vector3d d = random.direction();
-      const double twist = side == 0 ? random.uniform(twist_range.lo_rad, twist_range.hi_rad)
-                                     : random.uniform(-twist_range.hi_rad, -twist_range.lo_rad);
-      const double flexion = random.uniform(0.0, k_elbow_flexion_max_rad);
+      const ArmDraw draw = near != nullptr ? draw_near(random, near->arms[side], near->jitter_rad)
+                                           : ArmDraw{random.direction(),
+                                                     side == 0 ? random.uniform(twist_range.lo_rad, twist_range.hi_rad)
+                                                               : random.uniform(-twist_range.hi_rad, -twist_range.lo_rad),
+                                                     random.uniform(0.0, k_elbow_flexion_max_rad)};
+      const Eigen::Vector3d& d = draw.direction;
+      const double twist = draw.twist_rad, flexion = draw.flexion_rad;
       if (!ok) continue;
       const Eigen::Vector3d lateral = Eigen::Vector3d(arm.upper_direction.x() > 0 ? 1.0 : -1.0, 0.0, 1.0).normalized();
       if (std::acos(std::clamp(d.dot(lateral), -1.0, 1.0)) > k_swing_cone_half_angle_rad) {
@@ -482,16 +550,9 @@ void mirror_upper_body(PoseSet& set, const Body& body) {
   }
 }
 
-// "N:seed:FILE[:stride]" of upper-body-elbow (pose_set.h): the upper-body sampler with the clips'
-// elbow hinge and their forearm roll as a line in the bend.
-PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, const Body& body) {
-  const size_t first = rest.find(':');
-  const size_t second = first == std::string::npos ? std::string::npos : rest.find(':', first + 1);
-  if (second == std::string::npos) throw Error("spec '" + spec + "': expected upper-body-elbow:N:seed:FILE[:stride]");
-  const SizeAndSeed size = parse_size_and_seed(spec, rest.substr(0, second));
-  const PoseSet clips = select_joints(bvh_set(spec, rest.substr(second + 1), body), upper_body_joints(), body);
+// What the clips of upper-body-elbow[-near] say about each elbow: the hinge and the roll line.
+ElbowPrior fit_elbow_prior(const std::string& spec, const PoseSet& clips, const Body& body, const std::string& context) {
   const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
-  const std::string context = "spec '" + spec + "': body " + body.source_path;
   ElbowPrior prior;
   prior.has_hinge = true;
   for (int side = 0; side < 2; ++side) {
@@ -527,33 +588,43 @@ PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, c
     prior.forearm_rad[side] = line(0);
     prior.roll_per_flexion[side] = line(1);
   }
-  PoseSet set = upper_body_set(spec, size, body, prior, k_clip_twist_range, k_clip_arm_contact);
+  return prior;
+}
+
+// "N:seed:FILE[:stride]" of upper-body-elbow and "N:seed:JITTER_DEG:FILE[:stride]" of
+// upper-body-elbow-near (pose_set.h): the upper-body sampler with the clips' elbow hinge and their
+// forearm roll as a line in the bend; near, its arms drawn around the clips' instead of uniformly.
+PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, const Body& body, bool near_clips) {
+  const SizedClipSpec parsed = parse_sized_clip_spec(spec, rest, near_clips ? "upper-body-elbow-near" : "upper-body-elbow", near_clips);
+  const PoseSet clips = select_joints(bvh_set(spec, parsed.file, body), upper_body_joints(), body);
+  const std::string context = "spec '" + spec + "': body " + body.source_path;
+  const ElbowPrior prior = fit_elbow_prior(spec, clips, body, context);
+  NearClips near;
+  if (near_clips) {
+    const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
+    near.jitter_rad = parsed.jitter_deg * k_pi / 180.0;
+    for (int side = 0; side < 2; ++side) {
+      const Arm arm = rest_arm(body, heads, side == 0 ? "L" : "R", context);
+      for (const Pose& p : clips.poses) {
+        // The sampler's own terms (upper_body_set): the swing's direction, the twist about the
+        // rest upper arm behind it, and the forearm's angle from straight in the upper arm's frame.
+        const Eigen::Quaterniond s = p.local_rotation[static_cast<size_t>(arm.shoulder)];
+        const Eigen::Vector3d v = p.local_rotation[static_cast<size_t>(arm.elbow)] * arm.fore_direction;
+        near.arms[side].push_back({s * arm.upper_direction, twist_about(s, arm.upper_direction),
+                                   std::acos(std::clamp(v.dot(arm.upper_direction), -1.0, 1.0))});
+      }
+    }
+  }
+  PoseSet set = upper_body_set(spec, parsed.size, body, prior, k_clip_twist_range, k_clip_arm_contact,
+                               near_clips ? &near : nullptr);
   set.spec = spec;
   return set;
 }
 
 // "N:seed:JITTER_DEG:FILE[:stride]" of bvh-upper-body-mixed (pose_set.h).
 PoseSet mixed_upper_body_set(const std::string& spec, const std::string& rest, const Body& body) {
-  // Each field ends at a ':'; a missing one names the field that should follow.
-  const auto field = [&](size_t& begin, const char* next) {
-    const size_t colon = rest.find(':', begin);
-    if (colon == std::string::npos)
-      throw Error("spec '" + spec + "': expected bvh-upper-body-mixed:N:seed:JITTER_DEG:FILE[:stride], no " + next);
-    const std::string text = rest.substr(begin, colon - begin);
-    begin = colon + 1;
-    return text;
-  };
-  size_t begin = 0;
-  const std::string n_text = field(begin, "seed"), seed_text = field(begin, "JITTER_DEG"), jitter_text = field(begin, "FILE");
-  uint64_t n = 0, seed = 0;
-  if (!parse_unsigned(n_text, n) || n == 0 || n > static_cast<uint64_t>(k_max_set_size))
-    throw Error("spec '" + spec + "': N must be an integer in 1.." + std::to_string(k_max_set_size) + ", got '" + n_text + "'");
-  if (!parse_unsigned(seed_text, seed)) throw Error("spec '" + spec + "': seed must be an unsigned integer, got '" + seed_text + "'");
-  char* end = nullptr;
-  const double jitter_deg = std::strtod(jitter_text.c_str(), &end);
-  if (jitter_text.empty() || end != jitter_text.c_str() + jitter_text.size() || !(jitter_deg >= 0) || jitter_deg > 90)
-    throw Error("spec '" + spec + "': JITTER_DEG must be a number in 0..90, got '" + jitter_text + "'");
-  const PoseSet clips = select_joints(bvh_set(spec, rest.substr(begin), body), upper_body_joints(), body);
+  const SizedClipSpec parsed = parse_sized_clip_spec(spec, rest, "bvh-upper-body-mixed", true);
+  const PoseSet clips = select_joints(bvh_set(spec, parsed.file, body), upper_body_joints(), body);
   const std::string context = "spec '" + spec + "': body " + body.source_path;
   const size_t arm[2][2] = {
       {static_cast<size_t>(body.skeleton.require("upperarm01.L", context)), static_cast<size_t>(body.skeleton.require("lowerarm01.L", context))},
@@ -561,10 +632,10 @@ PoseSet mixed_upper_body_set(const std::string& spec, const std::string& rest, c
   PoseSet set;
   set.spec = spec;
   set.active_joints = clips.active_joints;
-  Random random(seed);
-  const double jitter_rad = jitter_deg * k_pi / 180.0;
+  Random random(parsed.size.seed);
+  const double jitter_rad = parsed.jitter_deg * k_pi / 180.0;
   const uint64_t count = clips.poses.size();
-  for (uint64_t i = 0; i < n; ++i) {
+  for (int32_t i = 0; i < parsed.size.count; ++i) {
     Pose pose = clips.poses[static_cast<size_t>(std::min<uint64_t>(count - 1, static_cast<uint64_t>(random.uniform() * count)))];
     const Pose& other = clips.poses[static_cast<size_t>(std::min<uint64_t>(count - 1, static_cast<uint64_t>(random.uniform() * count)))];
     for (size_t j : arm[1]) pose.local_rotation[j] = other.local_rotation[j];
@@ -592,7 +663,8 @@ PoseSet single_pose_set(const std::string& spec, const Body& body) {
   }
   if (kind == "bvh") return bvh_set(spec, rest, body);
   if (kind == "bvh-upper-body-mixed") return mixed_upper_body_set(spec, rest, body);
-  if (kind == "upper-body-elbow") return upper_body_elbow_set(spec, rest, body);
+  if (kind == "upper-body-elbow" || kind == "upper-body-elbow-near")
+    return upper_body_elbow_set(spec, rest, body, kind == "upper-body-elbow-near");
   if (kind == "bvh-upper-body" || kind == "bvh-upper-body-mirrored") {
     PoseSet set = select_joints(bvh_set(spec, rest, body), upper_body_joints(), body);
     set.spec = spec;
@@ -600,7 +672,7 @@ PoseSet single_pose_set(const std::string& spec, const Body& body) {
     return set;
   }
   throw Error("spec '" + spec + "': unknown kind '" + kind + "' (expected left-arm:N[:seed], left-arm-motion:N[:seed], "
-              "upper-body:N[:seed], bvh:FILE[:stride], bvh-upper-body[-mirrored]:FILE[:stride], bvh-upper-body-mixed:N:seed:JITTER_DEG:FILE[:stride], upper-body-elbow:N:seed:FILE[:stride], or SPEC+SPEC+...)");
+              "upper-body:N[:seed], bvh:FILE[:stride], bvh-upper-body[-mirrored]:FILE[:stride], bvh-upper-body-mixed:N:seed:JITTER_DEG:FILE[:stride], upper-body-elbow:N:seed:FILE[:stride], upper-body-elbow-near:N:seed:JITTER_DEG:FILE[:stride], or SPEC+SPEC+...)");
 }
 
 }  // namespace

@@ -109,4 +109,41 @@ TEST_SUITE("offline.temporal_tools") {
     CHECK(std::system(held.c_str()) != 0);
     CHECK(read_text(refused).find("clips under heldout/ are evaluation-only") != std::string::npos);
   }
+
+  TEST_CASE("mocap-tune-filter --max-jitter-ratio chooses the least filtered error among the configs that cut the jitter enough") {
+    const fs::path dir = scratch();
+    // When a grid from light to heavy smoothing runs with the ratio criterion
+    const fs::path json_path = dir / "ratio.json", out = dir / "ratio.log";
+    const double ratio = 0.6;
+    const std::string tune = std::string("'") + MOCAP_TUNE_FILTER_EXE + "' --blob '" + (dir / "a.blob").string() +
+                             "' --clips " MOCAP_DATA_DIR "/bvh/train/cmu_02_01_from_amc.bvh --measurement-std 0.02 "
+                             "--acceleration-psd 0.1,0.3,1,3,10,30,100 --max-jitter-ratio 0.6 --threads 2 --json '" +
+                             json_path.string() + "' > '" + out.string() + "' 2>&1";
+    REQUIRE(std::system(tune.c_str()) == 0);
+    const std::string json = read_text(json_path);
+    INFO(read_text(out));
+    // Then among the grid's rows (some cut the jitter to 0.6×, some not) ...
+    std::string best_psd;
+    double best_error = 1e300;
+    int32_t admissible = 0, rows = 0;
+    for (size_t at = json.find("{\"measurement_std\""); at != std::string::npos;
+         at = json.find("{\"measurement_std\"", at + 1)) {
+      const std::string row = json.substr(at, json.find('}', at) - at);
+      ++rows;
+      const bool cut = json_number(row, "jitter_filtered_deg_per_s2") <= ratio * json_number(row, "jitter_deg_per_s2");
+      CHECK((row.find("\"admissible\": true") != std::string::npos) == cut);
+      if (!cut) continue;
+      ++admissible;
+      if (json_number(row, "mean_geodesic_deg_filtered") < best_error) {
+        best_error = json_number(row, "mean_geodesic_deg_filtered");
+        const size_t p = row.find("\"acceleration_psd\": ") + 20;
+        best_psd = row.substr(p, row.find(',', p) - p);
+      }
+    }
+    REQUIRE(rows == 7);
+    REQUIRE(admissible > 0);
+    REQUIRE(admissible < rows);
+    // ... it chose the one of least filtered error
+    CHECK(json.find("\"config\": \"measurement_std=0.02,acceleration_psd=" + best_psd + ",") != std::string::npos);
+  }
 }

@@ -286,6 +286,89 @@ TEST_SUITE("pose_set") {
     CHECK(error_message([&] { (void)make_pose_set("upper-body-elbow:200:4", body); }).find("upper-body-elbow:N:seed:FILE") != std::string::npos);
   }
 
+  TEST_CASE("upper-body-elbow-near draws each arm within the jitter of one of the clips' arms, with the clips' elbow") {
+    // Given a train clip's upper body and the near sampler around it, without and with jitter
+    const Body& body = default_body();
+    const PoseSet clip = make_pose_set("bvh-upper-body:" + k_clip_02_01 + ":4", body);
+    const PoseSet exact = make_pose_set("upper-body-elbow-near:300:5:0:" + k_clip_02_01 + ":4", body);
+    const PoseSet jittered = make_pose_set("upper-body-elbow-near:300:5:20:" + k_clip_02_01 + ":4", body);
+    const PoseSet uniform = make_pose_set("upper-body-elbow:300:5:" + k_clip_02_01 + ":4", body);
+    REQUIRE(exact.poses.size() == 300);
+    CHECK(exact.active_joints == uniform.active_joints);
+    const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
+    for (const char* side : {"L", "R"}) {
+      CAPTURE(side);
+      const int32_t shoulder = body.skeleton.find(std::string("upperarm01.") + side);
+      const int32_t elbow = body.skeleton.find(std::string("lowerarm01.") + side);
+      const int32_t wrist = body.skeleton.find(std::string("wrist.") + side);
+      const Eigen::Vector3d upper = (heads[elbow] - heads[shoulder]).normalized();
+      const Eigen::Vector3d fore = (heads[wrist] - heads[elbow]).normalized();
+      // (an arm in the sampler's terms: direction, twist about the rest upper arm, bend from straight)
+      struct Terms {
+        Eigen::Vector3d direction;
+        double twist, bend;
+      };
+      const auto terms = [&](const Pose& p) {
+        const Eigen::Vector3d v = p.local_rotation[elbow] * fore;
+        return Terms{p.local_rotation[shoulder] * upper, reference_twist(p.local_rotation[shoulder], upper),
+                     std::acos(std::clamp(v.dot(upper), -1.0, 1.0))};
+      };
+      // The largest of the three differences (rad) to the nearest clip arm
+      const auto nearest_clip = [&](const Pose& p) {
+        const Terms a = terms(p);
+        double best = 1e9;
+        for (const Pose& c : clip.poses) {
+          const Terms b = terms(c);
+          const double direction = std::acos(std::clamp(a.direction.dot(b.direction), -1.0, 1.0));
+          best = std::min(best, std::max({direction, std::abs(a.twist - b.twist), std::abs(a.bend - b.bend)}));
+        }
+        return best;
+      };
+      // Then without jitter every sampled arm is a clip arm, ...
+      double worst_exact = 0;
+      for (const Pose& p : exact.poses) worst_exact = std::max(worst_exact, nearest_clip(p));
+      CHECK(worst_exact < 1e-6);
+      // ... with 20° each lies within 20° of one in all three (and they spread out to it), ...
+      double worst = 0, widest_uniform = 0;
+      for (const Pose& p : jittered.poses) worst = std::max(worst, nearest_clip(p));
+      CHECK(worst <= 20.0 * M_PI / 180 + 1e-9);
+      CHECK(worst > 10.0 * M_PI / 180);
+      // (where the uniform sampler strays far from the clip)
+      for (const Pose& p : uniform.poses) widest_uniform = std::max(widest_uniform, nearest_clip(p));
+      CHECK(widest_uniform > 45.0 * M_PI / 180);
+      // ... and the elbows are upper-body-elbow's: the same hinge plane and roll line at each bend
+      Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+      for (const Pose& p : uniform.poses) {
+        const Eigen::Vector3d v = p.local_rotation[elbow] * fore;
+        scatter += v * v.transpose();
+      }
+      const Eigen::Vector3d n = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors().col(0);
+      double slope = 0, offset = 0;  // the uniform set's roll line, from its two most distant bends
+      {
+        const Pose* lo = &uniform.poses[0];
+        const Pose* hi = &uniform.poses[0];
+        for (const Pose& p : uniform.poses) {
+          if (terms(p).bend < terms(*lo).bend) lo = &p;
+          if (terms(p).bend > terms(*hi).bend) hi = &p;
+        }
+        slope = (reference_twist(hi->local_rotation[elbow], fore) - reference_twist(lo->local_rotation[elbow], fore)) /
+                (terms(*hi).bend - terms(*lo).bend);
+        offset = reference_twist(lo->local_rotation[elbow], fore) - slope * terms(*lo).bend;
+      }
+      for (const Pose& p : jittered.poses) {
+        const Eigen::Vector3d v = p.local_rotation[elbow] * fore;
+        CHECK(std::abs(v.dot(n)) < 1e-6);
+        CHECK(terms(p).bend <= 145.0 * M_PI / 180 + 1e-9);
+        CHECK(reference_twist(p.local_rotation[elbow], fore) == doctest::Approx(offset + slope * terms(p).bend).epsilon(1e-6));
+      }
+    }
+    // A malformed spec names what is missing or out of range
+    CHECK(error_message([&] { (void)make_pose_set("upper-body-elbow-near:200:4:" + k_clip_02_01, body); })
+              .find("expected upper-body-elbow-near:N:seed:JITTER_DEG:FILE[:stride]") != std::string::npos);
+    CHECK(error_message([&] { (void)make_pose_set("upper-body-elbow-near:200:4:95:" + k_clip_02_01, body); })
+              .find("JITTER_DEG must be a number in 0..90, got '95'") != std::string::npos);
+  }
+
   TEST_CASE("upper-body-elbow lets the arms rest on the body as the clips' do: at most 2.5 cm below its skin, 3 cm apart") {
     // Given the clip-elbow sampler, the plain one, a train clip whose arms hang at the sides, and
     // the body without its arms
