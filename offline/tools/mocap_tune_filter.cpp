@@ -6,8 +6,9 @@
 //
 // With a grid (--measurement-std / --acceleration-psd lists) it chooses: the least filtered jitter
 // whose mean geodesic error is at most the unfiltered one + --max-error-increase-deg, or with
-// --max-jitter-ratio R the least filtered error whose jitter is at most R × the unfiltered one
-// (the goal read the other way round: halve the jitter at the least cost). Choosing is
+// --max-jitter-ratio R the least filtered error whose jitter is at most R × the unfiltered one on
+// every clip (the goal read the other way round: halve the jitter at the least cost, on
+// each clip rather than on average). Choosing is
 // training, so the held-out clips are refused there; with one --config it only reports (any clip).
 #include <algorithm>
 #include <cstdio>
@@ -136,7 +137,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-jitter-ratio", max_jitter_ratio,
                  "grid: choose the least filtered error among the configs whose jitter is at most this share of the "
-                 "unfiltered one (0: the least jitter within --max-error-increase-deg)")
+                 "unfiltered one on every clip (0: the least jitter within --max-error-increase-deg)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   app.add_option("--json", json_path, "write the grid (or the report) and the per-clip rows as JSON to FILE");
@@ -242,10 +243,15 @@ int main(int argc, char** argv) {
     std::vector<Totals> totals(configs.size());
     for (size_t g = 0; g < configs.size(); ++g) {
       Totals& t = totals[g];
-      for (const Clip& c : clips) t.add(filter_report(blob, c.test, c.frame_time_s, c.unfiltered, configs[g]));
+      double worst_ratio = 0;  // the clips' largest filtered / unfiltered jitter
+      for (const Clip& c : clips) {
+        const ClipFilterReport r = filter_report(blob, c.test, c.frame_time_s, c.unfiltered, configs[g]);
+        t.add(r);
+        worst_ratio = std::max(worst_ratio, r.jitter_filtered.deg_per_s2 / r.jitter_unfiltered.deg_per_s2);
+      }
       const double e = t.error_geodesic_deg / t.frames, ef = t.error_filtered_geodesic_deg / t.frames;
       const double j = t.jitter / t.terms, jf = t.jitter_filtered / t.terms, jt = t.jitter_truth / t.terms;
-      const bool admissible = by_ratio ? jf <= max_jitter_ratio * j : ef <= e + max_increase_deg;
+      const bool admissible = by_ratio ? worst_ratio <= max_jitter_ratio : ef <= e + max_increase_deg;
       const double score = by_ratio ? ef : jf;
       if (admissible && (chosen < 0 || score < chosen_score)) {
         chosen = static_cast<int32_t>(g);

@@ -10,16 +10,18 @@
 
 namespace mocap {
 
-// The defaults were tuned on the CMU train clips (data/bvh/train at 30 Hz, the frames between
-// those the protocol-B blob was trained on) by mocap-tune-filter, with protocol B's default
-// method (part-knn): the least jitter whose mean geodesic error stays within +0.5° of the
-// unfiltered one. Only the ratio acceleration_psd / measurement_std² (here 2500 / s³) changes the
-// steady-state gain; at it the jitter fell to 0.44× (3405 → 1493 °/s²) for +0.30° mean error
-// (2.08° → 2.38°). part-knn's estimates are steadier than out-of-sample's, for which the grid
-// had chosen 1000 / s³ (0.1, 10). Grid and held-out figures: docs/temporal.md.
+// The defaults were chosen for protocol B's default method (part-knn) on clips left out of
+// training: three models, each trained without one CMU train clip (docs/protocol_b.md's folds),
+// run over that clip at 30 Hz by mocap-tune-filter. Only the ratio acceleration_psd /
+// measurement_std² (here 3500 / s³) changes the steady-state gain. Of a grid in steps of √2 it is
+// the one of least mean error among those that halve every left-out clip's jitter (worst clip
+// 0.47×; pooled 0.45× for -0.16°). Until session 8 the criterion was the least jitter within
+// +0.5° on the train clips' own unseen frames, which sit between training frames and are far
+// easier than new motion; it chose 2500 / s³, which cost +0.60° on the held-out clips.
+// Grid and held-out figures: docs/temporal.md.
 struct KalmanConfig {
   float measurement_std = 0.02f;        ///< per component, pose units
-  float acceleration_psd = 1.0f;        ///< white-acceleration spectral density, pose units² / s³
+  float acceleration_psd = 1.4f;        ///< white-acceleration spectral density, pose units² / s³
   uint64_t max_gap_ns = 100'000'000;    ///< a longer time gap (or a sequence jump) resets the filter
 };
 
