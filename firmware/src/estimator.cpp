@@ -85,6 +85,12 @@ Status Estimator::init_model(const ModelView& model, const EstimatorConfig& conf
   if (k_out > kMaxKOut) return make_status(StatusCode::kAboveCapacity, "config.k_out", k_out, kMaxKOut);
   if (k_out > model.n) return make_status(StatusCode::kAboveCapacity, "config.k_out", k_out, model.n);
   if (config.threshold < 1) return make_status(StatusCode::kBelowMinimum, "config.threshold", config.threshold, 1);
+  if (!(config.continuity_bits >= 0.0f) || !std::isfinite(config.continuity_bits))
+    return make_status(StatusCode::kBadValue, "config.continuity_bits",
+                       std::isfinite(config.continuity_bits) ? static_cast<int64_t>(config.continuity_bits) : -1, 0);
+  const float image_reg = config.image_reg != 0.0f ? config.image_reg : model.reg;
+  if (!(image_reg >= 0.0f) || !(image_reg <= 1.0f))
+    return make_status(StatusCode::kBadValue, "config.image_reg", std::isfinite(image_reg) ? static_cast<int64_t>(image_reg * 1e6f) : -1, 0);
   if (!known_method(config.method, model))
     return make_status(StatusCode::kBadValue,
                        config.method == EstimateMethod::kPartKnn ? "config.method (part-knn needs a blob with parts)"
@@ -134,6 +140,7 @@ Status Estimator::init_model(const ModelView& model, const EstimatorConfig& conf
   config_ = config;
   k_ = k;
   k_out_ = k_out;
+  image_reg_ = image_reg;
   joint_count_ = model.pose_dim / pose_encoding_floats_per_joint(model.pose_encoding);
   int32_t part_joints = 0;
   for (int32_t p = 0; p < model.part_count; ++p) part_joints += static_cast<int32_t>(model.parts[p].joint_count);
@@ -168,8 +175,14 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
     tile_ptrs[cam] = tiles_[cam];
   }
   pack_tiles(tile_ptrs, m, packed_, model_.bit_order);
-  Status st = run(packed_, config_.method, -1, out);
+  const bool continues = has_previous_ && sequence == previous_sequence_ + 1 && timestamp_ns > previous_timestamp_ns_ &&
+                         timestamp_ns - previous_timestamp_ns_ <= config_.kalman.max_gap_ns;
+  Status st = run(packed_, config_.method, -1, out, continues ? previous_pose_ : nullptr);
   if (!st.ok()) return st;
+  for (int32_t c = 0; c < model_.pose_dim; ++c) previous_pose_[c] = out.unfiltered_pose[c];
+  has_previous_ = true;
+  previous_sequence_ = sequence;
+  previous_timestamp_ns_ = timestamp_ns;
   if (config_.filter) {
     out.filter_reset = filter_.update(out.unfiltered_pose, sequence, timestamp_ns, out.pose);
     if (!project_pose(model_.pose_encoding, model_.pose_dim, out.pose)) {
@@ -184,7 +197,7 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
 }
 
 Status Estimator::estimate_from_packed(const uint64_t* packed, int32_t words, EstimateMethod method,
-                                       int32_t exclude_index, Estimate& out) {
+                                       int32_t exclude_index, Estimate& out, const float* previous_pose) {
   out.filter_reset = false;
   if (!initialised_) return out.status = make_status(StatusCode::kNotInitialised, "estimator");
   if (packed == nullptr) return out.status = make_status(StatusCode::kInvalidArgument, "packed");
@@ -194,12 +207,13 @@ Status Estimator::estimate_from_packed(const uint64_t* packed, int32_t words, Es
     return out.status = make_status(StatusCode::kAboveCapacity, "exclude_index", exclude_index, model_.n - 1);
   if (!known_method(method, model_))
     return out.status = make_status(StatusCode::kBadValue, "method", static_cast<int64_t>(method), model_.part_count > 0 ? 2 : 1);
-  const Status st = run(packed, method, exclude_index, out);
+  const Status st = run(packed, method, exclude_index, out, previous_pose);
   if (st.ok()) fill_joints(out);
   return st;
 }
 
-Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exclude_index, Estimate& out) {
+Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exclude_index, Estimate& out,
+                      const float* previous_pose) {
   const ModelView& mv = model_;
   out.method = method;
   out.pose_dim = mv.pose_dim;
@@ -222,7 +236,7 @@ Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exc
     if (whole_image)
       combine_poses(mv.training_poses, mv.pose_dim, out.neighbours, out.neighbour_weights, k, out.unfiltered_pose);
     if (method == EstimateMethod::kPartKnn) {
-      const Status st = estimate_parts(packed, exclude_index, out);
+      const Status st = estimate_parts(packed, exclude_index, out, previous_pose);
       if (!st.ok()) return out.status = st;
     }
   } else {
@@ -252,7 +266,8 @@ Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exc
 }
 
 Status Estimator::neighbours_and_weights(const uint64_t* packed, int32_t part, int32_t exclude_index, int32_t* index,
-                                         uint32_t* distance, float* weights, float& residual_bits) const {
+                                         uint32_t* distance, float* weights, float& residual_bits,
+                                         const float* previous_pose) const {
   const ModelView& mv = model_;
   const int32_t words = mv.words_per_image;
   const uint64_t* mask = part >= 0 ? mv.part_masks + int64_t(part) * words : nullptr;
@@ -277,7 +292,11 @@ Status Estimator::neighbours_and_weights(const uint64_t* packed, int32_t part, i
       found = knn_hamming(pooled, coarse_parts_.images(part), mv.n, coarse_parts_.words(part),
                           config_.coarse_candidates, exclude_index, candidates);
     }
-    k = rerank_hamming_masked(packed, mv.packed_images, words, mask, candidates, found, k_, nn);
+    if (previous_pose != nullptr && config_.continuity_bits > 0.0f) {
+      k = continuity_neighbours(packed, part, candidates, found, previous_pose, nn);
+    } else {
+      k = rerank_hamming_masked(packed, mv.packed_images, words, mask, candidates, found, k_, nn);
+    }
   } else {
     k = part >= 0 ? knn_hamming_masked(packed, mv.packed_images, mv.n, words, mask, k_, exclude_index, nn,
                                        part_popcounts_[part])
@@ -300,7 +319,7 @@ Status Estimator::neighbours_and_weights(const uint64_t* packed, int32_t part, i
                         return hamming_masked(a + lo, b + lo, mask + lo, part_span_[part][1] - lo);
                       },
                       gram);
-  if (!reconstruction_weights<float>(gram, k, mv.reg, weights))
+  if (!reconstruction_weights<float>(gram, k, image_reg_, weights))
     return make_status(StatusCode::kNumericalFailure, part >= 0 ? "part weights" : "image weights", k);
   residual_bits = std::fmax(0.0f, reconstruction_residual(gram, weights, k));
   return ok_status();
@@ -326,7 +345,38 @@ void Estimator::align_limb(int32_t part, const int32_t* index, const float* weig
     rot6d_from_rotation(ra, pose + 6 * a);
 }
 
-Status Estimator::estimate_parts(const uint64_t* packed, int32_t exclude_index, Estimate& out) const {
+int32_t Estimator::continuity_neighbours(const uint64_t* packed, int32_t part, const HammingNeighbour* candidates,
+                                         int32_t count, const float* previous_pose, HammingNeighbour* out) const {
+  const ModelView& mv = model_;
+  HammingNeighbour measured[kMaxCoarseCandidates];
+  const int32_t found = rerank_hamming_masked(packed, mv.packed_images, mv.words_per_image,
+                                              mv.part_masks + int64_t(part) * mv.words_per_image, candidates, count,
+                                              count, measured);
+  const int32_t per_joint = pose_encoding_floats_per_joint(mv.pose_encoding);
+  const int32_t first = static_cast<int32_t>(mv.parts[part].first_joint) * per_joint;
+  const int32_t end = first + static_cast<int32_t>(mv.parts[part].joint_count) * per_joint;
+  float cost[kMaxCoarseCandidates];
+  int32_t order[kMaxCoarseCandidates];
+  for (int32_t j = 0; j < found; ++j) {
+    const float* pose = mv.training_poses + int64_t(measured[j].index) * mv.pose_dim;
+    float moved = 0.0f;
+    for (int32_t c = first; c < end; ++c) moved += (pose[c] - previous_pose[c]) * (pose[c] - previous_pose[c]);
+    cost[j] = static_cast<float>(measured[j].distance) + config_.continuity_bits * moved;
+    order[j] = j;
+  }
+  const int32_t k = found < k_ ? found : k_;
+  // measured is nearest first, so equal costs keep the nearer image.
+  std::partial_sort(order, order + k, order + found, [&](int32_t a, int32_t b) {
+    return cost[a] < cost[b] || (cost[a] == cost[b] && a < b);
+  });
+  // Nearest first again: the confidence reads the chosen neighbours' least distance.
+  std::sort(order, order + k);
+  for (int32_t j = 0; j < k; ++j) out[j] = measured[order[j]];
+  return k;
+}
+
+Status Estimator::estimate_parts(const uint64_t* packed, int32_t exclude_index, Estimate& out,
+                                 const float* previous_pose) const {
   const ModelView& mv = model_;
   const int32_t per_joint = pose_encoding_floats_per_joint(mv.pose_encoding);
   float residual_sum = 0.0f;
@@ -335,7 +385,7 @@ Status Estimator::estimate_parts(const uint64_t* packed, int32_t exclude_index, 
     int32_t index[kMaxK];
     uint32_t distance[kMaxK];
     float w[kMaxK], residual = 0.0f;
-    const Status st = neighbours_and_weights(packed, p, exclude_index, index, distance, w, residual);
+    const Status st = neighbours_and_weights(packed, p, exclude_index, index, distance, w, residual, previous_pose);
     if (!st.ok()) return st;
     const int32_t first = static_cast<int32_t>(mv.parts[p].first_joint) * per_joint;
     const int32_t count = static_cast<int32_t>(mv.parts[p].joint_count) * per_joint;
@@ -403,7 +453,7 @@ void Estimator::calibrate_confidence() {
   for (int32_t f = 0; f < frames; ++f) {
     // Evenly spaced over the training set, which pose sets order by seed or by clip time.
     const int32_t i = static_cast<int32_t>(static_cast<int64_t>(f) * n / frames);
-    if (!run(model_.packed_images + int64_t(i) * model_.words_per_image, EstimateMethod::kOutOfSample, i, e).ok())
+    if (!run(model_.packed_images + int64_t(i) * model_.words_per_image, EstimateMethod::kOutOfSample, i, e, nullptr).ok())
       continue;
     residual[count] = e.image_residual_bits;
     hamming[count] = static_cast<float>(e.neighbour_hamming[0]);
@@ -433,7 +483,7 @@ void Estimator::calibrate_confidence() {
   int32_t part_count = 0;
   for (int32_t f = 0; f < frames && model_.part_count > 0; ++f) {
     const int32_t i = static_cast<int32_t>(static_cast<int64_t>(f) * n / frames);
-    if (!run(model_.packed_images + int64_t(i) * model_.words_per_image, EstimateMethod::kPartKnn, i, e).ok()) continue;
+    if (!run(model_.packed_images + int64_t(i) * model_.words_per_image, EstimateMethod::kPartKnn, i, e, nullptr).ok()) continue;
     residual[part_count] = e.image_residual_bits;
     hamming[part_count] = static_cast<float>(e.neighbour_hamming[0]);
     ++part_count;

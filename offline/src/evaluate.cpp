@@ -110,6 +110,8 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   config.k = estimator_options.k;
   config.coarse_candidates = estimator_options.coarse_candidates;
   config.coarser_candidates = estimator_options.coarser_candidates;
+  config.image_reg = estimator_options.image_reg;
+  config.continuity_bits = estimator_options.continuity_bits;
   auto estimator_storage = std::make_unique<Estimator>();  // ~32 MB: not on the stack
   Estimator& estimator = *estimator_storage;
   if (const Status s = estimator.init(blob, config); !s.ok()) fail("Estimator::init", -1, s);
@@ -136,6 +138,7 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   int32_t failed = 0;
   Estimate est;
   std::vector<float> pose(static_cast<size_t>(mv.pose_dim));
+  std::vector<float> previous_pose(static_cast<size_t>(mv.pose_dim));
   const auto t0 = std::chrono::steady_clock::now();
   for (int32_t q = 0; q < test.n; ++q) {
     const uint64_t* image = test.images.data() + static_cast<size_t>(q) * test.words_per_image;
@@ -145,8 +148,11 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
         throw sim::Error("evaluate: resolve pose synthesis failed for test pose " + std::to_string(q));
     } else {
       const EstimateMethod m = estimate_method(method);
-      if (const Status s = estimator.estimate_from_packed(image, test.words_per_image, m, -1, est); !s.ok())
+      // The continuity prior follows the clip: the previous test pose's estimate, unfiltered.
+      const float* previous = estimator_options.continuity_bits > 0 && q > 0 ? previous_pose.data() : nullptr;
+      if (const Status s = estimator.estimate_from_packed(image, test.words_per_image, m, -1, est, previous); !s.ok())
         fail("estimate", q, s);
+      std::copy(est.unfiltered_pose, est.unfiltered_pose + mv.pose_dim, previous_pose.begin());
       std::copy(est.pose, est.pose + mv.pose_dim, pose.begin());
     }
     r.confidence.push_back(method == EvalMethod::kResolve ? std::nan("") : static_cast<double>(est.confidence));

@@ -135,6 +135,15 @@ int main(int argc, char** argv) {
   app.add_option("--coarser-candidates", estimator_options.coarser_candidates,
                  "part-knn: candidates of the 4x4-pooled first scan per part (0 = start at 2x2)")
       ->capture_default_str();
+  app.add_option("--image-reg", estimator_options.image_reg,
+                 "regulariser (x the Gram's trace) of the image neighbours' weights (0 = the blob's reg)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  app.add_option("--continuity-bits", estimator_options.continuity_bits,
+                 "part-knn on a clip: the continuity prior, Hamming bits per squared pose unit from the previous "
+                 "frame's estimate (0 = none)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--json", json_path, "write the summary as JSON to FILE");
   app.add_option("--per-pose-csv", per_pose_csv_path, "multi-joint sets: write every test pose's per-joint geodesic "
                                                       "error (deg), segment-end distance (mm), bone direction error "
@@ -208,6 +217,8 @@ int main(int argc, char** argv) {
     }
     if (!filter_config_text.empty()) filter = true;
     const KalmanConfig filter_config = parse_kalman_config(filter_config_text);
+    if (estimator_options.continuity_bits > 0 && !(pose_set.frame_time_s > 0))
+      throw sim::Error("--continuity-bits: test set '" + test_spec + "' is not a clip (no frame time); use bvh:FILE[:stride]");
     if (filter && !(pose_set.frame_time_s > 0))
       throw sim::Error("--filter: test set '" + test_spec + "' is not a clip (no frame time); use bvh:FILE[:stride]");
     const RenderSetOptions render_options = blob_preprocessing(blob.model);  // the blob's own preprocessing

@@ -140,6 +140,11 @@ int main(int argc, char** argv) {
                  "unfiltered one on every clip (0: the least jitter within --max-error-increase-deg)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  EvalEstimatorOptions estimator_options;
+  app.add_option("--continuity-bits", estimator_options.continuity_bits,
+                 "part-knn: the continuity prior over each clip (as mocap-eval's; 0 = none)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--json", json_path, "write the grid (or the report) and the per-clip rows as JSON to FILE");
   app.add_option("--csv", csv_path, "write the grid rows as CSV to FILE (for plot_temporal.py)");
   app.add_option("--trace-dir", trace_dir, "write per-frame joint angles (truth, unfiltered, filtered) per clip, "
@@ -193,7 +198,7 @@ int main(int argc, char** argv) {
       c.frame_time_s = set.frame_time_s;
       const RenderSetOptions render_options = blob_preprocessing(blob.model);  // the blob's own preprocessing
       c.test = render_training_set(rig, body, set, threads, false, nullptr, NoiseTarget::kSilhouetteBox, render_options);
-      c.unfiltered = evaluate_blob(blob, c.test, method);
+      c.unfiltered = evaluate_blob(blob, c.test, method, 0, nullptr, estimator_options);
       std::fprintf(stderr, "mocap-tune-filter: %s: %d frames at %.1f Hz (stride %d)\n", p.c_str(), c.test.n,
                    1.0 / c.frame_time_s, c.stride);
       clips.push_back(std::move(c));

@@ -358,6 +358,162 @@ TEST_SUITE("firmware.estimator.part_knn") {
     }
   }
 
+  TEST_CASE("the continuity prior takes each part's k candidates of least distance plus continuity_bits x pose distance") {
+    // Given the two-limb model, every image a coarse candidate, and a previous pose far from the
+    // query's (another training pose)
+    TwoBarFixture f;
+    const ModelView& mv = f.view.model;
+    REQUIRE(mv.n <= kMaxCoarseCandidates);
+    EstimatorConfig cfg;
+    cfg.method = EstimateMethod::kPartKnn;
+    cfg.filter = false;
+    cfg.coarse_candidates = kMaxCoarseCandidates;
+    cfg.coarser_candidates = 0;
+    auto plain = std::make_unique<Estimator>();
+    REQUIRE(plain->init(f.view, cfg).ok());
+    auto base = std::make_unique<Estimate>();
+    for (const float bits : {30.0f, 300.0f, 3000.0f}) {
+      CAPTURE(bits);
+      cfg.continuity_bits = bits;
+      REQUIRE(f.estimator->init(f.view, cfg).ok());
+      int32_t moved = 0, queries = 0;
+      for (int32_t j = 0; j < mv.n; j += 11) {
+        CAPTURE(j);
+        const uint64_t* packed = mv.packed_images + int64_t(j) * mv.words_per_image;
+        const int32_t other = (j + mv.n / 2) % mv.n;
+        const float* previous = mv.training_poses + int64_t(other) * mv.pose_dim;
+        REQUIRE(f.estimator->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *f.estimate,
+                                                  previous).ok());
+        // Then part 0's neighbours are the test's own choice: the k of least masked distance
+        // + bits x squared distance of part 0's joint from the previous pose, nearest first
+        const int32_t first = static_cast<int32_t>(mv.parts[0].first_joint) * 6;
+        const int32_t end = first + static_cast<int32_t>(mv.parts[0].joint_count) * 6;
+        struct Scored {
+          float cost;
+          uint32_t distance;
+          int32_t index;
+        };
+        std::vector<Scored> all;
+        for (int32_t i = 0; i < mv.n; ++i) {
+          if (i == j) continue;
+          const uint32_t d = hamming_masked(packed, mv.packed_images + int64_t(i) * mv.words_per_image, mv.part_masks,
+                                            mv.words_per_image);
+          float moved_sq = 0;
+          for (int32_t c = first; c < end; ++c) {
+            const float delta = mv.training_poses[int64_t(i) * mv.pose_dim + c] - previous[c];
+            moved_sq += delta * delta;
+          }
+          all.push_back({static_cast<float>(d) + bits * moved_sq, d, i});
+        }
+        std::sort(all.begin(), all.end(), [](const Scored& a, const Scored& b) {
+          return a.cost < b.cost || (a.cost == b.cost && (a.distance < b.distance || (a.distance == b.distance && a.index < b.index)));
+        });
+        std::vector<Scored> chosen(all.begin(), all.begin() + mv.k);
+        std::sort(chosen.begin(), chosen.end(), [](const Scored& a, const Scored& b) {
+          return a.distance < b.distance || (a.distance == b.distance && a.index < b.index);
+        });
+        REQUIRE(f.estimate->k == mv.k);
+        for (int32_t i = 0; i < mv.k; ++i) CHECK(f.estimate->neighbours[i] == chosen[static_cast<size_t>(i)].index);
+        // (neighbour_hamming[0] holds the parts' sum, the confidence's term)
+        for (int32_t i = 1; i < mv.k; ++i) CHECK(f.estimate->neighbour_hamming[i] == chosen[static_cast<size_t>(i)].distance);
+        // ... and without a previous pose it is the plain estimate
+        REQUIRE(plain->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *base).ok());
+        const double to_previous = std::abs(joint_angle(*f.estimate, 0) - std::atan2(previous[1], previous[0]));
+        const double plain_to_previous = std::abs(joint_angle(*base, 0) - std::atan2(previous[1], previous[0]));
+        if (bits == 3000.0f && plain_to_previous > 0.2) {  // a previous pose far from where the image alone puts the limb
+          moved += to_previous < plain_to_previous - 1e-3 ? 1 : 0;
+          ++queries;
+        }
+        REQUIRE(f.estimator->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *f.estimate).ok());
+        for (int c = 0; c < 12; ++c) CHECK(f.estimate->pose[c] == base->pose[c]);
+      }
+      // (and at the largest weight it leans, whenever the previous pose is far)
+      if (bits == 3000.0f) {
+        REQUIRE(queries > 3);
+        CHECK(moved == queries);
+      }
+    }
+  }
+
+  TEST_CASE("estimate() keeps the previous pose for the continuity prior while the triggers run on, and drops it after a gap") {
+    // Given the continuity prior and three scenes
+    TwoBarFixture f;
+    EstimatorConfig cfg;
+    cfg.method = EstimateMethod::kPartKnn;
+    cfg.filter = false;
+    cfg.continuity_bits = 300;
+    REQUIRE(f.estimator->init(f.view, cfg).ok());
+    auto reference = std::make_unique<Estimator>();
+    REQUIRE(reference->init(f.view, cfg).ok());
+    const std::vector<test::Mask> a = test::two_bar_scene(0.3, 1.2), b = test::two_bar_scene(0.8, 0.7),
+                                  c = test::two_bar_scene(1.3, 0.2);
+    const FrameView fa[2] = {a[0].view(), a[1].view()}, fb[2] = {b[0].view(), b[1].view()}, fc[2] = {c[0].view(), c[1].view()};
+    auto first = std::make_unique<Estimate>(), expected = std::make_unique<Estimate>();
+    const ModelView& mv = f.view.model;
+    // When trigger 2 follows trigger 1, 10 ms later
+    REQUIRE(f.estimator->estimate(fa, 2, 1, 1'000'000'000, *first).ok());
+    REQUIRE(f.estimator->estimate(fb, 2, 2, 1'010'000'000, *f.estimate).ok());
+    // Then its estimate is the one with trigger 1's pose as the previous pose (and it differs from none)
+    REQUIRE(reference->estimate(fb, 2, 9, 1, *expected).ok());
+    std::vector<uint64_t> packed(reference->packed(), reference->packed() + mv.words_per_image);
+    REQUIRE(reference->estimate_from_packed(packed.data(), mv.words_per_image, EstimateMethod::kPartKnn, -1, *expected,
+                                            first->unfiltered_pose).ok());
+    for (int i = 0; i < 12; ++i) CHECK(f.estimate->unfiltered_pose[i] == expected->unfiltered_pose[i]);
+    REQUIRE(reference->estimate_from_packed(packed.data(), mv.words_per_image, EstimateMethod::kPartKnn, -1, *expected).ok());
+    bool differs = false;
+    for (int i = 0; i < 12; ++i) differs = differs || f.estimate->unfiltered_pose[i] != expected->unfiltered_pose[i];
+    CHECK(differs);
+    // And after a skipped trigger, a late one or reset_filter() there is no previous pose
+    auto fresh = std::make_unique<Estimator>();
+    REQUIRE(fresh->init(f.view, cfg).ok());
+    REQUIRE(fresh->estimate(fc, 2, 1, 1, *expected).ok());
+    REQUIRE(f.estimator->estimate(fc, 2, 4, 1'030'000'000, *f.estimate).ok());  // trigger 3 was lost
+    for (int i = 0; i < 12; ++i) CHECK(f.estimate->unfiltered_pose[i] == expected->unfiltered_pose[i]);
+    REQUIRE(f.estimator->estimate(fb, 2, 5, 1'030'000'000 + cfg.kalman.max_gap_ns + 1, *f.estimate).ok());  // too late
+    REQUIRE(fresh->init(f.view, cfg).ok());
+    REQUIRE(fresh->estimate(fb, 2, 1, 1, *expected).ok());
+    for (int i = 0; i < 12; ++i) CHECK(f.estimate->unfiltered_pose[i] == expected->unfiltered_pose[i]);
+    f.estimator->reset_filter();
+    REQUIRE(f.estimator->estimate(fa, 2, 6, 1'200'000'000, *f.estimate).ok());
+    REQUIRE(fresh->init(f.view, cfg).ok());
+    REQUIRE(fresh->estimate(fa, 2, 1, 1, *expected).ok());
+    for (int i = 0; i < 12; ++i) CHECK(f.estimate->unfiltered_pose[i] == expected->unfiltered_pose[i]);
+  }
+
+  TEST_CASE("init refuses a negative or non-finite continuity_bits and image_reg, naming the field") {
+    TwoBarFixture f;
+    EstimatorConfig cfg;
+    cfg.method = EstimateMethod::kPartKnn;
+    for (const float bad : {-1.0f, NAN, INFINITY}) {
+      cfg.continuity_bits = bad;
+      const Status st = f.estimator->init(f.view, cfg);
+      CHECK(st.code == StatusCode::kBadValue);
+      CHECK(std::string(st.field) == "config.continuity_bits");
+      CHECK_FALSE(f.estimator->initialised());
+    }
+    cfg.continuity_bits = 0;
+    for (const float bad : {-0.001f, 1.5f, NAN}) {
+      cfg.image_reg = bad;
+      const Status st = f.estimator->init(f.view, cfg);
+      CHECK(st.code == StatusCode::kBadValue);
+      CHECK(std::string(st.field) == "config.image_reg");
+    }
+    // A larger regulariser evens the weights out (towards 1/k); 0 keeps the model's
+    cfg.image_reg = 0;
+    cfg.filter = false;
+    REQUIRE(f.estimator->init(f.view, cfg).ok());
+    const ModelView& mv = f.view.model;
+    const uint64_t* packed = mv.packed_images + 5 * mv.words_per_image;
+    REQUIRE(f.estimator->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, 5, *f.estimate).ok());
+    float spread_model = 0, spread_large = 0;
+    for (int i = 0; i < f.estimate->k; ++i) spread_model += std::abs(f.estimate->neighbour_weights[i] - 1.0f / f.estimate->k);
+    cfg.image_reg = 1.0f;
+    REQUIRE(f.estimator->init(f.view, cfg).ok());
+    REQUIRE(f.estimator->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, 5, *f.estimate).ok());
+    for (int i = 0; i < f.estimate->k; ++i) spread_large += std::abs(f.estimate->neighbour_weights[i] - 1.0f / f.estimate->k);
+    CHECK(spread_large < 0.5f * spread_model);
+  }
+
   TEST_CASE("init checks coarse_candidates and coarser_candidates against k, each other and the capacities") {
     TwoBarFixture f;
     EstimatorConfig cfg;

@@ -78,9 +78,12 @@ TEST_SUITE("firmware.zero_allocation") {
     // Given a two-limb blob (two parts, fixed crops), or the same with both joints in one limb part
     // (the second hanging off the first, so part-knn aligns its twist), and the frames of 20 angle pairs
     bool limb = false;
+    float continuity_bits = 0;
     SUBCASE("two one-joint parts") { limb = false; }
     SUBCASE("one limb part") { limb = true; }
+    SUBCASE("two one-joint parts, the continuity prior on") { continuity_bits = 50; }
     CAPTURE(limb);
+    CAPTURE(continuity_bits);
     BlobContents contents = test::two_bar_model(150, 0.1, 1.5, 31);
     if (limb) test::join_two_bar_parts(contents, true);
     const std::vector<uint8_t> blob = write_blob(contents);
@@ -94,6 +97,7 @@ TEST_SUITE("firmware.zero_allocation") {
     const bool opened = open_blob(blob.data(), blob.size(), view).ok();
     EstimatorConfig cfg;
     cfg.method = EstimateMethod::kPartKnn;
+    cfg.continuity_bits = continuity_bits;
     const bool initialised = opened && view.model.part_count == (limb ? 1 : 2) && view.model.fixed_crop &&
                              g_estimator.init(view, cfg).ok() && g_estimator.limb_parts()[0] == limb;
     int ok_count = 0, status_count = 0;
@@ -109,7 +113,8 @@ TEST_SUITE("firmware.zero_allocation") {
       if (seq % 10 == 0 &&
           g_estimator.estimate_from_packed(view.model.packed_images + (seq % 150) * view.model.words_per_image,
                                            view.model.words_per_image, EstimateMethod::kPartKnn,
-                                           static_cast<int32_t>(seq % 150), g_estimate).ok())
+                                           static_cast<int32_t>(seq % 150), g_estimate,
+                                           continuity_bits > 0 ? view.model.training_poses : nullptr).ok())
         ++ok_count;
     }
     set_allocation_counting(false);

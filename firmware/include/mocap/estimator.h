@@ -18,6 +18,7 @@
 #include "mocap/capacity.h"
 #include "mocap/coarse.h"
 #include "mocap/kalman.h"
+#include "mocap/knn.h"
 #include "mocap/pose.h"
 #include "mocap/preprocess.h"
 #include "mocap/status.h"
@@ -44,6 +45,9 @@ struct EstimatorConfig {
   uint8_t threshold = 1;   ///< mask pixel >= threshold is person (masks are 0 / nonzero)
   int32_t k = 0;           ///< image neighbours; 0 = the model's k
   int32_t k_out = 0;       ///< manifold neighbours; 0 = the model's k_out
+  /// Regulariser of the image neighbours' reconstruction weights (image-knn, part-knn, the
+  /// projection), times their Gram's trace; 0 = the model's reg (which the manifold weights keep).
+  float image_reg = 0;
   bool filter = true;      ///< run the Kalman filter in estimate() (never in estimate_from_packed)
   /// part-knn: each part's scan first keeps this many candidates on the 2×2-pooled bits
   /// (CoarseParts), then measures only those at full resolution; 0 = one exact full-resolution
@@ -53,6 +57,13 @@ struct EstimatorConfig {
   /// (CoarserParts) keeps this many candidates, and the 2×2 level measures only those; 0 = the
   /// 2×2 level scans every image. At least coarse_candidates, at most kMaxCoarserCandidates.
   int32_t coarser_candidates = 512;
+  /// part-knn with coarse_candidates > 0: the continuity prior. Each part's k neighbours are the
+  /// candidates of its coarse scan of least Hamming distance + continuity_bits × the squared
+  /// distance (pose units) of the candidate's part joints from the previous frame's pose: of
+  /// silhouettes that match about alike, the pose nearer the last one wins. 0 = the nearest
+  /// images, no prior. estimate() keeps the previous frame's unfiltered pose while the track runs
+  /// on (the filter's rule: the next sequence number, a time step in (0, kalman.max_gap_ns]).
+  float continuity_bits = 0;
   KalmanConfig kalman;
 };
 
@@ -140,13 +151,17 @@ class Estimator {
   /// From an already packed image (words = model words_per_image), without filtering and without
   /// touching the filter state, for the trainer and evaluator. `exclude_index` >= 0 leaves that
   /// training sample out of the image k-NN and the manifold k-NN (leave-one-out validation).
-  /// Returns out.status.
+  /// `previous_pose` (pose_dim floats, or nullptr): the previous frame's unfiltered pose for the
+  /// continuity prior (config.continuity_bits), which the caller keeps. Returns out.status.
   [[nodiscard]] Status estimate_from_packed(const uint64_t* packed, int32_t words,
                                             EstimateMethod method, int32_t exclude_index,
-                                            Estimate& out);
+                                            Estimate& out, const float* previous_pose = nullptr);
 
-  /// Forgets the filter's track.
-  void reset_filter() { filter_.reset(); }
+  /// Forgets the track: the filter's and the continuity prior's previous pose.
+  void reset_filter() {
+    filter_.reset();
+    has_previous_ = false;
+  }
 
   /// Parts that are limbs: two joints, the second hanging off the first with only inactive joints
   /// between them in the blob's skeleton (an arm's shoulder and elbow). part-knn blends a limb's
@@ -174,15 +189,22 @@ class Estimator {
   /// weighted mean of the neighbours' segment directions.
   void align_limb(int32_t part, const int32_t* index, const float* weights, float* pose) const;
   [[nodiscard]] Status run(const uint64_t* packed, EstimateMethod method, int32_t exclude_index,
-                           Estimate& out);
+                           Estimate& out, const float* previous_pose);
   /// The k_ nearest training images to `packed` (inside part `part`'s mask; -1 = whole image),
-  /// their reconstruction weights and residual.
+  /// their reconstruction weights and residual. With `previous_pose` (a part, coarse scan and
+  /// config.continuity_bits > 0) the continuity prior chooses the k_ among the coarse candidates.
   [[nodiscard]] Status neighbours_and_weights(const uint64_t* packed, int32_t part, int32_t exclude_index,
                                               int32_t* index, uint32_t* distance, float* weights,
-                                              float& residual_bits) const;
+                                              float& residual_bits, const float* previous_pose = nullptr) const;
+  /// The continuity prior's choice (config.continuity_bits): of `count` coarse candidates of part
+  /// `part`, the k_ of least exact masked distance + continuity_bits × squared pose distance of
+  /// the part's joints from previous_pose, nearest first. Returns how many (min(k_, count)).
+  int32_t continuity_neighbours(const uint64_t* packed, int32_t part, const HammingNeighbour* candidates, int32_t count,
+                                const float* previous_pose, HammingNeighbour* out) const;
   /// kPartKnn's per-part step: each part's joints of out.unfiltered_pose from its masked
   /// neighbours; out's image fields become the parts' (see Estimate).
-  [[nodiscard]] Status estimate_parts(const uint64_t* packed, int32_t exclude_index, Estimate& out) const;
+  [[nodiscard]] Status estimate_parts(const uint64_t* packed, int32_t exclude_index, Estimate& out,
+                                      const float* previous_pose) const;
   /// Joint rotations and directions of out.pose.
   void fill_joints(Estimate& out) const;
   /// out.distance_score and out.confidence from out's distances and calibration_.
@@ -195,6 +217,12 @@ class Estimator {
   bool initialised_ = false;
   int32_t k_ = 0;
   int32_t k_out_ = 0;
+  float image_reg_ = 0;  ///< config.image_reg or the model's reg (init)
+  /// estimate()'s track for the continuity prior: the last unfiltered pose and its trigger.
+  bool has_previous_ = false;
+  uint64_t previous_sequence_ = 0;
+  uint64_t previous_timestamp_ns_ = 0;
+  float previous_pose_[kMaxPoseDim] = {};
   int32_t joint_count_ = 0;
   bool has_rest_directions_ = false;
   bool parts_cover_all_ = false;  ///< every active joint is in a part: part-knn needs no whole-image scan

@@ -83,6 +83,10 @@ struct EvalEstimatorOptions {
   int32_t k = 0;  ///< image neighbours; 0 = the blob's
   int32_t coarse_candidates = EstimatorConfig{}.coarse_candidates;  ///< part-knn's coarse scan; 0 = exact
   int32_t coarser_candidates = EstimatorConfig{}.coarser_candidates;  ///< its 4×4 first scan; 0 = none
+  float image_reg = 0;  ///< the image neighbours' weights' regulariser; 0 = the blob's reg
+  /// part-knn's continuity prior (EstimatorConfig::continuity_bits): each test pose's estimate
+  /// takes the previous one's as its previous pose, so the test set must be a clip in order.
+  float continuity_bits = 0;
 };
 EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out = 0,
                                const sim::Body* body = nullptr, const EvalEstimatorOptions& estimator = {});
