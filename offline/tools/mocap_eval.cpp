@@ -139,11 +139,13 @@ int main(int argc, char** argv) {
                  "regulariser (x the Gram's trace) of the image neighbours' weights (0 = the blob's reg)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
-  app.add_option("--continuity-bits", estimator_options.continuity_bits,
+  float continuity_bits = -1;  // unset: the firmware's default on clips, none on other sets
+  app.add_option("--continuity-bits", continuity_bits,
                  "part-knn on a clip: the continuity prior, Hamming bits per squared pose unit from the previous "
-                 "frame's estimate (0 = none)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
+                 "frame's estimate (0 = none; default: the firmware's, " +
+                     std::to_string(static_cast<int>(EstimatorConfig{}.continuity_bits)) +
+                     ", on clips, as the device runs; none on other test sets, whose poses are unrelated)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--json", json_path, "write the summary as JSON to FILE");
   app.add_option("--per-pose-csv", per_pose_csv_path, "multi-joint sets: write every test pose's per-joint geodesic "
                                                       "error (deg), segment-end distance (mm), bone direction error "
@@ -217,8 +219,10 @@ int main(int argc, char** argv) {
     }
     if (!filter_config_text.empty()) filter = true;
     const KalmanConfig filter_config = parse_kalman_config(filter_config_text);
-    if (estimator_options.continuity_bits > 0 && !(pose_set.frame_time_s > 0))
+    const bool clip = pose_set.frame_time_s > 0;
+    if (continuity_bits > 0 && !clip)
       throw sim::Error("--continuity-bits: test set '" + test_spec + "' is not a clip (no frame time); use bvh:FILE[:stride]");
+    estimator_options.continuity_bits = continuity_bits >= 0 ? continuity_bits : clip ? EstimatorConfig{}.continuity_bits : 0.0f;
     if (filter && !(pose_set.frame_time_s > 0))
       throw sim::Error("--filter: test set '" + test_spec + "' is not a clip (no frame time); use bvh:FILE[:stride]");
     const RenderSetOptions render_options = blob_preprocessing(blob.model);  // the blob's own preprocessing
@@ -312,6 +316,8 @@ int main(int argc, char** argv) {
             part_json += (a ? ", " : "") + std::to_string(nearest_part_joint_deg[a]);
           part_json += "]";
         }
+        if (r.method == EvalMethod::kPartKnn)
+          part_json += ", \"continuity_bits\": " + std::to_string(estimator_options.continuity_bits);
         joint_json = fb + (", \"nearest_training_pose_deg\": " + std::to_string(nearest_pose_deg) + part_json + ", \"joints\": " + names + "], \"mean_joint_geodesic_deg\": " + deg +
                            "], \"mean_segment_end_mm\": " + mm + "], \"mean_joint_direction_deg\": " + dir +
                            "], \"mean_joint_twist_deg\": " + twist + "]");

@@ -141,6 +141,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   EvalEstimatorOptions estimator_options;
+  estimator_options.continuity_bits = EstimatorConfig{}.continuity_bits;  // clips only: the device's default
   app.add_option("--continuity-bits", estimator_options.continuity_bits,
                  "part-knn: the continuity prior over each clip (as mocap-eval's; 0 = none)")
       ->check(CLI::NonNegativeNumber)

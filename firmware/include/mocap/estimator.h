@@ -63,7 +63,10 @@ struct EstimatorConfig {
   /// silhouettes that match about alike, the pose nearer the last one wins. 0 = the nearest
   /// images, no prior. estimate() keeps the previous frame's unfiltered pose while the track runs
   /// on (the filter's rule: the next sequence number, a time step in (0, kalman.max_gap_ns]).
-  float continuity_bits = 0;
+  /// 50 was chosen on protocol B's three left-out train clips, 30 Hz, four cameras (pooled
+  /// 5.30 → 5.07°; 10 / 30 / 100: 5.13 / 5.10 / 5.18°; a constant-velocity prediction instead
+  /// of the last pose was worse): docs/protocol_b.md, session 8.
+  float continuity_bits = 50;
   KalmanConfig kalman;
 };
 
