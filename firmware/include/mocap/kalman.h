@@ -10,18 +10,18 @@
 
 namespace mocap {
 
-// The defaults were chosen for protocol B's default method (part-knn) on clips left out of
-// training: three models, each trained without one CMU train clip (docs/protocol_b.md's folds),
-// run over that clip at 30 Hz by mocap-tune-filter. Only the ratio acceleration_psd /
-// measurement_std² (here 3500 / s³) changes the steady-state gain. Of a grid in steps of √2 it is
-// the one of least mean error among those that halve every left-out clip's jitter (worst clip
-// 0.47×; pooled 0.45× for -0.16°). Until session 8 the criterion was the least jitter within
-// +0.5° on the train clips' own unseen frames, which sit between training frames and are far
-// easier than new motion; it chose 2500 / s³, which cost +0.60° on the held-out clips.
-// Grid and held-out figures: docs/temporal.md.
+// The defaults were chosen for protocol B's default method (part-knn, with its continuity prior)
+// on clips left out of training: three models, each trained without one CMU train clip
+// (docs/protocol_b.md's folds), run over that clip at 30 Hz by mocap-tune-filter. Only the ratio
+// acceleration_psd / measurement_std² (here 2500 / s³) changes the steady-state gain. Of a grid in
+// steps of √2 it is the one of least mean error among those that halve every left-out clip's
+// jitter (worst clip 0.48×; pooled 0.43× for +0.06°; the next step, 3500 / s³, leaves one clip
+// at 0.51×). Until session 8 the criterion was the least jitter within +0.5° on the train clips'
+// own unseen frames, which sit between training frames and are far easier than new motion; it
+// chose the same ratio. Grid and held-out figures: docs/temporal.md.
 struct KalmanConfig {
   float measurement_std = 0.02f;        ///< per component, pose units
-  float acceleration_psd = 1.4f;        ///< white-acceleration spectral density, pose units² / s³
+  float acceleration_psd = 1.0f;        ///< white-acceleration spectral density, pose units² / s³
   uint64_t max_gap_ns = 100'000'000;    ///< a longer time gap (or a sequence jump) resets the filter
 };
 
