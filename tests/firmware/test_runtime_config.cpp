@@ -28,6 +28,7 @@ TEST_SUITE("runtime config file") {
                                         "trigger-rate-hz = 30\n"
                                         "camera = files:/data/run:f_%04d_c%d.pgm\n"
                                         "filter = off\n"
+                                        "continuity = off\n"
                                         "sync-window-ms = 12.5\n");
     DaemonOptions options;
     std::string error;
@@ -39,6 +40,7 @@ TEST_SUITE("runtime config file") {
     CHECK(options.camera_directory == "/data/run");
     CHECK(options.camera_pattern == "f_%04d_c%d.pgm");
     CHECK_FALSE(options.filter);
+    CHECK_FALSE(options.continuity);
     CHECK(options.sync_window_ms == 12.5);
   }
 

@@ -149,6 +149,8 @@ bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::stri
     }
   } else if (key == "filter") {
     return parse_on_off(key, value, o.filter, error);
+  } else if (key == "continuity") {
+    return parse_on_off(key, value, o.continuity, error);
   } else if (key == "output") {
     if (value.rfind("udp:", 0) == 0) {
       std::string host;
@@ -341,6 +343,8 @@ std::string daemon_usage() {
          "                         stops mocapd with an error\n"
          "  --frames N             stop after N triggers (default 0 = until the input ends)\n"
          "  --filter on|off        constant-velocity Kalman filter on the pose (default on)\n"
+         "  --continuity on|off    part-knn: among silhouettes that match about alike, prefer the\n"
+         "                         pose nearer the previous trigger's (default on)\n"
          "  --method out-of-sample|image-knn|part-knn\n"
          "                         estimator (default: the blob's, chosen by the trainer;\n"
          "                         part-knn needs a blob with parts, e.g. mocap-train --protocol B)\n"
@@ -669,6 +673,7 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
   }
   EstimatorConfig estimator_config;
   estimator_config.filter = options.filter;
+  if (!options.continuity) estimator_config.continuity_bits = 0.0f;
   // Unless told otherwise, the method the trainer chose for this blob.
   estimator_config.method = options.method.empty()       ? Estimator::default_method(blob)
                             : options.method == "image-knn" ? EstimateMethod::kImageKnn
@@ -859,11 +864,12 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
   }
   std::fprintf(stderr,
                "mocapd: blob %s (n=%d m=%d d=%d P=%d k=%d k_out=%d), method %s%s, camera %s, trigger %s, "
-               "filter %s\n",
+               "filter %s, continuity %s\n",
                options.blob.c_str(), blob.model.n, blob.model.m, blob.model.d,
                blob.model.pose_dim, blob.model.k, blob.model.k_out, estimate_method_name(estimator_config.method),
                options.method.empty() ? " (the blob's default)" : "", options.camera.c_str(),
-               options.trigger.c_str(), options.filter ? "on" : "off");
+               options.trigger.c_str(), options.filter ? "on" : "off",
+               estimator_config.continuity_bits > 0.0f ? "on" : "off");
   // Last step of start-up (everything is allocated and touched): the real-time settings, so a
   // page fault or a late wake-up cannot land in the trigger loop.
   if (options.cpu >= 0) {

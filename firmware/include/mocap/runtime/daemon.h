@@ -44,6 +44,8 @@ struct DaemonOptions {
   uint32_t camera_timeout_ms = 1000;   ///< key "camera-timeout-ms": v4l2 stall = camera stopped
   uint64_t frames = 0;             ///< key "frames": stop after N triggers; 0 = until input ends
   bool filter = true;              ///< key "filter": on | off
+  bool continuity = true;          ///< key "continuity": on | off, part-knn's continuity prior
+                                   ///< (EstimatorConfig::continuity_bits; off = 0)
   std::string output = "stdout";   ///< key "output": stdout | udp:HOST:PORT
   double sync_window_ms = -1;      ///< key "sync-window-ms": late-frame window; <0 = auto
                                    ///< (one trigger period; 100 ms for gpio-in; no time check

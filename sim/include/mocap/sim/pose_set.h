@@ -51,6 +51,14 @@ struct PoseSet {
 ///    clips' frames (cmu_12_03 all, cmu_02_10 91 %); this rule keeps 97.5 % (about 43 % of the
 ///    candidates kept, against 24 %). Chosen on the same folds (docs/protocol_b.md, session 7).
 ///    The trainer refuses held-out clips here as everywhere.
+///  - "upper-body-elbow-near:N:seed:JITTER_DEG:FILE[:stride]": "upper-body-elbow" with each arm
+///    drawn around the clips' instead of uniformly: a clip frame picked at random per arm (so the
+///    arms mix), its upper arm's direction moved uniformly within a cap of JITTER_DEG, its twist
+///    and elbow flexion by up to ±JITTER_DEG (the flexion reflected into 0..145°); the elbow's
+///    hinge and roll line, the swing cone and the contact rule as "upper-body-elbow". Protocol B
+///    draws a quarter of its sampled arms this way, 20° around the train clips: denser where
+///    people's arms go, without giving up the uniform coverage of the rest (half near the clips
+///    cost the fold whose clip is unlike the others 1.0°; docs/protocol_b.md, session 8).
 ///  - "bvh:FILE[:stride]": every stride-th frame of a clip retargeted onto the body (Retargeter),
 ///    root pinned: zero translation and identity rotation, so the body faces +Z as the rigs expect.
 ///    Active joints: every mapped body joint but the root. Held-out clips are accepted here; the
