@@ -206,8 +206,9 @@ int main(int argc, char** argv) {
     // neighbours each coarse run found.
     struct Run {
       EstimateMethod method;
-      const char* variant;  // "", "-2x2" (no 4×4 level) or "-exact"
+      const char* variant;  // "", "-2x2" (no 4×4 level), "-exact" or "-continuity"
       int32_t coarse_candidates, coarser_candidates;
+      bool continuity = false;  // the previous frame's estimate as the continuity prior's pose, as on the device
     };
     EstimatorConfig defaults;
     defaults.coarser_candidates = coarser_candidates;
@@ -222,6 +223,7 @@ int main(int argc, char** argv) {
     const Run runs[] = {{EstimateMethod::kOutOfSample, "", defaults.coarse_candidates, defaults.coarser_candidates},
                         {EstimateMethod::kImageKnn, "", defaults.coarse_candidates, defaults.coarser_candidates},
                         {EstimateMethod::kPartKnn, "", defaults.coarse_candidates, defaults.coarser_candidates},
+                        {EstimateMethod::kPartKnn, "-continuity", defaults.coarse_candidates, defaults.coarser_candidates, true},
                         {EstimateMethod::kPartKnn, "-2x2", defaults.coarse_candidates, 0},
                         {EstimateMethod::kPartKnn, "-exact", 0, 0}};
     for (const Run& run : runs) {
@@ -235,15 +237,18 @@ int main(int argc, char** argv) {
         if (!g_estimator.init(view, config).ok()) return 1;
       }
       std::vector<double> total_us;
+      static float previous_pose[kMaxPoseDim] = {};
       for (int32_t f = -20; f < frames; ++f) {  // 20 warm-up frames; queries spread over the set
         const int32_t i = static_cast<int32_t>((static_cast<int64_t>(f + 20) * 7919) % n);
         const uint64_t* packed = view.model.packed_images + static_cast<int64_t>(i) * words;
         const auto t0 = Clock::now();
-        const bool ok = g_estimator.estimate_from_packed(packed, words, method, i, g_estimate).ok();
+        const bool ok =
+            g_estimator.estimate_from_packed(packed, words, method, i, g_estimate, run.continuity ? previous_pose : nullptr).ok();
         const auto t1 = Clock::now();
         if (!ok) ++failures;
+        std::copy(g_estimate.unfiltered_pose, g_estimate.unfiltered_pose + view.model.pose_dim, previous_pose);
         if (f >= 0) total_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
-        if (f >= 0 && method == EstimateMethod::kPartKnn) {
+        if (f >= 0 && method == EstimateMethod::kPartKnn && !run.continuity) {
           if (!exact) {
             coarse_neighbours[coarse_run].emplace_back();
             if (ok) coarse_neighbours[coarse_run].back().assign(g_estimate.neighbours, g_estimate.neighbours + g_estimate.k);
