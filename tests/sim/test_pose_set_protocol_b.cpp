@@ -46,6 +46,20 @@ double reference_twist(const Eigen::Quaterniond& q, const Eigen::Vector3d& axis)
   return a;
 }
 
+// One side's shoulder and elbow joints and rest upper-arm and forearm directions (from the rest
+// joint heads; the test's own).
+struct RestArm {
+  int32_t shoulder, elbow;
+  Eigen::Vector3d upper, fore;
+};
+RestArm rest_arm_of(const Body& body, const std::string& side) {
+  const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
+  const int32_t shoulder = body.skeleton.find("upperarm01." + side);
+  const int32_t elbow = body.skeleton.find("lowerarm01." + side);
+  const int32_t wrist = body.skeleton.find("wrist." + side);
+  return {shoulder, elbow, (heads[elbow] - heads[shoulder]).normalized(), (heads[wrist] - heads[elbow]).normalized()};
+}
+
 TEST_SUITE("pose_set") {
   TEST_CASE("an upper-body clip set keeps the clip's shoulder and elbow rotations and puts every other joint at rest") {
     const Body& body = default_body();
@@ -198,11 +212,7 @@ TEST_SUITE("pose_set") {
     const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
     for (const char* side : {"L", "R"}) {
       CAPTURE(side);
-      const int32_t shoulder = body.skeleton.find(std::string("upperarm01.") + side);
-      const int32_t elbow = body.skeleton.find(std::string("lowerarm01.") + side);
-      const int32_t wrist = body.skeleton.find(std::string("wrist.") + side);
-      const Eigen::Vector3d upper = (heads[elbow] - heads[shoulder]).normalized();
-      const Eigen::Vector3d fore = (heads[wrist] - heads[elbow]).normalized();
+      const auto [shoulder, elbow, upper, fore] = rest_arm_of(body, side);
       // The clip's forearm directions (upper arm's frame) span a plane through the elbow that holds
       // the upper arm: its normal n is the clip's hinge.
       // Their roll about the forearm is a line in the bend (least squares, the test's own).
@@ -295,14 +305,9 @@ TEST_SUITE("pose_set") {
     const PoseSet uniform = make_pose_set("upper-body-elbow:300:5:" + k_clip_02_01 + ":4", body);
     REQUIRE(exact.poses.size() == 300);
     CHECK(exact.active_joints == uniform.active_joints);
-    const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
     for (const char* side : {"L", "R"}) {
       CAPTURE(side);
-      const int32_t shoulder = body.skeleton.find(std::string("upperarm01.") + side);
-      const int32_t elbow = body.skeleton.find(std::string("lowerarm01.") + side);
-      const int32_t wrist = body.skeleton.find(std::string("wrist.") + side);
-      const Eigen::Vector3d upper = (heads[elbow] - heads[shoulder]).normalized();
-      const Eigen::Vector3d fore = (heads[wrist] - heads[elbow]).normalized();
+      const auto [shoulder, elbow, upper, fore] = rest_arm_of(body, side);
       // (an arm in the sampler's terms: direction, twist about the rest upper arm, bend from straight)
       struct Terms {
         Eigen::Vector3d direction;
