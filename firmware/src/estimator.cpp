@@ -175,8 +175,8 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
     tile_ptrs[cam] = tiles_[cam];
   }
   pack_tiles(tile_ptrs, m, packed_, model_.bit_order);
-  const bool continues = has_previous_ && sequence == previous_sequence_ + 1 && timestamp_ns > previous_timestamp_ns_ &&
-                         timestamp_ns - previous_timestamp_ns_ <= config_.kalman.max_gap_ns;
+  const bool continues = has_previous_ && track_continues(previous_sequence_, previous_timestamp_ns_, sequence,
+                                                          timestamp_ns, config_.kalman.max_gap_ns);
   Status st = run(packed_, config_.method, -1, out, continues ? previous_pose_ : nullptr);
   if (!st.ok()) return st;
   for (int32_t c = 0; c < model_.pose_dim; ++c) previous_pose_[c] = out.unfiltered_pose[c];

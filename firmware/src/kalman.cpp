@@ -25,9 +25,8 @@ bool ConstantVelocityFilter::configure(const KalmanConfig& config, int32_t dim) 
 bool ConstantVelocityFilter::update(const float* measurement, uint64_t sequence,
                                     uint64_t timestamp_ns, float* out) {
   const float r = config_.measurement_std * config_.measurement_std;
-  const bool reset = !has_state_ || sequence != last_sequence_ + 1 ||
-                     timestamp_ns <= last_timestamp_ns_ ||
-                     timestamp_ns - last_timestamp_ns_ > config_.max_gap_ns;
+  const bool reset =
+      !has_state_ || !track_continues(last_sequence_, last_timestamp_ns_, sequence, timestamp_ns, config_.max_gap_ns);
   if (reset) {
     for (int32_t i = 0; i < dim_; ++i) {
       value_[i] = measurement[i];

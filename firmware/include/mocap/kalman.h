@@ -25,6 +25,15 @@ struct KalmanConfig {
   uint64_t max_gap_ns = 100'000'000;    ///< a longer time gap (or a sequence jump) resets the filter
 };
 
+/// A track goes on from (last_sequence, last_timestamp_ns) to a trigger when it is the next one
+/// and its time step is in (0, max_gap_ns]: the filter's rule, and the continuity prior's
+/// (EstimatorConfig::continuity_bits).
+inline bool track_continues(uint64_t last_sequence, uint64_t last_timestamp_ns, uint64_t sequence,
+                            uint64_t timestamp_ns, uint64_t max_gap_ns) {
+  return sequence == last_sequence + 1 && timestamp_ns > last_timestamp_ns &&
+         timestamp_ns - last_timestamp_ns <= max_gap_ns;
+}
+
 class ConstantVelocityFilter {
  public:
   /// Sets the configuration and the dimension (1..kMaxPoseDim), and resets. False (nothing
