@@ -215,6 +215,12 @@ Eigen::Quaterniond elbow_rotation(const Arm& arm, double flexion_rad) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(flexion_rad - arm.rest_flexion_rad, arm.hinge_axis));
 }
 
+// An elbow's bend from straight: the angle between the upper arm and the forearm that the elbow's
+// local rotation turns (in the upper arm's frame), the sampler's flexion.
+double elbow_bend_rad(const Arm& arm, const Eigen::Quaterniond& elbow) {
+  return std::acos(std::clamp((elbow * arm.fore_direction).dot(arm.upper_direction), -1.0, 1.0));
+}
+
 struct SizeAndSeed {
   int32_t count = 0;
   uint64_t seed = 1;
@@ -569,8 +575,7 @@ ElbowPrior fit_elbow_prior(const std::string& spec, const PoseSet& clips, const 
       const Eigen::Quaterniond e = p.local_rotation[static_cast<size_t>(arm.elbow)];
       const Eigen::Vector3d v = e * arm.fore_direction;
       scatter += v * v.transpose();
-      const double bend = std::acos(std::clamp(v.dot(arm.upper_direction), -1.0, 1.0));
-      const Eigen::Vector2d row(1.0, bend);
+      const Eigen::Vector2d row(1.0, elbow_bend_rad(arm, e));
       normal += row * row.transpose();
       moment += row * twist_about(e, arm.fore_direction);
     }
@@ -609,9 +614,8 @@ PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, c
         // The sampler's own terms (upper_body_set): the swing's direction, the twist about the
         // rest upper arm behind it, and the forearm's angle from straight in the upper arm's frame.
         const Eigen::Quaterniond s = p.local_rotation[static_cast<size_t>(arm.shoulder)];
-        const Eigen::Vector3d v = p.local_rotation[static_cast<size_t>(arm.elbow)] * arm.fore_direction;
         near.arms[side].push_back({s * arm.upper_direction, twist_about(s, arm.upper_direction),
-                                   std::acos(std::clamp(v.dot(arm.upper_direction), -1.0, 1.0))});
+                                   elbow_bend_rad(arm, p.local_rotation[static_cast<size_t>(arm.elbow)])});
       }
     }
   }
