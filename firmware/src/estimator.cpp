@@ -163,6 +163,7 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
   out.sequence = sequence;
   out.timestamp_ns = timestamp_ns;
   out.filter_reset = false;
+  out.smoothed_valid = false;
   if (!initialised_) return out.status = make_status(StatusCode::kNotInitialised, "estimator");
   if (frames == nullptr) return out.status = make_status(StatusCode::kInvalidArgument, "frames");
   if (m != model_.m) return out.status = make_status(StatusCode::kBadValue, "frame count m", m, model_.m);
@@ -191,14 +192,18 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
       filter_.reset();
       out.filter_reset = filter_.update(out.unfiltered_pose, sequence, timestamp_ns, out.pose);
     }
+    out.smoothed_valid = filter_.smoothed(out.smoothed_pose, &out.smoothed_sequence, &out.smoothed_timestamp_ns) &&
+                         project_pose(model_.pose_encoding, model_.pose_dim, out.smoothed_pose);
+    if (out.smoothed_valid) fill_joints(out.smoothed_pose, out.smoothed_joint_rotations, out.smoothed_joint_directions);
   }
-  fill_joints(out);
+  fill_joints(out.pose, out.joint_rotations, out.joint_directions);
   return out.status;
 }
 
 Status Estimator::estimate_from_packed(const uint64_t* packed, int32_t words, EstimateMethod method,
                                        int32_t exclude_index, Estimate& out, const float* previous_pose) {
   out.filter_reset = false;
+  out.smoothed_valid = false;
   if (!initialised_) return out.status = make_status(StatusCode::kNotInitialised, "estimator");
   if (packed == nullptr) return out.status = make_status(StatusCode::kInvalidArgument, "packed");
   if (words != model_.words_per_image)
@@ -208,7 +213,7 @@ Status Estimator::estimate_from_packed(const uint64_t* packed, int32_t words, Es
   if (!known_method(method, model_))
     return out.status = make_status(StatusCode::kBadValue, "method", static_cast<int64_t>(method), model_.part_count > 0 ? 2 : 1);
   const Status st = run(packed, method, exclude_index, out, previous_pose);
-  if (st.ok()) fill_joints(out);
+  if (st.ok()) fill_joints(out.pose, out.joint_rotations, out.joint_directions);
   return st;
 }
 
@@ -502,23 +507,23 @@ void Estimator::calibrate_confidence() {
   calibration_ = c;
 }
 
-void Estimator::fill_joints(Estimate& out) const {
+void Estimator::fill_joints(const float* pose, float (*rotations)[4], float (*directions)[3]) const {
   for (int32_t j = 0; j < joint_count_; ++j) {
     if (model_.pose_encoding == kPoseEncodingRot6d) {
       float r[9];
-      // out.pose is already projected, so Gram–Schmidt cannot fail here; identity if it did.
-      if (!rotation_from_rot6d(out.pose + 6 * j, r)) {
+      // The pose is already projected, so Gram–Schmidt cannot fail here; identity if it did.
+      if (!rotation_from_rot6d(pose + 6 * j, r)) {
         for (int i = 0; i < 9; ++i) r[i] = (i % 4 == 0) ? 1.0f : 0.0f;
       }
-      quaternion_from_rotation(r, out.joint_rotations[j]);
+      quaternion_from_rotation(r, rotations[j]);
       const float* rest = rest_bone_directions_[j];
       for (int row = 0; row < 3; ++row)
-        out.joint_directions[j][row] =
+        directions[j][row] =
             has_rest_directions_ ? r[row * 3] * rest[0] + r[row * 3 + 1] * rest[1] + r[row * 3 + 2] * rest[2] : 0.0f;
     } else {
-      for (int c = 0; c < 3; ++c) out.joint_directions[j][c] = out.pose[3 * j + c];
-      out.joint_rotations[j][0] = 1.0f;
-      out.joint_rotations[j][1] = out.joint_rotations[j][2] = out.joint_rotations[j][3] = 0.0f;
+      for (int c = 0; c < 3; ++c) directions[j][c] = pose[3 * j + c];
+      rotations[j][0] = 1.0f;
+      rotations[j][1] = rotations[j][2] = rotations[j][3] = 0.0f;
     }
   }
 }

@@ -16,6 +16,7 @@ bool ConstantVelocityFilter::configure(const KalmanConfig& config, int32_t dim) 
   if (!(config.measurement_std > 0.0f) || !std::isfinite(config.measurement_std)) return false;
   if (!(config.acceleration_psd > 0.0f) || !std::isfinite(config.acceleration_psd)) return false;
   if (config.max_gap_ns == 0) return false;
+  if (config.smoothing_lag < 0 || config.smoothing_lag > kMaxSmoothingLag) return false;
   config_ = config;
   dim_ = dim;
   has_state_ = false;
@@ -36,6 +37,8 @@ bool ConstantVelocityFilter::update(const float* measurement, uint64_t sequence,
     p00_ = r;
     p01_ = 0.0f;
     p11_ = kInitialRateVariance;
+    track_frames_ = 0;
+    remember(sequence, timestamp_ns, 0.0f, p00_, p01_, p11_);
   } else {
     const float dt = static_cast<float>(static_cast<double>(timestamp_ns - last_timestamp_ns_) * 1e-9);
     const float q = config_.acceleration_psd;
@@ -57,11 +60,74 @@ bool ConstantVelocityFilter::update(const float* measurement, uint64_t sequence,
     p00_ = (1.0f - k0) * pp00;
     p01_ = (1.0f - k0) * pp01;
     p11_ = pp11 - k1 * pp01;
+    remember(sequence, timestamp_ns, dt, pp00, pp01, pp11);
   }
   has_state_ = true;
   last_sequence_ = sequence;
   last_timestamp_ns_ = timestamp_ns;
   return reset;
+}
+
+void ConstantVelocityFilter::remember(uint64_t sequence, uint64_t timestamp_ns, float dt, float pp00, float pp01,
+                                      float pp11) {
+  if (config_.smoothing_lag == 0) return;
+  History& h = history_[history_next_];
+  h.sequence = sequence;
+  h.timestamp_ns = timestamp_ns;
+  h.dt = dt;
+  h.p00 = p00_;
+  h.p01 = p01_;
+  h.p11 = p11_;
+  h.pp00 = pp00;
+  h.pp01 = pp01;
+  h.pp11 = pp11;
+  for (int32_t i = 0; i < dim_; ++i) {
+    h.value[i] = value_[i];
+    h.rate[i] = rate_[i];
+  }
+  history_next_ = (history_next_ + 1) % (kMaxSmoothingLag + 1);
+  if (track_frames_ <= kMaxSmoothingLag) ++track_frames_;
+}
+
+bool ConstantVelocityFilter::smoothed(float* out, uint64_t* sequence, uint64_t* timestamp_ns) const {
+  const int32_t lag = config_.smoothing_lag;
+  if (lag == 0 || !has_state_ || track_frames_ < lag + 1) return false;
+  constexpr int32_t kSlots = kMaxSmoothingLag + 1;
+  const int32_t newest = (history_next_ + kSlots - 1) % kSlots;
+  // The RTS gain of each step back, C = P_k Fᵀ (P⁻_{k+1})⁻¹ with F = [1 dt; 0 1] the step from k
+  // to k+1: shared by every component, like the filter's gain.
+  float c[kMaxSmoothingLag][4];
+  for (int32_t s = 0; s < lag; ++s) {
+    const History& next = history_[(newest - s + kSlots) % kSlots];
+    const History& here = history_[(newest - s - 1 + kSlots) % kSlots];
+    const float dt = next.dt;
+    // P_k Fᵀ = [p00 + dt p01, p01; p01 + dt p11, p11].
+    const float a00 = here.p00 + dt * here.p01, a01 = here.p01;
+    const float a10 = here.p01 + dt * here.p11, a11 = here.p11;
+    const float det = next.pp00 * next.pp11 - next.pp01 * next.pp01;
+    if (!(det > 0.0f)) return false;
+    const float i00 = next.pp11 / det, i01 = -next.pp01 / det, i11 = next.pp00 / det;
+    c[s][0] = a00 * i00 + a01 * i01;
+    c[s][1] = a00 * i01 + a01 * i11;
+    c[s][2] = a10 * i00 + a11 * i01;
+    c[s][3] = a10 * i01 + a11 * i11;
+  }
+  for (int32_t i = 0; i < dim_; ++i) {
+    float value = history_[newest].value[i], rate = history_[newest].rate[i];
+    for (int32_t s = 0; s < lag; ++s) {
+      const History& next = history_[(newest - s + kSlots) % kSlots];
+      const History& here = history_[(newest - s - 1 + kSlots) % kSlots];
+      const float dv = value - (here.value[i] + next.dt * here.rate[i]);
+      const float dr = rate - here.rate[i];
+      value = here.value[i] + c[s][0] * dv + c[s][1] * dr;
+      rate = here.rate[i] + c[s][2] * dv + c[s][3] * dr;
+    }
+    out[i] = value;
+  }
+  const History& frame = history_[(newest - lag + kSlots) % kSlots];
+  if (sequence != nullptr) *sequence = frame.sequence;
+  if (timestamp_ns != nullptr) *timestamp_ns = frame.timestamp_ns;
+  return true;
 }
 
 }  // namespace mocap

@@ -83,7 +83,8 @@ Jitter pose_jitter(const Eigen::MatrixXd& poses, double frame_time_s, const std:
 }
 
 std::vector<float> filter_clip(const std::vector<float>& estimates, int32_t pose_dim, double frame_time_s,
-                               const KalmanConfig& config, const std::vector<uint64_t>& sequence, int32_t* resets) {
+                               const KalmanConfig& config, const std::vector<uint64_t>& sequence, int32_t* resets,
+                               std::vector<float>* smoothed) {
   if (pose_dim < 1 || estimates.size() % static_cast<size_t>(pose_dim) != 0)
     throw sim::Error("filter: " + std::to_string(estimates.size()) + " values are not rows of pose dim " +
                      std::to_string(pose_dim));
@@ -96,6 +97,11 @@ std::vector<float> filter_clip(const std::vector<float>& estimates, int32_t pose
     throw sim::Error("filter: configuration refused (" + format_kalman_config(config) + ", pose dim " +
                      std::to_string(pose_dim) + ")");
   std::vector<float> out(estimates.size());
+  // Which frame each smoothed output is for: its row, found by sequence number among the rows
+  // of the current track (rows of one track have consecutive numbers, so it is `lag` rows back).
+  if (smoothed != nullptr) smoothed->assign(estimates.size(), 0.0f);
+  std::vector<char> has_smoothed(smoothed != nullptr ? frames : 0, 0);
+  std::vector<float> row(static_cast<size_t>(pose_dim));
   int32_t restarts = 0;
   // Timestamps as the trigger would stamp them: one frame period per sequence number, from 1 s.
   const uint64_t base_ns = 1'000'000'000;
@@ -109,7 +115,22 @@ std::vector<float> filter_clip(const std::vector<float>& estimates, int32_t pose
       reset = filter.update(z, seq[f], t_ns, y);
     }
     restarts += reset ? 1 : 0;
+    uint64_t smoothed_sequence = 0;
+    if (smoothed != nullptr && filter.smoothed(row.data(), &smoothed_sequence, nullptr) &&
+        project_pose(kPoseEncodingRot6d, pose_dim, row.data())) {
+      const size_t back = static_cast<size_t>(seq[f] - smoothed_sequence);
+      if (back > f || seq[f - back] != smoothed_sequence)
+        throw sim::Error("filter: smoothed frame " + std::to_string(smoothed_sequence) + " is not in the clip");
+      std::copy(row.begin(), row.end(), smoothed->begin() + static_cast<std::ptrdiff_t>((f - back) * pose_dim));
+      has_smoothed[f - back] = 1;
+    }
   }
+  if (smoothed != nullptr)
+    for (size_t f = 0; f < frames; ++f)
+      if (!has_smoothed[f])
+        std::copy(out.begin() + static_cast<std::ptrdiff_t>(f * pose_dim),
+                  out.begin() + static_cast<std::ptrdiff_t>((f + 1) * pose_dim),
+                  smoothed->begin() + static_cast<std::ptrdiff_t>(f * pose_dim));
   if (resets != nullptr) *resets = restarts;
   return out;
 }
@@ -160,21 +181,29 @@ KalmanConfig parse_kalman_config(const std::string& text) {
     const std::string value = eq == std::string::npos ? std::string() : item.substr(eq + 1);
     char* end = nullptr;
     const double v = std::strtod(value.c_str(), &end);
+    if (key == "smoothing_lag") {
+      if (value.empty() || end == nullptr || *end != '\0' || !(v >= 0) || v > kMaxSmoothingLag || v != std::floor(v))
+        throw sim::Error("filter config: smoothing_lag = '" + value + "' (expected a whole number of frames, 0.." +
+                         std::to_string(kMaxSmoothingLag) + ")");
+      c.smoothing_lag = static_cast<int32_t>(v);
+      continue;
+    }
     if (value.empty() || end == nullptr || *end != '\0' || !std::isfinite(v) || !(v > 0))
       throw sim::Error("filter config: " + key + " = '" + value + "' (expected a positive number)");
     if (key == "measurement_std") c.measurement_std = static_cast<float>(v);
     else if (key == "acceleration_psd") c.acceleration_psd = static_cast<float>(v);
     else if (key == "max_gap_ms") c.max_gap_ns = static_cast<uint64_t>(std::llround(v * 1e6));
-    else throw sim::Error("filter config: unknown field '" + key + "' (measurement_std, acceleration_psd, max_gap_ms)");
+    else throw sim::Error("filter config: unknown field '" + key +
+                          "' (measurement_std, acceleration_psd, max_gap_ms, smoothing_lag)");
   }
   return c;
 }
 
 std::string format_kalman_config(const KalmanConfig& config) {
   char buf[160];
-  std::snprintf(buf, sizeof buf, "measurement_std=%g,acceleration_psd=%g,max_gap_ms=%g",
+  std::snprintf(buf, sizeof buf, "measurement_std=%g,acceleration_psd=%g,max_gap_ms=%g,smoothing_lag=%d",
                 static_cast<double>(config.measurement_std), static_cast<double>(config.acceleration_psd),
-                static_cast<double>(config.max_gap_ns) * 1e-6);
+                static_cast<double>(config.max_gap_ns) * 1e-6, static_cast<int>(config.smoothing_lag));
   return buf;
 }
 
@@ -186,7 +215,9 @@ ClipFilterReport filter_report(const BlobView& blob, const TrainingSet& test, do
   ClipFilterReport r;
   r.frames = test.n;
   r.frame_time_s = frame_time_s;
-  r.filtered_poses = filter_clip(unfiltered.estimates, pose_dim, frame_time_s, config, {}, &r.filter_resets);
+  r.smoothing_lag = config.smoothing_lag;
+  r.filtered_poses = filter_clip(unfiltered.estimates, pose_dim, frame_time_s, config, {}, &r.filter_resets,
+                                 config.smoothing_lag > 0 ? &r.smoothed_poses : nullptr);
   r.unfiltered = track_error(blob, unfiltered.estimates, test.poses);
   r.filtered = track_error(blob, r.filtered_poses, test.poses);
   using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -195,6 +226,11 @@ ClipFilterReport filter_report(const BlobView& blob, const TrainingSet& test, do
   r.jitter_filtered = pose_jitter(Eigen::Map<const RowMajor>(r.filtered_poses.data(), test.n, pose_dim).cast<double>(),
                                   frame_time_s);
   r.jitter_truth = pose_jitter(test.poses, frame_time_s);
+  if (config.smoothing_lag > 0) {
+    r.smoothed = track_error(blob, r.smoothed_poses, test.poses);
+    r.jitter_smoothed = pose_jitter(
+        Eigen::Map<const RowMajor>(r.smoothed_poses.data(), test.n, pose_dim).cast<double>(), frame_time_s);
+  }
   return r;
 }
 

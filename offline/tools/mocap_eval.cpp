@@ -353,16 +353,23 @@ int main(int argc, char** argv) {
                     f.filtered.mean_deg, f.unfiltered.mean_geodesic_deg, f.filtered.mean_geodesic_deg,
                     f.jitter_unfiltered.deg_per_frame2, f.jitter_filtered.deg_per_frame2, f.jitter_unfiltered.deg_per_s2,
                     f.jitter_filtered.deg_per_s2, f.jitter_truth.deg_per_frame2, f.jitter_truth.deg_per_s2);
-        char fb[640];
+        if (f.smoothing_lag > 0)
+          std::printf("  %-10s smoothed (%d frame%s later): mean_deg %.3f, geodesic_deg %.3f, jitter %.0f deg/s^2\n",
+                      eval_method_name(r.method), f.smoothing_lag, f.smoothing_lag == 1 ? "" : "s", f.smoothed.mean_deg,
+                      f.smoothed.mean_geodesic_deg, f.jitter_smoothed.deg_per_s2);
+        char fb[896];
         std::snprintf(fb, sizeof fb,
                       ", \"filter_config\": \"%s\", \"frame_time_s\": %.6g, \"mean_deg_filtered\": %.6g, "
                       "\"mean_geodesic_deg_filtered\": %.6g, \"jitter_deg_per_frame2\": %.6g, \"jitter_deg_per_s2\": %.6g, "
                       "\"jitter_filtered_deg_per_frame2\": %.6g, \"jitter_filtered_deg_per_s2\": %.6g, "
-                      "\"jitter_truth_deg_per_frame2\": %.6g, \"jitter_truth_deg_per_s2\": %.6g, \"filter_resets\": %d",
+                      "\"jitter_truth_deg_per_frame2\": %.6g, \"jitter_truth_deg_per_s2\": %.6g, \"filter_resets\": %d, "
+                      "\"smoothing_lag\": %d, \"mean_deg_smoothed\": %.6g, \"mean_geodesic_deg_smoothed\": %.6g, "
+                      "\"jitter_smoothed_deg_per_s2\": %.6g",
                       format_kalman_config(filter_config).c_str(), pose_set.frame_time_s, f.filtered.mean_deg,
                       f.filtered.mean_geodesic_deg, f.jitter_unfiltered.deg_per_frame2, f.jitter_unfiltered.deg_per_s2,
                       f.jitter_filtered.deg_per_frame2, f.jitter_filtered.deg_per_s2, f.jitter_truth.deg_per_frame2,
-                      f.jitter_truth.deg_per_s2, f.filter_resets);
+                      f.jitter_truth.deg_per_s2, f.filter_resets, f.smoothing_lag, f.smoothed.mean_deg,
+                      f.smoothed.mean_geodesic_deg, f.jitter_smoothed.deg_per_s2);
         filter_json = fb;
       }
       char buf[512];

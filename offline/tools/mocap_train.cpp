@@ -54,14 +54,15 @@ ProtocolDefaults protocol_defaults(const std::string& protocol) {
     // 36 500 sampled arms (n = 39 796 with the clips, inside kMaxN) and k = 24 at run time: both
     // chosen on the development clip (docs/protocol_b.md, sessions 5 and 6); part-knn's
     // coarse-to-fine scan from the 4×4-pooled bits keeps that n inside the latency budget. A
-    // quarter of the sampled arms are drawn around the clips' arms (within 20°), the rest
-    // uniformly: on the three folds that leave one train clip out, 5.30 → 4.74° (a half near
-    // the clips: 4.97°, and the jumping-jack clip, unlike the others, 1.0° worse; a quarter:
-    // 0.1° worse there, 0.3–1.3° better on the other two; docs/protocol_b.md, session 8).
+    // quarter of the sampled arms are drawn around the clips' arms (within 30°), the rest
+    // uniformly: on the three folds that leave one train clip out, 5.30 → 4.74° with a 20° cap
+    // (a half near the clips: 4.97°, and the jumping-jack clip, unlike the others, 1.0° worse; a
+    // quarter: 0.1° worse there, 0.3–1.3° better on the other two; docs/protocol_b.md, session 8),
+    // and with the continuity prior on, 4.57° (20°) → 4.49° (30°, better on two folds of three).
     // mu 0.01 and k_out 8 are what the training-set validation chose at n = 9296 (session 4);
     // they only steer out-of-sample, not part-knn, and validating 13 mu values again at this n
     // would add about 12 minutes to a 5-minute training.
-    return ProtocolDefaults{"upper-body-elbow:27375:1:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4+upper-body-elbow-near:9125:2:20:"
+    return ProtocolDefaults{"upper-body-elbow:27375:1:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4+upper-body-elbow-near:9125:2:30:"
                             MOCAP_DATA_DIR "/bvh/train/*.bvh:4+bvh-upper-body:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4",
                             MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 12, 8, 12, "mean", "upper-body", "sides", 24,
                             "0.01", 8};
@@ -121,7 +122,7 @@ int main(int argc, char** argv) {
                                          "left-arm:2000:1, k = 12, k_pose = 12, d = 3, k_out validated in 8..12, "
                                          "paper rig and shipped body; B = the upper body (issue 6): poses "
                                          "upper-body-elbow:27375:1 (elbow hinge and forearm roll from the train clips) + "
-                                         "upper-body-elbow-near:9125:2:20 (arms within 20° of the clips') + the shoulders "
+                                         "upper-body-elbow-near:9125:2:30 (arms within 30° of the clips') + the shoulders "
                                          "and elbows of data/bvh/train/*.bvh every 4th frame, d = 12, projection k = 24, "
                                          "four-camera ring, "
                                          "--crop upper-body, --parts sides, mu 0.01, k_out 8 (validated at n = 9296; --mu auto --k-out 0 "

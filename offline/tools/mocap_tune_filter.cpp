@@ -23,6 +23,7 @@
 #include "mocap/blob.h"
 #include "mocap/offline/evaluate.h"
 #include "mocap/offline/model_blob.h"
+#include "mocap/offline/npy.h"
 #include "mocap/offline/temporal.h"
 #include "mocap/pose.h"
 #include "mocap/sim/error.h"
@@ -67,6 +68,7 @@ struct Clip {
 struct Totals {
   double frames = 0, error_deg = 0, error_geodesic_deg = 0, error_filtered_deg = 0, error_filtered_geodesic_deg = 0;
   double terms = 0, jitter = 0, jitter_filtered = 0, jitter_truth = 0;
+  double error_smoothed_geodesic_deg = 0, jitter_smoothed = 0;
   void add(const ClipFilterReport& r) {
     frames += r.frames;
     error_deg += r.frames * r.unfiltered.mean_deg;
@@ -78,6 +80,8 @@ struct Totals {
     jitter += t * r.jitter_unfiltered.deg_per_s2;
     jitter_filtered += t * r.jitter_filtered.deg_per_s2;
     jitter_truth += t * r.jitter_truth.deg_per_s2;
+    error_smoothed_geodesic_deg += r.frames * r.smoothed.mean_geodesic_deg;
+    jitter_smoothed += t * r.jitter_smoothed.deg_per_s2;
   }
 };
 
@@ -120,11 +124,12 @@ void write_trace(const std::string& path, const BlobView& blob, const Clip& clip
 int main(int argc, char** argv) {
   CLI::App app{"mocap-tune-filter: jitter and error of clips with and without the temporal filter; a grid chooses its config"};
   std::string blob_path, clips_text, body_path = sim::default_body_path(), std_text, psd_text, config_text, json_path,
-                                     csv_path, trace_dir;
+                                     csv_path, trace_dir, dump_dir;
   double rate_hz = 30, max_increase_deg = 0.5, max_jitter_ratio = 0;
   int32_t threads = 2;
   std::string method_text = "oos";
   int32_t frame_offset = 0;
+  int32_t smoothing_lag = KalmanConfig{}.smoothing_lag;
   app.add_option("--blob", blob_path, "model blob from mocap-train")->required();
   app.add_option("--clips", clips_text, "comma list of BVH files (data/bvh/train/... to tune)")->required();
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
@@ -133,6 +138,10 @@ int main(int argc, char** argv) {
   app.add_option("--acceleration-psd", psd_text, "grid: comma list of KalmanConfig::acceleration_psd");
   app.add_option("--config", config_text, "one filter config, e.g. measurement_std=0.05,acceleration_psd=50 "
                                           "(default: the firmware defaults); no grid, report only");
+  app.add_option("--smoothing-lag", smoothing_lag, "grid: KalmanConfig::smoothing_lag of every config (the smoothed "
+                                                  "columns; the choice is on the causal filter)")
+      ->check(CLI::Range(0, kMaxSmoothingLag))
+      ->capture_default_str();
   app.add_option("--max-error-increase-deg", max_increase_deg, "grid: allowed rise of the mean geodesic error")
       ->capture_default_str();
   app.add_option("--max-jitter-ratio", max_jitter_ratio,
@@ -150,6 +159,9 @@ int main(int argc, char** argv) {
   app.add_option("--csv", csv_path, "write the grid rows as CSV to FILE (for plot_temporal.py)");
   app.add_option("--trace-dir", trace_dir, "write per-frame joint angles (truth, unfiltered, filtered) per clip, "
                                            "at the chosen (or given) config, to DIR/CLIP.csv");
+  app.add_option("--dump-dir", dump_dir, "write each clip's unfiltered estimates (float32) and truth (float64), "
+                                       "frames × pose_dim in the 6-D form, to DIR/CLIP_{estimates,truth}.npy: other "
+                                       "filters can be tried on them offline without rendering again");
   app.add_option("--frame-offset", frame_offset, "first clip frame (at the clip's own rate): with the blob trained on "
                                                  "bvh-upper-body:...:4, an offset of 1 takes only frames it never saw")
       ->capture_default_str()
@@ -217,6 +229,7 @@ int main(int argc, char** argv) {
           KalmanConfig c;
           c.measurement_std = static_cast<float>(s);
           c.acceleration_psd = static_cast<float>(q);
+          c.smoothing_lag = smoothing_lag;
           configs.push_back(c);
         }
     } else {
@@ -226,8 +239,8 @@ int main(int argc, char** argv) {
     std::printf("mocap-tune-filter: %s, %zu clips, %.0f Hz from frame %d, method %s, protocol %s, n_train %d\n",
                 blob_path.c_str(), clips.size(), rate_hz, frame_offset, eval_method_name(method), blob.metadata->protocol,
                 blob.model.n);
-    std::printf("  %-15s %-16s %11s %11s %14s %14s %12s %8s\n", "measurement_std", "acceleration_psd", "geodesic_deg",
-                "filtered", "jitter_deg/s2", "filtered", "truth", "ratio");
+    std::printf("  %-15s %-16s %11s %11s %14s %14s %12s %8s %11s %8s\n", "measurement_std", "acceleration_psd",
+                "geodesic_deg", "filtered", "jitter_deg/s2", "filtered", "truth", "ratio", "smoothed", "ratio");
     std::string json = "{\"rate_hz\": " + std::to_string(rate_hz) + ", \"frame_offset\": " + std::to_string(frame_offset) +
                        ", \"method\": \"" + eval_method_name(method) +
                        "\", \"grid\": [";
@@ -242,6 +255,19 @@ int main(int argc, char** argv) {
       std::error_code ec;
       std::filesystem::create_directories(trace_dir, ec);
       if (ec) throw sim::error_at(trace_dir, 0, "cannot create the trace directory: " + ec.message());
+    }
+    if (!dump_dir.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(dump_dir, ec);
+      if (ec) throw sim::error_at(dump_dir, 0, "cannot create the dump directory: " + ec.message());
+      for (const Clip& c : clips) {
+        std::string name = base_name(c.path);
+        name = name.substr(0, name.find_last_of('.'));
+        const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> truth = c.test.poses;
+        write_npy(dump_dir + "/" + name + "_estimates.npy", NpyType::kFloat32, c.unfiltered.estimates.data(), c.test.n,
+                  blob.model.pose_dim);
+        write_npy(dump_dir + "/" + name + "_truth.npy", NpyType::kFloat64, truth.data(), c.test.n, blob.model.pose_dim);
+      }
     }
     int32_t chosen = -1;
     double chosen_score = 0;
@@ -263,18 +289,21 @@ int main(int argc, char** argv) {
         chosen = static_cast<int32_t>(g);
         chosen_score = score;
       }
-      std::printf("  %-15g %-16g %11.3f %11.3f %14.0f %14.0f %12.0f %8.3f%s\n", static_cast<double>(configs[g].measurement_std),
-                  static_cast<double>(configs[g].acceleration_psd), e, ef, j, jf, jt, jf / j,
-                  admissible ? "" : by_ratio ? "  (jitter)" : "  (error)");
+      const double es = t.error_smoothed_geodesic_deg / t.frames, js = t.jitter_smoothed / t.terms;
+      std::printf("  %-15g %-16g %11.3f %11.3f %14.0f %14.0f %12.0f %8.3f %11.3f %8.3f%s\n",
+                  static_cast<double>(configs[g].measurement_std), static_cast<double>(configs[g].acceleration_psd), e,
+                  ef, j, jf, jt, jf / j, es, js / j, admissible ? "" : by_ratio ? "  (jitter)" : "  (error)");
       char buf[512];
       std::snprintf(buf, sizeof buf,
                     "%s{\"measurement_std\": %g, \"acceleration_psd\": %g, \"mean_geodesic_deg\": %.6g, "
                     "\"mean_geodesic_deg_filtered\": %.6g, \"mean_deg\": %.6g, \"mean_deg_filtered\": %.6g, "
                     "\"jitter_deg_per_s2\": %.6g, \"jitter_filtered_deg_per_s2\": %.6g, \"jitter_truth_deg_per_s2\": %.6g, "
+                    "\"smoothing_lag\": %d, \"mean_geodesic_deg_smoothed\": %.6g, \"jitter_smoothed_deg_per_s2\": %.6g, "
                     "\"admissible\": %s}",
                     g ? ", " : "", static_cast<double>(configs[g].measurement_std),
                     static_cast<double>(configs[g].acceleration_psd), e, ef, t.error_deg / t.frames,
-                    t.error_filtered_deg / t.frames, j, jf, jt, admissible ? "true" : "false");
+                    t.error_filtered_deg / t.frames, j, jf, jt, static_cast<int>(configs[g].smoothing_lag), es, js,
+                    admissible ? "true" : "false");
       json += buf;
       if (csv.is_open())
         csv << configs[g].measurement_std << "," << configs[g].acceleration_psd << "," << e << "," << ef << ","
@@ -293,25 +322,31 @@ int main(int argc, char** argv) {
       const KalmanConfig& c = configs[static_cast<size_t>(shown)];
       if (grid) std::printf("  chosen: %s\n", format_kalman_config(c).c_str());
       json += ", \"config\": \"" + format_kalman_config(c) + "\", \"clips\": [";
-      std::printf("  per clip at %s:\n  %-34s %6s %11s %11s %9s %9s %14s %14s %12s\n", format_kalman_config(c).c_str(),
-                  "clip", "frames", "geodesic", "filtered", "mean_deg", "filtered", "jitter_deg/s2", "filtered", "truth");
+      std::printf("  per clip at %s:\n  %-34s %6s %11s %11s %9s %9s %14s %14s %12s %11s %14s\n",
+                  format_kalman_config(c).c_str(), "clip", "frames", "geodesic", "filtered", "mean_deg", "filtered",
+                  "jitter_deg/s2", "filtered", "truth", "smoothed", "jitter_smoothed");
       for (size_t i = 0; i < clips.size(); ++i) {
         const Clip& clip = clips[i];
         const ClipFilterReport r = filter_report(blob, clip.test, clip.frame_time_s, clip.unfiltered, c);
-        std::printf("  %-34s %6d %11.3f %11.3f %9.3f %9.3f %14.0f %14.0f %12.0f\n", base_name(clip.path).c_str(), r.frames,
-                    r.unfiltered.mean_geodesic_deg, r.filtered.mean_geodesic_deg, r.unfiltered.mean_deg, r.filtered.mean_deg,
-                    r.jitter_unfiltered.deg_per_s2, r.jitter_filtered.deg_per_s2, r.jitter_truth.deg_per_s2);
-        char buf[768];
+        std::printf("  %-34s %6d %11.3f %11.3f %9.3f %9.3f %14.0f %14.0f %12.0f %11.3f %14.0f\n",
+                    base_name(clip.path).c_str(), r.frames, r.unfiltered.mean_geodesic_deg, r.filtered.mean_geodesic_deg,
+                    r.unfiltered.mean_deg, r.filtered.mean_deg, r.jitter_unfiltered.deg_per_s2,
+                    r.jitter_filtered.deg_per_s2, r.jitter_truth.deg_per_s2, r.smoothed.mean_geodesic_deg,
+                    r.jitter_smoothed.deg_per_s2);
+        char buf[1024];
         std::snprintf(buf, sizeof buf,
                       "%s{\"clip\": \"%s\", \"frames\": %d, \"frame_time_s\": %.6g, \"mean_geodesic_deg\": %.6g, "
                       "\"mean_geodesic_deg_filtered\": %.6g, \"mean_deg\": %.6g, \"mean_deg_filtered\": %.6g, "
                       "\"jitter_deg_per_frame2\": %.6g, \"jitter_filtered_deg_per_frame2\": %.6g, "
                       "\"jitter_truth_deg_per_frame2\": %.6g, \"jitter_deg_per_s2\": %.6g, "
-                      "\"jitter_filtered_deg_per_s2\": %.6g, \"jitter_truth_deg_per_s2\": %.6g, \"filter_resets\": %d}",
+                      "\"jitter_filtered_deg_per_s2\": %.6g, \"jitter_truth_deg_per_s2\": %.6g, \"filter_resets\": %d, "
+                      "\"smoothing_lag\": %d, \"mean_geodesic_deg_smoothed\": %.6g, \"mean_deg_smoothed\": %.6g, "
+                      "\"jitter_smoothed_deg_per_s2\": %.6g}",
                       i ? ", " : "", base_name(clip.path).c_str(), r.frames, r.frame_time_s, r.unfiltered.mean_geodesic_deg,
                       r.filtered.mean_geodesic_deg, r.unfiltered.mean_deg, r.filtered.mean_deg,
                       r.jitter_unfiltered.deg_per_frame2, r.jitter_filtered.deg_per_frame2, r.jitter_truth.deg_per_frame2,
-                      r.jitter_unfiltered.deg_per_s2, r.jitter_filtered.deg_per_s2, r.jitter_truth.deg_per_s2, r.filter_resets);
+                      r.jitter_unfiltered.deg_per_s2, r.jitter_filtered.deg_per_s2, r.jitter_truth.deg_per_s2, r.filter_resets,
+                      r.smoothing_lag, r.smoothed.mean_geodesic_deg, r.smoothed.mean_deg, r.jitter_smoothed.deg_per_s2);
         json += buf;
         if (!trace_dir.empty()) {
           std::string name = base_name(clip.path);
@@ -321,9 +356,10 @@ int main(int argc, char** argv) {
       }
       json += "]";
       const Totals& t = totals[static_cast<size_t>(shown)];
-      std::printf("  %-34s %6.0f %11.3f %11.3f %9.3f %9.3f %14.0f %14.0f %12.0f\n", "all", t.frames,
+      std::printf("  %-34s %6.0f %11.3f %11.3f %9.3f %9.3f %14.0f %14.0f %12.0f %11.3f %14.0f\n", "all", t.frames,
                   t.error_geodesic_deg / t.frames, t.error_filtered_geodesic_deg / t.frames, t.error_deg / t.frames,
-                  t.error_filtered_deg / t.frames, t.jitter / t.terms, t.jitter_filtered / t.terms, t.jitter_truth / t.terms);
+                  t.error_filtered_deg / t.frames, t.jitter / t.terms, t.jitter_filtered / t.terms, t.jitter_truth / t.terms,
+                  t.error_smoothed_geodesic_deg / t.frames, t.jitter_smoothed / t.terms);
     }
     json += "}\n";
     if (!json_path.empty()) {

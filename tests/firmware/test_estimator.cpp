@@ -159,6 +159,51 @@ TEST_SUITE("firmware.estimator") {
     CHECK(e.filter_reset);
     CHECK(std::abs(angle_of(e) - 1.2) * 180 / kPi < 1.0);  // not dragged towards the old track
   }
+
+  TEST_CASE("estimate() gives the smoothed pose of the trigger before, as the filter smooths the unfiltered poses") {
+    BarFixture f;
+    EstimatorConfig cfg;
+    REQUIRE(cfg.kalman.smoothing_lag == 1);
+    REQUIRE(f.estimator->init(f.view, cfg).ok());
+    ConstantVelocityFilter reference;
+    REQUIRE(reference.configure(cfg.kalman, f.view.model.pose_dim));
+    Estimate& e = *f.estimate;
+    const int32_t p = f.view.model.pose_dim;
+    uint64_t t_ns = 10'000'000'000ull, previous_t_ns = 0;
+    for (int i = 0; i < 12; ++i, t_ns += 33'333'333) {
+      // Given a bar turning at 3 rad/s, one trigger after another
+      const double angle = 0.4 + 0.1 * i;
+      REQUIRE(run_scene(*f.estimator, angle, 100 + i, t_ns, e, 200, 160).ok());
+      float filtered[kMaxPoseDim], smoothed[kMaxPoseDim];
+      (void)reference.update(e.unfiltered_pose, 100 + i, t_ns, filtered);
+      // Then from the second trigger on, the estimate carries the first one's smoothed pose: the
+      // filter's own, projected, with its joints
+      CHECK(e.smoothed_valid == (i > 0));
+      if (i > 0) {
+        uint64_t seq = 0;
+        REQUIRE(reference.smoothed(smoothed, &seq, nullptr));
+        REQUIRE(project_pose(f.view.model.pose_encoding, p, smoothed));
+        CHECK(e.smoothed_sequence == 100 + static_cast<uint64_t>(i) - 1);
+        CHECK(e.smoothed_timestamp_ns == previous_t_ns);
+        for (int32_t c = 0; c < p; ++c) CHECK(e.smoothed_pose[c] == doctest::Approx(smoothed[c]).epsilon(1e-6));
+        for (int32_t c = 0; c < 3; ++c)
+          CHECK(e.smoothed_joint_directions[0][c] == doctest::Approx(e.smoothed_pose[c]).epsilon(1e-6));
+        // and it lies between the previous causal estimate and the measurement after it
+        CHECK(std::atan2(e.smoothed_pose[1], e.smoothed_pose[0]) == doctest::Approx(angle - 0.1).epsilon(0.05));
+      }
+      previous_t_ns = t_ns;
+    }
+    // After a sequence jump there is no smoothed pose until the new track has two frames
+    REQUIRE(run_scene(*f.estimator, 1.2, 300, t_ns, e, 200, 160).ok());
+    CHECK_FALSE(e.smoothed_valid);
+    // and none without the filter
+    cfg.filter = false;
+    REQUIRE(f.estimator->init(f.view, cfg).ok());
+    for (int i = 0; i < 3; ++i) {
+      REQUIRE(run_scene(*f.estimator, 0.5, 400 + i, t_ns + i * 33'333'333ull, e, 200, 160).ok());
+      CHECK_FALSE(e.smoothed_valid);
+    }
+  }
 }
 
 namespace {

@@ -4,6 +4,8 @@
 #include <random>
 #include <vector>
 
+#include <Eigen/Dense>
+
 #include "mocap/kalman.h"
 
 using namespace mocap;
@@ -103,5 +105,149 @@ TEST_SUITE("firmware.kalman") {
     };
     MESSAGE("second differences: raw " << jitter(raw) << ", filtered " << jitter(filtered));
     CHECK(jitter(filtered) < 0.5 * jitter(raw));
+  }
+
+  // The fixed-lag smoother's estimate of frame t − L from frames 0..t is the Rauch–Tung–Striebel
+  // smoother over the interval 0..t at t − L. The reference does that in double with 2×2 matrices,
+  // separately for each component, over the whole interval.
+  std::vector<double> reference_rts(const std::vector<double>& z, const std::vector<double>& dt, double r, double q,
+                                    int32_t end, int32_t at) {
+    using M2 = Eigen::Matrix2d;
+    using V2 = Eigen::Vector2d;
+    std::vector<V2> xf(static_cast<size_t>(end + 1));
+    std::vector<M2> pf(static_cast<size_t>(end + 1)), pp(static_cast<size_t>(end + 1));
+    xf[0] = V2(z[0], 0);
+    pf[0] << r, 0, 0, 100;
+    pp[0] = pf[0];
+    for (int32_t k = 1; k <= end; ++k) {
+      const double h = dt[static_cast<size_t>(k)];
+      M2 f;
+      f << 1, h, 0, 1;
+      M2 qm;
+      qm << h * h * h / 3, h * h / 2, h * h / 2, h;
+      const V2 xp = f * xf[static_cast<size_t>(k - 1)];
+      pp[static_cast<size_t>(k)] = f * pf[static_cast<size_t>(k - 1)] * f.transpose() + q * qm;
+      const double s = pp[static_cast<size_t>(k)](0, 0) + r;
+      const V2 gain = pp[static_cast<size_t>(k)].col(0) / s;
+      xf[static_cast<size_t>(k)] = xp + gain * (z[static_cast<size_t>(k)] - xp(0));
+      pf[static_cast<size_t>(k)] = (M2::Identity() - gain * Eigen::RowVector2d(1, 0)) * pp[static_cast<size_t>(k)];
+    }
+    V2 xs = xf[static_cast<size_t>(end)];
+    for (int32_t k = end - 1; k >= at; --k) {
+      const double h = dt[static_cast<size_t>(k + 1)];
+      M2 f;
+      f << 1, h, 0, 1;
+      const M2 c = pf[static_cast<size_t>(k)] * f.transpose() * pp[static_cast<size_t>(k + 1)].inverse();
+      xs = xf[static_cast<size_t>(k)] + c * (xs - f * xf[static_cast<size_t>(k)]);
+    }
+    return {xs(0), xs(1)};
+  }
+
+  TEST_CASE("the smoothed pose is the Rauch-Tung-Striebel estimate of the frame smoothing_lag triggers back") {
+    for (int32_t lag : {1, 2, kMaxSmoothingLag}) {
+      CAPTURE(lag);
+      // Given a 2-component noisy track at uneven 30 Hz steps
+      ConstantVelocityFilter filter;
+      KalmanConfig cfg;
+      cfg.measurement_std = 0.03f;
+      cfg.acceleration_psd = 2.0f;
+      cfg.smoothing_lag = lag;
+      REQUIRE(filter.configure(cfg, 2));
+      std::mt19937_64 rng(11);
+      std::normal_distribution<double> noise(0, 0.03);
+      std::vector<double> z0, z1, dt{0.0};
+      std::vector<uint64_t> stamps;
+      uint64_t t_ns = 2'000'000'000;
+      for (int32_t i = 0; i < 40; ++i) {
+        if (i > 0) {
+          const uint64_t step = 30'000'000 + static_cast<uint64_t>(i % 3) * 2'000'000;
+          t_ns += step;
+          dt.push_back(static_cast<double>(step) * 1e-9);
+        }
+        stamps.push_back(t_ns);
+        const double t = static_cast<double>(t_ns - 2'000'000'000) * 1e-9;
+        z0.push_back(std::sin(3 * t) + noise(rng));
+        z1.push_back(0.2 - 0.5 * t * t + noise(rng));
+        const float z[2] = {static_cast<float>(z0.back()), static_cast<float>(z1.back())};
+        float out[2], smoothed[2] = {-7, -7};
+        uint64_t seq = 0, ts = 0;
+        // When each trigger is filtered
+        (void)filter.update(z, 100 + static_cast<uint64_t>(i), t_ns, out);
+        const bool valid = filter.smoothed(smoothed, &seq, &ts);
+        // Then the first `lag` triggers have no smoothed pose, and every later one has that of
+        // the trigger `lag` back, equal to the reference smoother's
+        CHECK(valid == (i >= lag));
+        if (!valid) {
+          CHECK(smoothed[0] == -7.0f);
+          continue;
+        }
+        CHECK(seq == 100 + static_cast<uint64_t>(i - lag));
+        CHECK(ts == stamps[static_cast<size_t>(i - lag)]);
+        const double r = 0.03 * 0.03;
+        CHECK(smoothed[0] == doctest::Approx(reference_rts(z0, dt, r, 2.0, i, i - lag)[0]).epsilon(1e-4));
+        CHECK(smoothed[1] == doctest::Approx(reference_rts(z1, dt, r, 2.0, i, i - lag)[0]).epsilon(1e-4));
+      }
+    }
+  }
+
+  TEST_CASE("one frame of smoothing is nearer the truth than the causal filter on a turning track") {
+    // Given a component swinging at 1 Hz (the speed of a reaching arm), 30 Hz, 0.03 units of noise
+    ConstantVelocityFilter filter;
+    REQUIRE(filter.configure(KalmanConfig{}, 1));
+    REQUIRE(KalmanConfig{}.smoothing_lag == 1);
+    std::mt19937_64 rng(4);
+    std::normal_distribution<float> noise(0, 0.03f);
+    std::vector<float> truth, causal, smoothed(300, NAN);
+    for (int i = 0; i < 300; ++i) {
+      const float t_s = static_cast<float>(i) / 30.0f;
+      truth.push_back(0.5f * std::sin(6.2831853f * t_s));
+      const float z = truth.back() + noise(rng);
+      float out = 0, s = 0;
+      uint64_t seq = 0;
+      // When it is filtered, keeping the causal and the smoothed estimates of each frame
+      (void)filter.update(&z, static_cast<uint64_t>(i), 1'000'000'000ull + static_cast<uint64_t>(i) * 33'333'333ull, &out);
+      causal.push_back(out);
+      if (filter.smoothed(&s, &seq, nullptr)) smoothed[seq] = s;
+    }
+    double causal_abs = 0, smoothed_abs = 0;
+    for (int i = 30; i < 299; ++i) {
+      causal_abs += std::fabs(causal[i] - truth[i]);
+      smoothed_abs += std::fabs(smoothed[i] - truth[i]);
+    }
+    MESSAGE("mean |error|: causal " << causal_abs / 269 << ", smoothed " << smoothed_abs / 269);
+    // Then the smoothed frames are nearer the truth: the causal filter lags the swing
+    CHECK(smoothed_abs < 0.8 * causal_abs);
+  }
+
+  TEST_CASE("the smoother starts again with the track, and a bad lag is refused") {
+    ConstantVelocityFilter filter;
+    KalmanConfig cfg;
+    cfg.smoothing_lag = 2;
+    REQUIRE(filter.configure(cfg, 1));
+    float z = 0.1f, out = 0, s = 0;
+    uint64_t seq = 0;
+    CHECK_FALSE(filter.smoothed(&s, &seq, nullptr));  // no track yet
+    for (uint64_t i = 1; i <= 3; ++i) (void)filter.update(&z, i, i * 33'000'000ull, &out);
+    CHECK(filter.smoothed(&s, &seq, nullptr));
+    CHECK(seq == 1);
+    // A lost trigger restarts the track: two more frames before a smoothed one
+    (void)filter.update(&z, 5, 5 * 33'000'000ull, &out);
+    CHECK_FALSE(filter.smoothed(&s, &seq, nullptr));
+    (void)filter.update(&z, 6, 6 * 33'000'000ull, &out);
+    CHECK_FALSE(filter.smoothed(&s, &seq, nullptr));
+    (void)filter.update(&z, 7, 7 * 33'000'000ull, &out);
+    CHECK(filter.smoothed(&s, &seq, nullptr));
+    CHECK(seq == 5);
+    filter.reset();
+    CHECK_FALSE(filter.smoothed(&s, &seq, nullptr));
+    // Lag 0 never smooths
+    cfg.smoothing_lag = 0;
+    REQUIRE(filter.configure(cfg, 1));
+    for (uint64_t i = 1; i <= 5; ++i) (void)filter.update(&z, i, i * 33'000'000ull, &out);
+    CHECK_FALSE(filter.smoothed(&s, &seq, nullptr));
+    cfg.smoothing_lag = kMaxSmoothingLag + 1;
+    CHECK_FALSE(filter.configure(cfg, 1));
+    cfg.smoothing_lag = -1;
+    CHECK_FALSE(filter.configure(cfg, 1));
   }
 }

@@ -29,6 +29,7 @@ TEST_SUITE("runtime config file") {
                                         "camera = files:/data/run:f_%04d_c%d.pgm\n"
                                         "filter = off\n"
                                         "continuity = off\n"
+                                        "smoothing-lag = 3\n"
                                         "sync-window-ms = 12.5\n");
     DaemonOptions options;
     std::string error;
@@ -41,6 +42,7 @@ TEST_SUITE("runtime config file") {
     CHECK(options.camera_pattern == "f_%04d_c%d.pgm");
     CHECK_FALSE(options.filter);
     CHECK_FALSE(options.continuity);
+    CHECK(options.smoothing_lag == 3);
     CHECK(options.sync_window_ms == 12.5);
   }
 
@@ -68,6 +70,9 @@ TEST_SUITE("runtime config file") {
     const std::string bad_value = write_text(dir, "v.conf", "trigger-rate-hz = fast\n");
     CHECK_FALSE(load_daemon_config(bad_value, options, error));
     CHECK(error == bad_value + ":1: --trigger-rate-hz fast: expected a rate in (0, 1000000]");
+    const std::string bad_lag = write_text(dir, "l.conf", "smoothing-lag = 9\n");
+    CHECK_FALSE(load_daemon_config(bad_lag, options, error));
+    CHECK(error == bad_lag + ":1: --smoothing-lag 9: expected 0..4 frames");
     const std::string nested = write_text(dir, "c.conf", "config = other.conf\n");
     CHECK_FALSE(load_daemon_config(nested, options, error));
     CHECK(error.find(nested + ":1: config:") == 0);

@@ -113,6 +113,35 @@ TEST_SUITE("runtime daemon loop") {
     CHECK(run.counters.latency.count() == 12);
   }
 
+  TEST_CASE("with the filter on, each line from the second trigger on also carries the one before, smoothed") {
+    std::vector<StreamRecord> records;
+    for (uint64_t i = 0; i < 12; ++i) records.push_back(bar_record(i, 0.1 + 0.11 * static_cast<double>(i)));
+    const LoopRun run = run_loop(frame_stream_bytes(records), 0, true);
+    REQUIRE(run.lines.size() == records.size());
+    for (size_t i = 0; i < records.size(); ++i) {
+      const std::string& line = run.lines[i];
+      CAPTURE(line);
+      // The default smoothing_lag of 1: the previous trigger, with its own joints and pose
+      const size_t at = line.find("\"smoothed\":{");
+      REQUIRE((at != std::string::npos) == (i > 0));
+      if (i > 0) {
+        const std::string smoothed = line.substr(at);
+        CHECK(json_number(smoothed, "sequence") == static_cast<double>(i - 1));
+        CHECK(json_number(smoothed, "trigger_ns") == json_number(run.lines[i - 1], "trigger_ns"));
+        const std::vector<double> pose = json_array(smoothed, "pose"), q = json_array(smoothed, "q");
+        REQUIRE(pose.size() == 6);
+        REQUIRE(q.size() == 4);
+        // its joint is its pose's rotation (about z for the bar),
+        const double angle = std::atan2(pose[1], pose[0]);
+        CHECK(q[0] == doctest::Approx(std::cos(angle / 2)).epsilon(1e-4));
+        CHECK(q[3] == doctest::Approx(std::sin(angle / 2)).epsilon(1e-4));
+        // and, the bar turning one way, the later frame draws it on from that trigger's causal pose
+        const std::vector<double> causal = json_array(run.lines[i - 1], "pose");
+        CHECK(angle >= std::atan2(causal[1], causal[0]) - 1e-6);
+      }
+    }
+  }
+
   TEST_CASE("a lost frame set and an empty silhouette give counted drop lines without a pose") {
     std::vector<StreamRecord> records;
     for (uint64_t s : {0, 1, 2, 4, 5}) records.push_back(bar_record(s, 0.3 + 0.1 * static_cast<double>(s)));
@@ -170,7 +199,7 @@ TEST_SUITE("runtime mocapd binary") {
     const ProcessResult r = run_mocapd({"--help"});
     CHECK(r.exit_code == 0);
     for (const char* option : {"--blob", "--check", "--trigger soft[:RATE_HZ]", "--camera stdin",
-                               "--camera files:DIR", "--frames N", "--filter on|off", "--continuity on|off", "--output stdout",
+                               "--camera files:DIR", "--frames N", "--filter on|off", "--continuity on|off", "--smoothing-lag N", "--output stdout",
                                "--sync-window-ms", "--method", "--cpu N", "--rt-priority P"})
       CHECK_MESSAGE(r.out.find(option) != std::string::npos, option);
   }

@@ -1,5 +1,6 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -189,6 +190,50 @@ TEST_SUITE("offline.temporal") {
     CHECK(diff > 1e-4);
   }
 
+  TEST_CASE("the smoothed track holds each frame's pose from the trigger smoothing_lag later, the causal one where none came") {
+    // Given a noisy track whose triggers jump from 5 to 20, smoothed over 2 frames
+    const NoisyTrack track = noisy_track(12, 2.0, 8);
+    const std::vector<uint64_t> sequence = {0, 1, 2, 3, 4, 5, 20, 21, 22, 23, 24, 25};
+    mocap::KalmanConfig config = smoothing_config();
+    config.smoothing_lag = 2;
+    // When it is filtered with the smoothed track asked for
+    std::vector<float> smoothed;
+    const std::vector<float> filtered = filter_clip(track.noisy, 12, 1.0 / 30.0, config, sequence, nullptr, &smoothed);
+    REQUIRE(smoothed.size() == filtered.size());
+    // Then each frame's row is what a firmware filter fed the same triggers gives for it two
+    // triggers later
+    mocap::ConstantVelocityFilter filter;
+    REQUIRE(filter.configure(config, 12));
+    std::vector<int> given(12, 0);
+    for (size_t f = 0; f < 12; ++f) {
+      float out[12], s[12];
+      uint64_t seq = 0;
+      (void)filter.update(track.noisy.data() + f * 12, sequence[f],
+                          1'000'000'000 + static_cast<uint64_t>(std::llround(static_cast<double>(sequence[f]) / 30.0 * 1e9)),
+                          out);
+      if (!filter.smoothed(s, &seq, nullptr)) continue;
+      REQUIRE(mocap::project_pose(mocap::kPoseEncodingRot6d, 12, s));
+      const size_t row = static_cast<size_t>(std::find(sequence.begin(), sequence.end(), seq) - sequence.begin());
+      REQUIRE(row == f - 2);
+      given[row] = 1;
+      for (size_t c = 0; c < 12; ++c) CHECK(smoothed[row * 12 + c] == doctest::Approx(s[c]).epsilon(1e-6));
+    }
+    // and the last two frames of each track, never smoothed, keep their causal pose
+    for (size_t f : {size_t{4}, size_t{5}, size_t{10}, size_t{11}}) {
+      CHECK(given[f] == 0);
+      for (size_t c = 0; c < 12; ++c) CHECK(smoothed[f * 12 + c] == filtered[f * 12 + c]);
+    }
+    CHECK(std::count(given.begin(), given.end(), 1) == 8);
+    // And on the long noisy track, one frame of smoothing is nearer the truth than the causal filter
+    const NoisyTrack long_track = noisy_track(300, 2.0, 11);
+    config.smoothing_lag = 1;
+    const std::vector<float> causal = filter_clip(long_track.noisy, 12, 1.0 / 30.0, config, {}, nullptr, &smoothed);
+    const double e_causal = mean_angle_deg(as_rows(causal, 12), long_track.truth);
+    const double e_smoothed = mean_angle_deg(as_rows(smoothed, 12), long_track.truth);
+    MESSAGE("error: causal " << e_causal << " deg, smoothed (1 frame) " << e_smoothed << " deg");
+    CHECK(e_smoothed < e_causal);
+  }
+
   TEST_CASE("a filter configuration is read from name=value pairs and a bad one is refused") {
     const mocap::KalmanConfig c = parse_kalman_config("measurement_std=0.02,acceleration_psd=3.5,max_gap_ms=250");
     CHECK(c.measurement_std == doctest::Approx(0.02));
@@ -198,6 +243,10 @@ TEST_SUITE("offline.temporal") {
     CHECK_THROWS_WITH(parse_kalman_config("measurement_std=-1"),
                       doctest::Contains("measurement_std = '-1'"));
     CHECK_THROWS_WITH(parse_kalman_config("gain=2"), doctest::Contains("unknown field 'gain'"));
+    CHECK(parse_kalman_config("smoothing_lag=0").smoothing_lag == 0);
+    CHECK(parse_kalman_config(format_kalman_config(parse_kalman_config("smoothing_lag=3"))).smoothing_lag == 3);
+    CHECK_THROWS_WITH(parse_kalman_config("smoothing_lag=1.5"), doctest::Contains("smoothing_lag = '1.5'"));
+    CHECK_THROWS_WITH(parse_kalman_config("smoothing_lag=5"), doctest::Contains("0..4"));
   }
 
   TEST_CASE("on a rendered CMU clip the filter lowers the jitter of a small left-arm model's estimates") {

@@ -107,6 +107,16 @@ struct Estimate {
   /// away from the manifold (segmentation errors, a moved camera, a pose unlike any trained).
   float confidence = 0;
   bool filter_reset = false;      ///< the filter (re)started at this estimate
+  /// The filter's fixed-lag smoothing (KalmanConfig::smoothing_lag = L > 0, estimate() with the
+  /// filter on): the pose of the trigger L before this one (smoothed_sequence, its timestamp),
+  /// smoothed with the frames since, projected, and its joints as above. False until the track has
+  /// L + 1 frames, so the first L frames of a track have only the causal pose.
+  bool smoothed_valid = false;
+  uint64_t smoothed_sequence = 0;
+  uint64_t smoothed_timestamp_ns = 0;
+  float smoothed_pose[kMaxPoseDim] = {};
+  float smoothed_joint_rotations[kMaxActiveJoints][4] = {};
+  float smoothed_joint_directions[kMaxActiveJoints][3] = {};
 };
 
 /// Frames of the model scored at Estimator::init to normalise the confidence: a fixed subsample
@@ -208,8 +218,8 @@ class Estimator {
   /// neighbours; out's image fields become the parts' (see Estimate).
   [[nodiscard]] Status estimate_parts(const uint64_t* packed, int32_t exclude_index, Estimate& out,
                                       const float* previous_pose) const;
-  /// Joint rotations and directions of out.pose.
-  void fill_joints(Estimate& out) const;
+  /// Each joint's quaternion and bone direction from `pose` (projected).
+  void fill_joints(const float* pose, float (*rotations)[4], float (*directions)[3]) const;
   /// out.distance_score and out.confidence from out's distances and calibration_.
   void score_confidence(Estimate& out) const;
   /// calibration_ from leave-one-out estimates of kConfidenceCalibrationFrames training images.

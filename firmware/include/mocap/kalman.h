@@ -2,6 +2,13 @@
 // state per component. All components share the same noise model, so they share one 2×2
 // covariance and one gain: the cost is O(P) per update, the memory fixed by kMaxPoseDim.
 // The caller re-projects onto rotations afterwards (a filtered 6-D vector is not a rotation).
+//
+// With smoothing_lag = L > 0 the filter also keeps its last L + 1 states, and smoothed() gives
+// the pose of the frame L triggers back, smoothed with the L frames since (fixed-lag
+// Rauch–Tung–Striebel over the same model). A causal filter cannot halve this estimator's jitter
+// without lagging on fast motion; one frame of delay can, and it is also more accurate, because
+// the frame is then averaged with frames on both sides (docs/temporal.md, session 9). A live
+// display takes the causal pose, a recording the smoothed one.
 #pragma once
 
 #include <cstdint>
@@ -23,7 +30,14 @@ struct KalmanConfig {
   float measurement_std = 0.02f;        ///< per component, pose units
   float acceleration_psd = 1.0f;        ///< white-acceleration spectral density, pose units² / s³
   uint64_t max_gap_ns = 100'000'000;    ///< a longer time gap (or a sequence jump) resets the filter
+  /// Frames of delay of the smoothed pose (0 = no smoothing, at most kMaxSmoothingLag). 1 was
+  /// chosen on the same left-out clips: the error falls 0.43° and the jitter to 0.31× (causal
+  /// filter: +0.06°, 0.47×); 2 and 3 frames gain no more error than 0.01–0.05° for two and three
+  /// frames of delay (docs/temporal.md).
+  int32_t smoothing_lag = 1;
 };
+
+inline constexpr int32_t kMaxSmoothingLag = 4;
 
 /// A track goes on from (last_sequence, last_timestamp_ns) to a trigger when it is the next one
 /// and its time step is in (0, max_gap_ns]: the filter's rule, and the continuity prior's
@@ -46,9 +60,25 @@ class ConstantVelocityFilter {
   /// sequence is not the previous one + 1, or when the time step is <= 0 or > max_gap_ns.
   /// Returns true when it reset.
   bool update(const float* measurement, uint64_t sequence, uint64_t timestamp_ns, float* out);
+  /// After update(): the smoothed pose of the frame smoothing_lag triggers back into `out`, and
+  /// that frame's sequence number and timestamp. False (nothing written) with no smoothing, or
+  /// while the track has fewer than smoothing_lag + 1 frames.
+  bool smoothed(float* out, uint64_t* sequence, uint64_t* timestamp_ns) const;
   int32_t dim() const { return dim_; }
 
  private:
+  /// One filtered frame of the track, for the smoother: its state, the shared covariance after
+  /// the update (p*) and before it (pp*, the prediction from the frame before), and its time step.
+  struct History {
+    uint64_t sequence = 0, timestamp_ns = 0;
+    float dt = 0;
+    float p00 = 0, p01 = 0, p11 = 0;
+    float pp00 = 0, pp01 = 0, pp11 = 0;
+    float value[kMaxPoseDim] = {};
+    float rate[kMaxPoseDim] = {};
+  };
+  void remember(uint64_t sequence, uint64_t timestamp_ns, float dt, float pp00, float pp01, float pp11);
+
   KalmanConfig config_;
   int32_t dim_ = 0;
   bool has_state_ = false;
@@ -57,6 +87,9 @@ class ConstantVelocityFilter {
   float p00_ = 0, p01_ = 0, p11_ = 0;  ///< shared covariance of [value, rate]
   float value_[kMaxPoseDim] = {};
   float rate_[kMaxPoseDim] = {};      ///< pose units per second
+  History history_[kMaxSmoothingLag + 1];  ///< ring: the last frames of the track
+  int32_t history_next_ = 0;               ///< slot the next frame goes to
+  int32_t track_frames_ = 0;               ///< frames since the last reset
 };
 
 }  // namespace mocap

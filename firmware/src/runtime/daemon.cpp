@@ -151,6 +151,13 @@ bool set_daemon_option(DaemonOptions& o, const std::string& key, const std::stri
     return parse_on_off(key, value, o.filter, error);
   } else if (key == "continuity") {
     return parse_on_off(key, value, o.continuity, error);
+  } else if (key == "smoothing-lag") {
+    uint64_t v = 0;
+    if (!parse_u64(value, v) || v > static_cast<uint64_t>(kMaxSmoothingLag)) {
+      error = "--smoothing-lag " + value + ": expected 0.." + std::to_string(kMaxSmoothingLag) + " frames";
+      return false;
+    }
+    o.smoothing_lag = static_cast<int32_t>(v);
   } else if (key == "output") {
     if (value.rfind("udp:", 0) == 0) {
       std::string host;
@@ -345,6 +352,10 @@ std::string daemon_usage() {
          "  --filter on|off        constant-velocity Kalman filter on the pose (default on)\n"
          "  --continuity on|off    part-knn: among silhouettes that match about alike, prefer the\n"
          "                         pose nearer the previous trigger's (default on)\n"
+         "  --smoothing-lag N      with the filter on, each line also carries the pose of the\n"
+         "                         trigger N before, smoothed with the frames since (\"smoothed\";\n"
+         "                         more accurate and steadier than the live pose, N frames later;\n"
+         "                         default 1, 0 = none)\n"
          "  --method out-of-sample|image-knn|part-knn\n"
          "                         estimator (default: the blob's, chosen by the trainer;\n"
          "                         part-knn needs a blob with parts, e.g. mocap-train --protocol B)\n"
@@ -674,6 +685,7 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
   EstimatorConfig estimator_config;
   estimator_config.filter = options.filter;
   if (!options.continuity) estimator_config.continuity_bits = 0.0f;
+  estimator_config.kalman.smoothing_lag = options.smoothing_lag;
   // Unless told otherwise, the method the trainer chose for this blob.
   estimator_config.method = options.method.empty()       ? Estimator::default_method(blob)
                             : options.method == "image-knn" ? EstimateMethod::kImageKnn
@@ -864,12 +876,13 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
   }
   std::fprintf(stderr,
                "mocapd: blob %s (n=%d m=%d d=%d P=%d k=%d k_out=%d), method %s%s, camera %s, trigger %s, "
-               "filter %s, continuity %s\n",
+               "filter %s, continuity %s, smoothing lag %d\n",
                options.blob.c_str(), blob.model.n, blob.model.m, blob.model.d,
                blob.model.pose_dim, blob.model.k, blob.model.k_out, estimate_method_name(estimator_config.method),
                options.method.empty() ? " (the blob's default)" : "", options.camera.c_str(),
                options.trigger.c_str(), options.filter ? "on" : "off",
-               estimator_config.continuity_bits > 0.0f ? "on" : "off");
+               estimator_config.continuity_bits > 0.0f ? "on" : "off",
+               options.filter ? static_cast<int>(options.smoothing_lag) : 0);
   // Last step of start-up (everything is allocated and touched): the real-time settings, so a
   // page fault or a late wake-up cannot land in the trigger loop.
   if (options.cpu >= 0) {

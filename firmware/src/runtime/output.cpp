@@ -80,6 +80,33 @@ class LineBuilder {
   bool overflow_ = capacity_ == 0;
 };
 
+// `"joints":[{"name":…,"q"|"dir":[…]},…],"pose":[…]` of one pose.
+void add_joints_and_pose(LineBuilder& line, const PoseLayout& layout, int32_t joint_count,
+                         const float (*rotations)[4], const float (*directions)[3], const float* pose,
+                         int32_t pose_dim) {
+  const bool rot6d = layout.pose_encoding == kPoseEncodingRot6d;
+  const int32_t joints = joint_count < layout.joint_count ? joint_count : layout.joint_count;
+  line.add("\"joints\":[");
+  for (int32_t j = 0; j < joints; ++j) {
+    line.add("%s{\"name\":\"", j == 0 ? "" : ",");
+    line.add_escaped(layout.joint_names[j]);
+    const float* v = rot6d ? rotations[j] : directions[j];
+    const int32_t count = rot6d ? 4 : 3;
+    line.add("\",\"%s\":[", rot6d ? "q" : "dir");
+    for (int32_t i = 0; i < count; ++i) {
+      if (i > 0) line.add(",");
+      line.add_float(v[i]);
+    }
+    line.add("]}");
+  }
+  line.add("],\"pose\":[");
+  for (int32_t i = 0; i < pose_dim; ++i) {
+    if (i > 0) line.add(",");
+    line.add_float(pose[i]);
+  }
+  line.add("]");
+}
+
 }  // namespace
 
 size_t format_pose_line(const TriggerEvent& trigger, uint64_t frame_sequence,
@@ -90,28 +117,18 @@ size_t format_pose_line(const TriggerEvent& trigger, uint64_t frame_sequence,
            ",\"status\":\"ok\",\"latency_us\":%" PRIu64 ",\"confidence\":",
            trigger.sequence, trigger.timestamp_ns, frame_sequence, latency_us);
   line.add_float(estimate.confidence);
-  line.add(",\"filter_reset\":%s,\"joints\":[", estimate.filter_reset ? "true" : "false");
-  const bool rot6d = layout.pose_encoding == kPoseEncodingRot6d;
-  const int32_t joints = estimate.joint_count < layout.joint_count ? estimate.joint_count
-                                                                   : layout.joint_count;
-  for (int32_t j = 0; j < joints; ++j) {
-    line.add("%s{\"name\":\"", j == 0 ? "" : ",");
-    line.add_escaped(layout.joint_names[j]);
-    const float* v = rot6d ? estimate.joint_rotations[j] : estimate.joint_directions[j];
-    const int32_t count = rot6d ? 4 : 3;
-    line.add("\",\"%s\":[", rot6d ? "q" : "dir");
-    for (int32_t i = 0; i < count; ++i) {
-      if (i > 0) line.add(",");
-      line.add_float(v[i]);
-    }
-    line.add("]}");
+  line.add(",\"filter_reset\":%s,", estimate.filter_reset ? "true" : "false");
+  add_joints_and_pose(line, layout, estimate.joint_count, estimate.joint_rotations, estimate.joint_directions,
+                      estimate.pose, estimate.pose_dim);
+  if (estimate.smoothed_valid) {
+    // The earlier trigger's pose, smoothed with this frame (KalmanConfig::smoothing_lag).
+    line.add(",\"smoothed\":{\"sequence\":%" PRIu64 ",\"trigger_ns\":%" PRIu64 ",", estimate.smoothed_sequence,
+             estimate.smoothed_timestamp_ns);
+    add_joints_and_pose(line, layout, estimate.joint_count, estimate.smoothed_joint_rotations,
+                        estimate.smoothed_joint_directions, estimate.smoothed_pose, estimate.pose_dim);
+    line.add("}");
   }
-  line.add("],\"pose\":[");
-  for (int32_t i = 0; i < estimate.pose_dim; ++i) {
-    if (i > 0) line.add(",");
-    line.add_float(estimate.pose[i]);
-  }
-  line.add("]}");
+  line.add("}");
   return line.finish();
 }
 

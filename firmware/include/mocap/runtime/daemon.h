@@ -45,6 +45,9 @@ struct DaemonOptions {
   uint64_t frames = 0;             ///< key "frames": stop after N triggers; 0 = until input ends
   bool filter = true;              ///< key "filter": on | off
   bool continuity = true;          ///< key "continuity": on | off, part-knn's continuity prior
+  /// key "smoothing-lag": frames of delay of the smoothed pose each line also carries
+  /// (KalmanConfig::smoothing_lag; 0 = none); only with the filter on
+  int32_t smoothing_lag = KalmanConfig{}.smoothing_lag;
                                    ///< (EstimatorConfig::continuity_bits; off = 0)
   std::string output = "stdout";   ///< key "output": stdout | udp:HOST:PORT
   double sync_window_ms = -1;      ///< key "sync-window-ms": late-frame window; <0 = auto

@@ -33,7 +33,7 @@ struct PoseLayout {
 [[nodiscard]] bool pose_layout_from_blob(const BlobView& blob, PoseLayout& out);
 
 /// Longest line the formatters write, including '\n'.
-inline constexpr size_t kPoseLineCapacity = 8192;
+inline constexpr size_t kPoseLineCapacity = 16384;
 
 /// The line for a pose (`estimate.status.ok()`). Returns the length (with '\n'), 0 if it did not
 /// fit `capacity` (cannot happen with kPoseLineCapacity for the compiled capacities).

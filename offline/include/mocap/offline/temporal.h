@@ -40,9 +40,14 @@ Jitter pose_jitter(const Eigen::MatrixXd& poses, double frame_time_s, const std:
 /// does. `sequence` (empty: 0, 1, 2, ...) gives the trigger numbers; a gap restarts the track, as
 /// in the firmware. Returns the filtered rows; `resets` (optional) counts the restarts, the first
 /// frame included. Throws mocap::sim::Error for a configuration the filter refuses.
+///
+/// `smoothed` (optional; config.smoothing_lag > 0) gets, for each frame, the fixed-lag smoothed
+/// pose the filter gives for it config.smoothing_lag triggers later (projected), or, where the
+/// device never gives one (the last frames of a clip or of a track before a gap), its causal
+/// filtered pose, which is what the device has for it.
 std::vector<float> filter_clip(const std::vector<float>& estimates, int32_t pose_dim, double frame_time_s,
                                const KalmanConfig& config, const std::vector<uint64_t>& sequence = {},
-                               int32_t* resets = nullptr);
+                               int32_t* resets = nullptr, std::vector<float>* smoothed = nullptr);
 
 /// Mean errors of a pose track (frames × pose_dim, row-major) against `truth` (frames × pose_dim),
 /// with the metrics of evaluate_blob: the bone-direction angle (mean_deg) and the geodesic angle.
@@ -52,10 +57,10 @@ struct TrackError {
 };
 TrackError track_error(const BlobView& blob, const std::vector<float>& poses, const Eigen::MatrixXd& truth);
 
-/// "measurement_std=X,acceleration_psd=Y[,max_gap_ms=Z]" over the KalmanConfig defaults; throws
-/// mocap::sim::Error naming the field for an unknown field or a bad value.
+/// "measurement_std=X,acceleration_psd=Y[,max_gap_ms=Z][,smoothing_lag=L]" over the KalmanConfig
+/// defaults; throws mocap::sim::Error naming the field for an unknown field or a bad value.
 KalmanConfig parse_kalman_config(const std::string& text);
-/// The same form back ("measurement_std=0.05,acceleration_psd=50,max_gap_ms=100").
+/// The same form back ("measurement_std=0.05,acceleration_psd=50,max_gap_ms=100,smoothing_lag=1").
 std::string format_kalman_config(const KalmanConfig& config);
 
 /// One clip with and without the filter.
@@ -66,6 +71,12 @@ struct ClipFilterReport {
   Jitter jitter_unfiltered, jitter_filtered, jitter_truth;
   int32_t filter_resets = 0;
   std::vector<float> filtered_poses;  ///< frames × pose_dim
+  /// With config.smoothing_lag > 0: filter_clip's smoothed track, its error and jitter (else
+  /// empty, zero).
+  int32_t smoothing_lag = 0;
+  TrackError smoothed;
+  Jitter jitter_smoothed;
+  std::vector<float> smoothed_poses;  ///< frames × pose_dim
 };
 
 /// Filters `unfiltered.estimates` (evaluate_blob on `test`, a clip rendered in order at
