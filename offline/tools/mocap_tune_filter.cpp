@@ -90,7 +90,8 @@ std::string base_name(const std::string& path) {
   return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
-// Per frame: each joint's rotation angle from rest (deg) for truth, unfiltered and filtered.
+// Per frame: each joint's rotation angle from rest (deg) for truth, unfiltered, filtered and (with a
+// smoothing lag) smoothed.
 void write_trace(const std::string& path, const BlobView& blob, const Clip& clip, const ClipFilterReport& r) {
   std::ofstream out(path);
   if (!out) throw sim::error_at(path, 0, "cannot write");
@@ -98,7 +99,11 @@ void write_trace(const std::string& path, const BlobView& blob, const Clip& clip
   for (int32_t j = 0; j < blob.joint_count; ++j)
     if (blob.joints[j].active) names.push_back(blob.joints[j].name);
   out << "frame,t_s";
-  for (const std::string& n : names) out << "," << n << "_truth_deg," << n << "_unfiltered_deg," << n << "_filtered_deg";
+  const bool smoothed = r.smoothing_lag > 0;
+  for (const std::string& n : names) {
+    out << "," << n << "_truth_deg," << n << "_unfiltered_deg," << n << "_filtered_deg";
+    if (smoothed) out << "," << n << "_smoothed_deg";
+  }
   out << "\n";
   const float identity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   const int32_t p = blob.model.pose_dim;
@@ -114,6 +119,7 @@ void write_trace(const std::string& path, const BlobView& blob, const Clip& clip
       for (int c = 0; c < 6; ++c) truth[c] = static_cast<float>(clip.test.poses(f, static_cast<Eigen::Index>(6 * j) + c));
       out << "," << angle_deg(truth) << "," << angle_deg(clip.unfiltered.estimates.data() + f * p + 6 * j) << ","
           << angle_deg(r.filtered_poses.data() + f * p + 6 * j);
+      if (smoothed) out << "," << angle_deg(r.smoothed_poses.data() + f * p + 6 * j);
     }
     out << "\n";
   }
@@ -157,7 +163,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--json", json_path, "write the grid (or the report) and the per-clip rows as JSON to FILE");
   app.add_option("--csv", csv_path, "write the grid rows as CSV to FILE (for plot_temporal.py)");
-  app.add_option("--trace-dir", trace_dir, "write per-frame joint angles (truth, unfiltered, filtered) per clip, "
+  app.add_option("--trace-dir", trace_dir, "write per-frame joint angles (truth, unfiltered, filtered, smoothed) per clip, "
                                            "at the chosen (or given) config, to DIR/CLIP.csv");
   app.add_option("--dump-dir", dump_dir, "write each clip's unfiltered estimates (float32) and truth (float64), "
                                        "frames × pose_dim in the 6-D form, to DIR/CLIP_{estimates,truth}.npy: other "

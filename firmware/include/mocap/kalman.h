@@ -31,9 +31,9 @@ struct KalmanConfig {
   float acceleration_psd = 1.0f;        ///< white-acceleration spectral density, pose units² / s³
   uint64_t max_gap_ns = 100'000'000;    ///< a longer time gap (or a sequence jump) resets the filter
   /// Frames of delay of the smoothed pose (0 = no smoothing, at most kMaxSmoothingLag). 1 was
-  /// chosen on the same left-out clips: the error falls 0.43° and the jitter to 0.31× (causal
-  /// filter: +0.06°, 0.47×); 2 and 3 frames gain no more error than 0.01–0.05° for two and three
-  /// frames of delay (docs/temporal.md).
+  /// chosen on the same left-out clips, at the causal filter's noise ratio: pooled, the error
+  /// falls 0.43° and the jitter to 0.27× (worst clip 0.31×; the causal filter: +0.06°, 0.43×).
+  /// A second frame of delay takes 0.01° more off, a third 0.04° less (docs/temporal.md).
   int32_t smoothing_lag = 1;
 };
 
