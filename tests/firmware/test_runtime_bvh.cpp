@@ -159,6 +159,54 @@ TEST_SUITE("runtime bvh recorder") {
     }
   }
 
+  TEST_CASE("with a smoothing lag each frame is the smoothed pose, and a track's last frame its causal one") {
+    BlobContents c = bar_model(8, 0.0, 1.5);
+    const std::vector<uint8_t> bytes = write_blob(c);
+    BlobView blob;
+    REQUIRE(open_blob(bytes.data(), bytes.size(), blob).ok());
+    TempDir dir;
+    const std::string path = dir.file("smoothed.bvh");
+    // Causal poses at 10°·(i+1), smoothed ones at 10°·(i+1) + 1° for the trigger before.
+    auto about_z = [](float* q, double deg) {
+      q[0] = float(std::cos(deg * kPi / 360));
+      q[1] = q[2] = 0;
+      q[3] = float(std::sin(deg * kPi / 360));
+    };
+    {
+      BvhRecorder rec;
+      CHECK_FALSE(rec.open(path.c_str(), blob, 0.02, kMaxSmoothingLag + 1));
+      REQUIRE_MESSAGE(rec.open(path.c_str(), blob, 0.02, 1), rec.error());
+      // Given a track of triggers 10, 11, 12 and, after a lost trigger, a new one of 14, 15
+      const uint64_t sequences[5] = {10, 11, 12, 14, 15};
+      for (int i = 0; i < 5; ++i) {
+        Estimate e;
+        e.joint_count = 1;
+        e.sequence = sequences[i];
+        e.filter_reset = i == 0 || i == 3;
+        about_z(e.joint_rotations[0], 10.0 * (i + 1));
+        e.smoothed_valid = !e.filter_reset;
+        if (e.smoothed_valid) {
+          e.smoothed_sequence = sequences[i - 1];
+          about_z(e.smoothed_joint_rotations[0], 10.0 * i + 1.0);
+        }
+        // When each estimate is recorded
+        REQUIRE(rec.record(e));
+      }
+      REQUIRE(rec.close());
+      CHECK(rec.frames() == 5);
+    }
+    // Then there is one frame per pose, in order: 10 and 11 smoothed, 12 causal (its track ended),
+    // 14 smoothed, 15 causal (the file closed)
+    const ParsedBvh p = parse_bvh(path);
+    CHECK(p.declared_frames == 5);
+    REQUIRE(p.frames.size() == 5);
+    const double expected[5] = {11, 21, 30, 41, 50};
+    for (int i = 0; i < 5; ++i) {
+      CAPTURE(i);
+      CHECK(p.frames[static_cast<size_t>(i)][6] == doctest::Approx(expected[i]).epsilon(1e-3));
+    }
+  }
+
   TEST_CASE("mocapd --bvh records one frame per pose with the drawn angle") {
     TempDir dir, frames;
     const std::string blob = dir.write("model.blob", write_blob(bar_model(64, 0.0, 1.5)));
@@ -181,6 +229,33 @@ TEST_SUITE("runtime bvh recorder") {
     for (size_t i = 0; i < 6; ++i) {
       CAPTURE(i);
       CHECK(std::abs(p.frames[i][6] - angles[i] * 180 / kPi) < 3.0);  // the host test's bound
+    }
+  }
+
+  TEST_CASE("mocapd --bvh with the filter on records the smoothed poses, one frame per pose") {
+    TempDir dir, frames;
+    const std::string blob = dir.write("model.blob", write_blob(bar_model(64, 0.0, 1.5)));
+    for (int i = 0; i < 6; ++i) {
+      const std::vector<Mask> masks = bar_scene(0.2 + 0.05 * i);
+      frames.write("frame_00000" + std::to_string(i) + "_cam0.pgm", pgm_bytes(masks[0]));
+      frames.write("frame_00000" + std::to_string(i) + "_cam1.pgm", pgm_bytes(masks[1]));
+    }
+    const std::string bvh = dir.file("motion.bvh");
+    const ProcessResult r = run_mocapd({"--blob", blob, "--camera", "files:" + frames.path(), "--filter", "on",
+                                        "--bvh", bvh});
+    REQUIRE(r.exit_code == 0);
+    const std::vector<std::string> lines = split_lines(r.out);
+    REQUIRE(lines.size() == 6);
+    const ParsedBvh p = parse_bvh(bvh);
+    CHECK(p.declared_frames == 6);
+    REQUIRE(p.frames.size() == 6);
+    // Frames 0–4 are the smoothed poses the next lines carry; frame 5 is the last line's own
+    for (size_t i = 0; i < 6; ++i) {
+      CAPTURE(i);
+      const std::string source = i < 5 ? lines[i + 1].substr(lines[i + 1].find("\"smoothed\":{")) : lines[i];
+      const std::vector<double> q = json_array(source, "q");
+      REQUIRE(q.size() == 4);
+      CHECK(p.frames[i][6] == doctest::Approx(2 * std::atan2(q[3], q[0]) * 180 / kPi).epsilon(1e-3));
     }
   }
 

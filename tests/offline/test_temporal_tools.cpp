@@ -67,12 +67,17 @@ TEST_SUITE("offline.temporal_tools") {
     // filtered error and the config, and the filter lowered the jitter
     const std::string summary = read_text(json);
     INFO(summary);
-    for (const char* field : {"\"filter_config\": \"measurement_std=0.05,acceleration_psd=1,max_gap_ms=100\"",
+    for (const char* field : {"\"filter_config\": \"measurement_std=0.05,acceleration_psd=1,max_gap_ms=100,smoothing_lag=1\"",
                               "\"frame_time_s\": 0.0333333", "\"mean_deg_filtered\"", "\"mean_geodesic_deg_filtered\"",
                               "\"jitter_deg_per_frame2\"", "\"jitter_deg_per_s2\"", "\"jitter_filtered_deg_per_s2\"",
-                              "\"jitter_truth_deg_per_frame2\"", "\"jitter_truth_deg_per_s2\"", "\"filter_resets\": 1"})
+                              "\"jitter_truth_deg_per_frame2\"", "\"jitter_truth_deg_per_s2\"", "\"filter_resets\": 1",
+                              "\"smoothing_lag\": 1", "\"mean_deg_smoothed\"", "\"mean_geodesic_deg_smoothed\"",
+                              "\"jitter_smoothed_deg_per_s2\""})
       CHECK(summary.find(field) != std::string::npos);
     CHECK(json_number(summary, "jitter_filtered_deg_per_frame2") < json_number(summary, "jitter_deg_per_frame2"));
+    // and the one-frame smoothed track is steadier than the causal one and nearer the truth
+    CHECK(json_number(summary, "jitter_smoothed_deg_per_s2") < json_number(summary, "jitter_filtered_deg_per_s2"));
+    CHECK(json_number(summary, "mean_deg_smoothed") < json_number(summary, "mean_deg_filtered"));
     CHECK(json_number(summary, "jitter_truth_deg_per_frame2") < json_number(summary, "jitter_deg_per_frame2"));
   }
 

@@ -91,8 +91,15 @@ BvhRecorder::~BvhRecorder() {
   if (file_ != nullptr) (void)close();
 }
 
-bool BvhRecorder::open(const char* path, const BlobView& blob, double frame_time_s) {
+bool BvhRecorder::open(const char* path, const BlobView& blob, double frame_time_s, int32_t smoothing_lag) {
   std::snprintf(path_, sizeof path_, "%s", path);
+  error_.clear();  // a refused open before this one says nothing about this one
+  if (smoothing_lag < 0 || smoothing_lag > kMaxSmoothingLag) {
+    error_.set("--bvh %s: smoothing lag %d is outside 0..%d", path_, smoothing_lag, kMaxSmoothingLag);
+    return false;
+  }
+  smoothing_lag_ = smoothing_lag;
+  pending_first_ = pending_count_ = 0;
   if (blob.header->pose_encoding != kPoseEncodingRot6d) {
     error_.set("--bvh %s: the blob's poses are bone directions, not joint rotations", path_);
     return false;
@@ -141,6 +148,46 @@ bool BvhRecorder::record(const Estimate& estimate) {
     error_.set("--bvh %s: not open", path_);
     return false;
   }
+  if (smoothing_lag_ == 0) return write_frame(estimate.joint_rotations, estimate.joint_count);
+  constexpr int32_t kSlots = kMaxSmoothingLag + 1;
+  // A new track: its predecessor's last frames will never be smoothed.
+  if (estimate.filter_reset && !flush_pending()) return false;
+  if (estimate.smoothed_valid && pending_count_ > 0) {
+    // The oldest pending frame is the one smoothed now; anything older (it cannot be, within a
+    // track) goes out as it was, so that the file keeps one frame per pose, in order.
+    while (pending_count_ > 0 && pending_[pending_first_].sequence < estimate.smoothed_sequence)
+      if (!write_oldest_pending(nullptr)) return false;
+    if (pending_count_ > 0 && pending_[pending_first_].sequence == estimate.smoothed_sequence &&
+        !write_oldest_pending(&estimate))
+      return false;
+  }
+  // More frames than the lag without a smoothed one (the filter is not smoothing): as they are.
+  if (pending_count_ == kSlots && !write_oldest_pending(nullptr)) return false;
+  Pending& p = pending_[(pending_first_ + pending_count_) % kSlots];
+  p.sequence = estimate.sequence;
+  pose_joints_ = estimate.joint_count < kMaxActiveJoints ? estimate.joint_count : kMaxActiveJoints;
+  for (int32_t j = 0; j < pose_joints_; ++j)
+    for (int32_t c = 0; c < 4; ++c) p.rotations[j][c] = estimate.joint_rotations[j][c];
+  ++pending_count_;
+  return true;
+}
+
+bool BvhRecorder::flush_pending() {
+  while (pending_count_ > 0)
+    if (!write_oldest_pending(nullptr)) return false;
+  return true;
+}
+
+bool BvhRecorder::write_oldest_pending(const Estimate* smoothed) {
+  const bool ok = smoothed != nullptr
+                      ? write_frame(smoothed->smoothed_joint_rotations, smoothed->joint_count)
+                      : write_frame(pending_[pending_first_].rotations, pose_joints_);
+  pending_first_ = (pending_first_ + 1) % (kMaxSmoothingLag + 1);
+  --pending_count_;
+  return ok;
+}
+
+bool BvhRecorder::write_frame(const float (*rotations)[4], int32_t joint_count) {
   size_t used = 0;
   const size_t capacity = sizeof line_;
   auto add = [&](double v, const char* sep) {
@@ -156,7 +203,7 @@ bool BvhRecorder::record(const Estimate& estimate) {
     }
     double z = 0, x = 0, y = 0;
     const int32_t a = active_index_[j];
-    if (a >= 0 && a < estimate.joint_count) zxy_degrees_from_quaternion(estimate.joint_rotations[a], z, x, y);
+    if (a >= 0 && a < joint_count) zxy_degrees_from_quaternion(rotations[a], z, x, y);
     add(z, " ");
     add(x, " ");
     add(y, last ? "\n" : " ");
@@ -171,13 +218,17 @@ bool BvhRecorder::record(const Estimate& estimate) {
 
 bool BvhRecorder::close() {
   if (file_ == nullptr) return error_.empty();
+  // The frames still waiting for a smoothed pose go out as they are (after a failed write there
+  // is no point); the frame count is patched either way, so it matches the frames written.
+  const bool flushed = !error_.empty() || flush_pending();
+  pending_count_ = 0;
   bool ok = std::fflush(file_) == 0 && std::fseek(file_, frames_field_offset_, SEEK_SET) == 0 &&
             std::fprintf(file_, "%-*llu", kFramesFieldWidth, static_cast<unsigned long long>(frames_)) ==
                 kFramesFieldWidth;
   if (std::fclose(file_) != 0) ok = false;
   file_ = nullptr;
   if (!ok) error_.set("--bvh %s: finishing the file failed: %s", path_, std::strerror(errno));
-  return ok;
+  return ok && flushed;
 }
 
 }  // namespace mocap

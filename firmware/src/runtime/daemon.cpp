@@ -373,7 +373,8 @@ std::string daemon_usage() {
          "                         limit; default 0 = the normal scheduler)\n"
          "  --bvh FILE             also record the poses as a BVH file (Blender imports it;\n"
          "                         offsets in cm, ZXY rotations; frame time = the trigger period\n"
-         "                         or 1/30 s), its frame count written when mocapd stops\n"         "  --output stdout|udp:HOST:PORT\n"
+         "                         or 1/30 s), its frame count written when mocapd stops;\n"
+         "                         with the filter on, the smoothed poses (--smoothing-lag)\n"         "  --output stdout|udp:HOST:PORT\n"
          "                         where the JSON lines go: stdout, or one UDP datagram per line\n"
          "                         (lines sent while nobody listens are lost) (default stdout)\n"
          "  --config FILE          options from FILE, one \"key = value\" per line (the long\n"
@@ -868,7 +869,8 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
   BvhRecorder bvh;
   if (!options.bvh.empty()) {
     const double frame_time_s = options.trigger_rate_hz > 0 ? 1.0 / options.trigger_rate_hz : 1.0 / 30;
-    if (!bvh.open(options.bvh.c_str(), blob, frame_time_s)) {
+    // With the filter's smoothing on, a recording takes the smoothed poses (it can wait).
+    if (!bvh.open(options.bvh.c_str(), blob, frame_time_s, options.filter ? options.smoothing_lag : 0)) {
       std::fprintf(stderr, "mocapd: %s\n", bvh.error());
       return 1;
     }

@@ -11,6 +11,9 @@
 // pose vector (inactive) keep the rest rotation (0 0 0). A leaf joint gets an End Site along its
 // rest bone direction, 10 cm long, so that the importer has a bone to draw. Unit-direction
 // blobs carry no joint rotations and are refused at start-up.
+//
+// A recording can wait, so with the filter's smoothing on (mocapd --filter on, the default) it
+// takes the smoothed poses (KalmanConfig::smoothing_lag), each a frame late.
 #pragma once
 #include <cstdint>
 #include <cstdio>
@@ -45,10 +48,15 @@ class BvhRecorder final : public PoseRecorder {
   BvhRecorder(const BvhRecorder&) = delete;
   BvhRecorder& operator=(const BvhRecorder&) = delete;
   /// Start-up: creates `path` and writes the hierarchy of `blob` and the MOTION header.
-  /// `frame_time_s` > 0 (the trigger period; 1/30 s when free-running). False with error().
-  [[nodiscard]] bool open(const char* path, const BlobView& blob, double frame_time_s);
+  /// `frame_time_s` > 0 (the trigger period; 1/30 s when free-running). With `smoothing_lag`
+  /// L > 0 (the filter's KalmanConfig::smoothing_lag, 0..kMaxSmoothingLag) each frame is the
+  /// smoothed pose, written L triggers late; the last L frames of a track, which never get one,
+  /// are written with their causal pose when the track ends or the file closes. So a recording
+  /// has one frame per pose either way, in order. False with error().
+  [[nodiscard]] bool open(const char* path, const BlobView& blob, double frame_time_s, int32_t smoothing_lag = 0);
   [[nodiscard]] bool record(const Estimate& estimate) override;
-  /// Patches the frame count and closes. False with error() when that failed.
+  /// Writes the pending frames, patches the frame count and closes. False with error() when
+  /// that failed.
   [[nodiscard]] bool close();
   [[nodiscard]] const char* error() const override { return error_.text; }
   [[nodiscard]] uint64_t frames() const { return frames_; }
@@ -67,6 +75,20 @@ class BvhRecorder final : public PoseRecorder {
   bool is_root_[kMaxBvhJoints] = {};
   int32_t active_index_[kMaxBvhJoints] = {};
   char line_[kMaxBvhJoints * 40 + 64] = {};
+  /// Frames of the current track waiting for their smoothed pose, oldest first (a ring).
+  struct Pending {
+    uint64_t sequence = 0;
+    float rotations[kMaxActiveJoints][4] = {};
+  };
+  int32_t smoothing_lag_ = 0;
+  Pending pending_[kMaxSmoothingLag + 1];
+  int32_t pending_first_ = 0, pending_count_ = 0;
+  int32_t pose_joints_ = 0;  ///< active joints of the recorded estimates
+  [[nodiscard]] bool write_frame(const float (*rotations)[4], int32_t joint_count);
+  [[nodiscard]] bool flush_pending();
+  /// Writes the oldest pending frame, with the smoothed pose of `smoothed` (its
+  /// smoothed_joint_rotations) or, for nullptr, its own causal pose, and drops it.
+  [[nodiscard]] bool write_oldest_pending(const Estimate* smoothed);
 };
 
 }  // namespace mocap
