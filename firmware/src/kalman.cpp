@@ -130,4 +130,20 @@ bool ConstantVelocityFilter::smoothed(float* out, uint64_t* sequence, uint64_t* 
   return true;
 }
 
+bool TemporalFilter::configure(const KalmanConfig& config, int32_t dim) {
+  if (!(config.smoothing_acceleration_psd > 0.0f) || !std::isfinite(config.smoothing_acceleration_psd)) return false;
+  KalmanConfig causal = config;
+  causal.smoothing_lag = 0;
+  KalmanConfig smoother = config;
+  smoother.acceleration_psd = config.smoothing_acceleration_psd;
+  if (!causal_.configure(causal, dim) || !smoother_.configure(smoother, dim)) return false;
+  smoothing_ = config.smoothing_lag > 0;
+  return true;
+}
+
+bool TemporalFilter::update(const float* measurement, uint64_t sequence, uint64_t timestamp_ns, float* out) {
+  if (smoothing_) (void)smoother_.update(measurement, sequence, timestamp_ns, scratch_);
+  return causal_.update(measurement, sequence, timestamp_ns, out);
+}
+
 }  // namespace mocap

@@ -1,7 +1,8 @@
 """Figures of the temporal filter (docs/temporal.md) from mocap-tune-filter's CSV files.
 
 usage: plot_temporal.py --grid GRID.csv [--chosen STD,PSD] --trace TRACE.csv --joint NAME --out DIR
-       plot_temporal.py --fold-grids A.json,B.json,... [--chosen-psd Q] [--name NAME] --out DIR
+       plot_temporal.py --fold-grids A.json,B.json,... [--chosen-psd Q] [--chosen-smoothing-psd S]
+                        [--title-note TEXT] [--name NAME] --out DIR
 
   GRID.csv  (--csv on the train clips): one row per filter config; the jitter/error trade-off.
   TRACE.csv (--trace-dir): per frame, each joint's rotation angle from rest (truth, unfiltered,
@@ -76,11 +77,11 @@ def plot_trace(rows, joint, title, out_png):
     plt.close(fig)
 
 
-def plot_fold_grids(paths, chosen_psd, out_png):
+def plot_fold_grids(paths, chosen_psd, chosen_smoothing_psd, out_png, title_note=""):
     """Pooled over the folds (errors by frames, jitter by frames): for each acceleration_psd the
     causal filter's and the smoothed output's error change against their jitter ratio."""
     folds = [json.load(open(p)) for p in paths]
-    frames = [f["clips"][0]["frames"] for f in folds]
+    frames = [f["grid"][0]["frames"] for f in folds]
     n = sum(frames)
     lag = folds[0]["grid"][0]["smoothing_lag"]
     rows = []
@@ -99,13 +100,15 @@ def plot_fold_grids(paths, chosen_psd, out_png):
         ax.annotate(f"{r[0]:g}", (r[1], r[2]), fontsize=7, xytext=(3, 3), textcoords="offset points")
         ax.annotate(f"{r[0]:g}", (r[3], r[4]), fontsize=7, xytext=(3, 3), textcoords="offset points")
         if chosen_psd is not None and abs(r[0] - chosen_psd) < 1e-9:
-            ax.plot([r[1], r[3]], [r[2], r[4]], "r*", ms=13, ls="none", label="shipped acceleration_psd")
+            ax.plot([r[1]], [r[2]], "r*", ms=13, ls="none", label="shipped acceleration_psd")
+        if chosen_smoothing_psd is not None and abs(r[0] - chosen_smoothing_psd) < 1e-9:
+            ax.plot([r[3]], [r[4]], "m*", ms=13, ls="none", label="shipped smoothing_acceleration_psd")
     ax.axhline(0.5, color="grey", ls="--", lw=1, label="+0.5° allowed")
     ax.axhline(0.0, color="black", lw=0.6)
     ax.axvline(0.5, color="grey", ls=":", lw=1, label="jitter halved")
     ax.set_xlabel("jitter, filtered / unfiltered (pooled over the folds)")
     ax.set_ylabel("mean geodesic error change (deg)")
-    ax.set_title(f"{len(folds)} left-out train clips, {n} frames (labels: acceleration_psd)", fontsize=10)
+    ax.set_title(f"{len(folds)} left-out train clips{title_note}, {n} frames (labels: psd)", fontsize=10)
     ax.legend(fontsize=7)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
@@ -121,6 +124,8 @@ def main():
     p.add_argument("--joint", default="lowerarm01.L")
     p.add_argument("--fold-grids", help="comma list of mocap-tune-filter --json files, one per fold")
     p.add_argument("--chosen-psd", type=float)
+    p.add_argument("--chosen-smoothing-psd", type=float)
+    p.add_argument("--title-note", default="")
     p.add_argument("--name", default="tradeoff_folds")
     p.add_argument("--out", required=True)
     a = p.parse_args()
@@ -129,7 +134,8 @@ def main():
         chosen = tuple(float(x) for x in a.chosen.split(",")) if a.chosen else None
         plot_tradeoff(read_rows(a.grid), chosen, a.out)
     if a.fold_grids:
-        plot_fold_grids(a.fold_grids.split(","), a.chosen_psd, os.path.join(a.out, a.name + ".png"))
+        plot_fold_grids(a.fold_grids.split(","), a.chosen_psd, a.chosen_smoothing_psd, os.path.join(a.out, a.name + ".png"),
+                        a.title_note)
     if a.trace:
         clip = os.path.splitext(os.path.basename(a.trace))[0]
         plot_trace(read_rows(a.trace), a.joint, f"{clip} (held out): {a.joint}", os.path.join(a.out, f"trace_{clip}_{a.joint}.png"))

@@ -92,7 +92,7 @@ std::vector<float> filter_clip(const std::vector<float>& estimates, int32_t pose
     throw sim::Error("filter: frame time must be positive, got " + std::to_string(frame_time_s));
   const size_t frames = estimates.size() / static_cast<size_t>(pose_dim);
   const std::vector<uint64_t> seq = sequence_or_default(sequence, frames);
-  ConstantVelocityFilter filter;
+  TemporalFilter filter;
   if (!filter.configure(config, pose_dim))
     throw sim::Error("filter: configuration refused (" + format_kalman_config(config) + ", pose dim " +
                      std::to_string(pose_dim) + ")");
@@ -193,17 +193,20 @@ KalmanConfig parse_kalman_config(const std::string& text) {
     if (key == "measurement_std") c.measurement_std = static_cast<float>(v);
     else if (key == "acceleration_psd") c.acceleration_psd = static_cast<float>(v);
     else if (key == "max_gap_ms") c.max_gap_ns = static_cast<uint64_t>(std::llround(v * 1e6));
+    else if (key == "smoothing_acceleration_psd") c.smoothing_acceleration_psd = static_cast<float>(v);
     else throw sim::Error("filter config: unknown field '" + key +
-                          "' (measurement_std, acceleration_psd, max_gap_ms, smoothing_lag)");
+                          "' (measurement_std, acceleration_psd, max_gap_ms, smoothing_lag, smoothing_acceleration_psd)");
   }
   return c;
 }
 
 std::string format_kalman_config(const KalmanConfig& config) {
   char buf[160];
-  std::snprintf(buf, sizeof buf, "measurement_std=%g,acceleration_psd=%g,max_gap_ms=%g,smoothing_lag=%d",
+  std::snprintf(buf, sizeof buf,
+                "measurement_std=%g,acceleration_psd=%g,max_gap_ms=%g,smoothing_lag=%d,smoothing_acceleration_psd=%g",
                 static_cast<double>(config.measurement_std), static_cast<double>(config.acceleration_psd),
-                static_cast<double>(config.max_gap_ns) * 1e-6, static_cast<int>(config.smoothing_lag));
+                static_cast<double>(config.max_gap_ns) * 1e-6, static_cast<int>(config.smoothing_lag),
+                static_cast<double>(config.smoothing_acceleration_psd));
   return buf;
 }
 

@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
   CLI::App app{"mocap-tune-filter: jitter and error of clips with and without the temporal filter; a grid chooses its config"};
   std::string blob_path, clips_text, body_path = sim::default_body_path(), std_text, psd_text, config_text, json_path,
                                      csv_path, trace_dir, dump_dir;
-  double rate_hz = 30, max_increase_deg = 0.5, max_jitter_ratio = 0;
+  double rate_hz = 30, max_increase_deg = 0.5, max_jitter_ratio = 0, speed = 1;
   int32_t threads = 2;
   std::string method_text = "oos";
   int32_t frame_offset = 0;
@@ -140,10 +140,21 @@ int main(int argc, char** argv) {
   app.add_option("--clips", clips_text, "comma list of BVH files (data/bvh/train/... to tune)")->required();
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
   app.add_option("--rate-hz", rate_hz, "frame rate to run the clips at (stride = nearest whole ratio)")->capture_default_str();
+  app.add_option("--speed", speed, "play the clips this many times faster: the stride for --rate-hz / S, each frame "
+                                   "shown for the clip time it spans / S (1.5 on a 120 or 60 Hz clip: every 6th or "
+                                   "3rd frame at 30 Hz). The train clips move slower than the held-out ones")
+      ->check(CLI::Range(0.25, 8.0))
+      ->capture_default_str();
   app.add_option("--measurement-std", std_text, "grid: comma list of KalmanConfig::measurement_std");
   app.add_option("--acceleration-psd", psd_text, "grid: comma list of KalmanConfig::acceleration_psd");
   app.add_option("--config", config_text, "one filter config, e.g. measurement_std=0.05,acceleration_psd=50 "
                                           "(default: the firmware defaults); no grid, report only");
+  double smoothing_psd = 0;
+  app.add_option("--smoothing-acceleration-psd", smoothing_psd,
+                 "grid: KalmanConfig::smoothing_acceleration_psd of every config (0: each row's acceleration_psd, "
+                 "so the smoothed columns show the smoother over the same grid)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--smoothing-lag", smoothing_lag, "grid: KalmanConfig::smoothing_lag of every config (the smoothed "
                                                   "columns; the choice is on the causal filter)")
       ->check(CLI::Range(0, kMaxSmoothingLag))
@@ -206,12 +217,12 @@ int main(int argc, char** argv) {
       c.path = p;
       // Every stride-th frame from --frame-offset, as "bvh:FILE:stride" would take them from frame 0.
       const sim::PoseSet full = sim::make_pose_set("bvh:" + p, body);
-      c.stride = stride_for_rate(full.frame_time_s, rate_hz);
+      c.stride = stride_for_rate(full.frame_time_s, rate_hz / speed);
       sim::PoseSet strided = full;
       strided.poses.clear();
       for (size_t f = static_cast<size_t>(frame_offset); f < full.poses.size(); f += static_cast<size_t>(c.stride))
         strided.poses.push_back(full.poses[f]);
-      strided.frame_time_s = full.frame_time_s * c.stride;
+      strided.frame_time_s = full.frame_time_s * c.stride / speed;
       if (strided.poses.size() < 3) throw sim::Error("--clips '" + p + "': fewer than 3 frames at this rate and offset");
       const sim::PoseSet set = restrict_to_blob_joints(blob, strided, body);
       c.frame_time_s = set.frame_time_s;
@@ -236,18 +247,20 @@ int main(int argc, char** argv) {
           c.measurement_std = static_cast<float>(s);
           c.acceleration_psd = static_cast<float>(q);
           c.smoothing_lag = smoothing_lag;
+          c.smoothing_acceleration_psd = static_cast<float>(smoothing_psd > 0 ? smoothing_psd : q);
           configs.push_back(c);
         }
     } else {
       configs.push_back(parse_kalman_config(config_text));
     }
 
-    std::printf("mocap-tune-filter: %s, %zu clips, %.0f Hz from frame %d, method %s, protocol %s, n_train %d\n",
-                blob_path.c_str(), clips.size(), rate_hz, frame_offset, eval_method_name(method), blob.metadata->protocol,
-                blob.model.n);
+    std::printf("mocap-tune-filter: %s, %zu clips, %.0f Hz from frame %d, speed %g, method %s, protocol %s, n_train %d\n",
+                blob_path.c_str(), clips.size(), rate_hz, frame_offset, speed, eval_method_name(method),
+                blob.metadata->protocol, blob.model.n);
     std::printf("  %-15s %-16s %11s %11s %14s %14s %12s %8s %11s %8s\n", "measurement_std", "acceleration_psd",
                 "geodesic_deg", "filtered", "jitter_deg/s2", "filtered", "truth", "ratio", "smoothed", "ratio");
-    std::string json = "{\"rate_hz\": " + std::to_string(rate_hz) + ", \"frame_offset\": " + std::to_string(frame_offset) +
+    std::string json = "{\"rate_hz\": " + std::to_string(rate_hz) + ", \"speed\": " + std::to_string(speed) +
+                       ", \"frame_offset\": " + std::to_string(frame_offset) +
                        ", \"method\": \"" + eval_method_name(method) +
                        "\", \"grid\": [";
     std::ofstream csv;
@@ -299,16 +312,17 @@ int main(int argc, char** argv) {
       std::printf("  %-15g %-16g %11.3f %11.3f %14.0f %14.0f %12.0f %8.3f %11.3f %8.3f%s\n",
                   static_cast<double>(configs[g].measurement_std), static_cast<double>(configs[g].acceleration_psd), e,
                   ef, j, jf, jt, jf / j, es, js / j, admissible ? "" : by_ratio ? "  (jitter)" : "  (error)");
-      char buf[512];
+      char buf[1024];
       std::snprintf(buf, sizeof buf,
-                    "%s{\"measurement_std\": %g, \"acceleration_psd\": %g, \"mean_geodesic_deg\": %.6g, "
+                    "%s{\"measurement_std\": %g, \"acceleration_psd\": %g, \"frames\": %.0f, \"mean_geodesic_deg\": %.6g, "
                     "\"mean_geodesic_deg_filtered\": %.6g, \"mean_deg\": %.6g, \"mean_deg_filtered\": %.6g, "
                     "\"jitter_deg_per_s2\": %.6g, \"jitter_filtered_deg_per_s2\": %.6g, \"jitter_truth_deg_per_s2\": %.6g, "
-                    "\"smoothing_lag\": %d, \"mean_geodesic_deg_smoothed\": %.6g, \"jitter_smoothed_deg_per_s2\": %.6g, "
-                    "\"admissible\": %s}",
+                    "\"smoothing_lag\": %d, \"smoothing_acceleration_psd\": %g, \"mean_geodesic_deg_smoothed\": %.6g, "
+                    "\"jitter_smoothed_deg_per_s2\": %.6g, \"admissible\": %s}",
                     g ? ", " : "", static_cast<double>(configs[g].measurement_std),
-                    static_cast<double>(configs[g].acceleration_psd), e, ef, t.error_deg / t.frames,
-                    t.error_filtered_deg / t.frames, j, jf, jt, static_cast<int>(configs[g].smoothing_lag), es, js,
+                    static_cast<double>(configs[g].acceleration_psd), t.frames, e, ef, t.error_deg / t.frames,
+                    t.error_filtered_deg / t.frames, j, jf, jt, static_cast<int>(configs[g].smoothing_lag),
+                    static_cast<double>(configs[g].smoothing_acceleration_psd), es, js,
                     admissible ? "true" : "false");
       json += buf;
       if (csv.is_open())

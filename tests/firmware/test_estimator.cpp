@@ -165,8 +165,11 @@ TEST_SUITE("firmware.estimator") {
     EstimatorConfig cfg;
     REQUIRE(cfg.kalman.smoothing_lag == 1);
     REQUIRE(f.estimator->init(f.view, cfg).ok());
+    // The smoother is a second filter at the smoothing density (TemporalFilter).
+    KalmanConfig smoother = cfg.kalman;
+    smoother.acceleration_psd = smoother.smoothing_acceleration_psd;
     ConstantVelocityFilter reference;
-    REQUIRE(reference.configure(cfg.kalman, f.view.model.pose_dim));
+    REQUIRE(reference.configure(smoother, f.view.model.pose_dim));
     Estimate& e = *f.estimate;
     const int32_t p = f.view.model.pose_dim;
     uint64_t t_ns = 10'000'000'000ull, previous_t_ns = 0;
@@ -177,7 +180,7 @@ TEST_SUITE("firmware.estimator") {
       float filtered[kMaxPoseDim], smoothed[kMaxPoseDim];
       (void)reference.update(e.unfiltered_pose, 100 + i, t_ns, filtered);
       // Then from the second trigger on, the estimate carries the first one's smoothed pose: the
-      // filter's own, projected, with its joints
+      // smoothing filter's own, projected, with its joints
       CHECK(e.smoothed_valid == (i > 0));
       if (i > 0) {
         uint64_t seq = 0;

@@ -250,4 +250,58 @@ TEST_SUITE("firmware.kalman") {
     cfg.smoothing_lag = -1;
     CHECK_FALSE(filter.configure(cfg, 1));
   }
+
+  TEST_CASE("TemporalFilter gives the causal filter's pose and the smoothing filter's smoothed one") {
+    // Given a config whose smoother has its own density
+    KalmanConfig cfg;
+    cfg.acceleration_psd = 1.0f;
+    cfg.smoothing_acceleration_psd = 16.0f;
+    cfg.smoothing_lag = 1;
+    TemporalFilter both;
+    REQUIRE(both.configure(cfg, 2));
+    KalmanConfig causal_cfg = cfg, smoother_cfg = cfg;
+    causal_cfg.smoothing_lag = 0;
+    smoother_cfg.acceleration_psd = 16.0f;
+    ConstantVelocityFilter causal, smoother;
+    REQUIRE(causal.configure(causal_cfg, 2));
+    REQUIRE(smoother.configure(smoother_cfg, 2));
+    std::mt19937_64 rng(3);
+    std::normal_distribution<float> noise(0, 0.03f);
+    for (uint64_t i = 0; i < 30; ++i) {
+      const float t = static_cast<float>(i) / 30.0f;
+      const float z[2] = {std::sin(4 * t) + noise(rng), t + noise(rng)};
+      const uint64_t t_ns = 1'000'000'000ull + i * 33'333'333ull;
+      float a[2], b[2], c[2], sa[2] = {9, 9}, sb[2] = {7, 7};
+      uint64_t seq_a = 0, seq_b = 0;
+      // When the same triggers go through it and through the two filters on their own
+      const bool reset = both.update(z, i, t_ns, a);
+      CHECK(reset == causal.update(z, i, t_ns, b));
+      (void)smoother.update(z, i, t_ns, c);
+      // Then its pose is the causal filter's and its smoothed pose the smoothing filter's
+      CHECK(a[0] == b[0]);
+      CHECK(a[1] == b[1]);
+      const bool valid = both.smoothed(sa, &seq_a, nullptr);
+      CHECK(valid == smoother.smoothed(sb, &seq_b, nullptr));
+      CHECK(valid == (i > 0));
+      if (valid) {
+        CHECK(seq_a == seq_b);
+        CHECK(sa[0] == sb[0]);
+        CHECK(sa[1] == sb[1]);
+      }
+    }
+    // Both restart together, no lag means no smoothed pose, and a bad density is refused
+    both.reset();
+    float s[2];
+    CHECK_FALSE(both.smoothed(s, nullptr, nullptr));
+    cfg.smoothing_lag = 0;
+    REQUIRE(both.configure(cfg, 2));
+    const float z[2] = {0, 0};
+    float out[2];
+    for (uint64_t i = 0; i < 3; ++i) (void)both.update(z, i, 1'000'000'000ull + i * 33'333'333ull, out);
+    CHECK_FALSE(both.smoothed(s, nullptr, nullptr));
+    cfg.smoothing_acceleration_psd = 0;
+    CHECK_FALSE(both.configure(cfg, 2));
+    cfg.smoothing_acceleration_psd = NAN;
+    CHECK_FALSE(both.configure(cfg, 2));
+  }
 }

@@ -200,10 +200,12 @@ TEST_SUITE("offline.temporal") {
     std::vector<float> smoothed;
     const std::vector<float> filtered = filter_clip(track.noisy, 12, 1.0 / 30.0, config, sequence, nullptr, &smoothed);
     REQUIRE(smoothed.size() == filtered.size());
-    // Then each frame's row is what a firmware filter fed the same triggers gives for it two
-    // triggers later
+    // Then each frame's row is what the firmware's smoothing filter fed the same triggers gives
+    // for it two triggers later
+    mocap::KalmanConfig smoother = config;  // TemporalFilter's second filter
+    smoother.acceleration_psd = config.smoothing_acceleration_psd;
     mocap::ConstantVelocityFilter filter;
-    REQUIRE(filter.configure(config, 12));
+    REQUIRE(filter.configure(smoother, 12));
     std::vector<int> given(12, 0);
     for (size_t f = 0; f < 12; ++f) {
       float out[12], s[12];
@@ -244,6 +246,10 @@ TEST_SUITE("offline.temporal") {
                       doctest::Contains("measurement_std = '-1'"));
     CHECK_THROWS_WITH(parse_kalman_config("gain=2"), doctest::Contains("unknown field 'gain'"));
     CHECK(parse_kalman_config("smoothing_lag=0").smoothing_lag == 0);
+    CHECK(parse_kalman_config(format_kalman_config(parse_kalman_config("smoothing_acceleration_psd=4")))
+              .smoothing_acceleration_psd == doctest::Approx(4.0));
+    CHECK_THROWS_WITH(parse_kalman_config("smoothing_acceleration_psd=0"),
+                      doctest::Contains("smoothing_acceleration_psd = '0'"));
     CHECK(parse_kalman_config(format_kalman_config(parse_kalman_config("smoothing_lag=3"))).smoothing_lag == 3);
     CHECK_THROWS_WITH(parse_kalman_config("smoothing_lag=1.5"), doctest::Contains("smoothing_lag = '1.5'"));
     CHECK_THROWS_WITH(parse_kalman_config("smoothing_lag=5"), doctest::Contains("0..4"));

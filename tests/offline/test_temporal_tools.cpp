@@ -67,7 +67,8 @@ TEST_SUITE("offline.temporal_tools") {
     // filtered error and the config, and the filter lowered the jitter
     const std::string summary = read_text(json);
     INFO(summary);
-    for (const char* field : {"\"filter_config\": \"measurement_std=0.05,acceleration_psd=1,max_gap_ms=100,smoothing_lag=1\"",
+    for (const char* field : {"\"filter_config\": \"measurement_std=0.05,acceleration_psd=1,max_gap_ms=100,smoothing_lag=1,"
+                              "smoothing_acceleration_psd=11.2\"",
                               "\"frame_time_s\": 0.0333333", "\"mean_deg_filtered\"", "\"mean_geodesic_deg_filtered\"",
                               "\"jitter_deg_per_frame2\"", "\"jitter_deg_per_s2\"", "\"jitter_filtered_deg_per_s2\"",
                               "\"jitter_truth_deg_per_frame2\"", "\"jitter_truth_deg_per_s2\"", "\"filter_resets\": 1",
@@ -150,5 +151,32 @@ TEST_SUITE("offline.temporal_tools") {
     REQUIRE(admissible < rows);
     // ... it chose the one of least filtered error
     CHECK(json.find("\"config\": \"measurement_std=0.02,acceleration_psd=" + best_psd + ",") != std::string::npos);
+  }
+
+  TEST_CASE("mocap-tune-filter --speed plays a clip faster at the same frame rate") {
+    const fs::path dir = scratch();
+    // When a 120 Hz train clip runs at 30 Hz as it is and twice as fast
+    auto run = [&](const char* speed) {
+      const fs::path json_path = dir / (std::string("speed") + speed + ".json");
+      const std::string tune = std::string("'") + MOCAP_TUNE_FILTER_EXE + "' --blob '" + (dir / "a.blob").string() +
+                               "' --clips " MOCAP_DATA_DIR "/bvh/train/cmu_02_01_from_amc.bvh --speed " + speed +
+                               " --threads 2 --json '" + json_path.string() + "' > '" + (dir / "speed.log").string() +
+                               "' 2>&1";
+      REQUIRE(std::system(tune.c_str()) == 0);
+      return read_text(json_path);
+    };
+    const std::string normal = run("1"), fast = run("2");
+    INFO(normal);
+    INFO(fast);
+    // Then the fast run has half the frames, each still 1/30 s, and its true motion accelerates
+    // more: up to 2² = 4 times for smooth motion, less where the capture's own frame-to-frame
+    // noise (which does not speed up) counts
+    CHECK(json_number(fast, "frames") == doctest::Approx(std::floor((json_number(normal, "frames") + 1) / 2)).epsilon(0.02));
+    CHECK(json_number(fast, "frame_time_s") == doctest::Approx(1.0 / 30).epsilon(1e-4));
+    CHECK(json_number(normal, "frame_time_s") == doctest::Approx(1.0 / 30).epsilon(1e-4));
+    const double ratio = json_number(fast, "jitter_truth_deg_per_s2") / json_number(normal, "jitter_truth_deg_per_s2");
+    MESSAGE("truth jitter x" << ratio << " at twice the speed");
+    CHECK(ratio > 2.0);
+    CHECK(ratio < 4.5);
   }
 }

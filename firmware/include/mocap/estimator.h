@@ -241,7 +241,7 @@ class Estimator {
   bool parts_cover_all_ = false;  ///< every active joint is in a part: part-knn needs no whole-image scan
   bool part_is_limb_[kMaxParts] = {};
   float rest_bone_directions_[kMaxActiveJoints][3] = {};
-  ConstantVelocityFilter filter_;
+  TemporalFilter filter_;
   ConfidenceCalibration calibration_;
   alignas(64) uint64_t packed_[kMaxWordsPerImage] = {};
   uint32_t image_popcounts_[kMaxN] = {};  ///< set bits of each training image, computed by init

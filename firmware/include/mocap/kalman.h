@@ -31,10 +31,17 @@ struct KalmanConfig {
   float acceleration_psd = 1.0f;        ///< white-acceleration spectral density, pose units² / s³
   uint64_t max_gap_ns = 100'000'000;    ///< a longer time gap (or a sequence jump) resets the filter
   /// Frames of delay of the smoothed pose (0 = no smoothing, at most kMaxSmoothingLag). 1 was
-  /// chosen on the same left-out clips, at the causal filter's noise ratio: pooled, the error
-  /// falls 0.43° and the jitter to 0.27× (worst clip 0.31×; the causal filter: +0.06°, 0.43×).
+  /// chosen on the same left-out clips: pooled, the error falls 0.43° and the jitter to 0.27×
+  /// (worst clip 0.31×; the causal filter: +0.06°, 0.43×), at the causal filter's noise ratio.
   /// A second frame of delay takes 0.01° more off, a third 0.04° less (docs/temporal.md).
   int32_t smoothing_lag = 1;
+  /// The smoother's own white-acceleration density (TemporalFilter runs a second forward filter
+  /// with it): a smoother can follow fast motion without passing its noise on, since it also
+  /// sees the next frame. 11.2 (28 000 / s³) is the least error over the folds' left-out clips
+  /// at their own speed and played 1.5× faster (the held-out clips move faster than any train
+  /// clip), every clip's jitter at most 0.40×: pooled −0.46° and −0.42°, against −0.43° and
+  /// −0.24° at the causal 1 (docs/temporal.md, session 9).
+  float smoothing_acceleration_psd = 11.2f;
 };
 
 inline constexpr int32_t kMaxSmoothingLag = 4;
@@ -90,6 +97,30 @@ class ConstantVelocityFilter {
   History history_[kMaxSmoothingLag + 1];  ///< ring: the last frames of the track
   int32_t history_next_ = 0;               ///< slot the next frame goes to
   int32_t track_frames_ = 0;               ///< frames since the last reset
+};
+
+/// What the Estimator runs: the causal filter (KalmanConfig's acceleration_psd, no smoothing)
+/// and, with smoothing_lag > 0, a second filter of the same form at smoothing_acceleration_psd
+/// whose fixed-lag smoothed pose it gives. The two share the track rule, so they reset together.
+class TemporalFilter {
+ public:
+  /// As ConstantVelocityFilter::configure; also false for a non-positive smoothing density.
+  [[nodiscard]] bool configure(const KalmanConfig& config, int32_t dim);
+  void reset() {
+    causal_.reset();
+    smoother_.reset();
+  }
+  /// The causal filter's update (its output in `out`); returns true when the track (re)started.
+  bool update(const float* measurement, uint64_t sequence, uint64_t timestamp_ns, float* out);
+  /// The smoother's ConstantVelocityFilter::smoothed().
+  bool smoothed(float* out, uint64_t* sequence, uint64_t* timestamp_ns) const {
+    return smoothing_ && smoother_.smoothed(out, sequence, timestamp_ns);
+  }
+
+ private:
+  ConstantVelocityFilter causal_, smoother_;
+  bool smoothing_ = false;
+  float scratch_[kMaxPoseDim] = {};  ///< the smoother's causal output, unused
 };
 
 }  // namespace mocap

@@ -35,7 +35,7 @@ struct Jitter {
 Jitter pose_jitter(const Eigen::MatrixXd& poses, double frame_time_s, const std::vector<uint64_t>& sequence = {});
 
 /// Runs per-frame estimates (frames × pose_dim, row-major, rot6d, clip order) through a
-/// ConstantVelocityFilter with `config` at `frame_time_s` per trigger, projecting each output onto
+/// TemporalFilter with `config` at `frame_time_s` per trigger, projecting each output onto
 /// rotations and restarting from the measurement when the projection fails, as Estimator::estimate
 /// does. `sequence` (empty: 0, 1, 2, ...) gives the trigger numbers; a gap restarts the track, as
 /// in the firmware. Returns the filtered rows; `resets` (optional) counts the restarts, the first
@@ -57,10 +57,11 @@ struct TrackError {
 };
 TrackError track_error(const BlobView& blob, const std::vector<float>& poses, const Eigen::MatrixXd& truth);
 
-/// "measurement_std=X,acceleration_psd=Y[,max_gap_ms=Z][,smoothing_lag=L]" over the KalmanConfig
+/// "measurement_std=X,acceleration_psd=Y[,max_gap_ms=Z][,smoothing_lag=L][,smoothing_acceleration_psd=S]" over the KalmanConfig
 /// defaults; throws mocap::sim::Error naming the field for an unknown field or a bad value.
 KalmanConfig parse_kalman_config(const std::string& text);
-/// The same form back ("measurement_std=0.05,acceleration_psd=50,max_gap_ms=100,smoothing_lag=1").
+/// The same form back ("measurement_std=0.05,acceleration_psd=50,max_gap_ms=100,smoothing_lag=1,
+/// smoothing_acceleration_psd=11.2").
 std::string format_kalman_config(const KalmanConfig& config);
 
 /// One clip with and without the filter.
