@@ -5,10 +5,12 @@
 //
 // With smoothing_lag = L > 0 the filter also keeps its last L + 1 states, and smoothed() gives
 // the pose of the frame L triggers back, smoothed with the L frames since (fixed-lag
-// Rauch–Tung–Striebel over the same model). A causal filter cannot halve this estimator's jitter
-// without lagging on fast motion; one frame of delay can, and it is also more accurate, because
-// the frame is then averaged with frames on both sides (docs/temporal.md, session 9). A live
-// display takes the causal pose, a recording the smoothed one.
+// Rauch–Tung–Striebel over the filter's own model). A causal filter cannot halve this estimator's
+// jitter without lagging on fast motion; one frame of delay can, and it is also more accurate,
+// because the frame is then averaged with frames on both sides (docs/temporal.md, session 9).
+// TemporalFilter (below, what the Estimator runs) pairs a causal filter for the live pose with a
+// smoothing one at its own noise density. A live display takes the causal pose, a recording the
+// smoothed one.
 #pragma once
 
 #include <cstdint>
