@@ -4,7 +4,8 @@
 #  2. train protocol A (the paper's left-arm experiment) into a blob;
 #  3. evaluate it on 200 held-out arm directions (oos and the image-knn baseline);
 #  4. simulate a fresh 10 s arm motion, run mocapd on it through the soft trigger at 30 Hz, and
-#     score its poses against the ground truth: accuracy and latency.
+#     score its poses against the ground truth: accuracy and latency, the live poses and the
+#     smoothed ones (one frame later).
 # Usage: scripts/run.sh [OUT_DIR]   (default out/run)
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -5,7 +5,9 @@ Reads the binary frame stream that fed mocapd (firmware/include/mocap/frame_stre
 carries the ground-truth pose as root translation then w x y z per active joint) and mocapd's JSON
 lines, pairs them by sequence, and prints one JSON summary: per-joint geodesic rotation error, the
 left upper-arm direction error when that joint is estimated (the paper's measure), latency
-percentiles and drops. Exits non-zero on unreadable input or when nothing could be paired.
+percentiles and drops. The live poses are scored, and, when the lines carry them (mocapd's
+filter with --smoothing-lag), the smoothed poses of earlier triggers under "smoothed". Exits
+non-zero on unreadable input or when nothing could be paired.
 
 usage: score_live.py STREAM POSES.jsonl JOINTS.json [--json OUT]
 """
@@ -74,6 +76,15 @@ def main(argv):
         n = math.sqrt(sum(x * x for x in d))
         arm_rest = [x / n for x in d]
     errors, arm_errors, latencies, statuses, lines = {}, [], [], {}, 0
+    smoothed_errors, smoothed_arm_errors, frame_of_trigger = {}, [], {}
+
+    def score(joints_out, t, errs, arm_errs):
+        for i, j in enumerate(joints_out):
+            q_true = t[3 + 4 * i: 7 + 4 * i]
+            errs.setdefault(j["name"], []).append(quat_angle_deg(j["q"], q_true))
+            if j["name"] == "upperarm01.L" and arm_rest:
+                u, v = rotate(j["q"], arm_rest), rotate(q_true, arm_rest)
+                arm_errs.append(math.degrees(math.acos(max(-1.0, min(1.0, sum(x * y for x, y in zip(u, v)))))))
     with open(argv[2]) as f:
         for number, line in enumerate(f, 1):
             try:
@@ -85,23 +96,34 @@ def main(argv):
             if rec["status"] != "ok":
                 continue
             latencies.append(rec["latency_us"])
-            t = truth.get(rec.get("frame_sequence", rec["sequence"]))
+            frame = rec.get("frame_sequence", rec["sequence"])
+            frame_of_trigger[rec["sequence"]] = frame
+            t = truth.get(frame)
             if t is None:
                 fail(f"{argv[2]}:{number}: sequence {rec['sequence']} is not in the stream")
-            for i, j in enumerate(rec["joints"]):
-                q_true = t[3 + 4 * i: 7 + 4 * i]
-                errors.setdefault(j["name"], []).append(quat_angle_deg(j["q"], q_true))
-                if j["name"] == "upperarm01.L" and arm_rest:
-                    u, v = rotate(j["q"], arm_rest), rotate(q_true, arm_rest)
-                    arm_errors.append(math.degrees(math.acos(max(-1.0, min(1.0, sum(x * y for x, y in zip(u, v)))))))
+            score(rec["joints"], t, errors, arm_errors)
+            if "smoothed" in rec:
+                # An earlier trigger's pose: its frame is the one that trigger's own line named.
+                earlier = rec["smoothed"]["sequence"]
+                if earlier not in frame_of_trigger:
+                    fail(f"{argv[2]}:{number}: smoothed sequence {earlier} has no earlier pose line")
+                score(rec["smoothed"]["joints"], truth[frame_of_trigger[earlier]], smoothed_errors, smoothed_arm_errors)
     if not latencies:
         fail(f"{argv[2]}: no pose to score ({lines} lines)")
     summary = {"triggers": lines, "poses": len(latencies), "status": statuses,
                "latency_us": {"p50": percentile(latencies, 50), "p99": percentile(latencies, 99), "max": max(latencies)},
                "rotation_error_deg": {n: {"mean": sum(e) / len(e), "p95": percentile(e, 95), "max": max(e)} for n, e in errors.items()}}
+    def stats(e):
+        return {"mean": sum(e) / len(e), "p95": percentile(e, 95), "max": max(e)}
+
     if arm_errors:
-        summary["left_arm_direction_error_deg"] = {"mean": sum(arm_errors) / len(arm_errors), "p95": percentile(arm_errors, 95),
-                                                   "max": max(arm_errors)}
+        summary["left_arm_direction_error_deg"] = stats(arm_errors)
+    if smoothed_errors:
+        smoothed = {"poses": len(next(iter(smoothed_errors.values()))),
+                    "rotation_error_deg": {n: stats(e) for n, e in smoothed_errors.items()}}
+        if smoothed_arm_errors:
+            smoothed["left_arm_direction_error_deg"] = stats(smoothed_arm_errors)
+        summary["smoothed"] = smoothed
     text = json.dumps(summary, indent=1)
     print(text)
     if len(argv) == 6:
