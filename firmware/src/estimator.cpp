@@ -185,15 +185,13 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
   previous_sequence_ = sequence;
   previous_timestamp_ns_ = timestamp_ns;
   if (config_.filter) {
-    out.filter_reset = filter_.update(out.unfiltered_pose, sequence, timestamp_ns, out.pose);
-    if (!project_pose(model_.pose_encoding, model_.pose_dim, out.pose)) {
-      // A filtered 6-D vector that collapsed (it cannot in normal operation): restart the track
-      // from this measurement rather than emit garbage.
-      filter_.reset();
-      out.filter_reset = filter_.update(out.unfiltered_pose, sequence, timestamp_ns, out.pose);
-    }
-    out.smoothed_valid = filter_.smoothed(out.smoothed_pose, &out.smoothed_sequence, &out.smoothed_timestamp_ns) &&
-                         project_pose(model_.pose_encoding, model_.pose_dim, out.smoothed_pose);
+    const TemporalFilter::Step step = filter_.filter_pose(out.unfiltered_pose, sequence, timestamp_ns,
+                                                          model_.pose_encoding, model_.pose_dim, out.pose,
+                                                          out.smoothed_pose);
+    out.filter_reset = step.reset;
+    out.smoothed_valid = step.smoothed_valid;
+    out.smoothed_sequence = step.smoothed_sequence;
+    out.smoothed_timestamp_ns = step.smoothed_timestamp_ns;
     if (out.smoothed_valid) fill_joints(out.smoothed_pose, out.smoothed_joint_rotations, out.smoothed_joint_directions);
   }
   fill_joints(out.pose, out.joint_rotations, out.joint_directions);

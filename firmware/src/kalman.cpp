@@ -1,5 +1,7 @@
 #include "mocap/kalman.h"
 
+#include "mocap/pose.h"
+
 #include <cmath>
 
 namespace mocap {
@@ -144,6 +146,20 @@ bool TemporalFilter::configure(const KalmanConfig& config, int32_t dim) {
 bool TemporalFilter::update(const float* measurement, uint64_t sequence, uint64_t timestamp_ns, float* out) {
   if (smoothing_) (void)smoother_.update(measurement, sequence, timestamp_ns, scratch_);
   return causal_.update(measurement, sequence, timestamp_ns, out);
+}
+
+TemporalFilter::Step TemporalFilter::filter_pose(const float* measurement, uint64_t sequence, uint64_t timestamp_ns,
+                                                 uint32_t pose_encoding, int32_t pose_dim, float* pose,
+                                                 float* smoothed_pose) {
+  Step step;
+  step.reset = update(measurement, sequence, timestamp_ns, pose);
+  if (!project_pose(pose_encoding, pose_dim, pose)) {
+    reset();
+    step.reset = update(measurement, sequence, timestamp_ns, pose);
+  }
+  step.smoothed_valid = smoothed(smoothed_pose, &step.smoothed_sequence, &step.smoothed_timestamp_ns) &&
+                        project_pose(pose_encoding, pose_dim, smoothed_pose);
+  return step;
 }
 
 }  // namespace mocap

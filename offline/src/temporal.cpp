@@ -109,18 +109,12 @@ std::vector<float> filter_clip(const std::vector<float>& estimates, int32_t pose
     const float* z = estimates.data() + f * static_cast<size_t>(pose_dim);
     float* y = out.data() + f * static_cast<size_t>(pose_dim);
     const uint64_t t_ns = base_ns + static_cast<uint64_t>(std::llround(static_cast<double>(seq[f]) * frame_time_s * 1e9));
-    bool reset = filter.update(z, seq[f], t_ns, y);
-    if (!project_pose(kPoseEncodingRot6d, pose_dim, y)) {
-      filter.reset();
-      reset = filter.update(z, seq[f], t_ns, y);
-    }
-    restarts += reset ? 1 : 0;
-    uint64_t smoothed_sequence = 0;
-    if (smoothed != nullptr && filter.smoothed(row.data(), &smoothed_sequence, nullptr) &&
-        project_pose(kPoseEncodingRot6d, pose_dim, row.data())) {
-      const size_t back = static_cast<size_t>(seq[f] - smoothed_sequence);
-      if (back > f || seq[f - back] != smoothed_sequence)
-        throw sim::Error("filter: smoothed frame " + std::to_string(smoothed_sequence) + " is not in the clip");
+    const TemporalFilter::Step step = filter.filter_pose(z, seq[f], t_ns, kPoseEncodingRot6d, pose_dim, y, row.data());
+    restarts += step.reset ? 1 : 0;
+    if (smoothed != nullptr && step.smoothed_valid) {
+      const size_t back = static_cast<size_t>(seq[f] - step.smoothed_sequence);
+      if (back > f || seq[f - back] != step.smoothed_sequence)
+        throw sim::Error("filter: smoothed frame " + std::to_string(step.smoothed_sequence) + " is not in the clip");
       std::copy(row.begin(), row.end(), smoothed->begin() + static_cast<std::ptrdiff_t>((f - back) * pose_dim));
       has_smoothed[f - back] = 1;
     }

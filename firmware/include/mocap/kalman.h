@@ -119,6 +119,20 @@ class TemporalFilter {
     return smoothing_ && smoother_.smoothed(out, sequence, timestamp_ns);
   }
 
+  /// What one trigger gives: whether the track (re)started, and the smoothed pose's frame.
+  struct Step {
+    bool reset = false;
+    bool smoothed_valid = false;
+    uint64_t smoothed_sequence = 0;
+    uint64_t smoothed_timestamp_ns = 0;
+  };
+  /// One trigger as Estimator::estimate() runs it, and mocap-tune-filter offline: the causal pose
+  /// into `pose`, projected onto valid poses (project_pose with `pose_encoding`); a vector that
+  /// collapsed (it cannot in normal operation) restarts the track from the measurement rather
+  /// than emit garbage. Then the smoothed pose, projected, into `smoothed_pose` when there is one.
+  Step filter_pose(const float* measurement, uint64_t sequence, uint64_t timestamp_ns, uint32_t pose_encoding,
+                   int32_t pose_dim, float* pose, float* smoothed_pose);
+
  private:
   ConstantVelocityFilter causal_, smoother_;
   bool smoothing_ = false;
