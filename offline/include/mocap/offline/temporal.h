@@ -35,11 +35,12 @@ struct Jitter {
 Jitter pose_jitter(const Eigen::MatrixXd& poses, double frame_time_s, const std::vector<uint64_t>& sequence = {});
 
 /// Runs per-frame estimates (frames × pose_dim, row-major, rot6d, clip order) through a
-/// TemporalFilter with `config` at `frame_time_s` per trigger, through TemporalFilter::filter_pose as
+/// TemporalFilter with `config` at `frame_time_s` per trigger, by TemporalFilter::filter_pose as
 /// Estimator::estimate does (each output projected onto rotations, the track restarted from the
 /// measurement when that fails). `sequence` (empty: 0, 1, 2, ...) gives the trigger numbers; a
-/// gap restarts the track, as in the firmware. Returns the filtered rows; `resets` (optional) counts the restarts, the first
-/// frame included. Throws mocap::sim::Error for a configuration the filter refuses.
+/// gap restarts the track, as in the firmware. Returns the filtered rows; `resets` (optional)
+/// counts the restarts, the first frame included. Throws mocap::sim::Error for a configuration
+/// the filter refuses.
 ///
 /// `smoothed` (optional; config.smoothing_lag > 0) gets, for each frame, the fixed-lag smoothed
 /// pose the filter gives for it config.smoothing_lag triggers later (projected), or, where the
