@@ -88,6 +88,14 @@ Status Estimator::init_model(const ModelView& model, const EstimatorConfig& conf
   if (!(config.continuity_bits >= 0.0f) || !std::isfinite(config.continuity_bits))
     return make_status(StatusCode::kBadValue, "config.continuity_bits",
                        std::isfinite(config.continuity_bits) ? static_cast<int64_t>(config.continuity_bits) : -1, 0);
+  if (!(config.pooled_distance_weight >= 0.0f) || !std::isfinite(config.pooled_distance_weight))
+    return make_status(StatusCode::kBadValue, "config.pooled_distance_weight",
+                       std::isfinite(config.pooled_distance_weight) ? static_cast<int64_t>(config.pooled_distance_weight)
+                                                                    : -1,
+                       0);
+  if (!(config.twist_fusion >= 0.0f) || !std::isfinite(config.twist_fusion))
+    return make_status(StatusCode::kBadValue, "config.twist_fusion",
+                       std::isfinite(config.twist_fusion) ? static_cast<int64_t>(config.twist_fusion) : -1, 0);
   const float image_reg = config.image_reg != 0.0f ? config.image_reg : model.reg;
   if (!(image_reg >= 0.0f) || !(image_reg <= 1.0f))
     return make_status(StatusCode::kBadValue, "config.image_reg", std::isfinite(image_reg) ? static_cast<int64_t>(image_reg * 1e6f) : -1, 0);
@@ -295,8 +303,9 @@ Status Estimator::neighbours_and_weights(const uint64_t* packed, int32_t part, i
       found = knn_hamming(pooled, coarse_parts_.images(part), mv.n, coarse_parts_.words(part),
                           config_.coarse_candidates, exclude_index, candidates);
     }
-    if (previous_pose != nullptr && config_.continuity_bits > 0.0f) {
-      k = continuity_neighbours(packed, part, candidates, found, previous_pose, nn);
+    const bool prior = previous_pose != nullptr && config_.continuity_bits > 0.0f;
+    if (prior || config_.pooled_distance_weight > 0.0f) {
+      k = scored_neighbours(packed, part, candidates, found, prior ? previous_pose : nullptr, nn);
     } else {
       k = rerank_hamming_masked(packed, mv.packed_images, words, mask, candidates, found, k_, nn);
     }
@@ -331,25 +340,33 @@ Status Estimator::neighbours_and_weights(const uint64_t* packed, int32_t part, i
 void Estimator::align_limb(int32_t part, const int32_t* index, const float* weights, float* pose) const {
   const ModelView& mv = model_;
   const int32_t a = static_cast<int32_t>(mv.parts[part].first_joint), b = a + 1;
+  const float* rest_a = rest_bone_directions_[a];
+  const float* rest_b = rest_bone_directions_[b];
   float upper[3] = {}, lower[3] = {};
+  float neighbour_upper[kMaxK][9], neighbour_child[kMaxK][3];
+  bool valid[kMaxK] = {};
   for (int32_t j = 0; j < k_; ++j) {
     const float* six = mv.training_poses + int64_t(index[j]) * mv.pose_dim;
-    float ra[9], rb[9], bone[3], child[3];
-    if (!rotation_from_rot6d(six + 6 * a, ra) || !rotation_from_rot6d(six + 6 * b, rb)) continue;
-    limb_directions(ra, rb, rest_bone_directions_[a], rest_bone_directions_[b], bone, child);
+    float rb[9], bone[3];
+    if (!rotation_from_rot6d(six + 6 * a, neighbour_upper[j]) || !rotation_from_rot6d(six + 6 * b, rb)) continue;
+    valid[j] = true;
+    limb_directions(neighbour_upper[j], rb, rest_a, rest_b, bone, neighbour_child[j]);
     for (int c = 0; c < 3; ++c) {
       upper[c] += weights[j] * bone[c];
-      lower[c] += weights[j] * child[c];
+      lower[c] += weights[j] * neighbour_child[j][c];
     }
   }
   float ra[9], rb[9];
   if (!rotation_from_rot6d(pose + 6 * a, ra) || !rotation_from_rot6d(pose + 6 * b, rb)) return;  // project_pose reports it
-  if (align_limb_twist(ra, rb, rest_bone_directions_[a], rest_bone_directions_[b], upper, lower))
-    rot6d_from_rotation(ra, pose + 6 * a);
+  const float share = config_.twist_fusion > 0.0f
+                          ? fused_twist_share(ra, upper, lower, weights, neighbour_upper, neighbour_child, valid, k_,
+                                              rest_a, config_.twist_fusion)
+                          : -1.0f;  // the bend ramp
+  if (align_limb_twist(ra, rb, rest_a, rest_b, upper, lower, nullptr, share)) rot6d_from_rotation(ra, pose + 6 * a);
 }
 
-int32_t Estimator::continuity_neighbours(const uint64_t* packed, int32_t part, const HammingNeighbour* candidates,
-                                         int32_t count, const float* previous_pose, HammingNeighbour* out) const {
+int32_t Estimator::scored_neighbours(const uint64_t* packed, int32_t part, const HammingNeighbour* candidates,
+                                     int32_t count, const float* previous_pose, HammingNeighbour* out) const {
   const ModelView& mv = model_;
   HammingNeighbour measured[kMaxCoarseCandidates];
   const int32_t found = rerank_hamming_masked(packed, mv.packed_images, mv.words_per_image,
@@ -361,10 +378,21 @@ int32_t Estimator::continuity_neighbours(const uint64_t* packed, int32_t part, c
   float cost[kMaxCoarseCandidates];
   int32_t order[kMaxCoarseCandidates];
   for (int32_t j = 0; j < found; ++j) {
-    const float* pose = mv.training_poses + int64_t(measured[j].index) * mv.pose_dim;
-    float moved = 0.0f;
-    for (int32_t c = first; c < end; ++c) moved += (pose[c] - previous_pose[c]) * (pose[c] - previous_pose[c]);
-    cost[j] = static_cast<float>(measured[j].distance) + config_.continuity_bits * moved;
+    cost[j] = static_cast<float>(measured[j].distance);
+    if (config_.pooled_distance_weight > 0.0f) {
+      // measured is re-sorted: find the candidate's 2×2-pooled distance by its index.
+      for (int32_t q = 0; q < count; ++q)
+        if (candidates[q].index == measured[j].index) {
+          cost[j] += config_.pooled_distance_weight * static_cast<float>(candidates[q].distance);
+          break;
+        }
+    }
+    if (previous_pose != nullptr) {
+      const float* pose = mv.training_poses + int64_t(measured[j].index) * mv.pose_dim;
+      float moved = 0.0f;
+      for (int32_t c = first; c < end; ++c) moved += (pose[c] - previous_pose[c]) * (pose[c] - previous_pose[c]);
+      cost[j] += config_.continuity_bits * moved;
+    }
     order[j] = j;
   }
   const int32_t k = found < k_ ? found : k_;

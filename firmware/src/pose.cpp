@@ -54,6 +54,29 @@ bool normalise3(float* v) {
   return true;
 }
 
+namespace {
+
+// Swing: r ← the smallest turn that takes its bone, r·rest, onto the unit u, times r. False
+// (r untouched) when the bone is degenerate.
+bool swing_onto(float* r, const float* rest, const float* u) {
+  float bone[3], axis[3];
+  mat_vec3(r, rest, bone);
+  if (!normalise3(bone)) return false;
+  cross3(bone, u, axis);
+  const float swing = std::atan2(std::sqrt(dot3(axis, axis)), dot3(bone, u));
+  if (normalise3(axis)) {
+    rotate_left(r, axis, swing);
+  } else if (dot3(bone, u) < 0.0f) {
+    // Opposite directions: any axis square to the bone turns it over.
+    const float other[3] = {std::fabs(bone[0]) < 0.9f ? 1.0f : 0.0f, std::fabs(bone[0]) < 0.9f ? 0.0f : 1.0f, 0.0f};
+    cross3(bone, other, axis);
+    if (normalise3(axis)) rotate_left(r, axis, swing);
+  }
+  return true;
+}
+
+}  // namespace
+
 bool rotation_from_rot6d(const float* six, float* r_out) {
   float b1[3] = {six[0], six[1], six[2]};
   if (!normalise3(b1)) return false;
@@ -146,25 +169,13 @@ void limb_directions(const float* r_upper, const float* r_lower, const float* re
 }
 
 bool align_limb_twist(float* r_upper, const float* r_lower, const float* rest_upper, const float* rest_lower,
-                      const float* upper, const float* lower) {
+                      const float* upper, const float* lower, float* share_out, float share) {
+  if (share_out != nullptr) *share_out = 0.0f;
   float u[3] = {upper[0], upper[1], upper[2]}, l[3] = {lower[0], lower[1], lower[2]};
   if (!normalise3(u) || !normalise3(l)) return false;
   float r[9];
   for (int i = 0; i < 9; ++i) r[i] = r_upper[i];
-  // Swing: the smallest turn that takes the upper bone onto u.
-  float bone[3], axis[3];
-  mat_vec3(r, rest_upper, bone);
-  if (!normalise3(bone)) return false;
-  cross3(bone, u, axis);
-  const float swing = std::atan2(std::sqrt(dot3(axis, axis)), dot3(bone, u));
-  if (normalise3(axis)) {
-    rotate_left(r, axis, swing);
-  } else if (dot3(bone, u) < 0.0f) {
-    // Opposite directions: any axis square to the bone turns it over.
-    const float other[3] = {std::fabs(bone[0]) < 0.9f ? 1.0f : 0.0f, std::fabs(bone[0]) < 0.9f ? 0.0f : 1.0f, 0.0f};
-    cross3(bone, other, axis);
-    if (normalise3(axis)) rotate_left(r, axis, swing);
-  }
+  if (!swing_onto(r, rest_upper, u)) return false;
   // Twist about u: the child bone's and the target's components across u, each as long as the
   // sine of its bend.
   float swung[3], child[3];
@@ -177,8 +188,9 @@ bool align_limb_twist(float* r_upper, const float* r_lower, const float* rest_up
   }
   const float bend_sin = std::fmin(std::sqrt(dot3(across_child, across_child)) / std::sqrt(dot3(child, child)),
                                    std::sqrt(dot3(across_target, across_target)));
-  const float share = std::fmin(1.0f, std::fmax(0.0f, (bend_sin - kLimbTwistBendSinZero) /
-                                                         (kLimbTwistBendSinFull - kLimbTwistBendSinZero)));
+  if (!(share >= 0.0f && share <= 1.0f))
+    share = std::fmin(1.0f, std::fmax(0.0f, (bend_sin - kLimbTwistBendSinZero) /
+                                                (kLimbTwistBendSinFull - kLimbTwistBendSinZero)));
   if (share > 0.0f) {
     float c[3];
     cross3(across_child, across_target, c);
@@ -186,7 +198,71 @@ bool align_limb_twist(float* r_upper, const float* r_lower, const float* rest_up
     rotate_left(r, u, share * twist);
   }
   for (int i = 0; i < 9; ++i) r_upper[i] = r[i];
+  if (share_out != nullptr) *share_out = share;
   return true;
+}
+
+bool twist_between(const float* r_upper, const float* r_reference, const float* rest_upper, float* angle_out) {
+  float u[3];
+  mat_vec3(r_upper, rest_upper, u);
+  if (!normalise3(u)) return false;
+  float ref[9];
+  for (int i = 0; i < 9; ++i) ref[i] = r_reference[i];
+  if (!swing_onto(ref, rest_upper, u)) return false;
+  // Both now carry the rest bone onto u, so they differ by a turn about u alone: measure it on
+  // a rest vector square to the bone.
+  const float* rb = rest_upper;
+  const float pick[3] = {std::fabs(rb[0]) < 0.9f ? 1.0f : 0.0f, std::fabs(rb[0]) < 0.9f ? 0.0f : 1.0f, 0.0f};
+  float square[3];
+  cross3(rb, pick, square);
+  if (!normalise3(square)) return false;
+  float a[3], c[3], ac[3];
+  mat_vec3(r_upper, square, a);
+  mat_vec3(ref, square, c);
+  cross3(a, c, ac);
+  *angle_out = std::atan2(dot3(ac, u), dot3(a, c));
+  return true;
+}
+
+float fused_twist_share(const float* r_blend, const float* upper, const float* lower, const float* weights,
+                        const float (*neighbour_upper)[9], const float (*neighbour_child)[3], const bool* valid,
+                        int32_t k, const float* rest_upper, float forearm_scale) {
+  // Two estimates of the upper bone's twist, each from the same neighbours: their blended twist,
+  // and the one that points the forearm along their blended forearm direction. The neighbours'
+  // spread in each (weighted by |w|) says how far each can be off: the twist spread is wide where
+  // the silhouettes do not show it; the forearm's azimuth about the bone, divided by the bend's
+  // sine, is wide near straight. The share of the forearm's estimate is the inverse-variance one.
+  float u[3] = {upper[0], upper[1], upper[2]}, l[3] = {lower[0], lower[1], lower[2]};
+  if (!normalise3(u) || !normalise3(l)) return 0.0f;
+  float across[3];
+  const float lu = l[0] * u[0] + l[1] * u[1] + l[2] * u[2];
+  for (int c = 0; c < 3; ++c) across[c] = l[c] - lu * u[c];
+  const float bend_sin = std::sqrt(across[0] * across[0] + across[1] * across[1] + across[2] * across[2]);
+  if (!(bend_sin > 1e-3f)) return 0.0f;
+  // The azimuth's unit tangent about u, over the bend's sine: a forearm's component along it is
+  // the twist (radians) that direction implies, relative to the blend.
+  float tangent[3] = {u[1] * across[2] - u[2] * across[1], u[2] * across[0] - u[0] * across[2],
+                      u[0] * across[1] - u[1] * across[0]};
+  for (int c = 0; c < 3; ++c) tangent[c] /= bend_sin * bend_sin;
+  float total = 0.0f, twist_sum = 0.0f, twist_sq = 0.0f, azimuth_sum = 0.0f, azimuth_sq = 0.0f;
+  for (int32_t j = 0; j < k; ++j) {
+    float twist = 0.0f;
+    if (!valid[j] || !twist_between(r_blend, neighbour_upper[j], rest_upper, &twist)) continue;
+    const float w = std::fabs(weights[j]);
+    const float* child = neighbour_child[j];
+    const float azimuth = child[0] * tangent[0] + child[1] * tangent[1] + child[2] * tangent[2];
+    total += w;
+    twist_sum += w * twist;
+    twist_sq += w * twist * twist;
+    azimuth_sum += w * azimuth;
+    azimuth_sq += w * azimuth * azimuth;
+  }
+  if (!(total > 0.0f)) return 0.0f;
+  const float twist_mean = twist_sum / total, azimuth_mean = azimuth_sum / total;
+  const float twist_var = std::fmax(0.0f, twist_sq / total - twist_mean * twist_mean);
+  const float azimuth_var = forearm_scale * std::fmax(0.0f, azimuth_sq / total - azimuth_mean * azimuth_mean);
+  if (!(twist_var + azimuth_var > 0.0f)) return 1.0f;  // the neighbours agree on both
+  return twist_var / (twist_var + azimuth_var);
 }
 
 float geodesic_angle_rad(const float* r_a, const float* r_b) {

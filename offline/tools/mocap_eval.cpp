@@ -146,6 +146,15 @@ int main(int argc, char** argv) {
                      std::to_string(static_cast<int>(EstimatorConfig{}.continuity_bits)) +
                      ", on clips, as the device runs; none on other test sets, whose poses are unrelated)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--pooled-distance-weight", estimator_options.pooled_distance_weight,
+                 "part-knn: bits added to a candidate's exact distance per bit of its 2x2-pooled one (0 = exact alone)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--twist-fusion", estimator_options.twist_fusion,
+                 "part-knn: an upper arm's twist from the blended forearm or the neighbours' blend, weighted by their "
+                 "spreads, the forearm's scaled by this (0 = the fixed bend ramp)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--json", json_path, "write the summary as JSON to FILE");
   app.add_option("--per-pose-csv", per_pose_csv_path, "multi-joint sets: write every test pose's per-joint geodesic "
                                                       "error (deg), segment-end distance (mm), bone direction error "
@@ -317,7 +326,9 @@ int main(int argc, char** argv) {
           part_json += "]";
         }
         if (r.method == EvalMethod::kPartKnn)
-          part_json += ", \"continuity_bits\": " + std::to_string(estimator_options.continuity_bits);
+          part_json += ", \"continuity_bits\": " + std::to_string(estimator_options.continuity_bits) +
+                       ", \"twist_fusion\": " + std::to_string(estimator_options.twist_fusion) +
+                       ", \"pooled_distance_weight\": " + std::to_string(estimator_options.pooled_distance_weight);
         joint_json = fb + (", \"nearest_training_pose_deg\": " + std::to_string(nearest_pose_deg) + part_json + ", \"joints\": " + names + "], \"mean_joint_geodesic_deg\": " + deg +
                            "], \"mean_segment_end_mm\": " + mm + "], \"mean_joint_direction_deg\": " + dir +
                            "], \"mean_joint_twist_deg\": " + twist + "]");

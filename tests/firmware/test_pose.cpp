@@ -157,11 +157,15 @@ TEST_SUITE("firmware.pose") {
       float twist[9], estimate[9];
       axis_rotation(bone, 30.0f, twist);
       multiply(twist, truth, estimate);
-      REQUIRE(align_limb_twist(estimate, limb.lower, limb.rest, limb.rest, limb.upper_direction, limb.lower_direction));
+      float applied = -1.0f;
+      REQUIRE(align_limb_twist(estimate, limb.lower, limb.rest, limb.rest, limb.upper_direction, limb.lower_direction,
+                               &applied));
       // The twist left is 30° times one minus the share the bend allows (kLimbTwistBend*)
       const float bend_sin = std::sin(bend_deg * 3.14159265f / 180.0f);
       const float share = std::fmin(1.0f, std::fmax(0.0f, (bend_sin - kLimbTwistBendSinZero) /
                                                              (kLimbTwistBendSinFull - kLimbTwistBendSinZero)));
+      // and that share is what it reports
+      CHECK(applied == doctest::Approx(share).epsilon(1e-3).scale(1.0));
       CHECK(geodesic_angle_rad(estimate, truth) * 180.0f / 3.14159265f == doctest::Approx(30.0f * (1.0f - share)).epsilon(1e-3).scale(1.0));
       // and the bone still points along the upper segment
       float moved[3];
@@ -190,6 +194,87 @@ TEST_SUITE("firmware.pose") {
     CHECK_FALSE(align_limb_twist(r, id, x, x, zero, x));
     CHECK_FALSE(align_limb_twist(r, id, x, x, x, nan3));
     for (int i = 0; i < 9; ++i) CHECK(r[i] == id[i]);
+  }
+
+  TEST_CASE("twist_between measures the turn about the bone to a reference swung onto it") {
+    std::mt19937_64 rng(5);
+    const float rest[3] = {0.3f, -0.9f, 0.2f};
+    float rest_unit[3] = {rest[0], rest[1], rest[2]};
+    REQUIRE(normalise3(rest_unit));
+    for (int trial = 0; trial < 20; ++trial) {
+      CAPTURE(trial);
+      for (const float turn_deg : {-150.0f, -40.0f, 0.0f, 25.0f, 170.0f}) {
+        CAPTURE(turn_deg);
+        // Given a rotation and a reference twisted turn_deg from it about its bone, then swung 25° away
+        float r[9], bone[3];
+        random_rotation(rng, r);
+        apply(r, rest_unit, bone);
+        float twist[9], twisted[9], reference[9], swing[9];
+        axis_rotation(bone, turn_deg, twist);
+        multiply(twist, r, twisted);
+        const float side[3] = {-bone[1], bone[0], 0};
+        float side_unit[3] = {side[0], side[1], side[2]};
+        REQUIRE(normalise3(side_unit));
+        axis_rotation(side_unit, 25.0f, swing);
+        multiply(swing, twisted, reference);
+        // Then the turn measured is turn_deg, whatever the rest bone's length
+        float angle = 99.0f;
+        REQUIRE(twist_between(r, reference, rest, &angle));
+        CHECK(angle * 180.0f / 3.14159265f == doctest::Approx(turn_deg).scale(1.0).epsilon(1e-3));
+      }
+    }
+  }
+
+  TEST_CASE("twist_between refuses a degenerate rest bone and leaves the angle alone") {
+    const float id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const float zero[3] = {0, 0, 0}, nan3[3] = {NAN, 0, 0};
+    float angle = 7.0f;
+    CHECK_FALSE(twist_between(id, id, zero, &angle));
+    CHECK_FALSE(twist_between(id, id, nan3, &angle));
+    CHECK(angle == 7.0f);
+  }
+
+  TEST_CASE("fused_twist_share weighs the forearm's twist against the blend's by their neighbours' spreads") {
+    // Given an upper bone along x (rest x), a forearm bent 60° towards +y, and k = 4 neighbours
+    const float rest[3] = {1, 0, 0};
+    const float id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const float pi = 3.14159265f, bend = 60.0f * pi / 180.0f;
+    const float upper[3] = {1, 0, 0}, lower[3] = {std::cos(bend), std::sin(bend), 0};
+    const float weights[4] = {0.25f, 0.25f, 0.25f, 0.25f};
+    const bool valid[4] = {true, true, true, true};
+    // whose twists about x are ±a and whose forearms are turned ±b about x
+    const auto share_for = [&](float a_deg, float b_deg, float scale) {
+      float rotations[4][9], children[4][3];
+      for (int j = 0; j < 4; ++j) {
+        const float a = (j % 2 == 0 ? 1.0f : -1.0f) * a_deg, b = (j < 2 ? 1.0f : -1.0f) * b_deg * pi / 180.0f;
+        axis_rotation(upper, a, rotations[j]);
+        children[j][0] = std::cos(bend);
+        children[j][1] = std::sin(bend) * std::cos(b);
+        children[j][2] = std::sin(bend) * std::sin(b);
+      }
+      return fused_twist_share(id, upper, lower, weights, rotations, children, valid, 4, rest, scale);
+    };
+    // Then the share is var(twist) / (var(twist) + scale × var(azimuth)), the azimuth being the
+    // forearm's turn (its component across the bend, over the bend's sine)
+    for (const float scale : {0.5f, 1.0f, 2.0f}) {
+      CAPTURE(scale);
+      const float a = 10.0f * pi / 180.0f, b = std::sin(6.0f * pi / 180.0f);
+      CHECK(share_for(10.0f, 6.0f, scale) == doctest::Approx(a * a / (a * a + scale * b * b)).epsilon(1e-3));
+    }
+    // all the forearm's when the neighbours' forearms agree, none when their twists do
+    CHECK(share_for(10.0f, 0.0f, 1.0f) == doctest::Approx(1.0f));
+    CHECK(share_for(0.0f, 6.0f, 1.0f) == doctest::Approx(0.0f).scale(1.0));
+    CHECK(share_for(0.0f, 0.0f, 1.0f) == 1.0f);
+    // and none for a straight limb
+    float rotations[4][9], children[4][3];
+    for (int j = 0; j < 4; ++j) {
+      axis_rotation(upper, j * 10.0f, rotations[j]);
+      for (int c = 0; c < 3; ++c) children[j][c] = upper[c];
+    }
+    CHECK(fused_twist_share(id, upper, upper, weights, rotations, children, valid, 4, rest, 1.0f) == 0.0f);
+    // nor when no neighbour is valid
+    const bool none[4] = {};
+    CHECK(fused_twist_share(id, upper, lower, weights, rotations, children, none, 4, rest, 1.0f) == 0.0f);
   }
 
   TEST_CASE("project_pose orthonormalises each joint and checks the encoding") {

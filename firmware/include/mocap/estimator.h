@@ -67,6 +67,16 @@ struct EstimatorConfig {
   /// 5.30 → 5.07°; 10 / 30 / 100: 5.13 / 5.10 / 5.18°; a constant-velocity prediction instead
   /// of the last pose was worse): docs/protocol_b.md, session 8.
   float continuity_bits = 50;
+  /// part-knn with coarse_candidates > 0: each candidate's exact masked distance is ranked with
+  /// this many bits per bit of its 2×2-pooled distance added. Thin limbs stop overlapping within a
+  /// pixel or two, where the exact distance saturates; the pooled one still grows a cell later.
+  /// 0 = the exact distance alone.
+  float pooled_distance_weight = 0;
+  /// part-knn on a limb part: how much of the upper bone's twist comes from the blended forearm
+  /// direction (align_limb_twist) rather than the neighbours' blended twist. 0 = the fixed bend
+  /// ramp (kLimbTwistBend*); > 0 = inverse-variance weights from the neighbours' spreads, the
+  /// forearm's variance scaled by this (fused_twist_share).
+  float twist_fusion = 0;
   KalmanConfig kalman;
 };
 
@@ -209,11 +219,12 @@ class Estimator {
   [[nodiscard]] Status neighbours_and_weights(const uint64_t* packed, int32_t part, int32_t exclude_index,
                                               int32_t* index, uint32_t* distance, float* weights,
                                               float& residual_bits, const float* previous_pose = nullptr) const;
-  /// The continuity prior's choice (config.continuity_bits): of `count` coarse candidates of part
-  /// `part`, the k_ of least exact masked distance + continuity_bits × squared pose distance of
-  /// the part's joints from previous_pose, nearest first. Returns how many (min(k_, count)).
-  int32_t continuity_neighbours(const uint64_t* packed, int32_t part, const HammingNeighbour* candidates, int32_t count,
-                                const float* previous_pose, HammingNeighbour* out) const;
+  /// Of `count` coarse candidates of part `part` (their .distance the 2×2-pooled one), the k_ of
+  /// least exact masked distance + config.pooled_distance_weight × the pooled distance, + with
+  /// previous_pose, config.continuity_bits × the squared pose distance of the part's joints from it
+  /// (the continuity prior); nearest (exact) first. Returns how many (min(k_, count)).
+  int32_t scored_neighbours(const uint64_t* packed, int32_t part, const HammingNeighbour* candidates, int32_t count,
+                            const float* previous_pose, HammingNeighbour* out) const;
   /// kPartKnn's per-part step: each part's joints of out.unfiltered_pose from its masked
   /// neighbours; out's image fields become the parts' (see Estimate).
   [[nodiscard]] Status estimate_parts(const uint64_t* packed, int32_t exclude_index, Estimate& out,

@@ -52,8 +52,29 @@ void limb_directions(const float* r_upper, const float* r_lower, const float* re
 /// `lower`, by the share of the twist the bend allows (kLimbTwistBend*). `upper` and `lower` are
 /// the limb's segment directions in the parent's frame (need not be unit). False (r_upper
 /// untouched) when either is degenerate.
+/// `share_out` (optional) gets the share of the twist correction applied, in [0, 1]. A
+/// `share` in [0, 1] is applied instead of the bend ramp's.
 [[nodiscard]] bool align_limb_twist(float* r_upper, const float* r_lower, const float* rest_upper,
-                                    const float* rest_lower, const float* upper, const float* lower);
+                                    const float* rest_lower, const float* upper, const float* lower,
+                                    float* share_out = nullptr, float share = -1.0f);
+
+/// The turn about the bone of `r_upper` (r_upper·rest_upper, row-major rotations) that takes it to
+/// `r_reference` once the reference is swung onto the same bone, radians in (−π, π]. False
+/// (angle_out untouched) when either bone is degenerate.
+[[nodiscard]] bool twist_between(const float* r_upper, const float* r_reference, const float* rest_upper,
+                                 float* angle_out);
+
+/// A share for align_limb_twist from the limb's k neighbours, whose blend is the upper rotation
+/// `r_blend` with segment directions `upper` / `lower` (weights[j]; valid[j]: neighbour j's upper
+/// rotation and forearm direction are set). Two estimates of the upper bone's twist: the
+/// neighbours' blended twist, and the one that points the forearm along `lower`. Their spreads
+/// over the neighbours (weighted by |w|): the twists about r_blend's bone, and the forearms'
+/// azimuths about `upper` over the bend's sine (the twist each forearm implies), times
+/// `forearm_scale`. Returns the inverse-variance share of the forearm's estimate, in [0, 1]: 0
+/// for a straight or degenerate limb, 1 when the neighbours agree on both.
+float fused_twist_share(const float* r_blend, const float* upper, const float* lower, const float* weights,
+                        const float (*neighbour_upper)[9], const float (*neighbour_child)[3], const bool* valid,
+                        int32_t k, const float* rest_upper, float forearm_scale);
 
 /// Projects a pose vector of `pose_dim` floats onto valid rotations in place: Gram–Schmidt per
 /// joint for kPoseEncodingRot6d, normalisation for kPoseEncodingUnitDirection. False (the vector

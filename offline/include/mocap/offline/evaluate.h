@@ -87,6 +87,10 @@ struct EvalEstimatorOptions {
   /// part-knn's continuity prior (EstimatorConfig::continuity_bits): each test pose's estimate
   /// takes the previous one's as its previous pose, so the test set must be a clip in order.
   float continuity_bits = 0;
+  /// part-knn's ranking of its candidates (EstimatorConfig::pooled_distance_weight).
+  float pooled_distance_weight = EstimatorConfig{}.pooled_distance_weight;
+  /// part-knn's limb twist (EstimatorConfig::twist_fusion).
+  float twist_fusion = EstimatorConfig{}.twist_fusion;
 };
 EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, EvalMethod method, int32_t k_out = 0,
                                const sim::Body* body = nullptr, const EvalEstimatorOptions& estimator = {});
