@@ -1,6 +1,6 @@
 # The firmware: the static-allocation estimator core (mocap_core, Eigen only) and, in later
 # targets, the runtime backends and mocapd. Nothing here includes offline/ or sim/.
-set(MOCAP_MAX_N 40000 CACHE STRING "Capacity: maximum training samples n")
+set(MOCAP_MAX_N 80000 CACHE STRING "Capacity: maximum training samples n")
 set(MOCAP_MAX_CAMERAS 4 CACHE STRING "Capacity: maximum cameras m")
 set(MOCAP_MAX_K 32 CACHE STRING "Capacity: maximum image neighbours k")
 set(MOCAP_MAX_K_OUT 16 CACHE STRING "Capacity: maximum manifold neighbours k_out")

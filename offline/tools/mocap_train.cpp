@@ -62,7 +62,7 @@ ProtocolDefaults protocol_defaults(const std::string& protocol) {
     // mu 0.01 and k_out 8 are what the training-set validation chose at n = 9296 (session 4);
     // they only steer out-of-sample, not part-knn, and validating 13 mu values again at this n
     // would add about 12 minutes to a 5-minute training.
-    return ProtocolDefaults{"upper-body-elbow:27375:1:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4+upper-body-elbow-near:9125:2:30:"
+    return ProtocolDefaults{"upper-body-elbow:54750:1:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4+upper-body-elbow-near:18250:2:30:"
                             MOCAP_DATA_DIR "/bvh/train/*.bvh:4+bvh-upper-body:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4",
                             MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 12, 8, 12, "mean", "upper-body", "sides", 24,
                             "0.01", 8};
@@ -121,8 +121,8 @@ int main(int argc, char** argv) {
   app.add_option("--protocol", protocol, "experiment protocol; A = the paper's left-arm experiment: poses "
                                          "left-arm:2000:1, k = 12, k_pose = 12, d = 3, k_out validated in 8..12, "
                                          "paper rig and shipped body; B = the upper body (issue 6): poses "
-                                         "upper-body-elbow:27375:1 (elbow hinge and forearm roll from the train clips) + "
-                                         "upper-body-elbow-near:9125:2:30 (arms within 30° of the clips') + the shoulders "
+                                         "upper-body-elbow:54750:1 (elbow hinge and forearm roll from the train clips) + "
+                                         "upper-body-elbow-near:18250:2:30 (arms within 30° of the clips') + the shoulders "
                                          "and elbows of data/bvh/train/*.bvh every 4th frame, d = 12, projection k = 24, "
                                          "four-camera ring, "
                                          "--crop upper-body, --parts sides, mu 0.01, k_out 8 (validated at n = 9296; --mu auto --k-out 0 "

@@ -10,6 +10,7 @@
 
 #include "blob_writer.h"
 #include "mocap/estimator.h"
+#include "mocap/popcount.h"
 #include "synthetic_model.h"
 
 using namespace mocap;
@@ -483,6 +484,68 @@ TEST_SUITE("firmware.estimator.part_knn") {
     }
   }
 
+  TEST_CASE("pooled_distance_weight ranks each part's candidates by exact + weight x 2x2-pooled distance") {
+    // Given the two-limb model and every image a coarse candidate
+    TwoBarFixture f;
+    const ModelView& mv = f.view.model;
+    REQUIRE(mv.n <= kMaxCoarseCandidates);
+    EstimatorConfig cfg;
+    cfg.method = EstimateMethod::kPartKnn;
+    cfg.filter = false;
+    cfg.coarse_candidates = kMaxCoarseCandidates;
+    cfg.coarser_candidates = 0;
+    auto plain = std::make_unique<Estimator>();
+    REQUIRE(plain->init(f.view, cfg).ok());
+    auto base = std::make_unique<Estimate>();
+    for (const float weight : {0.0f, 1.0f, 4.0f}) {
+      CAPTURE(weight);
+      cfg.pooled_distance_weight = weight;
+      REQUIRE(f.estimator->init(f.view, cfg).ok());
+      const CoarseParts& pooled = f.estimator->coarse_parts();
+      int32_t differs = 0;
+      for (int32_t j = 0; j < mv.n; j += 7) {
+        CAPTURE(j);
+        const uint64_t* packed = mv.packed_images + int64_t(j) * mv.words_per_image;
+        REQUIRE(f.estimator->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *f.estimate).ok());
+        // Then part 0's neighbours are the k of least masked distance + weight x the Hamming
+        // distance of the 2x2-pooled images, nearest (exact) first
+        std::vector<uint64_t> query(static_cast<size_t>(pooled.words(0)));
+        pooled.pool(packed, 0, query.data());
+        struct Scored {
+          float cost;
+          uint32_t distance;
+          int32_t index;
+        };
+        std::vector<Scored> all;
+        for (int32_t i = 0; i < mv.n; ++i) {
+          if (i == j) continue;
+          const uint32_t d = hamming_masked(packed, mv.packed_images + int64_t(i) * mv.words_per_image, mv.part_masks,
+                                            mv.words_per_image);
+          const uint32_t p = hamming(query.data(), pooled.images(0) + int64_t(i) * pooled.words(0), pooled.words(0));
+          all.push_back({static_cast<float>(d) + weight * static_cast<float>(p), d, i});
+        }
+        std::sort(all.begin(), all.end(), [](const Scored& a, const Scored& b) {
+          return a.cost < b.cost || (a.cost == b.cost && (a.distance < b.distance || (a.distance == b.distance && a.index < b.index)));
+        });
+        std::vector<Scored> chosen(all.begin(), all.begin() + mv.k);
+        std::sort(chosen.begin(), chosen.end(), [](const Scored& a, const Scored& b) {
+          return a.distance < b.distance || (a.distance == b.distance && a.index < b.index);
+        });
+        REQUIRE(f.estimate->k == mv.k);
+        for (int32_t i = 0; i < mv.k; ++i) CHECK(f.estimate->neighbours[i] == chosen[static_cast<size_t>(i)].index);
+        for (int32_t i = 1; i < mv.k; ++i) CHECK(f.estimate->neighbour_hamming[i] == chosen[static_cast<size_t>(i)].distance);
+        // and weight 0 is the plain exact ranking
+        REQUIRE(plain->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *base).ok());
+        bool same = true;
+        for (int32_t i = 0; i < mv.k; ++i) same = same && f.estimate->neighbours[i] == base->neighbours[i];
+        if (weight == 0.0f) CHECK(same);
+        differs += same ? 0 : 1;
+      }
+      // (a large weight does change some choices)
+      if (weight == 4.0f) CHECK(differs > 0);
+    }
+  }
+
   TEST_CASE("estimate() keeps the previous pose for the continuity prior while the triggers run on, and drops it after a gap") {
     // Given the continuity prior and three scenes
     TwoBarFixture f;
@@ -528,7 +591,7 @@ TEST_SUITE("firmware.estimator.part_knn") {
     for (int i = 0; i < 12; ++i) CHECK(f.estimate->unfiltered_pose[i] == expected->unfiltered_pose[i]);
   }
 
-  TEST_CASE("init refuses a negative or non-finite continuity_bits and image_reg, naming the field") {
+  TEST_CASE("init refuses a negative or non-finite continuity_bits, pooled_distance_weight, twist_fusion and image_reg, naming the field") {
     TwoBarFixture f;
     EstimatorConfig cfg;
     cfg.method = EstimateMethod::kPartKnn;
@@ -540,6 +603,22 @@ TEST_SUITE("firmware.estimator.part_knn") {
       CHECK_FALSE(f.estimator->initialised());
     }
     cfg.continuity_bits = 0;
+    for (const float bad : {-0.5f, NAN, INFINITY}) {
+      cfg.pooled_distance_weight = bad;
+      const Status st = f.estimator->init(f.view, cfg);
+      CHECK(st.code == StatusCode::kBadValue);
+      CHECK(std::string(st.field) == "config.pooled_distance_weight");
+      CHECK_FALSE(f.estimator->initialised());
+    }
+    cfg.pooled_distance_weight = 0;
+    for (const float bad : {-0.5f, NAN, INFINITY}) {
+      cfg.twist_fusion = bad;
+      const Status st = f.estimator->init(f.view, cfg);
+      CHECK(st.code == StatusCode::kBadValue);
+      CHECK(std::string(st.field) == "config.twist_fusion");
+      CHECK_FALSE(f.estimator->initialised());
+    }
+    cfg.twist_fusion = 0;
     for (const float bad : {-0.001f, 1.5f, NAN}) {
       cfg.image_reg = bad;
       const Status st = f.estimator->init(f.view, cfg);

@@ -174,6 +174,34 @@ TEST_SUITE("firmware.pose") {
     }
   }
 
+  TEST_CASE("align_limb_twist applies a given share instead of the bend ramp's") {
+    float truth[9];
+    std::mt19937_64 rng(6);
+    random_rotation(rng, truth);
+    float bone[3];
+    const float rest[3] = {1, 0, 0};
+    apply(truth, rest, bone);
+    for (const float bend_deg : {5.0f, 40.0f}) {
+      for (const float given : {0.0f, 0.25f, 1.0f}) {
+        CAPTURE(bend_deg);
+        CAPTURE(given);
+        // Given an estimate twisted 30° from the truth about its bone
+        const Limb limb(truth, bend_deg);
+        float twist[9], estimate[9];
+        axis_rotation(bone, 30.0f, twist);
+        multiply(twist, truth, estimate);
+        // When it is aligned with a given share
+        float applied = -1.0f;
+        REQUIRE(align_limb_twist(estimate, limb.lower, limb.rest, limb.rest, limb.upper_direction, limb.lower_direction,
+                                 &applied, given));
+        // Then that share of the 30° is taken off, whatever the bend (to float acos's precision
+        // near 0)
+        CHECK(applied == given);
+        CHECK(std::abs(geodesic_angle_rad(estimate, truth) * 180.0f / 3.14159265f - 30.0f * (1.0f - given)) < 0.1f);
+      }
+    }
+  }
+
   TEST_CASE("align_limb_twist turns a bone over onto the opposite direction") {
     float r[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
     const float x[3] = {1, 0, 0}, minus_x[3] = {-1, 0, 0}, y[3] = {0, 1, 0};
