@@ -70,13 +70,17 @@ struct EstimatorConfig {
   /// part-knn with coarse_candidates > 0: each candidate's exact masked distance is ranked with
   /// this many bits per bit of its 2×2-pooled distance added. Thin limbs stop overlapping within a
   /// pixel or two, where the exact distance saturates; the pooled one still grows a cell later.
-  /// 0 = the exact distance alone.
-  float pooled_distance_weight = 0;
+  /// 0 = the exact distance alone. 1 was chosen on protocol B's three left-out train clips (n ≈
+  /// 19 100, with twist_fusion 0.5: pooled 4.49 → 4.44°, better on all three; weight 0.5 / 3
+  /// alone: 4.49 / 4.50°, 1 alone 4.46°); docs/protocol_b.md, session 10.
+  float pooled_distance_weight = 1;
   /// part-knn on a limb part: how much of the upper bone's twist comes from the blended forearm
   /// direction (align_limb_twist) rather than the neighbours' blended twist. 0 = the fixed bend
   /// ramp (kLimbTwistBend*); > 0 = inverse-variance weights from the neighbours' spreads, the
-  /// forearm's variance scaled by this (fused_twist_share).
-  float twist_fusion = 0;
+  /// forearm's variance scaled by this (fused_twist_share). 0.5 was chosen with
+  /// pooled_distance_weight on the same folds (alone: 0.5 / 1 / 2 gave 4.46 / 4.46 / 4.47°
+  /// against 4.49°; the jumping-jack clip, whose arms are often near straight, gains 0.1°).
+  float twist_fusion = 0.5f;
   KalmanConfig kalman;
 };
 
