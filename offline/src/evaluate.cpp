@@ -114,7 +114,7 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   config.continuity_bits = estimator_options.continuity_bits;
   config.twist_fusion = estimator_options.twist_fusion;
   config.pooled_distance_weight = estimator_options.pooled_distance_weight;
-  auto estimator_storage = std::make_unique<Estimator>();  // ~32 MB: not on the stack
+  auto estimator_storage = std::make_unique<Estimator>();  // ~63 MB: not on the stack
   Estimator& estimator = *estimator_storage;
   if (const Status s = estimator.init(blob, config); !s.ok()) fail("Estimator::init", -1, s);
 

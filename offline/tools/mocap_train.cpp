@@ -51,17 +51,18 @@ ProtocolDefaults protocol_defaults(const std::string& protocol) {
   if (protocol == "A")
     return ProtocolDefaults{"left-arm:2000:1", MOCAP_DATA_DIR "/rigs/paper_2cam.toml", 12, 12, 3, 8, 12, "mean"};
   if (protocol == "B")
-    // 36 500 sampled arms (n = 39 796 with the clips, inside kMaxN) and k = 24 at run time: both
-    // chosen on the development clip (docs/protocol_b.md, sessions 5 and 6); part-knn's
-    // coarse-to-fine scan from the 4×4-pooled bits keeps that n inside the latency budget. A
-    // quarter of the sampled arms are drawn around the clips' arms (within 30°), the rest
-    // uniformly: on the three folds that leave one train clip out, 5.30 → 4.74° with a 20° cap
-    // (a half near the clips: 4.97°, and the jumping-jack clip, unlike the others, 1.0° worse; a
-    // quarter: 0.1° worse there, 0.3–1.3° better on the other two; docs/protocol_b.md, session 8),
-    // and with the continuity prior on, 4.57° (20°) → 4.49° (30°, better on two folds of three).
-    // mu 0.01 and k_out 8 are what the training-set validation chose at n = 9296 (session 4);
-    // they only steer out-of-sample, not part-knn, and validating 13 mu values again at this n
-    // would add about 12 minutes to a 5-minute training.
+    // 73 000 sampled arms (n = 76 296 with the clips, inside kMaxN = 80 000) and k = 24 at run
+    // time. Twice session 9's 36 500: on the three folds that leave one train clip out, twice
+    // their sampled arms took 4.49 → 3.83° (docs/protocol_b.md, session 10); k = 24 was chosen on
+    // the development clip (sessions 5 and 6). part-knn's coarse-to-fine scan from the 4×4-pooled
+    // bits keeps that n inside the latency budget. A quarter of the sampled arms are drawn around
+    // the clips' arms (within 30°), the rest uniformly: on the same folds, 5.30 → 4.74° with a 20°
+    // cap (a half near the clips: 4.97°, and the jumping-jack clip, unlike the others, 1.0° worse;
+    // a quarter: 0.1° worse there, 0.3–1.3° better on the other two; docs/protocol_b.md, session
+    // 8), and with the continuity prior on, 4.57° (20°) → 4.49° (30°, better on two folds of
+    // three). mu 0.01 and k_out 8 are what the training-set validation chose at n = 9296 (session
+    // 4); they only steer out-of-sample, not part-knn, and validating 13 mu values again at this n
+    // would take hours.
     return ProtocolDefaults{"upper-body-elbow:54750:1:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4+upper-body-elbow-near:18250:2:30:"
                             MOCAP_DATA_DIR "/bvh/train/*.bvh:4+bvh-upper-body:" MOCAP_DATA_DIR "/bvh/train/*.bvh:4",
                             MOCAP_DATA_DIR "/rigs/ring_4cam.toml", 12, 12, 12, 8, 12, "mean", "upper-body", "sides", 24,

@@ -99,7 +99,7 @@ TEST_SUITE("offline.align") {
     const TrainedManifold t = train_manifold(problem, 1.0, EigenSolverOptions{});
     const ShippedModel model(problem.images, problem.n, problem.cameras, problem.words_per_image, t.kernel_weights,
                              problem.poses, problem.k, 9, problem.reg, mocap::kPoseEncodingRot6d);
-    static mocap::Estimator estimator;  // ~32 MB: static storage, not the stack
+    static mocap::Estimator estimator;  // ~63 MB: static storage, not the stack
     mocap::EstimatorConfig config;
     config.filter = false;
     REQUIRE(estimator.init(model.view, config).ok());

@@ -302,7 +302,7 @@ TEST_SUITE("offline.tools") {
     CHECK(pose_difference < 1e-6f);
     for (int32_t c = 0; c < d.m; ++c) CHECK(std::string(disk.cameras[c].name) == memory.cameras[c].name);
     // And both models estimate every training image, left out, as the same pose
-    static mocap::Estimator from_disk, from_memory;  // ~32 MB each: not on the stack
+    static mocap::Estimator from_disk, from_memory;  // ~63 MB each: not on the stack
     mocap::EstimatorConfig config;
     config.filter = false;
     REQUIRE(from_disk.init(disk, config).ok());

@@ -2,7 +2,7 @@
 // all of its working memory (members sized by the capacities in capacity.h) and allocates nothing;
 // the model (a BlobView or ModelView) is read in place and must outlive the Estimator.
 //
-// Size: sizeof(Estimator) is about 31.5 MB with the default capacities (the blob is not copied).
+// Size: sizeof(Estimator) is about 63 MB with the default capacities (kMaxN 80 000; the blob is not copied).
 // The largest members are part-knn's pooled copies of the parts' bits (CoarseParts, 8·kMaxN·
 // kMaxCoarseWords bytes, and CoarserParts, 8·kMaxN·kMaxCoarserWords bytes); then one popcount per
 // training image, 4·kMaxN bytes, one per part and image, 2·kMaxParts·kMaxN bytes, for the exact
