@@ -235,6 +235,48 @@ std::vector<uint64_t> reorder_bits(const uint64_t* image, int32_t m, const std::
 
 double joint_angle(const Estimate& e, int joint) { return std::atan2(e.pose[6 * joint + 1], e.pose[6 * joint]); }
 
+// Part 0's neighbours as part-knn must choose them when every other image is a candidate: the k
+// of least exact masked distance + pooled_weight × the distance of the 2×2-pooled images (+ with
+// `previous`, bits × the squared distance of part 0's joints from it), ties to the nearer image
+// and then the lower index; listed nearest first. Checks `e`'s neighbours and their distances.
+void check_part0_choice(const Estimator& estimator, const ModelView& mv, const uint64_t* packed, int32_t self,
+                        float pooled_weight, float bits, const float* previous, const Estimate& e) {
+  const CoarseParts& pooled = estimator.coarse_parts();
+  std::vector<uint64_t> query(static_cast<size_t>(pooled.words(0)));
+  pooled.pool(packed, 0, query.data());
+  const int32_t first = static_cast<int32_t>(mv.parts[0].first_joint) * 6;
+  const int32_t end = first + static_cast<int32_t>(mv.parts[0].joint_count) * 6;
+  struct Scored {
+    float cost;
+    uint32_t distance;
+    int32_t index;
+  };
+  std::vector<Scored> all;
+  for (int32_t i = 0; i < mv.n; ++i) {
+    if (i == self) continue;
+    const uint32_t d = hamming_masked(packed, mv.packed_images + int64_t(i) * mv.words_per_image, mv.part_masks,
+                                      mv.words_per_image);
+    const uint32_t p = hamming(query.data(), pooled.images(0) + int64_t(i) * pooled.words(0), pooled.words(0));
+    float moved_sq = 0;
+    for (int32_t c = first; previous != nullptr && c < end; ++c) {
+      const float delta = mv.training_poses[int64_t(i) * mv.pose_dim + c] - previous[c];
+      moved_sq += delta * delta;
+    }
+    all.push_back({static_cast<float>(d) + pooled_weight * static_cast<float>(p) + bits * moved_sq, d, i});
+  }
+  std::sort(all.begin(), all.end(), [](const Scored& a, const Scored& b) {
+    return a.cost < b.cost || (a.cost == b.cost && (a.distance < b.distance || (a.distance == b.distance && a.index < b.index)));
+  });
+  std::vector<Scored> chosen(all.begin(), all.begin() + mv.k);
+  std::sort(chosen.begin(), chosen.end(), [](const Scored& a, const Scored& b) {
+    return a.distance < b.distance || (a.distance == b.distance && a.index < b.index);
+  });
+  REQUIRE(e.k == mv.k);
+  for (int32_t i = 0; i < mv.k; ++i) CHECK(e.neighbours[i] == chosen[static_cast<size_t>(i)].index);
+  // (neighbour_hamming[0] holds the parts' sum, the confidence's term)
+  for (int32_t i = 1; i < mv.k; ++i) CHECK(e.neighbour_hamming[i] == chosen[static_cast<size_t>(i)].distance);
+}
+
 }  // namespace
 
 TEST_SUITE("firmware.estimator.part_knn") {
@@ -270,6 +312,7 @@ TEST_SUITE("firmware.estimator.part_knn") {
     EstimatorConfig cfg;
     cfg.filter = false;
     cfg.method = EstimateMethod::kPartKnn;
+    cfg.pooled_distance_weight = 0;  // image-knn ranks by the exact distance alone
     auto est = std::make_unique<Estimator>();
     REQUIRE(est->init(view, cfg).ok());
     auto part = std::make_unique<Estimate>();
@@ -337,6 +380,7 @@ TEST_SUITE("firmware.estimator.part_knn") {
     EstimatorConfig cfg;
     cfg.method = EstimateMethod::kPartKnn;
     cfg.filter = false;
+    cfg.pooled_distance_weight = 0;  // the exact scan has no pooled distances to rank by
     auto exact = std::make_unique<Estimator>();
     cfg.coarse_candidates = 0;
     REQUIRE(exact->init(f.view, cfg).ok());
@@ -434,37 +478,8 @@ TEST_SUITE("firmware.estimator.part_knn") {
         REQUIRE(f.estimator->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *f.estimate,
                                                   previous).ok());
         // Then part 0's neighbours are the test's own choice: the k of least masked distance
-        // + bits x squared distance of part 0's joint from the previous pose, nearest first
-        const int32_t first = static_cast<int32_t>(mv.parts[0].first_joint) * 6;
-        const int32_t end = first + static_cast<int32_t>(mv.parts[0].joint_count) * 6;
-        struct Scored {
-          float cost;
-          uint32_t distance;
-          int32_t index;
-        };
-        std::vector<Scored> all;
-        for (int32_t i = 0; i < mv.n; ++i) {
-          if (i == j) continue;
-          const uint32_t d = hamming_masked(packed, mv.packed_images + int64_t(i) * mv.words_per_image, mv.part_masks,
-                                            mv.words_per_image);
-          float moved_sq = 0;
-          for (int32_t c = first; c < end; ++c) {
-            const float delta = mv.training_poses[int64_t(i) * mv.pose_dim + c] - previous[c];
-            moved_sq += delta * delta;
-          }
-          all.push_back({static_cast<float>(d) + bits * moved_sq, d, i});
-        }
-        std::sort(all.begin(), all.end(), [](const Scored& a, const Scored& b) {
-          return a.cost < b.cost || (a.cost == b.cost && (a.distance < b.distance || (a.distance == b.distance && a.index < b.index)));
-        });
-        std::vector<Scored> chosen(all.begin(), all.begin() + mv.k);
-        std::sort(chosen.begin(), chosen.end(), [](const Scored& a, const Scored& b) {
-          return a.distance < b.distance || (a.distance == b.distance && a.index < b.index);
-        });
-        REQUIRE(f.estimate->k == mv.k);
-        for (int32_t i = 0; i < mv.k; ++i) CHECK(f.estimate->neighbours[i] == chosen[static_cast<size_t>(i)].index);
-        // (neighbour_hamming[0] holds the parts' sum, the confidence's term)
-        for (int32_t i = 1; i < mv.k; ++i) CHECK(f.estimate->neighbour_hamming[i] == chosen[static_cast<size_t>(i)].distance);
+        // + the pooled term + bits x squared distance of part 0's joint from the previous pose
+        check_part0_choice(*f.estimator, mv, packed, j, cfg.pooled_distance_weight, bits, previous, *f.estimate);
         // ... and without a previous pose it is the plain estimate
         REQUIRE(plain->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *base).ok());
         const double to_previous = std::abs(joint_angle(*f.estimate, 0) - std::atan2(previous[1], previous[0]));
@@ -494,6 +509,7 @@ TEST_SUITE("firmware.estimator.part_knn") {
     cfg.filter = false;
     cfg.coarse_candidates = kMaxCoarseCandidates;
     cfg.coarser_candidates = 0;
+    cfg.pooled_distance_weight = 0;
     auto plain = std::make_unique<Estimator>();
     REQUIRE(plain->init(f.view, cfg).ok());
     auto base = std::make_unique<Estimate>();
@@ -501,7 +517,6 @@ TEST_SUITE("firmware.estimator.part_knn") {
       CAPTURE(weight);
       cfg.pooled_distance_weight = weight;
       REQUIRE(f.estimator->init(f.view, cfg).ok());
-      const CoarseParts& pooled = f.estimator->coarse_parts();
       int32_t differs = 0;
       for (int32_t j = 0; j < mv.n; j += 7) {
         CAPTURE(j);
@@ -509,31 +524,7 @@ TEST_SUITE("firmware.estimator.part_knn") {
         REQUIRE(f.estimator->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *f.estimate).ok());
         // Then part 0's neighbours are the k of least masked distance + weight x the Hamming
         // distance of the 2x2-pooled images, nearest (exact) first
-        std::vector<uint64_t> query(static_cast<size_t>(pooled.words(0)));
-        pooled.pool(packed, 0, query.data());
-        struct Scored {
-          float cost;
-          uint32_t distance;
-          int32_t index;
-        };
-        std::vector<Scored> all;
-        for (int32_t i = 0; i < mv.n; ++i) {
-          if (i == j) continue;
-          const uint32_t d = hamming_masked(packed, mv.packed_images + int64_t(i) * mv.words_per_image, mv.part_masks,
-                                            mv.words_per_image);
-          const uint32_t p = hamming(query.data(), pooled.images(0) + int64_t(i) * pooled.words(0), pooled.words(0));
-          all.push_back({static_cast<float>(d) + weight * static_cast<float>(p), d, i});
-        }
-        std::sort(all.begin(), all.end(), [](const Scored& a, const Scored& b) {
-          return a.cost < b.cost || (a.cost == b.cost && (a.distance < b.distance || (a.distance == b.distance && a.index < b.index)));
-        });
-        std::vector<Scored> chosen(all.begin(), all.begin() + mv.k);
-        std::sort(chosen.begin(), chosen.end(), [](const Scored& a, const Scored& b) {
-          return a.distance < b.distance || (a.distance == b.distance && a.index < b.index);
-        });
-        REQUIRE(f.estimate->k == mv.k);
-        for (int32_t i = 0; i < mv.k; ++i) CHECK(f.estimate->neighbours[i] == chosen[static_cast<size_t>(i)].index);
-        for (int32_t i = 1; i < mv.k; ++i) CHECK(f.estimate->neighbour_hamming[i] == chosen[static_cast<size_t>(i)].distance);
+        check_part0_choice(*f.estimator, mv, packed, j, weight, 0.0f, nullptr, *f.estimate);
         // and weight 0 is the plain exact ranking
         REQUIRE(plain->estimate_from_packed(packed, mv.words_per_image, EstimateMethod::kPartKnn, j, *base).ok());
         bool same = true;
