@@ -3,8 +3,8 @@
 # Debian keeps superseded kernels downloadable by exact version on the security mirror, so a pin
 # keeps CI reproducible; when the pinned one disappears, bump both lines together (ABI and the
 # source package version that built it: `apt-cache policy linux-image-<abi>-amd64-unsigned`).
-HIL_KERNEL_ABI=6.1.0-58
-HIL_KERNEL_VERSION=6.1.194-1
+HIL_KERNEL_ABI=6.1.0-59
+HIL_KERNEL_VERSION=6.1.195-1
 HIL_KBUILD=linux-kbuild-6.1
 
 # Downloads, extracted packages and built modules live outside the repo so that a second run
