@@ -414,6 +414,8 @@ TEST_SUITE("firmware.estimator.part_knn") {
     EstimatorConfig cfg;
     cfg.method = EstimateMethod::kPartKnn;
     cfg.filter = false;
+    // The recall of the exact ranking: the pooled term would rank by another distance.
+    cfg.pooled_distance_weight = 0;
     REQUIRE(cfg.coarse_candidates == 64);
     REQUIRE(cfg.coarser_candidates == 512);
     auto exact = std::make_unique<Estimator>();
