@@ -56,6 +56,13 @@ bool normalise3(float* v) {
 
 namespace {
 
+// A unit vector square to the unit v.
+bool square_to(const float* v, float* out) {
+  const float other[3] = {std::fabs(v[0]) < 0.9f ? 1.0f : 0.0f, std::fabs(v[0]) < 0.9f ? 0.0f : 1.0f, 0.0f};
+  cross3(v, other, out);
+  return normalise3(out);
+}
+
 // Swing: r ← the smallest turn that takes its bone, r·rest, onto the unit u, times r. False
 // (r untouched) when the bone is degenerate.
 bool swing_onto(float* r, const float* rest, const float* u) {
@@ -68,9 +75,7 @@ bool swing_onto(float* r, const float* rest, const float* u) {
     rotate_left(r, axis, swing);
   } else if (dot3(bone, u) < 0.0f) {
     // Opposite directions: any axis square to the bone turns it over.
-    const float other[3] = {std::fabs(bone[0]) < 0.9f ? 1.0f : 0.0f, std::fabs(bone[0]) < 0.9f ? 0.0f : 1.0f, 0.0f};
-    cross3(bone, other, axis);
-    if (normalise3(axis)) rotate_left(r, axis, swing);
+    if (square_to(bone, axis)) rotate_left(r, axis, swing);
   }
   return true;
 }
@@ -211,11 +216,8 @@ bool twist_between(const float* r_upper, const float* r_reference, const float* 
   if (!swing_onto(ref, rest_upper, u)) return false;
   // Both now carry the rest bone onto u, so they differ by a turn about u alone: measure it on
   // a rest vector square to the bone.
-  const float* rb = rest_upper;
-  const float pick[3] = {std::fabs(rb[0]) < 0.9f ? 1.0f : 0.0f, std::fabs(rb[0]) < 0.9f ? 0.0f : 1.0f, 0.0f};
   float square[3];
-  cross3(rb, pick, square);
-  if (!normalise3(square)) return false;
+  if (!square_to(rest_upper, square)) return false;
   float a[3], c[3], ac[3];
   mat_vec3(r_upper, square, a);
   mat_vec3(ref, square, c);
@@ -235,14 +237,14 @@ float fused_twist_share(const float* r_blend, const float* upper, const float* l
   float u[3] = {upper[0], upper[1], upper[2]}, l[3] = {lower[0], lower[1], lower[2]};
   if (!normalise3(u) || !normalise3(l)) return 0.0f;
   float across[3];
-  const float lu = l[0] * u[0] + l[1] * u[1] + l[2] * u[2];
+  const float lu = dot3(l, u);
   for (int c = 0; c < 3; ++c) across[c] = l[c] - lu * u[c];
-  const float bend_sin = std::sqrt(across[0] * across[0] + across[1] * across[1] + across[2] * across[2]);
+  const float bend_sin = std::sqrt(dot3(across, across));
   if (!(bend_sin > 1e-3f)) return 0.0f;
   // The azimuth's unit tangent about u, over the bend's sine: a forearm's component along it is
   // the twist (radians) that direction implies, relative to the blend.
-  float tangent[3] = {u[1] * across[2] - u[2] * across[1], u[2] * across[0] - u[0] * across[2],
-                      u[0] * across[1] - u[1] * across[0]};
+  float tangent[3];
+  cross3(u, across, tangent);
   for (int c = 0; c < 3; ++c) tangent[c] /= bend_sin * bend_sin;
   float total = 0.0f, twist_sum = 0.0f, twist_sq = 0.0f, azimuth_sum = 0.0f, azimuth_sq = 0.0f;
   for (int32_t j = 0; j < k; ++j) {
@@ -250,7 +252,7 @@ float fused_twist_share(const float* r_blend, const float* upper, const float* l
     if (!valid[j] || !twist_between(r_blend, neighbour_upper[j], rest_upper, &twist)) continue;
     const float w = std::fabs(weights[j]);
     const float* child = neighbour_child[j];
-    const float azimuth = child[0] * tangent[0] + child[1] * tangent[1] + child[2] * tangent[2];
+    const float azimuth = dot3(child, tangent);
     total += w;
     twist_sum += w * twist;
     twist_sq += w * twist * twist;
