@@ -85,17 +85,16 @@ Status Estimator::init_model(const ModelView& model, const EstimatorConfig& conf
   if (k_out > kMaxKOut) return make_status(StatusCode::kAboveCapacity, "config.k_out", k_out, kMaxKOut);
   if (k_out > model.n) return make_status(StatusCode::kAboveCapacity, "config.k_out", k_out, model.n);
   if (config.threshold < 1) return make_status(StatusCode::kBelowMinimum, "config.threshold", config.threshold, 1);
-  if (!(config.continuity_bits >= 0.0f) || !std::isfinite(config.continuity_bits))
-    return make_status(StatusCode::kBadValue, "config.continuity_bits",
-                       std::isfinite(config.continuity_bits) ? static_cast<int64_t>(config.continuity_bits) : -1, 0);
-  if (!(config.pooled_distance_weight >= 0.0f) || !std::isfinite(config.pooled_distance_weight))
-    return make_status(StatusCode::kBadValue, "config.pooled_distance_weight",
-                       std::isfinite(config.pooled_distance_weight) ? static_cast<int64_t>(config.pooled_distance_weight)
-                                                                    : -1,
-                       0);
-  if (!(config.twist_fusion >= 0.0f) || !std::isfinite(config.twist_fusion))
-    return make_status(StatusCode::kBadValue, "config.twist_fusion",
-                       std::isfinite(config.twist_fusion) ? static_cast<int64_t>(config.twist_fusion) : -1, 0);
+  // The ranking's and the limb twist's weights: each non-negative and finite.
+  const struct {
+    float value;
+    const char* field;
+  } weights[] = {{config.continuity_bits, "config.continuity_bits"},
+                 {config.pooled_distance_weight, "config.pooled_distance_weight"},
+                 {config.twist_fusion, "config.twist_fusion"}};
+  for (const auto& w : weights)
+    if (!(w.value >= 0.0f) || !std::isfinite(w.value))
+      return make_status(StatusCode::kBadValue, w.field, std::isfinite(w.value) ? static_cast<int64_t>(w.value) : -1, 0);
   const float image_reg = config.image_reg != 0.0f ? config.image_reg : model.reg;
   if (!(image_reg >= 0.0f) || !(image_reg <= 1.0f))
     return make_status(StatusCode::kBadValue, "config.image_reg", std::isfinite(image_reg) ? static_cast<int64_t>(image_reg * 1e6f) : -1, 0);
