@@ -19,6 +19,27 @@ struct CameraRays {
   Eigen::Vector3d translation;
 };
 
+CameraRays camera_rays(const Camera& camera) {
+  CameraRays rays;
+  const Eigen::Matrix3d world_from_camera = camera.camera_from_world.linear().transpose();
+  rays.origin_world = camera.centre_world().cast<float>();
+  rays.rotation = camera.camera_from_world.linear();
+  rays.translation = camera.camera_from_world.translation();
+  const std::vector<float> table = camera.ray_table_camera();
+  rays.directions_world.resize(table.size());
+  for (size_t i = 0; i < table.size(); i += 3) {
+    const Eigen::Vector3d d = world_from_camera * Eigen::Vector3d(table[i], table[i + 1], table[i + 2]);
+    rays.directions_world[i] = static_cast<float>(d.x());
+    rays.directions_world[i + 1] = static_cast<float>(d.y());
+    rays.directions_world[i + 2] = static_cast<float>(d.z());
+  }
+  return rays;
+}
+
+bool has_distortion(const Camera& camera) {
+  return std::any_of(camera.distortion.begin(), camera.distortion.end(), [](double k) { return k != 0; });
+}
+
 }  // namespace
 
 struct Renderer::Impl {
@@ -47,6 +68,8 @@ struct Renderer::Impl {
   bool has_geometry = false;
 
   void mark_tiles(size_t camera, bool all);
+  /// boxes[c] and tiles[c] of camera c from the current vertices.
+  void project_camera(size_t c);
 
   static void on_error(void* user, RTCError code, const char* message) {
     Impl* self = static_cast<Impl*>(user);
@@ -158,28 +181,13 @@ Renderer::Renderer(const Rig& rig, const std::vector<std::array<uint32_t, 3>>& t
   s.vertices.assign((static_cast<size_t>(vertex_count) + 1) * 4, 0.0f);
 
   for (const Camera& camera : rig.cameras) {
-    CameraRays rays;
-    const Eigen::Matrix3d world_from_camera = camera.camera_from_world.linear().transpose();
-    rays.origin_world = camera.centre_world().cast<float>();
-    rays.rotation = camera.camera_from_world.linear();
-    rays.translation = camera.camera_from_world.translation();
-    const std::vector<float> table = camera.ray_table_camera();
-    rays.directions_world.resize(table.size());
-    for (size_t i = 0; i < table.size(); i += 3) {
-      const Eigen::Vector3d d = world_from_camera * Eigen::Vector3d(table[i], table[i + 1], table[i + 2]);
-      rays.directions_world[i] = static_cast<float>(d.x());
-      rays.directions_world[i + 1] = static_cast<float>(d.y());
-      rays.directions_world[i + 2] = static_cast<float>(d.z());
-    }
-    s.cameras.push_back(std::move(rays));
+    s.cameras.push_back(camera_rays(camera));
+    s.has_distortion.push_back(has_distortion(camera));
   }
   s.boxes.resize(rig.cameras.size());
   s.projected.resize(rig.cameras.size());
   s.tiles.resize(rig.cameras.size());
   s.vertex_tiles.resize(rig.cameras.size());
-  for (const Camera& camera : rig.cameras) {
-    s.has_distortion.push_back(std::any_of(camera.distortion.begin(), camera.distortion.end(), [](double k) { return k != 0; }));
-  }
 
   // One worker per device: each thread owns a renderer, so Embree's own threads would only compete.
   s.device = rtcNewDevice("threads=1,set_affinity=0");
@@ -214,6 +222,67 @@ const std::vector<float>& Renderer::ray_table_world(int32_t camera) const {
   return impl_->cameras.at(static_cast<size_t>(camera)).directions_world;
 }
 
+void Renderer::Impl::project_camera(size_t c) {
+  // The bounding box of the projected vertices contains the silhouette (a triangle in front of a
+  // pinhole projects inside the hull of its corners; the margin absorbs the slight bending of
+  // edges by lens distortion).
+  const Camera& camera = rig.cameras[c];
+  const CameraRays& rays = cameras[c];
+  const Eigen::Matrix3f rotation = rays.rotation.cast<float>();
+  const Eigen::Vector3f translation = rays.translation.cast<float>();
+  std::vector<Eigen::Vector2f>& points = projected[c];
+  points.resize(static_cast<size_t>(vertex_count));
+  bool behind = false;
+  double u_min = std::numeric_limits<double>::infinity(), v_min = u_min, u_max = -u_min, v_max = -u_min;
+  for (size_t i = 0; i < static_cast<size_t>(vertex_count); ++i) {
+    const Eigen::Vector3f q = rotation * Eigen::Vector3f(vertices[4 * i], vertices[4 * i + 1], vertices[4 * i + 2]) + translation;
+    if (!(q.z() > 1e-6f)) {
+      behind = true;
+      break;
+    }
+    const Eigen::Vector2d n(q.x() / q.z(), q.y() / q.z());
+    const Eigen::Vector2d d = has_distortion[c] ? camera.distort(n) : n;
+    const double u = camera.intrinsics(0, 0) * d.x() + camera.intrinsics(0, 1) * d.y() + camera.intrinsics(0, 2);
+    const double v = camera.intrinsics(1, 1) * d.y() + camera.intrinsics(1, 2);
+    points[i] = Eigen::Vector2f(static_cast<float>(u), static_cast<float>(v));
+    u_min = std::min(u_min, u);
+    u_max = std::max(u_max, u);
+    v_min = std::min(v_min, v);
+    v_max = std::max(v_max, v);
+  }
+  PixelBox box;
+  if (behind) {
+    // Part of the mesh is behind the camera: its projection is unbounded, cast every pixel.
+    box = {0, 0, camera.width_px, camera.height_px};
+  } else {
+    const double m = options.bbox_margin_px;
+    const auto clamp = [](double x, int32_t hi) {
+      return static_cast<int32_t>(std::clamp(x, 0.0, static_cast<double>(hi)));
+    };
+    box.x0 = clamp(std::floor(u_min - m), camera.width_px);
+    box.y0 = clamp(std::floor(v_min - m), camera.height_px);
+    box.x1 = clamp(std::ceil(u_max + m) + 1.0, camera.width_px);
+    box.y1 = clamp(std::ceil(v_max + m) + 1.0, camera.height_px);
+  }
+  boxes[c] = box;
+  mark_tiles(c, behind);
+}
+
+void Renderer::set_camera(int32_t camera, const Camera& replacement) {
+  Impl& s = *impl_;
+  if (camera < 0 || camera >= camera_count()) throw Error("renderer: no camera " + std::to_string(camera));
+  const Camera& old = s.rig.cameras[static_cast<size_t>(camera)];
+  if (replacement.width_px != old.width_px || replacement.height_px != old.height_px)
+    throw Error("renderer: set_camera " + std::to_string(camera) + " changes the image size " +
+                std::to_string(old.width_px) + "x" + std::to_string(old.height_px) + " to " +
+                std::to_string(replacement.width_px) + "x" + std::to_string(replacement.height_px));
+  const size_t c = static_cast<size_t>(camera);
+  s.rig.cameras[c] = replacement;
+  s.cameras[c] = camera_rays(replacement);
+  s.has_distortion[c] = has_distortion(replacement);
+  if (s.has_geometry) s.project_camera(c);
+}
+
 void Renderer::update_geometry(const std::vector<Eigen::Vector3f>& positions_m) {
   Impl& s = *impl_;
   if (positions_m.size() != s.vertex_count) {
@@ -225,51 +294,7 @@ void Renderer::update_geometry(const std::vector<Eigen::Vector3f>& positions_m) 
     s.vertices[4 * i + 1] = positions_m[i].y();
     s.vertices[4 * i + 2] = positions_m[i].z();
   }
-  // The bounding box of the projected vertices contains the silhouette (a triangle in front of a
-  // pinhole projects inside the hull of its corners; the margin absorbs the slight bending of
-  // edges by lens distortion).
-  for (size_t c = 0; c < s.cameras.size(); ++c) {
-    const Camera& camera = s.rig.cameras[c];
-    const CameraRays& rays = s.cameras[c];
-    const Eigen::Matrix3f rotation = rays.rotation.cast<float>();
-    const Eigen::Vector3f translation = rays.translation.cast<float>();
-    std::vector<Eigen::Vector2f>& projected = s.projected[c];
-    projected.resize(positions_m.size());
-    bool behind = false;
-    double u_min = std::numeric_limits<double>::infinity(), v_min = u_min, u_max = -u_min, v_max = -u_min;
-    for (size_t i = 0; i < positions_m.size(); ++i) {
-      const Eigen::Vector3f q = rotation * positions_m[i] + translation;
-      if (!(q.z() > 1e-6f)) {
-        behind = true;
-        break;
-      }
-      const Eigen::Vector2d n(q.x() / q.z(), q.y() / q.z());
-      const Eigen::Vector2d d = s.has_distortion[c] ? camera.distort(n) : n;
-      const double u = camera.intrinsics(0, 0) * d.x() + camera.intrinsics(0, 1) * d.y() + camera.intrinsics(0, 2);
-      const double v = camera.intrinsics(1, 1) * d.y() + camera.intrinsics(1, 2);
-      projected[i] = Eigen::Vector2f(static_cast<float>(u), static_cast<float>(v));
-      u_min = std::min(u_min, u);
-      u_max = std::max(u_max, u);
-      v_min = std::min(v_min, v);
-      v_max = std::max(v_max, v);
-    }
-    PixelBox box;
-    if (behind) {
-      // Part of the mesh is behind the camera: its projection is unbounded, cast every pixel.
-      box = {0, 0, camera.width_px, camera.height_px};
-    } else {
-      const double m = s.options.bbox_margin_px;
-      const auto clamp = [](double x, int32_t hi) {
-        return static_cast<int32_t>(std::clamp(x, 0.0, static_cast<double>(hi)));
-      };
-      box.x0 = clamp(std::floor(u_min - m), camera.width_px);
-      box.y0 = clamp(std::floor(v_min - m), camera.height_px);
-      box.x1 = clamp(std::ceil(u_max + m) + 1.0, camera.width_px);
-      box.y1 = clamp(std::ceil(v_max + m) + 1.0, camera.height_px);
-    }
-    s.boxes[c] = box;
-    s.mark_tiles(c, behind);
-  }
+  for (size_t c = 0; c < s.cameras.size(); ++c) s.project_camera(c);
   rtcUpdateGeometryBuffer(s.geometry, RTC_BUFFER_TYPE_VERTEX, 0);
   rtcCommitGeometry(s.geometry);
   rtcCommitScene(s.scene);

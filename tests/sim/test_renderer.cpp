@@ -293,6 +293,32 @@ TEST_SUITE("renderer") {
     CHECK(ia[0].mask == ib[0].mask);
   }
 
+  TEST_CASE("a camera replaced after the geometry renders as a renderer built with it") {
+    const Mesh mesh = sphere({0.1, -0.05, 3.0}, 0.5, 4);
+    const Rig rig = one_camera_rig();
+    Camera moved = rig.cameras[0];
+    moved.camera_from_world = Eigen::AngleAxisd(0.05, Eigen::Vector3d(0.3, 1, 0).normalized()) * moved.camera_from_world;
+    moved.camera_from_world.translation() += Eigen::Vector3d(0.04, -0.02, 0.1);
+    Rig moved_rig = rig;
+    moved_rig.cameras[0] = moved;
+    Renderer replaced(rig, mesh.triangles, static_cast<uint32_t>(mesh.positions.size()));
+    Renderer fresh(moved_rig, mesh.triangles, static_cast<uint32_t>(mesh.positions.size()));
+    std::vector<CameraImage> before, expected;
+    replaced.render(mesh.positions, before);
+    replaced.set_camera(0, moved);
+    CameraImage after;
+    replaced.render_camera(0, after);
+    fresh.render(mesh.positions, expected);
+    CHECK(stats(after).area > 0);
+    CHECK(after.mask != before[0].mask);
+    CHECK(after.mask == expected[0].mask);
+    CHECK(replaced.projected_box(0).x0 == fresh.projected_box(0).x0);
+    CHECK(replaced.projected_box(0).y1 == fresh.projected_box(0).y1);
+    Camera wider = moved;
+    wider.width_px += 2;
+    CHECK_THROWS_WITH_AS(replaced.set_camera(0, wider), doctest::Contains("changes the image size"), Error);
+  }
+
   TEST_CASE("a wrong vertex count or an out-of-range index is refused") {
     const Mesh mesh = sphere({0, 0, 3.0}, 0.5, 1);
     Renderer renderer(one_camera_rig(), mesh.triangles, static_cast<uint32_t>(mesh.positions.size()));

@@ -62,6 +62,9 @@ class Renderer {
   /// Copies `positions_m` (vertex_count points, actor frame) into the Embree vertex buffer and
   /// updates the acceleration structure.
   void update_geometry(const std::vector<Eigen::Vector3f>& positions_m);
+  /// Replaces camera `camera` (same image size) for the renders that follow, keeping the
+  /// geometry: a calibration error or a camera being refined. Throws Error on another size.
+  void set_camera(int32_t camera, const Camera& replacement);
   /// Renders camera `camera` of the last geometry into `image` (resized on first use, then reused).
   void render_camera(int32_t camera, CameraImage& image);
   /// update_geometry, then every camera into `images` (resized to the camera count).
