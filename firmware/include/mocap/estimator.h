@@ -116,6 +116,20 @@ struct Estimate {
   /// training frames stay below, 0.5 at twice that, 0.06 at four times. It falls as the frame moves
   /// away from the manifold (segmentation errors, a moved camera, a pose unlike any trained).
   float confidence = 0;
+  /// The actor's root (DESIGN §4.10): the pelvis position in the rig's world (metres) and the yaw
+  /// about the up axis (+Y; 0 = facing +Z, positive turns +Z towards +X), filtered like the joints
+  /// when the filter is on. False when the model or the frames give no root estimate.
+  bool root_valid = false;
+  float root_position_m[3] = {};
+  float root_yaw_rad = 0;
+  float unfiltered_root_position_m[3] = {};
+  float unfiltered_root_yaw_rad = 0;
+  /// Per camera (rig order, `camera_count` of them): how far the camera's silhouette lies from what
+  /// the estimate's neighbours show in that view, divided by the typical value of held-out training
+  /// frames in that camera (ConfidenceCalibration): about 1 for a camera that agrees with the rest,
+  /// well above 1 for one that has moved or whose segmentation fails.
+  int32_t camera_count = 0;
+  float camera_residual[kMaxCameras] = {};
   bool filter_reset = false;      ///< the filter (re)started at this estimate
   /// The filter's fixed-lag smoothing (KalmanConfig::smoothing_lag = L > 0, estimate() with the
   /// filter on): the pose of the trigger L before this one (smoothed_sequence, its timestamp),
@@ -127,6 +141,8 @@ struct Estimate {
   float smoothed_pose[kMaxPoseDim] = {};
   float smoothed_joint_rotations[kMaxActiveJoints][4] = {};
   float smoothed_joint_directions[kMaxActiveJoints][3] = {};
+  float smoothed_root_position_m[3] = {};  ///< with root_valid: the smoothed pose's root
+  float smoothed_root_yaw_rad = 0;
 };
 
 /// Frames of the model scored at Estimator::init to normalise the confidence: a fixed subsample
