@@ -8,8 +8,8 @@ set(MOCAP_MAX_DIM 16 CACHE STRING "Capacity: maximum embedding dimension d")
 set(MOCAP_MAX_POSE_DIM 48 CACHE STRING "Capacity: maximum pose vector length P")
 set(MOCAP_MAX_POOL2_WORDS 64 CACHE STRING "Capacity: part-knn's 2x2-pooled words per training image, all parts together")
 set(MOCAP_MAX_POOL4_WORDS 32 CACHE STRING "Capacity: part-knn's 4x4-pooled words per training image, all parts together")
-set(MOCAP_MAX_FRAME_WIDTH 640 CACHE STRING "Capacity: maximum frame width (px)")
-set(MOCAP_MAX_FRAME_HEIGHT 480 CACHE STRING "Capacity: maximum frame height (px)")
+set(MOCAP_MAX_FRAME_WIDTH 1920 CACHE STRING "Capacity: maximum frame width (px); 1920x1080 covers common camera sizes")
+set(MOCAP_MAX_FRAME_HEIGHT 1080 CACHE STRING "Capacity: maximum frame height (px)")
 configure_file(capacity.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/mocap/capacity.h" @ONLY)
 
 # The core: no allocation, no exceptions, no RTTI (DESIGN §6). The flags are PRIVATE because the

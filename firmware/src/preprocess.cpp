@@ -122,8 +122,8 @@ Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_
   make_spans(bh, row_spans);
   const int64_t cell_area = static_cast<int64_t>(bw) * bh;
   // Per output row: first sum its source rows down each column with their overlaps (a vectorised
-  // multiply-add across the box), then each output cell across its columns. A cell's sum is at
-  // most bw·bh <= 640·480, so int32 holds it.
+  // multiply-add across the box), then each output cell across its columns. A column's sum is at
+  // most bh, a cell's at most bw·bh, kept in int64.
   int32_t column_acc[kMaxFrameWidth];
   bool any_person = false;
   int32_t ones = 0;

@@ -115,6 +115,9 @@ TEST_SUITE("runtime stream source") {
   TEST_CASE("a malformed stream header is rejected naming the field") {
     TempDir dir;
     const std::vector<uint8_t> good = frame_stream_bytes(small_records(1));
+    const std::string above_capacity = "camera 0 size " + std::to_string(kMaxFrameWidth + 1) + "x6 is outside 1x1.." +
+                                       std::to_string(kMaxFrameWidth) + "x" + std::to_string(kMaxFrameHeight) +
+                                       " (capacity)";
     struct Case {
       const char* what;
       size_t offset;
@@ -127,7 +130,7 @@ TEST_SUITE("runtime stream source") {
         {"camera_count 0", 12, {0, 0, 0, 0}, "camera_count 0 is outside 1..4"},
         {"camera_count 9", 12, {9, 0, 0, 0}, "camera_count 9 is outside 1..4"},
         {"width 0", 16, {0, 0}, "camera 0 size 0x6 is outside"},
-        {"width above capacity", 16, {0x81, 0x02}, "camera 0 size 641x6 is outside 1x1..640x480 (capacity)"},
+        {"width above capacity", 16, {static_cast<uint8_t>((kMaxFrameWidth + 1) & 0xff), static_cast<uint8_t>((kMaxFrameWidth + 1) >> 8)}, above_capacity.c_str()},
         {"unused width", 20, {3, 0}, "width/height[2] = 3x0 for an unused camera"},
     };
     for (const Case& c : cases) {
@@ -233,13 +236,14 @@ TEST_SUITE("runtime file sources") {
     trailing.push_back(0);
     const std::string wide = "P5\n9 4\n65535\n";
     const std::string ascii = "P2\n9 4\n255\n";
-    const std::string big = "P5\n641 4\n255\n";
+    const std::string big = "P5\n" + std::to_string(kMaxFrameWidth + 1) + " 4\n255\n";
+    const std::string big_message = "size " + std::to_string(kMaxFrameWidth + 1) + "x4 is outside";
     const Case cases[] = {
         {"truncated.pgm", truncated, "truncated PGM: 31 of 36 pixel bytes"},
         {"trailing.pgm", trailing, "PGM has bytes after its 36 pixel bytes"},
         {"wide.pgm", std::vector<uint8_t>(wide.begin(), wide.end()), "maxval 65535 is not 1..255"},
         {"ascii.pgm", std::vector<uint8_t>(ascii.begin(), ascii.end()), "not a binary PGM"},
-        {"big.pgm", std::vector<uint8_t>(big.begin(), big.end()), "size 641x4 is outside"},
+        {"big.pgm", std::vector<uint8_t>(big.begin(), big.end()), big_message.c_str()},
     };
     for (const Case& c : cases) {
       CAPTURE(c.name);

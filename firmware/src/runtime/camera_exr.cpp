@@ -9,9 +9,6 @@
 
 namespace mocap {
 
-ExrFrameReader::ExrFrameReader()
-    : mask_(std::make_unique<float[]>(static_cast<size_t>(kMaxFrameWidth) * kMaxFrameHeight)) {}
-
 // OpenEXR reports failure by exceptions; they stop here and become a false + one line.
 bool ExrFrameReader::read_size(const char* path, int32_t& width, int32_t& height,
                                ErrorLine& error) {
@@ -50,6 +47,13 @@ bool ExrFrameReader::read_mask(const char* path, int32_t width, int32_t height, 
       error.set("%s: EXR has no \"mask\" channel", path);
       return false;
     }
+    // The buffer grows to the largest frame read (OpenEXR allocates in every read anyway), so a
+    // reader costs nothing until used and a 640×480 rig does not pay for the 1920×1080 capacity.
+    const size_t count = static_cast<size_t>(w) * static_cast<size_t>(h);
+    if (count > mask_pixels_) {
+      mask_ = std::make_unique<float[]>(count);
+      mask_pixels_ = count;
+    }
     if (!file.isComplete()) {
       error.set("%s: truncated EXR (not all scanlines present)", path);
       return false;
@@ -59,7 +63,6 @@ bool ExrFrameReader::read_mask(const char* path, int32_t width, int32_t height, 
                                      sizeof(float), sizeof(float) * static_cast<size_t>(w)));
     file.setFrameBuffer(buffer);
     file.readPixels(0, h - 1);
-    const size_t count = static_cast<size_t>(w) * static_cast<size_t>(h);
     for (size_t i = 0; i < count; ++i) pixels[i] = mask_[i] >= 0.5f ? 255 : 0;
     return true;
   } catch (const std::exception& e) {

@@ -14,7 +14,6 @@ namespace mocap {
 
 class ExrFrameReader final : public FrameFileReader {
  public:
-  ExrFrameReader();
   [[nodiscard]] const char* extension() const override { return ".exr"; }
   [[nodiscard]] bool read_size(const char* path, int32_t& width, int32_t& height,
                                ErrorLine& error) override;
@@ -22,7 +21,8 @@ class ExrFrameReader final : public FrameFileReader {
                                ErrorLine& error) override;
 
  private:
-  std::unique_ptr<float[]> mask_;  ///< one frame at the capacity, allocated once
+  std::unique_ptr<float[]> mask_;  ///< the largest frame read so far
+  size_t mask_pixels_ = 0;
 };
 
 }  // namespace mocap
