@@ -157,6 +157,7 @@ Status Estimator::init_model(const ModelView& model, const EstimatorConfig& conf
   }
   for (int32_t p = 0; p < kMaxParts; ++p)
     part_is_limb_[p] = part_is_limb != nullptr && p < model.part_count && has_rest_directions_ && part_is_limb[p];
+  build_camera_masks();
   calibrate_confidence();
   initialised_ = true;
   return ok_status();
@@ -283,6 +284,7 @@ Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exc
   for (int32_t c = 0; c < mv.pose_dim; ++c) out.pose[c] = out.unfiltered_pose[c];
   out.joint_count = joint_count_;
   score_confidence(out);
+  score_camera_residuals(packed, out);
   // The joint rotations are filled by the callers, once, from the pose they output.
   return out.status = ok_status();
 }

@@ -54,6 +54,8 @@ void Estimator::calibrate_confidence() {
   const int32_t frames = n < kConfidenceCalibrationFrames ? n : kConfidenceCalibrationFrames;
   float residual[kConfidenceCalibrationFrames], hamming[kConfidenceCalibrationFrames],
       manifold[kConfidenceCalibrationFrames];
+  // Each camera's residual in bits: calibration_ is the default here, so camera_residual is raw.
+  float camera_bits[kMaxCameras][kConfidenceCalibrationFrames];
   Estimate& e = calibration_estimate_;
   int32_t count = 0;
   // The image terms are the same for every whole-image method; without a manifold its distance is 0.
@@ -64,6 +66,7 @@ void Estimator::calibrate_confidence() {
     if (!run(model_.packed_images + int64_t(i) * model_.words_per_image, whole_image, i, e, nullptr).ok()) continue;
     image_distances(e, residual[count], hamming[count]);
     manifold[count] = e.manifold_distance;
+    for (int32_t cam = 0; cam < model_.m; ++cam) camera_bits[cam][count] = e.camera_residual[cam];
     ++count;
   }
   if (count == 0) return;
@@ -76,6 +79,8 @@ void Estimator::calibrate_confidence() {
   };
   c.typical_residual_bits = std::fmax(1.0f, median(residual, count));
   c.typical_hamming_bits = std::fmax(1.0f, median(hamming, count));
+  for (int32_t cam = 0; cam < model_.m; ++cam)
+    c.typical_camera_residual_bits[cam] = std::fmax(1.0f, median(camera_bits[cam], count));
   const float typical_manifold = median(manifold, count);
   c.typical_manifold_distance = typical_manifold > 0.0f ? typical_manifold : 1.0f;
   for (int32_t j = 0; j < count; ++j)
@@ -91,11 +96,14 @@ void Estimator::calibrate_confidence() {
     const int32_t i = static_cast<int32_t>(static_cast<int64_t>(f) * n / frames);
     if (!run(model_.packed_images + int64_t(i) * model_.words_per_image, EstimateMethod::kPartKnn, i, e, nullptr).ok()) continue;
     image_distances(e, residual[part_count], hamming[part_count]);
+    for (int32_t cam = 0; cam < model_.m; ++cam) camera_bits[cam][part_count] = e.camera_residual[cam];
     ++part_count;
   }
   if (part_count > 0) {
     c.typical_part_residual_bits = std::fmax(1.0f, median(residual, part_count));
     c.typical_part_hamming_bits = std::fmax(1.0f, median(hamming, part_count));
+    for (int32_t cam = 0; cam < model_.m; ++cam)
+      c.typical_part_camera_residual_bits[cam] = std::fmax(1.0f, median(camera_bits[cam], part_count));
     for (int32_t j = 0; j < part_count; ++j)
       scratch[j] = (residual[j] / c.typical_part_residual_bits + hamming[j] / c.typical_part_hamming_bits) / 2.0f;
     c.score_p95_part_knn = std::fmax(1e-6f, percentile(scratch, part_count, 0.95));

@@ -13,6 +13,7 @@ add_executable(test_firmware
   test_blob.cpp
   test_estimator.cpp
   test_confidence.cpp
+  test_camera_residual.cpp
   test_method.cpp
   test_statistics.cpp
   test_crc32.cpp

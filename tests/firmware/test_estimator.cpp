@@ -765,6 +765,7 @@ TEST_SUITE("firmware.estimator.part_knn") {
     CHECK(cp.typical_part_residual_bits == cr.typical_part_residual_bits);
     CHECK(cp.typical_part_hamming_bits == cr.typical_part_hamming_bits);
     CHECK(cp.score_p95_part_knn == cr.score_p95_part_knn);
+    for (int32_t c = 0; c < m; ++c) CHECK(cp.typical_part_camera_residual_bits[c] == cr.typical_part_camera_residual_bits[c]);
     auto a_est = std::make_unique<Estimate>(), b_est = std::make_unique<Estimate>();
     std::uniform_real_distribution<double> angle(0.15, 1.45);
     for (int i = 0; i < 20; ++i) {
@@ -791,6 +792,9 @@ TEST_SUITE("firmware.estimator.part_knn") {
         CHECK(b_est->part_residual_bits[p] == a_est->part_residual_bits[p]);
       }
       CHECK(b_est->confidence == a_est->confidence);
+      // The per-camera residual counts each camera's bits wherever the bit order put them.
+      REQUIRE(b_est->camera_count == m);
+      for (int32_t c = 0; c < m; ++c) CHECK(b_est->camera_residual[c] == a_est->camera_residual[c]);
     }
   }
 

@@ -11,11 +11,13 @@
 //
 // The class is spread over files by concern: estimator.cpp (init, estimate, the dispatch by
 // method), estimator_neighbours.cpp (the scans), estimator_part_knn.cpp (part-knn's blend and
-// limbs), estimator_confidence.cpp (the confidence and its calibration).
+// limbs), estimator_confidence.cpp (the confidence and its calibration), estimator_residual.cpp
+// (the per-camera residual).
 //
 // One Estimator is not thread-safe; use one per thread (they may share a model).
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 #include "mocap/blob.h"
@@ -150,6 +152,13 @@ struct Estimate {
 /// distances are those of a new frame from the training distribution.
 inline constexpr int32_t kConfidenceCalibrationFrames = 64;
 
+/// kMaxCameras copies of `value`.
+constexpr std::array<float, kMaxCameras> per_camera(float value) {
+  std::array<float, kMaxCameras> a{};
+  for (int32_t c = 0; c < kMaxCameras; ++c) a[c] = value;
+  return a;
+}
+
 /// The typical distances of held-out training frames (medians over the calibration frames; the
 /// two in bits at least 1 bit, so that a model of repeated images cannot divide by zero) and the
 /// 95th percentile of their distance_score, per method (image-knn has no manifold distance).
@@ -165,6 +174,10 @@ struct ConfidenceCalibration {
   float typical_part_residual_bits = 1;  ///< part-knn: median of Σ_p part_residual_bits[p]
   float typical_part_hamming_bits = 1;   ///< part-knn: median of Σ_p part_neighbour_hamming[p][0]
   float score_p95_part_knn = 1;          ///< part-knn's distance_score p95
+  /// Per camera, the median of its residual in bits (Estimator::camera_residual_bits, at least 1):
+  /// the whole-image methods' and part-knn's. Estimate::camera_residual is the bits over these.
+  std::array<float, kMaxCameras> typical_camera_residual_bits = per_camera(1.0f);
+  std::array<float, kMaxCameras> typical_part_camera_residual_bits = per_camera(1.0f);
 };
 
 class Estimator {
@@ -251,6 +264,14 @@ class Estimator {
   void score_confidence(Estimate& out) const;
   /// calibration_ from leave-one-out estimates of kConfidenceCalibrationFrames training images.
   void calibrate_confidence();
+  /// camera_masks_ and part_camera_masks_ (with their word spans) from model_ (init).
+  void build_camera_masks();
+  /// Per camera c (model m of them), in bits: the weighted mean over the estimate's neighbours of
+  /// the Hamming distance on camera c's bits (the whole-image neighbours when e.k > 0, else summed
+  /// over part-knn's parts, each on its mask's bits in camera c).
+  void camera_residual_bits(const uint64_t* packed, const Estimate& e, float* bits) const;
+  /// out.camera_count and out.camera_residual: camera_residual_bits over calibration_'s medians.
+  void score_camera_residuals(const uint64_t* packed, Estimate& out) const;
 
   ModelView model_;
   EstimatorConfig config_;
@@ -286,6 +307,12 @@ class Estimator {
   /// const estimate path may use it (one Estimator is one thread's).
   mutable uint16_t pool4_distances_[kMaxN] = {};
   alignas(64) uint8_t tiles_[kMaxCameras][kTileBits] = {};
+  /// Per camera, the packed image's bits that hold its tile (the model's bit order), and per part
+  /// those inside the part's mask; each with the words [first, end) it has bits in (init).
+  uint64_t camera_masks_[kMaxCameras][kMaxWordsPerImage] = {};
+  int32_t camera_span_[kMaxCameras][2] = {};
+  uint64_t part_camera_masks_[kMaxParts][kMaxCameras][kMaxWordsPerImage] = {};
+  int32_t part_camera_span_[kMaxParts][kMaxCameras][2] = {};
 };
 
 }  // namespace mocap
