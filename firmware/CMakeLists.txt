@@ -66,6 +66,7 @@ target_link_libraries(mocap_blob_writer PUBLIC mocap_core mocap_warnings)
 # Like the core it builds without exceptions and RTTI; it allocates only at start-up.
 add_library(mocap_runtime STATIC
   src/runtime/counters.cpp
+  src/runtime/camera_moved.cpp
   src/runtime/trigger.cpp
   src/runtime/camera.cpp
   src/runtime/sync.cpp

@@ -50,6 +50,7 @@ add_executable(test_runtime
   test_runtime_config.cpp
   test_runtime_udp.cpp
   test_runtime_bvh.cpp
+  test_runtime_camera_watch.cpp
   test_runtime_v4l2.cpp
   $<TARGET_OBJECTS:mocap_doctest_main>)
 target_link_libraries(test_runtime PRIVATE mocap_runtime_test_support doctest::doctest Threads::Threads mocap_warnings)

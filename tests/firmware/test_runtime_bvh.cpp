@@ -159,6 +159,50 @@ TEST_SUITE("runtime bvh recorder") {
     }
   }
 
+  TEST_CASE("an estimated root moves and turns the root: OFFSET plus position is the root in cm, the yaw turns about +Y") {
+    // Given a skeleton whose root rests at (0, 0.9, -0.1) m with one active child
+    BlobContents c = bar_model(8, 0.0, 1.5);
+    const float rest[3] = {0, 0.9f, -0.1f}, side[3] = {0.2f, 0, 0}, x_axis[3] = {1, 0, 0};
+    c.joints.clear();
+    c.joints.push_back(make_blob_joint("root", -1, false, rest, x_axis));
+    c.joints.push_back(make_blob_joint("b", 0, true, side, x_axis));
+    const std::vector<uint8_t> bytes = write_blob(c);
+    BlobView blob;
+    REQUIRE(open_blob(bytes.data(), bytes.size(), blob).ok());
+    TempDir dir;
+    const std::string path = dir.file("root.bvh");
+    const double yaw = 0.4;  // rad
+    {
+      BvhRecorder rec;
+      REQUIRE_MESSAGE(rec.open(path.c_str(), blob, 0.02), rec.error());
+      Estimate e;
+      e.joint_count = 1;
+      e.joint_rotations[0][0] = 1.0f;
+      // When one pose has a root and the next has none
+      e.root_valid = true;
+      e.root_position_m[0] = 0.25f;
+      e.root_position_m[1] = 0.95f;
+      e.root_position_m[2] = -0.4f;
+      e.root_yaw_rad = float(yaw);
+      REQUIRE(rec.record(e));
+      e.root_valid = false;
+      REQUIRE(rec.record(e));
+      REQUIRE(rec.close());
+    }
+    // Then the first frame's root channels put the root at the estimate, turned by the yaw
+    const ParsedBvh p = parse_bvh(path);
+    REQUIRE(p.frames.size() == 2);
+    const std::vector<double>& f = p.frames[0];
+    CHECK(f[0] + 0.0 == doctest::Approx(25.0).epsilon(1e-4));   // OFFSET 0 + 25 cm
+    CHECK(f[1] + 90.0 == doctest::Approx(95.0).epsilon(1e-4));  // OFFSET 90 cm + 5 cm
+    CHECK(f[2] - 10.0 == doctest::Approx(-40.0).epsilon(1e-4)); // OFFSET -10 cm - 30 cm
+    CHECK(std::abs(f[3]) < 1e-3);                                // Zrotation
+    CHECK(std::abs(f[4]) < 1e-3);                                // Xrotation
+    CHECK(f[5] == doctest::Approx(yaw * 180 / kPi).epsilon(1e-4)); // Yrotation
+    // And without a root the frame is pinned at the rest place, facing +Z, as before
+    for (int k = 0; k < 6; ++k) CHECK(p.frames[1][static_cast<size_t>(k)] == 0.0);
+  }
+
   TEST_CASE("with a smoothing lag each frame is the smoothed pose, and a track's last frame its causal one") {
     BlobContents c = bar_model(8, 0.0, 1.5);
     const std::vector<uint8_t> bytes = write_blob(c);

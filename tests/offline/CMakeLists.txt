@@ -52,3 +52,12 @@ target_compile_definitions(test_offline_temporal_tools PRIVATE MOCAP_DATA_DIR="$
                            MOCAP_TUNE_FILTER_EXE="$<TARGET_FILE:mocap-tune-filter>")
 add_dependencies(test_offline_temporal_tools mocap-train mocap-eval mocap-tune-filter)
 doctest_discover_tests(test_offline_temporal_tools)
+
+# Real rigs through the shipped tools: camera sizes up to the frame capacity (mocap-train, mocap-sim,
+# mocapd), one pixel above it refused, and mocapd's "camera moved" warning on a bumped camera.
+add_executable(test_real_rigs test_real_rigs.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_real_rigs PRIVATE mocap_offline doctest::doctest mocap_warnings)
+target_compile_definitions(test_real_rigs PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}" MOCAP_TRAIN_EXE="$<TARGET_FILE:mocap-train>"
+                                                  MOCAP_SIM_EXE="$<TARGET_FILE:mocap-sim>" MOCAPD_EXE="$<TARGET_FILE:mocapd>")
+add_dependencies(test_real_rigs mocap-train mocap-sim mocapd)
+doctest_discover_tests(test_real_rigs)

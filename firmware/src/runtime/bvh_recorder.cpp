@@ -131,6 +131,7 @@ bool BvhRecorder::open(const char* path, const BlobView& blob, double frame_time
     is_root_[i] = blob.joints[order_[i]].parent < 0;
     active_index_[i] = active_of_blob_joint[order_[i]];
   }
+  for (int c = 0; c < 3; ++c) root_offset_m_[c] = blob.joints[order_[0]].offset_from_parent_m[c];
   std::fputs("MOTION\nFrames: ", file_);
   frames_field_offset_ = std::ftell(file_);
   std::fprintf(file_, "%-*d\nFrame Time: %.9f\n", kFramesFieldWidth, 0, frame_time_s);
@@ -148,7 +149,9 @@ bool BvhRecorder::record(const Estimate& estimate) {
     error_.set("--bvh %s: not open", path_);
     return false;
   }
-  if (smoothing_lag_ == 0) return write_frame(estimate.joint_rotations, estimate.joint_count);
+  if (smoothing_lag_ == 0)
+    return write_frame(estimate.joint_rotations, estimate.joint_count,
+                       root_of(estimate.root_valid, estimate.root_position_m, estimate.root_yaw_rad));
   constexpr int32_t kSlots = kMaxSmoothingLag + 1;
   // A new track: its predecessor's last frames will never be smoothed.
   if (estimate.filter_reset && !flush_pending()) return false;
@@ -168,6 +171,7 @@ bool BvhRecorder::record(const Estimate& estimate) {
   pose_joints_ = estimate.joint_count < kMaxActiveJoints ? estimate.joint_count : kMaxActiveJoints;
   for (int32_t j = 0; j < pose_joints_; ++j)
     for (int32_t c = 0; c < 4; ++c) p.rotations[j][c] = estimate.joint_rotations[j][c];
+  p.root = root_of(estimate.root_valid, estimate.root_position_m, estimate.root_yaw_rad);
   ++pending_count_;
   return true;
 }
@@ -180,14 +184,25 @@ bool BvhRecorder::flush_pending() {
 
 bool BvhRecorder::write_oldest_pending(const Estimate* smoothed) {
   const bool ok = smoothed != nullptr
-                      ? write_frame(smoothed->smoothed_joint_rotations, smoothed->joint_count)
-                      : write_frame(pending_[pending_first_].rotations, pose_joints_);
+                      ? write_frame(smoothed->smoothed_joint_rotations, smoothed->joint_count,
+                                    root_of(smoothed->root_valid, smoothed->smoothed_root_position_m,
+                                            smoothed->smoothed_root_yaw_rad))
+                      : write_frame(pending_[pending_first_].rotations, pose_joints_, pending_[pending_first_].root);
   pending_first_ = (pending_first_ + 1) % (kMaxSmoothingLag + 1);
   --pending_count_;
   return ok;
 }
 
-bool BvhRecorder::write_frame(const float (*rotations)[4], int32_t joint_count) {
+BvhRecorder::Root BvhRecorder::root_of(bool valid, const float* position_m, float yaw_rad) {
+  Root root;
+  root.valid = valid;
+  if (!valid) return root;
+  for (int c = 0; c < 3; ++c) root.position_m[c] = position_m[c];
+  root.yaw_rad = yaw_rad;
+  return root;
+}
+
+bool BvhRecorder::write_frame(const float (*rotations)[4], int32_t joint_count, const Root& root) {
   size_t used = 0;
   const size_t capacity = sizeof line_;
   auto add = [&](double v, const char* sep) {
@@ -196,14 +211,24 @@ bool BvhRecorder::write_frame(const float (*rotations)[4], int32_t joint_count) 
   };
   for (int32_t j = 0; j < joint_count_; ++j) {  // file order
     const bool last = j + 1 == joint_count_;
-    if (is_root_[j]) {
-      add(0, " ");
-      add(0, " ");
-      add(0, " ");
+    // The estimated root moves and turns the skeleton's first root; a pinned root stays at its OFFSET.
+    const bool moved = j == 0 && root.valid;
+    if (is_root_[j])
+      for (int c = 0; c < 3; ++c) add(moved ? (double{root.position_m[c]} - root_offset_m_[c]) * kCmPerM : 0.0, " ");
+    const int32_t a = active_index_[j];
+    const float identity[4] = {1.0f, 0.0f, 0.0f, 0.0f};
+    const float* q = a >= 0 && a < joint_count ? rotations[a] : identity;
+    float turned[4];
+    if (moved) {  // Ry(yaw)·R: the yaw about +Y before the joint's own rotation
+      const float cy = std::cos(0.5f * root.yaw_rad), sy = std::sin(0.5f * root.yaw_rad);
+      turned[0] = cy * q[0] - sy * q[2];
+      turned[1] = cy * q[1] + sy * q[3];
+      turned[2] = cy * q[2] + sy * q[0];
+      turned[3] = cy * q[3] - sy * q[1];
+      q = turned;
     }
     double z = 0, x = 0, y = 0;
-    const int32_t a = active_index_[j];
-    if (a >= 0 && a < joint_count) zxy_degrees_from_quaternion(rotations[a], z, x, y);
+    zxy_degrees_from_quaternion(q, z, x, y);
     add(z, " ");
     add(x, " ");
     add(y, last ? "\n" : " ");

@@ -1,3 +1,6 @@
+#include <unistd.h>
+
+#include <cinttypes>
 #include <cstdio>
 
 #include "mocap/runtime/daemon.h"
@@ -14,6 +17,28 @@ Daemon::Daemon(Trigger& trigger, CameraSource& source, Estimator& estimator,
       config_(config),
       sync_(config.sync) {
   frames_.camera_count = config.sync.camera_count;
+  counters_.camera_count = config.sync.camera_count;
+  // A config out of range leaves the watch without cameras: residuals are still counted.
+  if (!camera_moved_.configure(config.sync.camera_count, config.camera_moved)) camera_moved_ = CameraMovedWatch{};
+}
+
+void Daemon::watch_cameras(const TriggerEvent& trigger) {
+  const int32_t cameras = estimate_.camera_count < counters_.camera_count ? estimate_.camera_count : counters_.camera_count;
+  if (cameras < counters_.camera_count) return;  // a model without per-camera residuals
+  for (int32_t c = 0; c < cameras; ++c) counters_.camera_residual[c].record(estimate_.camera_residual[c]);
+  const int32_t moved = camera_moved_.record(estimate_.camera_residual);
+  if (moved < 0) return;
+  ++counters_.camera_moved[moved];
+  if (config_.warning_fd < 0) return;
+  const CameraMovedConfig& watch = camera_moved_.config();
+  char line[320];
+  const int n = std::snprintf(line, sizeof line,
+                              "mocapd: camera_moved: camera %d at trigger %" PRIu64
+                              ": its residual's median over the last %d poses is %.2f (above %.2f) while the "
+                              "other cameras stay below %.2f; has it moved? (check its calibration)\n",
+                              moved, trigger.sequence, watch.window, static_cast<double>(camera_moved_.median(moved)),
+                              static_cast<double>(watch.moved_level), static_cast<double>(watch.others_level));
+  if (n > 0) (void)!::write(config_.warning_fd, line, static_cast<size_t>(n) < sizeof line ? static_cast<size_t>(n) : sizeof line - 1);
 }
 
 void Daemon::emit(const char* line, size_t length) {
@@ -99,6 +124,7 @@ bool Daemon::handle_trigger(const TriggerEvent& trigger, const volatile std::sig
     if (status.ok()) {
       ++counters_.poses;
       counters_.latency.record(latency_us);
+      watch_cameras(trigger);
       if (recorder_ != nullptr && !recorder_->record(estimate_)) {
         ++counters_.output_errors;
         recorder_ = nullptr;  // its error() says why; mocapd reports it at exit

@@ -93,7 +93,7 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
     const bool closed = started.bvh.close();
     if (!recorded || !closed) std::fprintf(stderr, "mocapd: %s\n", started.bvh.error());
   }
-  char counters_line[1024];
+  char counters_line[kCountersLineCapacity];
   const size_t length = format_counters_json(daemon.counters(), counters_line,
                                              sizeof counters_line);
   write_all(STDERR_FILENO, counters_line, length);

@@ -25,6 +25,8 @@ bool pose_layout_from_blob(const BlobView& blob, PoseLayout& out) {
 
 namespace {
 
+constexpr float kDegPerRad = 57.2957795f;
+
 // Appends with snprintf, tracking overflow once so callers can chain without checks.
 class LineBuilder {
  public:
@@ -107,6 +109,29 @@ void add_joints_and_pose(LineBuilder& line, const PoseLayout& layout, int32_t jo
   line.add("]");
 }
 
+// `"root":{"position_m":[x,y,z],"yaw_deg":Y},` of one pose (Estimate::root_valid).
+void add_root(LineBuilder& line, const float* position_m, float yaw_rad) {
+  line.add("\"root\":{\"position_m\":[");
+  for (int32_t i = 0; i < 3; ++i) {
+    if (i > 0) line.add(",");
+    line.add_float(position_m[i]);
+  }
+  line.add("],\"yaw_deg\":");
+  line.add_float(yaw_rad * kDegPerRad);
+  line.add("},");
+}
+
+// `"camera_residual":[…],` of one pose, one value per camera (Estimate::camera_residual).
+void add_camera_residual(LineBuilder& line, const Estimate& estimate) {
+  line.add("\"camera_residual\":[");
+  const int32_t cameras = estimate.camera_count < kMaxCameras ? estimate.camera_count : kMaxCameras;
+  for (int32_t c = 0; c < cameras; ++c) {
+    if (c > 0) line.add(",");
+    line.add_float(estimate.camera_residual[c]);
+  }
+  line.add("],");
+}
+
 }  // namespace
 
 size_t format_pose_line(const TriggerEvent& trigger, uint64_t frame_sequence,
@@ -118,12 +143,15 @@ size_t format_pose_line(const TriggerEvent& trigger, uint64_t frame_sequence,
            trigger.sequence, trigger.timestamp_ns, frame_sequence, latency_us);
   line.add_float(estimate.confidence);
   line.add(",\"filter_reset\":%s,", estimate.filter_reset ? "true" : "false");
+  add_camera_residual(line, estimate);
+  if (estimate.root_valid) add_root(line, estimate.root_position_m, estimate.root_yaw_rad);
   add_joints_and_pose(line, layout, estimate.joint_count, estimate.joint_rotations, estimate.joint_directions,
                       estimate.pose, estimate.pose_dim);
   if (estimate.smoothed_valid) {
     // The earlier trigger's pose, smoothed with this frame (KalmanConfig::smoothing_lag).
     line.add(",\"smoothed\":{\"sequence\":%" PRIu64 ",\"trigger_ns\":%" PRIu64 ",", estimate.smoothed_sequence,
              estimate.smoothed_timestamp_ns);
+    if (estimate.root_valid) add_root(line, estimate.smoothed_root_position_m, estimate.smoothed_root_yaw_rad);
     add_joints_and_pose(line, layout, estimate.joint_count, estimate.smoothed_joint_rotations,
                         estimate.smoothed_joint_directions, estimate.smoothed_pose, estimate.pose_dim);
     line.add("}");

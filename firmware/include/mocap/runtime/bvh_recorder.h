@@ -5,9 +5,11 @@
 // written as a fixed-width placeholder, is patched on close.
 //
 // Conventions: offsets in centimetres (the blob's metres × 100; import in Blender with scale 0.01
-// for metres); the root has Xposition Yposition Zposition Zrotation Xrotation Yrotation (the
-// position stays 0: the estimator gives rotations only), every other joint Zrotation Xrotation
-// Yrotation in degrees, i.e. the joint's local rotation R = Rz·Rx·Ry. Joints that are not in the
+// for metres); the root has Xposition Yposition Zposition Zrotation Xrotation Yrotation, every other
+// joint Zrotation Xrotation Yrotation in degrees, i.e. the joint's local rotation R = Rz·Rx·Ry. With
+// an estimated root (Estimate::root_valid) the first root's position channels are its displacement
+// from its OFFSET, so OFFSET + position is Estimate::root_position_m (cm), and its rotation is
+// Ry(root_yaw_rad)·R; without one they stay 0 (the root pinned at its rest place, facing +Z). Joints that are not in the
 // pose vector (inactive) keep the rest rotation (0 0 0). A leaf joint gets an End Site along its
 // rest bone direction, 10 cm long, so that the importer has a bone to draw. Unit-direction
 // blobs carry no joint rotations and are refused at start-up.
@@ -75,16 +77,25 @@ class BvhRecorder final : public PoseRecorder {
   bool is_root_[kMaxBvhJoints] = {};
   int32_t active_index_[kMaxBvhJoints] = {};
   char line_[kMaxBvhJoints * 40 + 64] = {};
+  /// The root of one frame (Estimate::root_valid and the root fields it was written from).
+  struct Root {
+    bool valid = false;
+    float position_m[3] = {};
+    float yaw_rad = 0;
+  };
+  static Root root_of(bool valid, const float* position_m, float yaw_rad);
+  double root_offset_m_[3] = {};  ///< the first root's OFFSET (blob metres)
   /// Frames of the current track waiting for their smoothed pose, oldest first (a ring).
   struct Pending {
     uint64_t sequence = 0;
     float rotations[kMaxActiveJoints][4] = {};
+    Root root;
   };
   int32_t smoothing_lag_ = 0;
   Pending pending_[kMaxSmoothingLag + 1];
   int32_t pending_first_ = 0, pending_count_ = 0;
   int32_t pose_joints_ = 0;  ///< active joints of the recorded estimates
-  [[nodiscard]] bool write_frame(const float (*rotations)[4], int32_t joint_count);
+  [[nodiscard]] bool write_frame(const float (*rotations)[4], int32_t joint_count, const Root& root);
   [[nodiscard]] bool flush_pending();
   /// Writes the oldest pending frame, with the smoothed pose of `smoothed` (its
   /// smoothed_joint_rotations) or, for nullptr, its own causal pose, and drops it.

@@ -4,6 +4,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "mocap/capacity.h"
+
 namespace mocap {
 
 /// Trigger → pose latency histogram in microseconds. 1 µs bins below kLinearLimitUs (the
@@ -29,6 +31,28 @@ class LatencyHistogram {
   uint64_t max_us_ = 0;
 };
 
+/// One camera's residuals (Estimate::camera_residual) over the poses: their mean, and a histogram
+/// of 1/64-wide bins up to kLimit (values above land in the last bin) for the p95. Never allocates.
+class ResidualHistogram {
+ public:
+  static constexpr int32_t kBinsPerUnit = 64;
+  static constexpr int32_t kLimit = 64;  ///< residuals; a moved camera's stays far below
+  static constexpr int32_t kBins = kBinsPerUnit * kLimit;
+
+  void record(float residual);
+  /// The smallest bin upper edge R such that at least `fraction` of the values are ≤ R (capped at
+  /// the maximum seen). 0 when nothing was recorded.
+  [[nodiscard]] float percentile(double fraction) const;
+  [[nodiscard]] float mean() const { return count_ > 0 ? static_cast<float>(sum_ / static_cast<double>(count_)) : 0.0f; }
+  [[nodiscard]] uint64_t count() const { return count_; }
+
+ private:
+  uint32_t bins_[kBins] = {};
+  uint64_t count_ = 0;
+  double sum_ = 0;
+  float max_ = 0;
+};
+
 /// Every counter the daemon keeps. Drops are per trigger; a trigger is counted exactly once as
 /// either a pose (`poses`) or one of the drop causes, so
 ///   triggers == poses + drops_missing + drops_late + drops_mismatched + drops_estimate
@@ -47,11 +71,15 @@ struct RuntimeCounters {
   uint64_t source_errors = 0;     ///< malformed/truncated input or a failing device
   uint64_t output_errors = 0;     ///< a JSON line that could not be written
   LatencyHistogram latency;       ///< trigger → pose, poses only
+  int32_t camera_count = 0;       ///< cameras of the two below
+  ResidualHistogram camera_residual[kMaxCameras];  ///< per camera, poses only
+  uint64_t camera_moved[kMaxCameras] = {};         ///< per camera, "camera moved" episodes (camera_moved.h)
 };
 
 /// Formats the counters as one JSON object followed by '\n' into `buf` (NUL-terminated).
 /// Returns the length written, or 0 if `capacity` is too small (the buffer is then untouched
-/// beyond a NUL at buf[0]). 1024 bytes always suffice.
+/// beyond a NUL at buf[0]). kCountersLineCapacity bytes always suffice.
+inline constexpr size_t kCountersLineCapacity = 1024 + kMaxCameras * 64;
 size_t format_counters_json(const RuntimeCounters& counters, char* buf, size_t capacity);
 
 }  // namespace mocap

@@ -15,6 +15,7 @@
 #include "mocap/estimator.h"
 #include "mocap/runtime/bvh_recorder.h"
 #include "mocap/runtime/camera.h"
+#include "mocap/runtime/camera_moved.h"
 #include "mocap/runtime/counters.h"
 #include "mocap/runtime/daemon_options.h"
 #include "mocap/runtime/output.h"
@@ -40,6 +41,9 @@ enum class DaemonExit : uint8_t {
 struct DaemonLoopConfig {
   uint64_t max_triggers = 0;  ///< 0 = no limit
   SyncConfig sync;
+  CameraMovedConfig camera_moved;
+  /// Where the one-line "camera moved" warnings go (stderr); -1 = counted only.
+  int warning_fd = 2;
 };
 
 /// The loop. Every collaborator is built at start-up by the caller and not owned; the Estimator
@@ -65,6 +69,9 @@ class Daemon {
 
  private:
   void emit(const char* line, size_t length);
+  /// A pose's per-camera residuals into the counters and the camera-moved watch (one stderr line
+  /// when an episode starts).
+  void watch_cameras(const TriggerEvent& trigger);
   /// One trigger: sync, estimate, one line. False (with `exit`) when the run must end.
   [[nodiscard]] bool handle_trigger(const TriggerEvent& trigger,
                                     const volatile std::sig_atomic_t* stop, DaemonExit& exit);
@@ -79,6 +86,7 @@ class Daemon {
   FrameSet frames_;
   Estimate estimate_;
   RuntimeCounters counters_;
+  CameraMovedWatch camera_moved_;
   ErrorLine error_;
   bool has_last_trigger_ = false;
   uint64_t last_trigger_sequence_ = 0;

@@ -3,9 +3,12 @@
 //
 // A line for a pose:
 //   {"sequence":12,"trigger_ns":…,"frame_sequence":12,"status":"ok","latency_us":310,
-//    "confidence":0.97,"filter_reset":false,
+//    "confidence":0.97,"filter_reset":false,"camera_residual":[1.1,0.9],
+//    "root":{"position_m":[x,y,z],"yaw_deg":Y},
 //    "joints":[{"name":"upperarm01.L","q":[w,x,y,z]},…],"pose":[…]}
-// ("dir":[x,y,z] instead of "q" for the unit-direction encoding). A line for a dropped trigger
+// ("dir":[x,y,z] instead of "q" for the unit-direction encoding). "camera_residual" has one value
+// per camera (Estimate::camera_residual); "root" is there only when the estimate has a root
+// (Estimate::root_valid), and then also inside "smoothed", from the smoothed root. A line for a dropped trigger
 // carries no pose at all, so nothing stale can be mistaken for fresh:
 //   {"sequence":13,"trigger_ns":…,"status":"missing_frame","latency_us":40}
 //   {"sequence":14,"trigger_ns":…,"status":"empty_silhouette","latency_us":95,

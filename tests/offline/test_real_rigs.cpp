@@ -1,0 +1,187 @@
+// Real rigs end to end through the shipped tools: cameras of common sizes up to the frame capacity
+// train (mocap-train, protocol A) and run (mocap-sim's stream into mocapd), a size above it is
+// refused in one line; and mocapd counts a "camera moved" warning for a camera bumped after
+// training, for that camera only, and none on a clean stream.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "mocap/capacity.h"
+#include "mocap/sim/rig.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Runs `command` with stdout to `out` and stderr to `err`; returns the exit status.
+int run(const std::string& command, const fs::path& out, const fs::path& err) {
+  return std::system((command + " > '" + out.string() + "' 2> '" + err.string() + "'").c_str());
+}
+
+std::string quoted(const std::string& s) { return "'" + s + "'"; }
+
+struct Scratch {
+  fs::path dir;
+  explicit Scratch(const char* name)
+      : dir(fs::temp_directory_path() / (std::string(name) + std::to_string(std::random_device{}()))) {
+    fs::create_directories(dir);
+  }
+  ~Scratch() {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+};
+
+// The paper's rig with every camera at width × height: K scaled with the height (the same
+// vertical field of view), the principal point at the image centre, as a user's calibration of
+// other cameras at the same places.
+std::string paper_rig_at(int32_t width, int32_t height) {
+  mocap::sim::Rig rig = mocap::sim::load_rig(std::string(MOCAP_DATA_DIR) + "/rigs/paper_2cam.toml");
+  const double scale = height / 480.0;
+  for (mocap::sim::Camera& camera : rig.cameras) {
+    camera.width_px = width;
+    camera.height_px = height;
+    camera.intrinsics(0, 0) *= scale;
+    camera.intrinsics(1, 1) *= scale;
+    camera.intrinsics(0, 2) = (width - 1) / 2.0;
+    camera.intrinsics(1, 2) = (height - 1) / 2.0;
+  }
+  return mocap::sim::rig_to_toml(rig);
+}
+
+// The number after "\"key\":" in `text`, or NaN.
+double number_after(const std::string& text, const std::string& key) {
+  const size_t at = text.find("\"" + key + "\":");
+  return at == std::string::npos ? std::nan("") : std::strtod(text.c_str() + at + key.size() + 3, nullptr);
+}
+
+// The integers of the array after "\"key\":[".
+std::vector<long> array_after(const std::string& text, const std::string& key) {
+  std::vector<long> values;
+  const size_t at = text.find("\"" + key + "\":[");
+  if (at == std::string::npos) return values;
+  const char* p = text.c_str() + at + key.size() + 4;
+  while (*p != ']' && *p != '\0') {
+    char* end = nullptr;
+    values.push_back(std::strtol(p, &end, 10));
+    if (end == p) break;
+    p = *end == ',' ? end + 1 : end;
+  }
+  return values;
+}
+
+}  // namespace
+
+TEST_SUITE("offline.real_rigs") {
+  TEST_CASE("rigs of 800x600, 1280x720 and 1920x1080 cameras train with mocap-train and run in mocapd") {
+    Scratch s("mocap_rig_sizes_");
+    for (const auto& [width, height] : std::vector<std::pair<int32_t, int32_t>>{{800, 600}, {1280, 720}, {1920, 1080}}) {
+      const std::string size = std::to_string(width) + "x" + std::to_string(height);
+      CAPTURE(size);
+      // Given a calibration of that size
+      const fs::path rig = s.dir / (size + ".toml"), blob = s.dir / (size + ".blob"), stream = s.dir / (size + ".stream");
+      std::ofstream(rig) << paper_rig_at(width, height);
+      // When a small protocol A model is trained on it, and a motion rendered with it is run
+      const fs::path out = s.dir / "out", err = s.dir / "err";
+      REQUIRE_MESSAGE(run(quoted(MOCAP_TRAIN_EXE) + " --rig " + quoted(rig.string()) +
+                              " --poses left-arm:300:5 --mu 0.1 --k-out 10 --threads 2 --quiet --out " +
+                              quoted(blob.string()),
+                          out, err) == 0,
+                      read_text(err));
+      REQUIRE_MESSAGE(run(quoted(MOCAP_SIM_EXE) + " --rig " + quoted(rig.string()) +
+                              " --poses left-arm-motion:30:7 --threads 2 --quiet --stream " + quoted(stream.string()),
+                          out, err) == 0,
+                      read_text(err));
+      REQUIRE_MESSAGE(run(quoted(MOCAPD_EXE) + " --blob " + quoted(blob.string()) + " --camera stdin < " +
+                              quoted(stream.string()),
+                          out, err) == 0,
+                      read_text(err));
+      // Then every trigger gave a pose
+      const std::string counters = read_text(err);
+      INFO(counters);
+      CHECK(number_after(counters, "triggers") == 30);
+      CHECK(number_after(counters, "poses") == 30);
+    }
+  }
+
+  TEST_CASE("a camera one pixel wider than the frame capacity is refused by mocap-train in one line") {
+    Scratch s("mocap_rig_too_wide_");
+    const fs::path rig = s.dir / "wide.toml", blob = s.dir / "wide.blob", out = s.dir / "out", err = s.dir / "err";
+    std::ofstream(rig) << paper_rig_at(mocap::kMaxFrameWidth + 1, 1080);
+    CHECK(run(quoted(MOCAP_TRAIN_EXE) + " --rig " + quoted(rig.string()) +
+                  " --poses left-arm:50:5 --mu 0.1 --k-out 10 --threads 2 --quiet --out " + quoted(blob.string()),
+              out, err) != 0);
+    const std::string text = read_text(err);
+    INFO(text);
+    CHECK(text.find("width = " + std::to_string(mocap::kMaxFrameWidth + 1) + " is above the frame capacity " +
+                    std::to_string(mocap::kMaxFrameWidth)) != std::string::npos);
+    CHECK(std::count(text.begin(), text.end(), '\n') == 1);
+    CHECK_FALSE(fs::exists(blob));
+  }
+
+  TEST_CASE("mocapd warns that a camera moved for the bumped camera only, and never on a clean stream") {
+    // Given a small protocol B model (its fixed crops see a camera's turn; protocol A's crop to the
+    // silhouette's box normalises most of it away)
+    Scratch s("mocap_camera_moved_");
+    const std::string rig = std::string(MOCAP_DATA_DIR) + "/rigs/ring_4cam.toml";
+    const fs::path blob = s.dir / "b.blob", out = s.dir / "out", err = s.dir / "err";
+    REQUIRE_MESSAGE(run(quoted(MOCAP_TRAIN_EXE) + " --protocol B --poses upper-body:1000:3 --threads 2 --quiet --out " +
+                            quoted(blob.string()),
+                        out, err) == 0,
+                    read_text(err));
+    // And camera 1 of its rig turned by 2° about its vertical axis (a bump after calibration)
+    mocap::sim::Rig moved = mocap::sim::load_rig(rig);
+    const Eigen::Isometry3d turn(Eigen::AngleAxisd(2.0 * 3.14159265358979323846 / 180, Eigen::Vector3d::UnitY()));
+    moved.cameras[1].camera_from_world = turn * moved.cameras[1].camera_from_world;
+    const fs::path moved_rig = s.dir / "moved.toml";
+    std::ofstream(moved_rig) << mocap::sim::rig_to_toml(moved);
+    for (const auto& [name, render_rig] : std::vector<std::pair<std::string, std::string>>{{"clean", rig},
+                                                                                           {"moved", moved_rig.string()}}) {
+      CAPTURE(name);
+      const fs::path stream = s.dir / (name + ".stream");
+      // When a train clip's upper body moves in front of the clean or the moved rig for 5 s
+      REQUIRE_MESSAGE(run(quoted(MOCAP_SIM_EXE) + " --rig " + quoted(render_rig) + " --poses bvh-upper-body:" +
+                              quoted(std::string(MOCAP_DATA_DIR) + "/bvh/train/cmu_02_05_from_amc.bvh:3") +
+                              " --frames 150 --threads 2 --quiet --stream " + quoted(stream.string()),
+                          out, err) == 0,
+                      read_text(err));
+      REQUIRE_MESSAGE(run(quoted(MOCAPD_EXE) + " --blob " + quoted(blob.string()) + " --camera stdin < " +
+                              quoted(stream.string()),
+                          out, err) == 0,
+                      read_text(err));
+      // Then the moved rig's camera 1, and only it, has one warning episode and one stderr line
+      const std::string text = read_text(err);
+      INFO(text);
+      CHECK(number_after(text, "poses") == 150);
+      const std::vector<long> warnings = array_after(text, "camera_moved");
+      size_t lines = 0;
+      for (size_t at = text.find("mocapd: camera_moved: "); at != std::string::npos;
+           at = text.find("mocapd: camera_moved: ", at + 1))
+        ++lines;
+      if (name == "clean") {
+        CHECK(warnings == std::vector<long>{0, 0, 0, 0});
+        CHECK(lines == 0);
+      } else {
+        CHECK(warnings == std::vector<long>{0, 1, 0, 0});
+        CHECK(text.find("camera_moved: camera 1 ") != std::string::npos);
+        CHECK(lines == 1);
+      }
+    }
+  }
+}
