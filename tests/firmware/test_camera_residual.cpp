@@ -41,20 +41,30 @@ double weighted_distance(const ModelView& mv, const uint64_t* packed, const int3
   return sum;
 }
 
+// A model's blob, opened, and an Estimator on it running `method` without the filter.
+struct Model {
+  std::vector<uint8_t> bytes;
+  BlobView view;
+  std::unique_ptr<Estimator> est = std::make_unique<Estimator>();  // big: not on the stack
+  std::unique_ptr<Estimate> e = std::make_unique<Estimate>();
+  Model(const BlobContents& contents, EstimateMethod method) : bytes(write_blob(contents)) {
+    REQUIRE(open_blob(bytes.data(), bytes.size(), view).ok());
+    EstimatorConfig cfg;
+    cfg.method = method;
+    cfg.filter = false;
+    REQUIRE(est->init(view, cfg).ok());
+  }
+};
+
 }  // namespace
 
 TEST_SUITE("firmware.camera_residual") {
   TEST_CASE("each camera's residual is its neighbours' weighted distance on its own bits over its training median") {
     // Given the bar model and frames between its training angles
-    const std::vector<uint8_t> bytes = write_blob(test::bar_model(121, 0.1, 1.5, 8, 4));
-    BlobView view;
-    REQUIRE(open_blob(bytes.data(), bytes.size(), view).ok());
-    auto est = std::make_unique<Estimator>();
-    auto e = std::make_unique<Estimate>();
-    EstimatorConfig cfg;
-    cfg.method = EstimateMethod::kImageKnn;
-    cfg.filter = false;
-    REQUIRE(est->init(view, cfg).ok());
+    Model model(test::bar_model(121, 0.1, 1.5, 8, 4), EstimateMethod::kImageKnn);
+    const BlobView& view = model.view;
+    Estimator* est = model.est.get();
+    Estimate* e = model.e.get();
     const ConfidenceCalibration& cal = est->confidence_calibration();
     const double step = 1.4 / 120;
     double mean[2] = {0, 0};
@@ -82,14 +92,9 @@ TEST_SUITE("firmware.camera_residual") {
   }
 
   TEST_CASE("a camera whose silhouette disagrees with the other's has the larger residual, the other stays near 1") {
-    const std::vector<uint8_t> bytes = write_blob(test::bar_model(121, 0.1, 1.5, 8, 4));
-    BlobView view;
-    REQUIRE(open_blob(bytes.data(), bytes.size(), view).ok());
-    auto est = std::make_unique<Estimator>();
-    auto e = std::make_unique<Estimate>();
-    EstimatorConfig cfg;
-    cfg.filter = false;
-    REQUIRE(est->init(view, cfg).ok());
+    Model model(test::bar_model(121, 0.1, 1.5, 8, 4), EstimateMethod::kOutOfSample);
+    Estimator* est = model.est.get();
+    Estimate* e = model.e.get();
     for (double angle : {0.4, 0.8, 1.2}) {
       CAPTURE(angle);
       // Camera 1 sees the bar of another angle: as if it had turned.
@@ -103,16 +108,10 @@ TEST_SUITE("firmware.camera_residual") {
   }
 
   TEST_CASE("part-knn's residual sums its parts' neighbours' distances, each on its mask's bits in the camera") {
-    const std::vector<uint8_t> bytes = write_blob(test::two_bar_model(200, 0.1, 1.5, 5, 8, 4));
-    BlobView view;
-    REQUIRE(open_blob(bytes.data(), bytes.size(), view).ok());
-    auto est = std::make_unique<Estimator>();
-    auto e = std::make_unique<Estimate>();
-    EstimatorConfig cfg;
-    cfg.method = EstimateMethod::kPartKnn;
-    cfg.filter = false;
-    REQUIRE(est->init(view, cfg).ok());
-    const ModelView& mv = view.model;
+    Model model(test::two_bar_model(200, 0.1, 1.5, 5, 8, 4), EstimateMethod::kPartKnn);
+    Estimator* est = model.est.get();
+    Estimate* e = model.e.get();
+    const ModelView& mv = model.view.model;
     const ConfidenceCalibration& cal = est->confidence_calibration();
     for (double a : {0.3, 0.9}) {
       for (double b : {0.5, 1.3}) {

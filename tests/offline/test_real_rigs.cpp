@@ -48,6 +48,30 @@ struct Scratch {
   }
 };
 
+// Runs `command` with its output in `dir`; REQUIREs exit 0 and returns what it wrote on stderr.
+std::string run_ok(const fs::path& dir, const std::string& command) {
+  const fs::path out = dir / "out", err = dir / "err";
+  const int status = run(command, out, err);
+  const std::string text = read_text(err);
+  INFO(command);
+  INFO(text);
+  REQUIRE(status == 0);
+  return text;
+}
+
+// mocap-sim's frame stream of the first `frames` poses of `poses` seen by `rig`.
+void render_stream(const fs::path& dir, const std::string& rig, const std::string& poses, int frames,
+                   const fs::path& stream) {
+  run_ok(dir, quoted(MOCAP_SIM_EXE) + " --rig " + quoted(rig) + " --poses " + quoted(poses) + " --frames " +
+                  std::to_string(frames) + " --threads 2 --quiet --stream " + quoted(stream.string()));
+}
+
+// mocapd on `stream`: its stderr (the start-up line, any warnings, the counters).
+std::string run_mocapd(const fs::path& dir, const fs::path& blob, const fs::path& stream) {
+  return run_ok(dir, quoted(MOCAPD_EXE) + " --blob " + quoted(blob.string()) + " --camera stdin < " +
+                         quoted(stream.string()));
+}
+
 // The paper's rig with every camera at width × height: K scaled with the height (the same
 // vertical field of view), the principal point at the image centre, as a user's calibration of
 // other cameras at the same places.
@@ -98,22 +122,11 @@ TEST_SUITE("offline.real_rigs") {
       const fs::path rig = s.dir / (size + ".toml"), blob = s.dir / (size + ".blob"), stream = s.dir / (size + ".stream");
       std::ofstream(rig) << paper_rig_at(width, height);
       // When a small protocol A model is trained on it, and a motion rendered with it is run
-      const fs::path out = s.dir / "out", err = s.dir / "err";
-      REQUIRE_MESSAGE(run(quoted(MOCAP_TRAIN_EXE) + " --rig " + quoted(rig.string()) +
-                              " --poses left-arm:300:5 --mu 0.1 --k-out 10 --threads 2 --quiet --out " +
-                              quoted(blob.string()),
-                          out, err) == 0,
-                      read_text(err));
-      REQUIRE_MESSAGE(run(quoted(MOCAP_SIM_EXE) + " --rig " + quoted(rig.string()) +
-                              " --poses left-arm-motion:30:7 --threads 2 --quiet --stream " + quoted(stream.string()),
-                          out, err) == 0,
-                      read_text(err));
-      REQUIRE_MESSAGE(run(quoted(MOCAPD_EXE) + " --blob " + quoted(blob.string()) + " --camera stdin < " +
-                              quoted(stream.string()),
-                          out, err) == 0,
-                      read_text(err));
+      run_ok(s.dir, quoted(MOCAP_TRAIN_EXE) + " --rig " + quoted(rig.string()) +
+                        " --poses left-arm:300:5 --mu 0.1 --k-out 10 --threads 2 --quiet --out " + quoted(blob.string()));
+      render_stream(s.dir, rig.string(), "left-arm-motion:30:7", 30, stream);
       // Then every trigger gave a pose
-      const std::string counters = read_text(err);
+      const std::string counters = run_mocapd(s.dir, blob, stream);
       INFO(counters);
       CHECK(number_after(counters, "triggers") == 30);
       CHECK(number_after(counters, "poses") == 30);
@@ -140,11 +153,9 @@ TEST_SUITE("offline.real_rigs") {
     // silhouette's box normalises most of it away)
     Scratch s("mocap_camera_moved_");
     const std::string rig = std::string(MOCAP_DATA_DIR) + "/rigs/ring_4cam.toml";
-    const fs::path blob = s.dir / "b.blob", out = s.dir / "out", err = s.dir / "err";
-    REQUIRE_MESSAGE(run(quoted(MOCAP_TRAIN_EXE) + " --protocol B --poses upper-body:1000:3 --threads 2 --quiet --out " +
-                            quoted(blob.string()),
-                        out, err) == 0,
-                    read_text(err));
+    const fs::path blob = s.dir / "b.blob";
+    run_ok(s.dir, quoted(MOCAP_TRAIN_EXE) + " --protocol B --poses upper-body:1000:3 --threads 2 --quiet --out " +
+                      quoted(blob.string()));
     // And camera 1 of its rig turned by 2° about its vertical axis (a bump after calibration)
     mocap::sim::Rig moved = mocap::sim::load_rig(rig);
     const Eigen::Isometry3d turn(Eigen::AngleAxisd(2.0 * 3.14159265358979323846 / 180, Eigen::Vector3d::UnitY()));
@@ -156,17 +167,10 @@ TEST_SUITE("offline.real_rigs") {
       CAPTURE(name);
       const fs::path stream = s.dir / (name + ".stream");
       // When a train clip's upper body moves in front of the clean or the moved rig for 5 s
-      REQUIRE_MESSAGE(run(quoted(MOCAP_SIM_EXE) + " --rig " + quoted(render_rig) + " --poses bvh-upper-body:" +
-                              quoted(std::string(MOCAP_DATA_DIR) + "/bvh/train/cmu_02_05_from_amc.bvh:3") +
-                              " --frames 150 --threads 2 --quiet --stream " + quoted(stream.string()),
-                          out, err) == 0,
-                      read_text(err));
-      REQUIRE_MESSAGE(run(quoted(MOCAPD_EXE) + " --blob " + quoted(blob.string()) + " --camera stdin < " +
-                              quoted(stream.string()),
-                          out, err) == 0,
-                      read_text(err));
+      render_stream(s.dir, render_rig, "bvh-upper-body:" + std::string(MOCAP_DATA_DIR) + "/bvh/train/cmu_02_05_from_amc.bvh:3",
+                    150, stream);
       // Then the moved rig's camera 1, and only it, has one warning episode and one stderr line
-      const std::string text = read_text(err);
+      const std::string text = run_mocapd(s.dir, blob, stream);
       INFO(text);
       CHECK(number_after(text, "poses") == 150);
       const std::vector<long> warnings = array_after(text, "camera_moved");

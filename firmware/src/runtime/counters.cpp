@@ -17,6 +17,15 @@ int32_t log_bin(uint64_t latency_us) {
   }
   return bin;
 }
+// The 1-based rank of the `fraction` percentile among `count` values (count > 0): the ceil keeps
+// p100 at the maximum.
+uint64_t percentile_rank(double fraction, uint64_t count) {
+  if (!(fraction > 0.0)) fraction = 0.0;
+  if (fraction > 1.0) fraction = 1.0;
+  const uint64_t rank = static_cast<uint64_t>(std::ceil(fraction * static_cast<double>(count)));
+  return rank == 0 ? 1 : rank;
+}
+
 }  // namespace
 
 void LatencyHistogram::record(uint64_t latency_us) {
@@ -31,11 +40,7 @@ void LatencyHistogram::record(uint64_t latency_us) {
 
 uint64_t LatencyHistogram::percentile_us(double fraction) const {
   if (count_ == 0) return 0;
-  if (!(fraction > 0.0)) fraction = 0.0;
-  if (fraction > 1.0) fraction = 1.0;
-  // Rank of the wanted value, 1-based: the ceil keeps p100 at the maximum.
-  uint64_t rank = static_cast<uint64_t>(std::ceil(fraction * static_cast<double>(count_)));
-  if (rank == 0) rank = 1;
+  const uint64_t rank = percentile_rank(fraction, count_);
   uint64_t seen = 0;
   for (uint32_t i = 0; i < kLinearLimitUs; ++i) {
     seen += linear_[i];
@@ -61,10 +66,7 @@ void ResidualHistogram::record(float residual) {
 
 float ResidualHistogram::percentile(double fraction) const {
   if (count_ == 0) return 0.0f;
-  if (!(fraction > 0.0)) fraction = 0.0;
-  if (fraction > 1.0) fraction = 1.0;
-  uint64_t rank = static_cast<uint64_t>(std::ceil(fraction * static_cast<double>(count_)));
-  if (rank == 0) rank = 1;
+  const uint64_t rank = percentile_rank(fraction, count_);
   uint64_t seen = 0;
   for (int32_t i = 0; i < kBins; ++i) {
     seen += bins_[i];
