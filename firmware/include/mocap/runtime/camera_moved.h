@@ -9,10 +9,12 @@
 
 namespace mocap {
 
+/// The defaults were chosen on clean and bumped renders of the shipped protocol A and B models:
+/// no warning on clean motions, a turn of 0.5° seen within half a window on protocol B.
 struct CameraMovedConfig {
   static constexpr int32_t kMaxWindow = 256;
-  int32_t window = 30;        ///< poses in each camera's running median (1 s at 30 Hz), 1..kMaxWindow
-  float moved_level = 2.5f;   ///< an episode starts when one camera's median rises above this ...
+  int32_t window = 60;        ///< poses in each camera's running median (2 s at 30 Hz), 1..kMaxWindow
+  float moved_level = 3.0f;   ///< an episode starts when one camera's median rises above this ...
   float others_level = 1.6f;  ///< ... while every other camera's stays below this; it ends when the
                               ///< camera's median is back below others_level
 };

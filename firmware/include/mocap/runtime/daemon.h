@@ -48,7 +48,8 @@ struct DaemonLoopConfig {
 
 /// The loop. Every collaborator is built at start-up by the caller and not owned; the Estimator
 /// must be initialised. The object itself holds the frame set, the estimate, the line buffer and
-/// the counters (~30 kB): allocate it once at start-up, not on a small stack.
+/// the counters with their per-camera residual histograms (~105 kB): allocate it once at start-up,
+/// not on a small stack.
 class Daemon {
  public:
   Daemon(Trigger& trigger, CameraSource& source, Estimator& estimator, const PoseLayout& layout,
