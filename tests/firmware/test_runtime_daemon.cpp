@@ -59,6 +59,9 @@ LoopRun run_loop(const std::vector<uint8_t>& stream, uint64_t max_triggers = 0, 
   auto estimator = std::make_unique<Estimator>();
   EstimatorConfig config;
   config.filter = filter;
+  // The soft trigger runs on the wall clock: under a loaded emulator two triggers can be more than
+  // the default 100 ms apart, which would restart the track; only sequence gaps may here.
+  config.kalman.max_gap_ns = 10'000'000'000ull;
   REQUIRE(estimator->init(model.blob, config).ok());
   PoseLayout layout;
   REQUIRE(pose_layout_from_blob(model.blob, layout));
