@@ -10,9 +10,10 @@ runs without --noise). Run with Debian's /usr/bin/python3 (python3-matplotlib).
       mean segment-end error (mm, multi-joint sets) and the ratio of the mean to the clean mean
       of the same protocol, model and method. The error is the bone-direction angle on protocol A
       (one joint) and the mean geodesic angle over the joints otherwise.
-  plot_calibration.py plot CSV OUT.png
+  plot_calibration.py plot CSV OUT.png [METHOD ...]
       one panel per protocol: mean error (p95 dotted) against the rotation error, one line per
-      model and method, with 1.5x each model's clean mean as a dashed line.
+      model and method (only the METHODs named, if any), with 1.5x each model's clean mean as a
+      dashed line.
 """
 import csv
 import glob
@@ -65,14 +66,14 @@ def collect(out_path, specs):
         writer.writerows(rows)
 
 
-def plot(csv_path, out_path):
+def plot(csv_path, out_path, methods):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     with open(csv_path, newline="") as f:
-        rows = list(csv.DictReader(f))
+        rows = [r for r in csv.DictReader(f) if not methods or r["method"] in methods]
     protocols = sorted({r["protocol"] for r in rows})
     fig, axes = plt.subplots(1, len(protocols), figsize=(6 * len(protocols), 4.5), squeeze=False)
     for ax, protocol in zip(axes[0], protocols):
@@ -88,7 +89,7 @@ def plot(csv_path, out_path):
             if clean:
                 ax.axhline(1.5 * clean[0], color=colour, linestyle="--", linewidth=0.8, label=f"1.5x {model} clean")
         ax.axvline(0.5, color="grey", linewidth=0.6)
-        ax.set_xlabel("calibration error of every camera: rotation (deg), with 10 mm per deg of translation")
+        ax.set_xlabel("calibration error of every camera (deg, and 10 mm per deg)")
         ax.set_ylabel("bone-direction error (deg)" if protocol == "A" else "mean geodesic error over the joints (deg)")
         ax.set_title(f"protocol {protocol}")
         ax.set_ylim(bottom=0)
@@ -101,8 +102,8 @@ def plot(csv_path, out_path):
 def main(argv):
     if len(argv) >= 4 and argv[1] == "collect":
         collect(argv[2], argv[3:])
-    elif len(argv) == 4 and argv[1] == "plot":
-        plot(argv[2], argv[3])
+    elif len(argv) >= 4 and argv[1] == "plot":
+        plot(argv[2], argv[3], argv[4:])
     else:
         sys.exit(__doc__)
 
