@@ -5,6 +5,7 @@
 #include <mocap/sim/exr.h>
 #include <mocap/sim/frame_stream_writer.h>
 #include <mocap/sim/noise.h>
+#include <mocap/sim/placement.h>
 #include <mocap/sim/pose_set.h>
 #include <mocap/sim/renderer.h>
 #include <mocap/sim/rig.h>
@@ -65,7 +66,8 @@ int main(int argc, char** argv) {
       "of a rig (Embree ray casting, lens distortion applied). Writes one EXR per frame and camera "
       "(OUT/frame_NNNNNN_camC.exr: mask, optional depth and part id, pose and camera in the header), "
       "a binary frame stream for mocapd, and/or a side-by-side PNG."};
-  std::string rig_path, body_path = default_body_path(), poses, out_dir, stream_path, png_path, noise_text, rig_unit = "auto";
+  std::string rig_path, body_path = default_body_path(), poses, out_dir, stream_path, png_path, noise_text, rig_unit = "auto",
+              placement_text;
   std::vector<double> actor_position{0, 0, 0}, up{0, 1, 0}, facing;
   bool depth = false, parts = false, quiet = false;
   int32_t threads = 0, png_frame = 0, frame_limit = 0;
@@ -88,6 +90,10 @@ int main(int argc, char** argv) {
   app.add_option("--noise", noise_text,
                  "noise models, e.g. flips=0.05,erode=2,dilate=1,blobs=3,blob_radius=10,jitter_deg=0.5,jitter_mm=5,seed=7 "
                  "(image noise on the mask only; jitter moves the rendering cameras, the headers keep the rig's)");
+  app.add_option("--placement", placement_text,
+                 "where the actor stands and faces in the capture area: x=0.2,z=-0.1,yaw=15 (metres, metres, degrees; "
+                 "every pose) or area=1,yaw=30,seed=3 (per pose, uniform in +-area/2 and +-yaw around the centre spot); "
+                 "default none (the centre, facing +Z)");
   app.add_option("--stream", stream_path, "write the binary frame stream (frame_stream.h) to FILE, or - for stdout");
   app.add_option("--png", png_path, "write the silhouettes of one frame side by side to FILE.png");
   app.add_option("--png-frame", png_frame, "the frame for --png")->capture_default_str();
@@ -105,9 +111,11 @@ int main(int argc, char** argv) {
     if (!facing.empty()) placement.facing_world = vector3(facing);
     // Cheap checks first, so a typo fails before the body is loaded and the poses are built.
     const NoiseSpec noise = parse_noise_spec(noise_text);
+    const PlacementSpec placement_spec = parse_placement(placement_text);
     const Rig rig = load_rig(rig_path, placement, parse_rig_unit(rig_unit));
     const Body body = load_body(body_path);
-    const PoseSet pose_set = make_pose_set(poses, body);
+    PoseSet pose_set = make_pose_set(poses, body);
+    apply_placement(placement_spec, body, pose_set);
     std::vector<int32_t> active;
     for (const std::string& name : pose_set.active_joints) active.push_back(body.skeleton.require(name, poses));
 
