@@ -30,7 +30,8 @@ add_library(mocap_core STATIC
   src/estimator.cpp
   src/estimator_neighbours.cpp
   src/estimator_part_knn.cpp
-  src/estimator_confidence.cpp)
+  src/estimator_confidence.cpp
+  src/root.cpp)
 target_include_directories(mocap_core PUBLIC include "${CMAKE_CURRENT_BINARY_DIR}/generated")
 target_link_libraries(mocap_core PUBLIC Eigen3::Eigen mocap_warnings)
 target_compile_options(mocap_core PRIVATE -fno-exceptions -fno-rtti)

@@ -6,7 +6,7 @@ find_package(CLI11 CONFIG REQUIRED)
 add_library(mocap_offline STATIC
   src/align.cpp src/eigensolver.cpp src/kernel_weights.cpp src/knn_graph.cpp src/lle.cpp src/npy.cpp
   src/progress.cpp src/report_file.cpp src/resolve.cpp src/synthetic.cpp src/training_set.cpp src/pose_features.cpp
-  src/silhouette_noise.cpp src/training_parts.cpp src/exr_frames.cpp src/heldout.cpp src/train.cpp src/evaluate.cpp src/model_blob.cpp src/temporal.cpp
+  src/silhouette_noise.cpp src/training_parts.cpp src/exr_frames.cpp src/heldout.cpp src/train.cpp src/evaluate.cpp src/model_blob.cpp src/root_fit.cpp src/temporal.cpp
   src/noise_sweep.cpp)
 target_include_directories(mocap_offline PUBLIC include)
 # The held-out guard knows where the shipped held-out clips are; the protocols name the shipped rigs and clips.

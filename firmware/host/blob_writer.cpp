@@ -129,6 +129,7 @@ std::vector<uint8_t> write_blob(const BlobContents& c) {
       {BlobSectionId::kEigenvalues, c.eigenvalues.data(), c.eigenvalues.size() * sizeof(double)},
       {BlobSectionId::kMetadata, &meta, sizeof(meta)},
       {BlobSectionId::kParts, parts.data(), parts.size()},
+      {BlobSectionId::kRoot, c.root ? &*c.root : nullptr, c.root ? sizeof(BlobRoot) : 0},
   };
 
   BlobHeader h{};

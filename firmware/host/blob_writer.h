@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -38,6 +39,7 @@ struct BlobContents {
   std::vector<BlobPart> parts;             ///< part-knn's parts (may be empty)
   std::vector<uint64_t> part_masks;        ///< parts.size() × words_per_image(m)
   std::vector<uint16_t> bit_order;         ///< m·S·S with parts (ModelView::bit_order); empty = tile order
+  std::optional<BlobRoot> root;            ///< the root estimate's model (version 4); none = no root
 };
 
 /// A camera record; throws when the name does not fit (31 bytes).

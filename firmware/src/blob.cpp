@@ -36,6 +36,7 @@ constexpr SectionNames kSectionNames[kBlobSectionCount + 1] = {
     {"eigenvalues", "eigenvalues.offset", "eigenvalues.size", "eigenvalues.crc32", "eigenvalues"},
     {"metadata", "metadata.offset", "metadata.size", "metadata.crc32", "metadata"},
     {"parts", "parts.offset", "parts.size", "parts.crc32", "parts"},
+    {"root", "root.offset", "root.size", "root.crc32", "root"},
 };
 
 constexpr uint64_t align_up(uint64_t v) { return (v + kBlobAlignment - 1) / kBlobAlignment * kBlobAlignment; }
@@ -91,6 +92,9 @@ uint64_t expected_section_size(uint32_t id, const BlobHeader& h, uint64_t actual
       return h.part_count == 0 ? 0
                                : uint64_t(h.part_count) * (sizeof(BlobPart) + h.words_per_image * sizeof(uint64_t)) +
                                      uint64_t(h.m) * kTileBits * sizeof(uint16_t);
+    case BlobSectionId::kRoot:
+      // Empty (no root) or one record.
+      return actual == 0 ? 0 : sizeof(BlobRoot);
   }
   return 0;
 }
@@ -275,6 +279,42 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
     }
   }
 
+  // The root: finite, a band of positive height, ranges and margins not negative, the yaw
+  // regression sized for m cameras with its unused coefficients zero.
+  const BlobRoot* root = nullptr;
+  if (h.section_count >= 10 && sizes[10] == sizeof(BlobRoot)) {
+    root = reinterpret_cast<const BlobRoot*>(data + offsets[10]);
+    const float values[] = {root->band_low_m, root->band_high_m, root->pelvis_height_m, root->offset_body_m[0],
+                            root->offset_body_m[1], root->reference_root_m[0], root->reference_root_m[1],
+                            root->reference_root_m[2], root->area_half_m[0], root->area_half_m[1], root->yaw_half_rad,
+                            root->area_margin_m, root->yaw_margin_rad};
+    bad = first_non_finite(values, static_cast<int64_t>(sizeof values / sizeof values[0]));
+    if (bad >= 0) return make_status(StatusCode::kNotFinite, "root (field)", bad);
+    bad = first_non_finite(root->yaw_coefficients, kBlobRootMaxYawFeatures);
+    if (bad >= 0) return make_status(StatusCode::kNotFinite, "root.yaw_coefficients", bad);
+    if (!(root->band_high_m > root->band_low_m))
+      return make_status(StatusCode::kBadValue, "root.band_high_m (mm, not above band_low_m)",
+                         static_cast<int64_t>(root->band_high_m * 1e3f), static_cast<int64_t>(root->band_low_m * 1e3f));
+    const struct {
+      float value;
+      const char* field;
+    } ranges[] = {{root->area_half_m[0], "root.area_half_m[0] (mm)"}, {root->area_half_m[1], "root.area_half_m[1] (mm)"},
+                  {root->yaw_half_rad, "root.yaw_half_rad (mrad)"}, {root->area_margin_m, "root.area_margin_m (mm)"},
+                  {root->yaw_margin_rad, "root.yaw_margin_rad (mrad)"}};
+    for (const auto& r : ranges)
+      if (!(r.value >= 0.0f) || r.value > 100.0f)
+        return make_status(StatusCode::kBadValue, r.field, static_cast<int64_t>(r.value * 1e3f), 0);
+    const uint32_t features = 1 + 3 * h.m;
+    if (root->yaw_feature_count != features)
+      return make_status(StatusCode::kBadValue, "root.yaw_feature_count", root->yaw_feature_count, features);
+    for (uint32_t f = features; f < static_cast<uint32_t>(kBlobRootMaxYawFeatures); ++f)
+      if (root->yaw_coefficients[f] != 0.0f)
+        return make_status(StatusCode::kNonzeroReserved, "root.yaw_coefficients (unused)", f);
+    if (!all_zero(root->reserved))
+      return make_status(StatusCode::kNonzeroReserved, "root.reserved",
+                         static_cast<int64_t>(offsets[10] + offsetof(BlobRoot, reserved)));
+  }
+
   view.model.n = static_cast<int32_t>(h.n);
   view.model.m = static_cast<int32_t>(h.m);
   view.model.words_per_image = static_cast<int32_t>(h.words_per_image);
@@ -292,6 +332,8 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
   view.model.parts = part_count > 0 ? parts : nullptr;
   view.model.part_masks = part_count > 0 ? part_masks : nullptr;
   view.model.bit_order = bit_order;
+  view.model.root = root;
+  view.model.cameras = cameras;
   view.cameras = cameras;
   view.joints = joints;
   view.joint_count = static_cast<int32_t>(joint_count);

@@ -7,6 +7,7 @@
 #include "mocap/knn.h"
 #include "mocap/popcount.h"
 #include "mocap/project.h"
+#include "mocap/root.h"
 #include "mocap/weights.h"
 
 namespace mocap {
@@ -128,8 +129,10 @@ Status Estimator::init_model(const ModelView& model, const EstimatorConfig& conf
     if (!st.ok()) return st;
   }
   static_assert(Pooled4Parts::kMaxPartWords <= kMaxSelectWords, "select_hamming takes any part's 4x4 rows");
-  if (!filter_.configure(config.kalman, model.pose_dim))
+  if (!filter_.configure(config.kalman, model.pose_dim) || !root_filter_.configure(config.kalman, kRootFilterDim))
     return make_status(StatusCode::kBadValue, "config.kalman", -1, 0);
+  if (model.root != nullptr && model.cameras == nullptr)
+    return make_status(StatusCode::kInvalidArgument, "model.cameras (the root needs them)");
   for (int32_t j = 0; j < model.n; ++j)
     image_popcounts_[j] = image_popcount(model.packed_images + int64_t(j) * model.words_per_image, model.words_per_image);
   for (int32_t p = 0; p < model.part_count; ++p)
@@ -168,9 +171,18 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
   out.timestamp_ns = timestamp_ns;
   out.filter_reset = false;
   out.smoothed_valid = false;
+  out.root_valid = false;
   if (!initialised_) return out.status = make_status(StatusCode::kNotInitialised, "estimator");
   if (frames == nullptr) return out.status = make_status(StatusCode::kInvalidArgument, "frames");
   if (m != model_.m) return out.status = make_status(StatusCode::kBadValue, "frame count m", m, model_.m);
+  // The root first: a frame set whose root is not seen, or lies beyond the trained placements,
+  // shows an actor the model has no images of, so it gives no pose either.
+  RootEstimate root;
+  if (model_.root != nullptr) {
+    Status st = measure_root(frames, m, model_.cameras, *model_.root, config_.threshold, root_measurement_);
+    if (st.ok()) st = estimate_root(root_measurement_, *model_.root, root);
+    if (!st.ok()) return out.status = st;
+  }
   // Tiles go into members rather than the stack: preprocess_tile already uses ~20 kB of stack.
   const uint8_t* tile_ptrs[kMaxCameras];
   for (int32_t cam = 0; cam < m; ++cam) {
@@ -199,13 +211,38 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
     if (out.smoothed_valid) fill_joints(out.smoothed_pose, out.smoothed_joint_rotations, out.smoothed_joint_directions);
   }
   fill_joints(out.pose, out.joint_rotations, out.joint_directions);
+  if (model_.root != nullptr) fill_root(root, sequence, timestamp_ns, out);
   return out.status;
+}
+
+void Estimator::fill_root(const RootEstimate& root, uint64_t sequence, uint64_t timestamp_ns, Estimate& out) {
+  out.root_valid = true;
+  const float measured[kRootFilterDim] = {root.position_m[0], root.position_m[1], root.position_m[2], root.yaw_rad};
+  float filtered[kRootFilterDim] = {measured[0], measured[1], measured[2], measured[3]};
+  float smoothed[kRootFilterDim] = {};
+  if (config_.filter) {
+    // The root's filter runs on the pose filter's frames with its rule, so the two reset together
+    // and the smoothed root belongs to the smoothed pose's trigger.
+    root_filter_.update(measured, sequence, timestamp_ns, filtered);
+    uint64_t smoothed_sequence = 0, smoothed_timestamp_ns = 0;
+    if (out.smoothed_valid && root_filter_.smoothed(smoothed, &smoothed_sequence, &smoothed_timestamp_ns)) {
+      for (int c = 0; c < 3; ++c) out.smoothed_root_position_m[c] = smoothed[c];
+      out.smoothed_root_yaw_rad = smoothed[3];
+    }
+  }
+  for (int c = 0; c < 3; ++c) {
+    out.unfiltered_root_position_m[c] = measured[c];
+    out.root_position_m[c] = filtered[c];
+  }
+  out.unfiltered_root_yaw_rad = measured[3];
+  out.root_yaw_rad = filtered[3];
 }
 
 Status Estimator::estimate_from_packed(const uint64_t* packed, int32_t words, EstimateMethod method,
                                        int32_t exclude_index, Estimate& out, const float* previous_pose) {
   out.filter_reset = false;
   out.smoothed_valid = false;
+  out.root_valid = false;
   if (!initialised_) return out.status = make_status(StatusCode::kNotInitialised, "estimator");
   if (packed == nullptr) return out.status = make_status(StatusCode::kInvalidArgument, "packed");
   if (words != model_.words_per_image)

@@ -30,6 +30,7 @@ const char* status_code_text(StatusCode code) {
     case StatusCode::kFrameTooLarge: return "frame too large";
     case StatusCode::kNumericalFailure: return "numerical failure";
     case StatusCode::kNotInitialised: return "not initialised";
+    case StatusCode::kOutsideTrainedArea: return "outside the trained area";
   }
   return "unknown status";
 }
@@ -84,6 +85,8 @@ const char* Status::format(char* buf, size_t n) const {
       std::snprintf(buf, n, "%s: regularised system singular or not finite (k = %lld)", f, v); break;
     case StatusCode::kNotInitialised:
       std::snprintf(buf, n, "%s: the estimator is not initialised", f); break;
+    case StatusCode::kOutsideTrainedArea:
+      std::snprintf(buf, n, "%s = %lld is outside the trained area (bound %lld)", f, v, l); break;
   }
   return buf;
 }

@@ -18,6 +18,7 @@
 #include "mocap/offline/kernel_weights.h"
 #include "mocap/offline/resolve.h"
 #include "mocap/pose.h"
+#include "mocap/root.h"
 #include "mocap/sim/error.h"
 #include "mocap/statistics.h"
 
@@ -203,6 +204,31 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
     for (size_t i = 0; i < values.size(); ++i) mean[i % static_cast<size_t>(joints)] += values[i] / test.n;
     return mean;
   };
+  if (mv.root != nullptr && !test.root_measurements.empty()) {
+    r.root_measured = true;
+    for (int32_t q = 0; q < test.n; ++q) {
+      RootEstimate root;
+      if (!test.root_status[static_cast<size_t>(q)].ok() ||
+          !estimate_root(test.root_measurements[static_cast<size_t>(q)], *mv.root, root).ok()) {
+        ++r.root_drops;
+        continue;
+      }
+      const sim::PlacementTruth& truth = test.root_truth[static_cast<size_t>(q)];
+      const Eigen::Vector3d position(root.position_m[0], root.position_m[1], root.position_m[2]);
+      r.root_position_error_mm.push_back(1e3 * (position - truth.root_position_m).norm());
+      r.root_yaw_error_deg.push_back(
+          std::abs(std::remainder(static_cast<double>(root.yaw_rad) - truth.root_yaw_rad, 2 * 3.14159265358979323846)) *
+          kDegPerRad);
+    }
+    const auto summary = [](const std::vector<double>& v, double& mean, double& p95, double& max) {
+      if (v.empty()) return;
+      mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+      p95 = percentile_of_copy(v, 0.95);
+      max = *std::max_element(v.begin(), v.end());
+    };
+    summary(r.root_position_error_mm, r.root_position_mean_mm, r.root_position_p95_mm, r.root_position_max_mm);
+    summary(r.root_yaw_error_deg, r.root_yaw_mean_deg, r.root_yaw_p95_deg, r.root_yaw_max_deg);
+  }
   r.mean_joint_geodesic_deg = per_joint_mean(r.joint_geodesic_error_deg);
   r.mean_joint_direction_deg = per_joint_mean(r.joint_direction_error_deg);
   r.mean_joint_twist_deg = per_joint_mean(r.joint_twist_error_deg);

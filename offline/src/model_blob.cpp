@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "mocap/offline/root_fit.h"
 #include "mocap/sim/skeleton.h"
 
 namespace mocap::offline {
@@ -31,15 +32,7 @@ BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, con
   }
   b.training_poses.assign(pf.data(), pf.data() + pf.size());
   for (const sim::Camera& c : rig.cameras) {
-    double matrix[9], distortions[5], camera_from_world[12];
-    for (int r = 0; r < 3; ++r)
-      for (int col = 0; col < 3; ++col) matrix[r * 3 + col] = c.intrinsics(r, col);
-    for (int i = 0; i < 5; ++i) distortions[i] = c.distortion[static_cast<size_t>(i)];
-    const Eigen::Matrix<double, 3, 4> rt = c.camera_from_world.matrix().topRows<3>();
-    for (int r = 0; r < 3; ++r)
-      for (int col = 0; col < 4; ++col) camera_from_world[r * 4 + col] = rt(r, col);
-    b.cameras.push_back(make_blob_camera(c.name, static_cast<uint32_t>(c.width_px), static_cast<uint32_t>(c.height_px),
-                                         matrix, distortions, camera_from_world));
+    b.cameras.push_back(blob_camera(c));
     if (!set.crops.empty()) {
       // Inclusive in the trainer, half-open in the blob.
       const PixelBox& crop = set.crops[b.cameras.size() - 1];
@@ -82,6 +75,10 @@ RenderSetOptions blob_preprocessing(const ModelView& model) {
   RenderSetOptions options;
   if (model.fixed_crop) options.crops.assign(model.crop, model.crop + model.m);
   if (model.bit_order != nullptr) options.bit_order.assign(model.bit_order, model.bit_order + model.m * kTileBits);
+  if (model.root != nullptr && model.cameras != nullptr) {
+    options.root = *model.root;
+    options.root_cameras.assign(model.cameras, model.cameras + model.m);
+  }
   return options;
 }
 

@@ -14,6 +14,7 @@
 #include "mocap/offline/heldout.h"
 #include "mocap/offline/model_blob.h"
 #include "mocap/offline/npy.h"
+#include "mocap/offline/root_fit.h"
 #include "mocap/offline/training_parts.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/pose.h"
@@ -58,6 +59,7 @@ std::string values_text(const Eigen::VectorXd& v, double next) {
 struct ResolvedOptions {
   ProtocolDefaults protocol;
   std::string poses, rig_path, crop, parts, mu;
+  sim::PlacementSpec placement;
   int32_t k = 0, k_pose = 0, dim = 0, k_out = 0;
   bool manifold = true, poses_from_headers = false;
 };
@@ -76,6 +78,9 @@ ResolvedOptions resolve(const TrainOptions& o) {
   r.dim = o.dim.value_or(p.dim);
   r.mu = o.mu.value_or(p.mu);
   r.k_out = o.k_out.value_or(p.k_out);
+  r.placement = sim::parse_placement(o.placement);
+  if (frames && r.placement.kind != sim::PlacementSpec::Kind::kNone)
+    throw sim::Error("--placement with --frames " + o.frames_dir + ": the frames are rendered already");
   r.crop = o.crop.value_or(frames ? "silhouette" : p.crop);
   r.parts = o.parts.value_or(frames ? "none" : p.parts);
   // Validating mu or k_out needs the manifold; asking for it turns the manifold on unless refused.
@@ -112,6 +117,7 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
                               std::FILE* log) {
   sim::PoseSet pose_set;
   if (!r.poses_from_headers) pose_set = sim::make_pose_set(r.poses, body);
+  sim::apply_placement(r.placement, body, pose_set);
   std::vector<TrainingPart> parts;  // checked before any rendering
   if (r.parts == "sides") {
     std::vector<int32_t> active;
@@ -132,8 +138,9 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
     return set;
   }
   rig = sim::load_rig(r.rig_path);
-  std::fprintf(log, "mocap-train: %zu poses (%s), %zu cameras (%s), body %s\n", pose_set.poses.size(), r.poses.c_str(),
-               rig.cameras.size(), r.rig_path.c_str(), o.body_path.c_str());
+  std::fprintf(log, "mocap-train: %zu poses (%s), %zu cameras (%s), body %s, placement %s\n", pose_set.poses.size(),
+               r.poses.c_str(), rig.cameras.size(), r.rig_path.c_str(), o.body_path.c_str(),
+               o.placement.empty() ? "none" : o.placement.c_str());
   if (static_cast<int64_t>(pose_set.poses.size()) > kMaxN)
     throw sim::Error("--poses: n = " + std::to_string(pose_set.poses.size()) + " is above the compiled capacity " +
                      std::to_string(kMaxN));
@@ -146,6 +153,8 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
     std::fprintf(log, "\n");
   }
   render_options.coverage_parts = parts;
+  render_options.root = root_band(body, r.placement);
+  render_options.root_cameras = blob_cameras(rig.cameras);
   set = render_training_set(rig, body, pose_set, o.threads, o.progress, nullptr, NoiseTarget::kSilhouetteBox, render_options);
   std::fprintf(log, "  render + preprocess: %.2f s (%.2f ms per pose)\n", set.render_s, 1e3 * set.render_s / set.n);
   if (!set.parts.empty()) {
@@ -341,6 +350,13 @@ void train_model(const TrainOptions& options, std::FILE* log) {
                                                       : EstimateMethod::kImageKnn;
   if (!validation.empty()) default_method = validated_default_method(set, contents, validation, oos_validation_mean, log);
   contents.metadata.default_method = static_cast<uint32_t>(default_method);
+  if (!set.root_measurements.empty()) {
+    contents.root = fit_root(set, root_band(body, r.placement));
+    const BlobRoot& root = *contents.root;
+    std::fprintf(log, "  root: shin band %.3f..%.3f m, trained area +-%.3f x +-%.3f m, yaw +-%.1f deg, pelvis offset "
+                      "(%.4f, %.4f) m\n", root.band_low_m, root.band_high_m, root.area_half_m[0], root.area_half_m[1],
+                 root.yaw_half_rad * 180.0 / 3.14159265358979323846, root.offset_body_m[0], root.offset_body_m[1]);
+  }
   save_blob(options.out_path, contents);
   std::fprintf(log, "  blob: %s (%.3f s)\n", options.out_path.c_str(), seconds_since(t0));
   std::fprintf(log, "mocap-train: done in %.2f s\n", seconds_since(t_total));

@@ -47,6 +47,14 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
   for (int32_t i = 0; i < set.n; ++i)
     set.poses.row(i) = pose_vector(pose_set.poses[static_cast<size_t>(i)], set.active_joints).transpose();
   set.pose_features = segment_end_features(body, set.active_joints, set.poses);
+  for (const sim::Pose& pose : pose_set.poses) set.root_truth.push_back(sim::placement_truth(body, pose));
+  if (options.root) {
+    if (options.root_cameras.size() != rig.cameras.size())
+      throw sim::Error("render_training_set: " + std::to_string(options.root_cameras.size()) + " root cameras for " +
+                       std::to_string(rig.cameras.size()) + " cameras");
+    set.root_measurements.assign(static_cast<size_t>(set.n), RootMeasurement{});
+    set.root_status.assign(static_cast<size_t>(set.n), ok_status());
+  }
 
   const sim::PositionsFn positions = [&](int32_t frame, std::vector<Eigen::Vector3f>& out) {
     sim::skin(body, pose_set.poses[static_cast<size_t>(frame)], out);
@@ -64,6 +72,10 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
     for (int32_t c = 0; c < set.cameras; ++c)
       views[c] = FrameView{images[static_cast<size_t>(c)].mask.data(), images[static_cast<size_t>(c)].width_px,
                            images[static_cast<size_t>(c)].height_px, images[static_cast<size_t>(c)].width_px};
+    if (options.root)
+      set.root_status[static_cast<size_t>(frame)] =
+          measure_root(views, set.cameras, options.root_cameras.data(), *options.root, 1,
+                       set.root_measurements[static_cast<size_t>(frame)]);
     const Status status = preprocess_frames(views, set.cameras, 1,
                                             set.images.data() + static_cast<size_t>(frame) * set.words_per_image,
                                             set.crops.empty() ? nullptr : set.crops.data(),

@@ -29,9 +29,11 @@
 #include "mocap/offline/model_blob.h"
 #include "mocap/offline/temporal.h"
 #include "mocap/offline/report_file.h"
+#include "mocap/offline/root_fit.h"
 #include "mocap/pose.h"
 #include "mocap/sim/error.h"
 #include "mocap/sim/noise.h"
+#include "mocap/sim/placement.h"
 #include "mocap/sim/pose_set.h"
 
 using namespace mocap;
@@ -143,13 +145,20 @@ int main(int argc, char** argv) {
   CLI::App app{"mocap-eval: estimate a rendered test set with a trained blob and report the pose error"};
   std::string per_pose_csv_path;
   std::string blob_path, test_spec, rig_path, body_path = sim::default_body_path(), json_path, plots_dir, noise_text;
+  std::string placement_text, estimator_rig_path;
   std::vector<std::string> methods;
   int32_t threads = 0;
   EstimatorConfig config;  // mocapd's defaults; the flags below write into it
   bool quiet = false;
   app.add_option("--blob", blob_path, "model blob from mocap-train")->required();
   app.add_option("--test", test_spec, "test pose set, e.g. left-arm:200:99 (disjoint seed from training)")->required();
-  app.add_option("--rig", rig_path, "calibration.toml (default: the cameras stored in the blob)");
+  app.add_option("--rig", rig_path, "render the test with this calibration.toml's cameras while the model keeps its "
+                                    "own (how a calibration error is simulated; default: the cameras stored in the blob)");
+  app.add_option("--estimator-rig", estimator_rig_path, "the calibration the estimator uses at run time for the root "
+                                                        "(default: the cameras stored in the blob)");
+  app.add_option("--placement", placement_text, "where the test actor stands and faces: x=0.2,z=-0.1,yaw=15 (every "
+                                                "pose) or area=1,yaw=30,seed=3 (per pose, uniform in +-area/2 m and "
+                                                "+-yaw deg around the centre spot); default none (the centre, facing +Z)");
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
   app.add_option("--method", methods, std::string(estimate_method_names()) + ", or resolve (the equation-7 re-solve); "
                                       "repeatable (default: the blob's default method, as mocapd runs)");
@@ -254,6 +263,24 @@ int main(int argc, char** argv) {
     if (noise_on != "box" && noise_on != "tile") throw sim::Error("--noise-on: '" + noise_on + "' (box or tile)");
     sim::Rig rig = rig_path.empty() ? rig_from_blob(blob, blob_path) : sim::load_rig(rig_path);
     const sim::NoiseSpec noise = sim::parse_noise_spec(noise_text);
+    const sim::PlacementSpec placement = sim::parse_placement(placement_text);
+    std::vector<BlobCamera> estimator_cameras(blob.cameras, blob.cameras + blob.model.m);
+    if (!estimator_rig_path.empty()) {
+      const sim::Rig estimator_rig = sim::load_rig(estimator_rig_path);
+      if (estimator_rig.cameras.size() != static_cast<size_t>(blob.model.m))
+        throw sim::error_at(estimator_rig_path, 0, std::to_string(estimator_rig.cameras.size()) + " cameras; the blob has " +
+                                                       std::to_string(blob.model.m));
+      for (int32_t c = 0; c < blob.model.m; ++c) {
+        const sim::Camera& camera = estimator_rig.cameras[static_cast<size_t>(c)];
+        if (camera.width_px != static_cast<int32_t>(blob.cameras[c].width_px) ||
+            camera.height_px != static_cast<int32_t>(blob.cameras[c].height_px))
+          throw sim::error_at(estimator_rig_path, 0, "camera " + std::to_string(c) + " is " + std::to_string(camera.width_px) +
+                                                         "x" + std::to_string(camera.height_px) + "; the blob's is " +
+                                                         std::to_string(blob.cameras[c].width_px) + "x" +
+                                                         std::to_string(blob.cameras[c].height_px));
+        estimator_cameras[static_cast<size_t>(c)] = blob_camera(camera);
+      }
+    }
     // The sweep's options are checked before anything is rendered.
     std::vector<EvalMethod> sweep_methods;
     std::vector<NoiseLevel> sweep_levels;
@@ -284,6 +311,7 @@ int main(int argc, char** argv) {
       for (const std::string& n : model_joints) names += (names.empty() ? "" : ", ") + n;
       std::printf("mocap-eval: test poses restricted to the model's joints (%s), the others at rest\n", names.c_str());
     }
+    sim::apply_placement(placement, body, pose_set);
     const bool clip = pose_set.frame_time_s > 0;
     if (continuity_option->count() > 0 && config.continuity_bits > 0 && !clip)
       throw sim::Error("--continuity-bits: test set '" + test_spec + "' is not a clip (no frame time); use bvh:FILE[:stride]");
@@ -296,17 +324,20 @@ int main(int argc, char** argv) {
     }
     const TestOrder order = clip ? TestOrder::kClip : TestOrder::kUnrelated;
     const float continuity_bits = clip ? config.continuity_bits : 0.0f;  // what the estimates ran with
-    const RenderSetOptions render_options = blob_preprocessing(blob.model);  // the blob's own preprocessing
+    RenderSetOptions render_options = blob_preprocessing(blob.model);  // the blob's own preprocessing
+    if (render_options.root) render_options.root_cameras = estimator_cameras;
     const TrainingSet test = render_training_set(rig, body, pose_set, threads, !quiet, &noise,
                                                  noise_on == "tile" ? NoiseTarget::kTile : NoiseTarget::kSilhouetteBox,
                                                  render_options);
     const NeighbourPrecision precision = neighbour_precision(blob.model, std::min(200, blob.model.n - 1), 150,
                                                              std::min(300, blob.model.n - 1));
     std::string json = "[";
-    std::printf("mocap-eval: %s on %d test poses (%s), n_train %d, protocol %s, mu %g, k %d, k_out %d, noise '%s'\n",
+    std::printf("mocap-eval: %s on %d test poses (%s), n_train %d, protocol %s, mu %g, k %d, k_out %d, noise '%s', "
+                "placement '%s'\n",
                 blob_path.c_str(), test.n, test_spec.c_str(), blob.model.n, blob.metadata->protocol, blob.metadata->mu,
                 config.k > 0 ? config.k : blob.model.k, config.k_out > 0 ? config.k_out : blob.model.k_out,
-                (noise_text + (noise_text.empty() ? "" : " on " + noise_on)).c_str());
+                (noise_text + (noise_text.empty() ? "" : " on " + noise_on)).c_str(),
+                placement_text.empty() ? "none" : placement_text.c_str());
     std::vector<NoiseSweep> sweeps;
     if (!sweep_text.empty()) sweeps = run_noise_sweep(blob, rig, body, pose_set, sweep_levels, sweep_methods, threads, !quiet, config);
     std::unique_ptr<std::ofstream> per_pose_csv;
@@ -352,6 +383,22 @@ int main(int argc, char** argv) {
       const char* name = eval_method_name(r.method);
       std::printf("  %-10s %9.3f %9.3f %9.3f %9.3f %9.3f %9.3f %10.3f\n", name, r.mean_deg, r.p95_deg, r.max_deg,
                   r.mean_geodesic_deg, r.p95_geodesic_deg, r.max_geodesic_deg, 1e3 * r.seconds_per_query);
+      std::string root_members;
+      if (r.root_measured) {
+        std::printf("  %-10s root: position error %.1f / %.1f / %.1f mm (mean / p95 / max), yaw error %.2f / %.2f / "
+                    "%.2f deg, %d of %d poses refused\n", name, r.root_position_mean_mm, r.root_position_p95_mm,
+                    r.root_position_max_mm, r.root_yaw_mean_deg, r.root_yaw_p95_deg, r.root_yaw_max_deg, r.root_drops,
+                    r.n_test);
+        char root_json[400];
+        std::snprintf(root_json, sizeof root_json,
+                      ", \"root_position_error_mm\": {\"mean\": %.6g, \"p95\": %.6g, \"max\": %.6g}, "
+                      "\"root_yaw_error_deg\": {\"mean\": %.6g, \"p95\": %.6g, \"max\": %.6g}, \"root_drops\": %d",
+                      r.root_position_mean_mm, r.root_position_p95_mm, r.root_position_max_mm, r.root_yaw_mean_deg,
+                      r.root_yaw_p95_deg, r.root_yaw_max_deg, r.root_drops);
+        root_members = root_json;
+      } else {
+        std::printf("  %-10s root: not estimated (the blob has no root section)\n", name);
+      }
       // MPJPE and the per-joint errors only where they say more than the angle: sets with several
       // joints (elbows, wrists). Each joint's mean geodesic error, its segment end's mean distance,
       // and the share of poses with any joint over the threshold.
@@ -409,7 +456,9 @@ int main(int argc, char** argv) {
                     "\"precision150_chance\": %.4f, \"noise\": \"%s\"",
                     r.seconds_per_query, manifold_precision, precision.image, precision.chance,
                     (noise_text + (noise_text.empty() ? "" : " on " + noise_on)).c_str());
-      json += buf + joint_members;
+      json += buf;
+      std::snprintf(buf, sizeof buf, ", \"placement\": \"%s\"", placement_text.empty() ? "none" : placement_text.c_str());
+      json += buf + joint_members + root_members;
       if (multi_joint && per_pose_csv) {
         for (int32_t q = 0; q < r.n_test; ++q) {
           *per_pose_csv << name << "," << q << "," << r.geodesic_error_deg[static_cast<size_t>(q)];

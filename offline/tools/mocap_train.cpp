@@ -63,6 +63,9 @@ int main(int argc, char** argv) {
                                              "default: the protocol's (A silhouette, B upper-body)");
   add_protocol_option(app, "--parts", o.parts, "part-knn parts: none, or sides (the .L and .R active joints, each with the "
                                                "tile bits it shows in; needs a fixed crop); default: the protocol's (A none, B sides)");
+  app.add_option("--placement", o.placement, "where the training actor stands and faces: x=0.2,z=-0.1,yaw=15 (every "
+                                             "pose) or area=1,yaw=30,seed=3 (per pose, uniform in +-area/2 m and +-yaw "
+                                             "deg around the centre spot); default none (the centre, facing +Z)");
   app.add_option("--seed", o.seed, "seed of the validation split")->capture_default_str();
   app.add_option("--threads", o.threads, "threads (0 = all cores)")->capture_default_str();
   app.add_option("--out", o.out_path, "model blob to write")->required();

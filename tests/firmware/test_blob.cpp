@@ -127,7 +127,7 @@ TEST_SUITE("firmware.blob") {
     const size_t n_at = offsetof(BlobHeader, n);
     const HeaderCorruption cases[] = {
         {"magic", 0, 1, 'X', false, StatusCode::kBadMagic, "magic"},
-        {"newer version", offsetof(BlobHeader, format_version), 4, 4, false, StatusCode::kUnsupportedVersion, "format_version"},
+        {"newer version", offsetof(BlobHeader, format_version), 4, 5, false, StatusCode::kUnsupportedVersion, "format_version"},
         {"version 0", offsetof(BlobHeader, format_version), 4, 0, false, StatusCode::kBelowMinimum, "format_version"},
         {"header size", offsetof(BlobHeader, header_size), 4, 704, false, StatusCode::kSizeMismatch, "header_size"},
         {"total size too big", offsetof(BlobHeader, total_size), 8, -1, false, StatusCode::kTruncated, "total_size"},
@@ -159,7 +159,7 @@ TEST_SUITE("firmware.blob") {
         {"pose encoding other", offsetof(BlobHeader, pose_encoding), 4, kPoseEncodingUnitDirection, false, StatusCode::kSizeMismatch, "skeleton active joints"},
         {"section count", offsetof(BlobHeader, section_count), 4, 7, false, StatusCode::kBadValue, "section_count"},
         {"reserved", offsetof(BlobHeader, reserved) + 5, 1, 1, false, StatusCode::kNonzeroReserved, "reserved"},
-        {"section id unknown", section_at(0, offsetof(BlobSectionEntry, id)), 4, 10, false, StatusCode::kBadValue, "section_table.id"},
+        {"section id unknown", section_at(0, offsetof(BlobSectionEntry, id)), 4, 11, false, StatusCode::kBadValue, "section_table.id"},
         {"section id twice", section_at(1, offsetof(BlobSectionEntry, id)), 4, 1, false, StatusCode::kDuplicateSection, "section_table"},
         {"section entry reserved", section_at(3, offsetof(BlobSectionEntry, reserved)), 4, 1, false, StatusCode::kNonzeroReserved, "section_table"},
         {"section entry reserved2", section_at(3, offsetof(BlobSectionEntry, reserved2)), 4, 1, false, StatusCode::kNonzeroReserved, "section_table"},
@@ -202,7 +202,7 @@ TEST_SUITE("firmware.blob") {
     CHECK(message(open(blob)) == "n = " + std::to_string(kMaxN + 1) + " is above the limit " + std::to_string(kMaxN));
     blob = good_blob();
     put<uint32_t>(blob, offsetof(BlobHeader, format_version), 7);
-    CHECK(message(open(blob)) == "format_version = 7 is newer than the newest supported 3");
+    CHECK(message(open(blob)) == "format_version = 7 is newer than the newest supported 4");
     blob = good_blob();
     blob.resize(blob.size() - 64);
     CHECK(message(open(blob)) == "total_size: truncated, " + std::to_string(blob.size()) +
@@ -370,9 +370,20 @@ size_t bit_order_at(const std::vector<uint8_t>& blob, int b) {
   return mask_word_at(blob, 2, 0) + static_cast<size_t>(b) * sizeof(uint16_t);
 }
 
-// good_blob() as version 1: 8 sections, the (empty) parts entry zeroed, resealed.
-std::vector<uint8_t> version1_blob() {
+// good_blob() as version 3: 9 sections, the (empty) root entry zeroed, resealed.
+std::vector<uint8_t> version3_blob() {
   std::vector<uint8_t> blob = good_blob();
+  REQUIRE(section_of(blob, BlobSectionId::kRoot).size == 0);
+  put<uint32_t>(blob, offsetof(BlobHeader, format_version), 3);
+  put<uint32_t>(blob, offsetof(BlobHeader, section_count), 9);
+  std::memset(blob.data() + section_at(9, 0), 0, sizeof(BlobSectionEntry));
+  reseal_blob(blob);
+  return blob;
+}
+
+// good_blob() as version 1: 8 sections, the (empty) parts and root entries zeroed, resealed.
+std::vector<uint8_t> version1_blob() {
+  std::vector<uint8_t> blob = version3_blob();
   REQUIRE(section_of(blob, BlobSectionId::kParts).size == 0);
   put<uint32_t>(blob, offsetof(BlobHeader, format_version), 1);
   put<uint32_t>(blob, offsetof(BlobHeader, section_count), 8);
@@ -397,8 +408,8 @@ TEST_SUITE("firmware.blob.format2") {
     const std::vector<uint8_t> blob = write_blob(c);
     BlobView view;
     REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
-    CHECK(view.header->format_version == 3);
-    CHECK(view.header->section_count == 9);
+    CHECK(view.header->format_version == 4);
+    CHECK(view.header->section_count == 10);
     CHECK(view.header->part_count == 2);
     const ModelView& mv = view.model;
     REQUIRE(mv.part_count == 2);
@@ -433,7 +444,7 @@ TEST_SUITE("firmware.blob.format2") {
   TEST_CASE("a blob without parts has an empty parts section and no crop") {
     BlobView view;
     REQUIRE(open_blob(good_blob().data(), good_blob().size(), view).ok());
-    CHECK(view.header->section_count == 9);
+    CHECK(view.header->section_count == 10);
     CHECK(section_of(good_blob(), BlobSectionId::kParts).size == 0);
     CHECK(view.model.part_count == 0);
     CHECK(view.model.parts == nullptr);
@@ -485,7 +496,7 @@ TEST_SUITE("firmware.blob.format2") {
     CHECK(std::string(bad.field) == "section_count");
     CHECK(bad.limit == 8);
 
-    blob = good_blob();  // a version-2 blob without its parts section
+    blob = version3_blob();  // a version-3 blob without its parts section
     put<uint32_t>(blob, offsetof(BlobHeader, section_count), 8);
     std::memset(blob.data() + section_at(8, 0), 0, sizeof(BlobSectionEntry));
     reseal_blob(blob);
@@ -660,5 +671,105 @@ TEST_SUITE("firmware.blob.format2") {
       if (!open(blob).ok()) ++rejected;
     }
     CHECK(rejected == flips);
+  }
+}
+
+namespace {
+
+// A root record for a two-camera model: a shin band, a trained area of 1 m x 1 m and ±30°.
+BlobRoot two_camera_root() {
+  BlobRoot root{};
+  root.band_low_m = -0.66f;
+  root.band_high_m = -0.43f;
+  root.pelvis_height_m = 0.056f;
+  root.offset_body_m[1] = -0.05f;
+  root.reference_root_m[1] = 0.056f;
+  root.reference_root_m[2] = -0.076f;
+  root.area_half_m[0] = root.area_half_m[1] = 0.5f;
+  root.yaw_half_rad = 0.52f;
+  root.area_margin_m = 0.1f;
+  root.yaw_margin_rad = 0.09f;
+  root.yaw_feature_count = 7;
+  for (int f = 0; f < 7; ++f) root.yaw_coefficients[f] = 0.1f * static_cast<float>(f);
+  return root;
+}
+
+const std::vector<uint8_t>& root_blob() {
+  static const std::vector<uint8_t> blob = [] {
+    BlobContents c = test::bar_model(20, 0.1, 1.5);
+    c.root = two_camera_root();
+    return write_blob(c);
+  }();
+  return blob;
+}
+
+size_t root_at(const std::vector<uint8_t>& blob, size_t member) {
+  return section_of(blob, BlobSectionId::kRoot).offset + member;
+}
+
+}  // namespace
+
+TEST_SUITE("firmware.blob.format4") {
+  TEST_CASE("a version-4 blob with a root reads it back in place, and one without has none") {
+    BlobView view;
+    REQUIRE(open_blob(root_blob().data(), root_blob().size(), view).ok());
+    CHECK(view.header->format_version == 4);
+    REQUIRE(view.model.root != nullptr);
+    CHECK(reinterpret_cast<const uint8_t*>(view.model.root) == root_blob().data() + root_at(root_blob(), 0));
+    CHECK(view.model.root->band_high_m == -0.43f);
+    CHECK(view.model.root->yaw_coefficients[6] == 0.6f);
+    CHECK(view.model.cameras == view.cameras);
+    BlobView plain;
+    REQUIRE(open_blob(good_blob().data(), good_blob().size(), plain).ok());
+    CHECK(plain.model.root == nullptr);
+  }
+
+  TEST_CASE("a version-3 blob is still read, without a root") {
+    const std::vector<uint8_t> v3 = version3_blob();
+    BlobView view;
+    const Status st = open_blob(v3.data(), v3.size(), view);
+    CHECK(message(st) == "ok");
+    CHECK(view.header->format_version == 3);
+    CHECK(view.model.root == nullptr);
+  }
+
+  TEST_CASE("every corrupt root field is rejected with a message naming it") {
+    const struct {
+      const char* what;
+      size_t member;
+      float value;
+      StatusCode code;
+      const char* field;
+    } cases[] = {
+        {"band upside down", offsetof(BlobRoot, band_high_m), -0.7f, StatusCode::kBadValue,
+         "root.band_high_m (mm, not above band_low_m)"},
+        {"pelvis not finite", offsetof(BlobRoot, pelvis_height_m), NAN, StatusCode::kNotFinite, "root (field)"},
+        {"negative area", offsetof(BlobRoot, area_half_m) + 4, -0.5f, StatusCode::kBadValue, "root.area_half_m[1] (mm)"},
+        {"negative margin", offsetof(BlobRoot, yaw_margin_rad), -1.0f, StatusCode::kBadValue, "root.yaw_margin_rad (mrad)"},
+        {"coefficient not finite", offsetof(BlobRoot, yaw_coefficients) + 8, INFINITY, StatusCode::kNotFinite,
+         "root.yaw_coefficients"},
+        {"unused coefficient set", offsetof(BlobRoot, yaw_coefficients) + 7 * 4, 1.0f, StatusCode::kNonzeroReserved,
+         "root.yaw_coefficients (unused)"},
+    };
+    for (const auto& c : cases) {
+      CAPTURE(c.what);
+      std::vector<uint8_t> blob = root_blob();
+      put<float>(blob, root_at(blob, c.member), c.value);
+      reseal_blob(blob);
+      const Status st = open(blob);
+      CHECK(st.code == c.code);
+      CHECK(std::string(st.field) == c.field);
+    }
+    std::vector<uint8_t> blob = root_blob();  // features for another camera count
+    put<uint32_t>(blob, root_at(blob, offsetof(BlobRoot, yaw_feature_count)), 10);
+    reseal_blob(blob);
+    Status st = open(blob);
+    CHECK(message(st) == "root.yaw_feature_count = 10 is invalid (expected 7)");
+    blob = root_blob();
+    put<uint8_t>(blob, root_at(blob, offsetof(BlobRoot, reserved) + 3), 1);
+    reseal_blob(blob);
+    st = open(blob);
+    CHECK(st.code == StatusCode::kNonzeroReserved);
+    CHECK(std::string(st.field) == "root.reserved");
   }
 }

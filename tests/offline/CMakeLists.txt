@@ -6,7 +6,7 @@ target_link_libraries(mocap_offline_test_support PUBLIC mocap_offline mocap_warn
 # Unit tests of the offline numerics (tests/doctest_main.cpp provides main).
 add_executable(test_offline
   test_knn_graph.cpp test_lle.cpp test_eigensolver.cpp test_align.cpp test_npy.cpp test_train.cpp test_temporal.cpp
-  test_report_file.cpp
+  test_report_file.cpp test_root.cpp
   $<TARGET_OBJECTS:mocap_doctest_main>)
 target_link_libraries(test_offline PRIVATE mocap_offline mocap_offline_test_support doctest::doctest mocap_warnings)
 target_compile_definitions(test_offline PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
@@ -52,3 +52,9 @@ target_compile_definitions(test_offline_temporal_tools PRIVATE MOCAP_DATA_DIR="$
                            MOCAP_TUNE_FILTER_EXE="$<TARGET_FILE:mocap-tune-filter>")
 add_dependencies(test_offline_temporal_tools mocap-train mocap-eval mocap-tune-filter)
 doctest_discover_tests(test_offline_temporal_tools)
+
+# The root's frame path under the allocation counter: a binary of its own, as the firmware's.
+add_executable(test_root_zero_alloc test_root_zero_allocation.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_root_zero_alloc PRIVATE mocap_offline mocap_alloc_counter doctest::doctest mocap_warnings)
+target_compile_definitions(test_root_zero_alloc PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
+doctest_discover_tests(test_root_zero_alloc)

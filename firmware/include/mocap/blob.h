@@ -24,6 +24,9 @@
 //                      uint64[part_count][words],  part-knn: the active joints each moves and the
 //                      then uint16[m·S·S]          image bits it shows in, then the bit order of the
 //                                                  packed images (empty when part_count 0)
+//   root               BlobRoot, or empty          (version 4) the actor's root estimate (root.h):
+//                                                  the shin band, the learned yaw and pelvis offset,
+//                                                  the trained placements' area; empty = no root
 //
 // Versioning: fields are only appended, or carved out of bytes that an older version required to
 // be zero (so zero keeps the old meaning). A reader rejects a format_version above its own and
@@ -31,7 +34,8 @@
 // fixed crop (BlobCamera::crop) and BlobMetadata::default_method; a version-1 blob has 8 sections
 // and zeros there (no parts, the silhouette's own box, out-of-sample). Version 3 added header
 // without_manifold: a model trained without the aligned manifold (d = 0, so kernel_weights,
-// training_embedding and eigenvalues are empty), which serves the image methods only.
+// training_embedding and eigenvalues are empty), which serves the image methods only. Version 4
+// added the root section (empty in a blob trained without it).
 #pragma once
 
 #include <cstddef>
@@ -44,7 +48,7 @@
 namespace mocap {
 
 inline constexpr char kBlobMagic[8] = {'L', 'L', 'E', 'M', 'O', 'C', 'A', 'P'};
-inline constexpr uint32_t kBlobFormatVersion = 3;
+inline constexpr uint32_t kBlobFormatVersion = 4;
 inline constexpr size_t kBlobAlignment = 64;
 inline constexpr int32_t kBlobMaxSections = 16;
 inline constexpr int32_t kBlobMaxSkeletonJoints = 256;  ///< the skeleton is read in place: no memory cost
@@ -76,13 +80,15 @@ enum class BlobSectionId : uint32_t {
   kEigenvalues = 7,
   kMetadata = 8,
   kParts = 9,
+  kRoot = 10,
 };
-inline constexpr int32_t kBlobSectionCount = 9;  ///< sections of the current format version, all required
-/// Sections of a blob of `format_version` (8 in version 1, 9 from version 2), 0 for an unknown version.
+inline constexpr int32_t kBlobSectionCount = 10;  ///< sections of the current format version, all required
+/// Sections of a blob of `format_version` (8 in version 1, 9 in versions 2 and 3, 10 from version
+/// 4), 0 for an unknown version.
 constexpr int32_t blob_section_count(uint32_t format_version) {
-  return format_version == 1 ? 8 : format_version == 2 || format_version == 3 ? 9 : 0;
+  return format_version == 1 ? 8 : format_version == 2 || format_version == 3 ? 9 : format_version == 4 ? 10 : 0;
 }
-/// "packed_images" etc.; "unknown" for an id outside 1..9.
+/// "packed_images" etc.; "unknown" for an id outside 1..10.
 const char* blob_section_name(uint32_t id);
 
 struct BlobSectionEntry {
@@ -172,6 +178,26 @@ struct BlobPart {
 };
 static_assert(sizeof(BlobPart) == 64, "part record is 64 bytes on disk");
 
+inline constexpr int32_t kBlobRootMaxYawFeatures = 16;
+
+/// The root section (version 4): how the estimator finds the actor's root (root.h). World
+/// coordinates are the rig's (the actor frame of DESIGN §3), metres and radians.
+struct BlobRoot {
+  float band_low_m;              ///< world height of the shin band's lower edge (m)
+  float band_high_m;             ///< and of its upper edge, > band_low_m
+  float pelvis_height_m;         ///< the pelvis's world height (the training poses keep it)
+  float offset_body_m[2];        ///< pelvis − legs' centre in the actor's own frame (x, z), turned by the yaw
+  float reference_root_m[3];     ///< the centre of the training placements (the pelvis, world)
+  float area_half_m[2];          ///< x and z half-extent of the training placements around it, >= 0
+  float yaw_half_rad;            ///< yaw half-range of the training placements, >= 0
+  float area_margin_m;           ///< an estimate this far beyond the trained area is still accepted, >= 0
+  float yaw_margin_rad;          ///< the same for the yaw, >= 0
+  uint32_t yaw_feature_count;    ///< root_yaw_feature_count(m)
+  float yaw_coefficients[kBlobRootMaxYawFeatures];  ///< yaw (rad) = Σ coefficient · feature; unused ones zero
+  uint8_t reserved[8];           ///< zero
+};
+static_assert(sizeof(BlobRoot) == 128, "root record is 128 bytes on disk");
+
 /// What the estimator needs, as plain pointers: filled by open_blob from a blob, or by the trainer
 /// from its own matrices (so it can evaluate without writing a blob). The pointed-to memory is
 /// owned by the caller and must outlive every user of the view.
@@ -198,6 +224,10 @@ struct ModelView {
   const uint16_t* bit_order = nullptr;
   bool fixed_crop = false;                     ///< crop[] instead of each frame's silhouette box
   PixelBox crop[kMaxCameras] = {};             ///< per camera, inclusive, when fixed_crop
+  /// The root estimate's model (null: the model gives no root) and the cameras it measures with
+  /// (m, camera order; the blob's rig, or a refined calibration of the same cameras).
+  const BlobRoot* root = nullptr;
+  const BlobCamera* cameras = nullptr;
 };
 
 /// Checks a ModelView's dimensions against each other and the compiled capacities (not the data).

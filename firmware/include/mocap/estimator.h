@@ -26,6 +26,7 @@
 #include "mocap/method.h"
 #include "mocap/pose.h"
 #include "mocap/preprocess.h"
+#include "mocap/root.h"
 #include "mocap/status.h"
 
 namespace mocap {
@@ -199,6 +200,7 @@ class Estimator {
   /// Forgets the track: the filter's and the continuity prior's previous pose.
   void reset_filter() {
     filter_.reset();
+    root_filter_.reset();
     has_previous_ = false;
   }
 
@@ -247,6 +249,8 @@ class Estimator {
                                       const float* previous_pose) const;
   /// Each joint's quaternion and bone direction from `pose` (projected).
   void fill_joints(const float* pose, float (*rotations)[4], float (*directions)[3]) const;
+  /// out's root fields from this trigger's root estimate, through root_filter_ when the filter is on.
+  void fill_root(const RootEstimate& root, uint64_t sequence, uint64_t timestamp_ns, Estimate& out);
   /// out.distance_score and out.confidence from out's distances and calibration_.
   void score_confidence(Estimate& out) const;
   /// calibration_ from leave-one-out estimates of kConfidenceCalibrationFrames training images.
@@ -269,6 +273,10 @@ class Estimator {
   bool part_is_limb_[kMaxParts] = {};
   float rest_bone_directions_[kMaxActiveJoints][3] = {};
   TemporalFilter filter_;
+  /// The root's filter: pelvis x, y, z (m) and yaw (rad) as one vector, with the pose's settings.
+  static constexpr int32_t kRootFilterDim = 4;
+  TemporalFilter root_filter_;
+  RootMeasurement root_measurement_;  ///< estimate()'s scratch
   ConfidenceCalibration calibration_;
   Estimate calibration_estimate_;  ///< calibrate_confidence's scratch: kilobytes, kept off the stack
   alignas(64) uint64_t packed_[kMaxWordsPerImage] = {};

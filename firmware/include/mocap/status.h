@@ -31,6 +31,7 @@ enum class StatusCode : int32_t {
   kFrameTooLarge,       ///< value = width or height, limit = capacity
   kNumericalFailure,    ///< the regularised Gram system was singular or not finite
   kNotInitialised,      ///< Estimator::estimate before a successful init
+  kOutsideTrainedArea,  ///< the actor's root is beyond the trained placements; value = found, limit = bound
 };
 
 /// The static description of a code ("is above the compiled capacity"). Never fails, never null.

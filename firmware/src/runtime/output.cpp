@@ -157,6 +157,7 @@ const char* estimate_status_name(StatusCode code) {
     case StatusCode::kNumericalFailure: return "numerical_failure";
     case StatusCode::kNotFinite: return "not_finite";
     case StatusCode::kNotInitialised: return "not_initialised";
+    case StatusCode::kOutsideTrainedArea: return "outside_trained_area";
     default: return "estimate_failed";
   }
 }

@@ -53,6 +53,15 @@ struct EvaluationResult {
                                             ///< above kJointErrorThresholdDeg
   double seconds_per_query = 0;
   std::vector<float> estimates;             ///< n_test × pose_dim: the shipped pose vectors
+  /// The root (a blob with a root section and a test set measured with it): per test pose whose
+  /// root the firmware gives, the distance of the estimated pelvis from the true one (3-D, mm)
+  /// and the yaw's error (deg); root_drops counts the poses it refuses (a status: the band not
+  /// seen, outside the trained area), which mocapd drops.
+  bool root_measured = false;
+  int32_t root_drops = 0;
+  std::vector<double> root_position_error_mm, root_yaw_error_deg;
+  double root_position_mean_mm = 0, root_position_p95_mm = 0, root_position_max_mm = 0;
+  double root_yaw_mean_deg = 0, root_yaw_p95_deg = 0, root_yaw_max_deg = 0;
 };
 
 /// |twist| (deg, [0, 180]) of the error rotation R_true⁻¹·R_est about the rest bone direction

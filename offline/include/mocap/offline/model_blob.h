@@ -25,8 +25,8 @@ BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, con
                                 const std::string& protocol, uint64_t seed, const std::string& tool_version,
                                 EstimateMethod default_method = EstimateMethod::kOutOfSample);
 
-/// A blob's preprocessing (its fixed crops and bit order, empty where it has none): what a test
-/// set for the blob must be rendered with.
+/// A blob's preprocessing (its fixed crops and bit order, empty where it has none; its root band
+/// and cameras when it has a root): what a test set for the blob must be rendered with.
 RenderSetOptions blob_preprocessing(const ModelView& model);
 
 /// The cameras stored in a blob (its rig section) as a simulator rig, for rendering test sets

@@ -44,6 +44,7 @@ struct TrainOptions {
   std::optional<std::string> crop, parts, mu;
   std::optional<int32_t> k, k_pose, dim, k_out;
   std::optional<bool> manifold;
+  std::string placement;                  ///< sim::parse_placement spec of the training poses ("" = the centre spot)
   double reg = 1e-3;                      ///< weight regularisation (times the Gram trace)
   uint64_t seed = 1;                      ///< of the validation split
   int32_t threads = 0;                    ///< 0 = every core

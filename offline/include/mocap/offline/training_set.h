@@ -3,17 +3,21 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "mocap/blob.h"
 #include "mocap/offline/align.h"
 #include "mocap/offline/pose_features.h"
 #include "mocap/offline/silhouette_noise.h"
 #include "mocap/preprocess.h"
+#include "mocap/root.h"
 #include "mocap/sim/body.h"
 #include "mocap/sim/noise.h"
+#include "mocap/sim/placement.h"
 #include "mocap/sim/pose_set.h"
 #include "mocap/sim/rig.h"
 
@@ -43,6 +47,11 @@ struct TrainingSet {
   /// which a pixel of the part's body parts falls in the bit's cell. parts.size() × m·S·S.
   std::vector<uint32_t> part_coverage;
   std::vector<uint16_t> bit_order;    ///< the packing's bit order (ModelView::bit_order); empty = tile order
+  std::vector<sim::PlacementTruth> root_truth;  ///< per sample: where its pose puts the pelvis, and its yaw
+  /// With RenderSetOptions::root: per sample, the firmware's geometric root stage (measure_root)
+  /// on its masks, and its status (a failed one leaves the measurement unspecified).
+  std::vector<RootMeasurement> root_measurements;
+  std::vector<Status> root_status;
 };
 
 /// How a set's masks become tiles, and what else rendering records. Train and test sets of one
@@ -51,6 +60,10 @@ struct RenderSetOptions {
   std::vector<PixelBox> crops;               ///< per camera fixed crop (inclusive); empty = silhouette box
   std::vector<TrainingPart> coverage_parts;  ///< count these parts' coverage (needs crops; renders part ids)
   std::vector<uint16_t> bit_order;           ///< pack with this bit order (ModelView::bit_order); empty = tile order
+  /// Also measure each sample's root (measure_root) with this band and these cameras (the
+  /// calibration the estimator believes; m of them), as the firmware does at run time.
+  std::optional<BlobRoot> root;
+  std::vector<BlobCamera> root_cameras;
 };
 
 /// Renders every pose of `pose_set` in every camera of `rig` (all cores, progress on stderr) and

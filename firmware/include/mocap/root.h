@@ -1,0 +1,65 @@
+// The actor's root (DESIGN §4): where the pelvis is in the rig's world (metres) and which way the
+// actor faces (yaw about +Y; 0 = facing +Z, positive turns +Z towards +X), from the m silhouettes
+// and the calibrated cameras (BlobCamera).
+//
+// Two stages. measure_root, geometric: in each camera, the person pixels of a band of rows that
+// shows the shins (world heights BlobRoot::band_low_m..band_high_m, projected at the current
+// estimate; the arms never reach down there) give a column centroid and a mean width. The
+// centroid's ray is a vertical plane through the camera; the planes of all cameras meet, by least
+// squares, in the legs' centre on the floor. Four passes move the band to the new estimate.
+// estimate_root, learned (the trainer fits it on its placed training renders): the yaw as a
+// linear function of each camera's band width in metres and of the camera's bearing from the
+// legs, and the pelvis as the legs' centre plus a body-fixed offset turned by that yaw.
+//
+// Allocation-free, bounded, no exceptions. Every fallible call returns a Status.
+#pragma once
+
+#include <cstdint>
+
+#include "mocap/blob.h"
+#include "mocap/preprocess.h"
+#include "mocap/status.h"
+
+namespace mocap {
+
+/// Features of the yaw regression: 1, then per camera its band width (m), its bearing from the
+/// legs' centre relative to the training's reference (rad), and the width squared.
+constexpr int32_t root_yaw_feature_count(int32_t m) { return 1 + 3 * m; }
+static_assert(1 + 3 * kMaxCameras <= kBlobRootMaxYawFeatures, "the blob's root record holds every yaw feature");
+
+/// What the geometric stage sees in one frame set.
+struct RootMeasurement {
+  float legs_m[2] = {};                 ///< the legs' centre on the floor: world x, z (metres)
+  int32_t cameras = 0;                  ///< cameras measured (the frame set's m)
+  float width_m[kMaxCameras] = {};      ///< per camera: mean band width, metres at the legs' depth
+  float bearing_rad[kMaxCameras] = {};  ///< per camera: its bearing from legs_m minus that from the reference root
+  float rows[kMaxCameras] = {};         ///< per camera: band rows that had person pixels
+};
+
+/// The root of one frame set.
+struct RootEstimate {
+  float position_m[3] = {};  ///< the pelvis (root head), world metres
+  float yaw_rad = 0;
+};
+
+/// The yaw regression's features of a measurement (root_yaw_feature_count(m) values).
+void root_yaw_features(const RootMeasurement& measurement, float* features);
+
+/// The geometric stage. `cameras` are the rig the frames come from (m of them, camera order),
+/// `root` the blob's record (band heights, reference root). kEmptySilhouette (value = camera) when
+/// a camera shows no person pixel in its band, kBadValue "root band (camera)" when the band falls
+/// outside a camera's image, kNumericalFailure when the cameras' planes do not meet (parallel), and
+/// the frame errors of preprocess_tile (frame[c].width ...). `out` is unspecified on failure.
+[[nodiscard]] Status measure_root(const FrameView* frames, int32_t m, const BlobCamera* cameras,
+                                  const BlobRoot& root, uint8_t threshold, RootMeasurement& out);
+
+/// The learned stage: yaw and pelvis from a measurement. kOutsideTrainedArea ("root x", "root z"
+/// or "root yaw", value and limit in mm or 0.1°) when the estimate lies beyond the trained
+/// placements by more than BlobRoot's margins: the model has no images of an actor there.
+[[nodiscard]] Status estimate_root(const RootMeasurement& measurement, const BlobRoot& root, RootEstimate& out);
+
+/// A world point's pixel in a blob camera (distortion applied). False (pixel untouched) for a point
+/// behind the camera.
+bool project_to_pixel(const BlobCamera& camera, const double* point_world, double* pixel);
+
+}  // namespace mocap

@@ -1,0 +1,217 @@
+// The actor's root (root.h): the shin band's centroid rays met by least squares, then the learned
+// yaw and pelvis offset.
+#include "mocap/root.h"
+
+#include <cmath>
+
+namespace mocap {
+namespace {
+
+constexpr int32_t kPasses = 4;             // band placement passes: the first one's rows are those of the centre spot
+constexpr int32_t kUndistortIterations = 20;
+constexpr int32_t kMinBandRows = 4;        // fewer visible band rows: the camera cannot say
+constexpr double kLegsHalfWidthM = 0.45;   // half-width of the column window around the legs' projection
+
+struct CameraGeometry {
+  double r[9];       // rotation of camera_from_world, row-major
+  double t[3];
+  double centre[3];  // camera centre, world
+};
+
+CameraGeometry geometry_of(const BlobCamera& c) {
+  CameraGeometry g;
+  for (int row = 0; row < 3; ++row) {
+    for (int col = 0; col < 3; ++col) g.r[row * 3 + col] = c.camera_from_world[row * 4 + col];
+    g.t[row] = c.camera_from_world[row * 4 + 3];
+  }
+  for (int i = 0; i < 3; ++i) g.centre[i] = -(g.r[i] * g.t[0] + g.r[3 + i] * g.t[1] + g.r[6 + i] * g.t[2]);
+  return g;
+}
+
+void camera_point(const CameraGeometry& g, const double* world, double* camera) {
+  for (int row = 0; row < 3; ++row)
+    camera[row] = g.r[row * 3] * world[0] + g.r[row * 3 + 1] * world[1] + g.r[row * 3 + 2] * world[2] + g.t[row];
+}
+
+void distort(const double* k, double x, double y, double& xd, double& yd) {
+  const double r2 = x * x + y * y;
+  const double radial = 1 + k[0] * r2 + k[1] * r2 * r2 + k[4] * r2 * r2 * r2;
+  xd = x * radial + 2 * k[2] * x * y + k[3] * (r2 + 2 * x * x);
+  yd = y * radial + k[2] * (r2 + 2 * y * y) + 2 * k[3] * x * y;
+}
+
+// Normalised undistorted coordinates of a pixel (OpenCV's fixed-point iteration, a fixed count).
+void undistort_pixel(const BlobCamera& c, double u, double v, double& x, double& y) {
+  const double fx = c.matrix[0], skew = c.matrix[1], cx = c.matrix[2], fy = c.matrix[4], cy = c.matrix[5];
+  const double yd = (v - cy) / fy, xd = (u - cx - skew * yd) / fx;
+  x = xd, y = yd;
+  const double* k = c.distortions;
+  for (int32_t i = 0; i < kUndistortIterations; ++i) {
+    const double r2 = x * x + y * y;
+    const double radial = 1 + k[0] * r2 + k[1] * r2 * r2 + k[4] * r2 * r2 * r2;
+    const double dx = 2 * k[2] * x * y + k[3] * (r2 + 2 * x * x);
+    const double dy = k[2] * (r2 + 2 * y * y) + 2 * k[3] * x * y;
+    x = (xd - dx) / radial;
+    y = (yd - dy) / radial;
+  }
+}
+
+double wrap_angle(double a) {
+  const double pi = 3.14159265358979323846;
+  while (a > pi) a -= 2 * pi;
+  while (a < -pi) a += 2 * pi;
+  return a;
+}
+
+}  // namespace
+
+bool project_to_pixel(const BlobCamera& camera, const double* point_world, double* pixel) {
+  const CameraGeometry g = geometry_of(camera);
+  double p[3];
+  camera_point(g, point_world, p);
+  if (!(p[2] > 1e-9)) return false;
+  double xd = 0, yd = 0;
+  distort(camera.distortions, p[0] / p[2], p[1] / p[2], xd, yd);
+  pixel[0] = camera.matrix[0] * xd + camera.matrix[1] * yd + camera.matrix[2];
+  pixel[1] = camera.matrix[4] * yd + camera.matrix[5];
+  return true;
+}
+
+void root_yaw_features(const RootMeasurement& measurement, float* features) {
+  features[0] = 1.0f;
+  for (int32_t c = 0; c < measurement.cameras; ++c) {
+    features[1 + 3 * c] = measurement.width_m[c];
+    features[2 + 3 * c] = measurement.bearing_rad[c];
+    features[3 + 3 * c] = measurement.width_m[c] * measurement.width_m[c];
+  }
+}
+
+Status measure_root(const FrameView* frames, int32_t m, const BlobCamera* cameras, const BlobRoot& root,
+                    uint8_t threshold, RootMeasurement& out) {
+  if (frames == nullptr) return make_status(StatusCode::kInvalidArgument, "frames");
+  if (cameras == nullptr) return make_status(StatusCode::kInvalidArgument, "cameras");
+  if (m < 1 || m > kMaxCameras) return make_status(StatusCode::kBadValue, "frame count m", m, kMaxCameras);
+  if (threshold < 1) return make_status(StatusCode::kBelowMinimum, "threshold", threshold, 1);
+  for (int32_t c = 0; c < m; ++c) {
+    const FrameView& f = frames[c];
+    if (f.pixels == nullptr) return name_camera(make_status(StatusCode::kInvalidArgument, "frame.pixels"), c);
+    if (f.width != static_cast<int32_t>(cameras[c].width_px))
+      return name_camera(make_status(StatusCode::kBadValue, "frame.width", f.width, cameras[c].width_px), c);
+    if (f.height != static_cast<int32_t>(cameras[c].height_px))
+      return name_camera(make_status(StatusCode::kBadValue, "frame.height", f.height, cameras[c].height_px), c);
+    if (f.stride < f.width) return name_camera(make_status(StatusCode::kBelowMinimum, "frame.stride", f.stride, f.width), c);
+  }
+  CameraGeometry geometry[kMaxCameras];
+  for (int32_t c = 0; c < m; ++c) geometry[c] = geometry_of(cameras[c]);
+  double x = root.reference_root_m[0], z = root.reference_root_m[2];
+  const double band_mid = 0.5 * (root.band_low_m + root.band_high_m);
+  double width_px[kMaxCameras] = {};
+  out.cameras = m;
+  for (int32_t pass = 0; pass < kPasses; ++pass) {
+    double a00 = 0, a01 = 0, a11 = 0, b0 = 0, b1 = 0;
+    for (int32_t c = 0; c < m; ++c) {
+      const BlobCamera& cam = cameras[c];
+      const FrameView& f = frames[c];
+      const double high[3] = {x, root.band_high_m, z}, low[3] = {x, root.band_low_m, z}, mid[3] = {x, band_mid, z};
+      double p_high[2], p_low[2], p_mid[2], depth_point[3];
+      camera_point(geometry[c], mid, depth_point);
+      if (!project_to_pixel(cam, high, p_high) || !project_to_pixel(cam, low, p_low) || !project_to_pixel(cam, mid, p_mid))
+        return make_status(StatusCode::kBadValue, "root band (camera)", c, -1);
+      // Wide enough for the legs anywhere in the trained area: the arms never reach the band's rows.
+      const double half = (kLegsHalfWidthM + root.area_half_m[0] + root.area_half_m[1] + root.area_margin_m) *
+                          cam.matrix[0] / depth_point[2];
+      int32_t row0 = static_cast<int32_t>(std::ceil(p_high[1] < p_low[1] ? p_high[1] : p_low[1]));
+      int32_t row1 = static_cast<int32_t>(std::floor(p_high[1] < p_low[1] ? p_low[1] : p_high[1]));
+      int32_t col0 = static_cast<int32_t>(std::ceil(p_mid[0] - half)), col1 = static_cast<int32_t>(std::floor(p_mid[0] + half));
+      row0 = row0 < 0 ? 0 : row0;
+      row1 = row1 > f.height - 1 ? f.height - 1 : row1;
+      col0 = col0 < 0 ? 0 : col0;
+      col1 = col1 > f.width - 1 ? f.width - 1 : col1;
+      if (row1 - row0 + 1 < kMinBandRows || col1 < col0) return make_status(StatusCode::kBadValue, "root band (camera)", c, -1);
+      int64_t count = 0, sum_x = 0, sum_y = 0, width_sum = 0, rows = 0;
+      for (int32_t y = row0; y <= row1; ++y) {
+        const uint8_t* line = f.pixels + static_cast<int64_t>(y) * f.stride;
+        int32_t first = -1, last = -1;
+        for (int32_t px = col0; px <= col1; ++px) {
+          if (line[px] < threshold) continue;
+          if (first < 0) first = px;
+          last = px;
+          ++count;
+          sum_x += px;
+          sum_y += y;
+        }
+        if (first >= 0) {
+          width_sum += last - first + 1;
+          ++rows;
+        }
+      }
+      if (count == 0) return make_status(StatusCode::kEmptySilhouette, "root band", c);
+      width_px[c] = static_cast<double>(width_sum) / static_cast<double>(rows);
+      out.rows[c] = static_cast<float>(rows);
+      double rx = 0, ry = 0;
+      undistort_pixel(cam, static_cast<double>(sum_x) / static_cast<double>(count),
+                      static_cast<double>(sum_y) / static_cast<double>(count), rx, ry);
+      // The ray's world direction, R^T (rx, ry, 1); its horizontal part spans the camera's plane.
+      const double* r = geometry[c].r;
+      const double dx = r[0] * rx + r[3] * ry + r[6], dz = r[2] * rx + r[5] * ry + r[8];
+      const double norm = std::sqrt(dx * dx + dz * dz);
+      if (!(norm > 1e-9)) return make_status(StatusCode::kNumericalFailure, "root ray (camera)", c);
+      const double nx = -dz / norm, nz = dx / norm;
+      const double b = nx * geometry[c].centre[0] + nz * geometry[c].centre[2];
+      a00 += nx * nx, a01 += nx * nz, a11 += nz * nz, b0 += nx * b, b1 += nz * b;
+    }
+    const double det = a00 * a11 - a01 * a01;
+    if (!(std::fabs(det) > 1e-6)) return make_status(StatusCode::kNumericalFailure, "root planes (parallel)", m);
+    x = (a11 * b0 - a01 * b1) / det;
+    z = (a00 * b1 - a01 * b0) / det;
+    if (!std::isfinite(x) || !std::isfinite(z)) return make_status(StatusCode::kNumericalFailure, "root planes", m);
+  }
+  out.legs_m[0] = static_cast<float>(x);
+  out.legs_m[1] = static_cast<float>(z);
+  for (int32_t c = 0; c < m; ++c) {
+    const double mid[3] = {x, band_mid, z};
+    double p[3];
+    camera_point(geometry[c], mid, p);
+    out.width_m[c] = static_cast<float>(width_px[c] * p[2] / cameras[c].matrix[0]);
+    const double* centre = geometry[c].centre;
+    const double bearing = std::atan2(centre[0] - x, centre[2] - z);
+    const double reference = std::atan2(centre[0] - root.reference_root_m[0], centre[2] - root.reference_root_m[2]);
+    out.bearing_rad[c] = static_cast<float>(wrap_angle(bearing - reference));
+  }
+  return ok_status();
+}
+
+Status estimate_root(const RootMeasurement& measurement, const BlobRoot& root, RootEstimate& out) {
+  const int32_t count = root_yaw_feature_count(measurement.cameras);
+  if (measurement.cameras < 1 || measurement.cameras > kMaxCameras ||
+      root.yaw_feature_count != static_cast<uint32_t>(count))
+    return make_status(StatusCode::kBadValue, "root.yaw_feature_count", root.yaw_feature_count, count);
+  float features[kBlobRootMaxYawFeatures] = {};
+  root_yaw_features(measurement, features);
+  double yaw = 0;
+  for (int32_t f = 0; f < count; ++f) yaw += static_cast<double>(root.yaw_coefficients[f]) * features[f];
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  // The body's +X turns to (cos, -sin) and +Z to (sin, cos) in world (x, z) under a turn about +Y.
+  const double ox = root.offset_body_m[0], oz = root.offset_body_m[1];
+  const double x = measurement.legs_m[0] + c * ox + s * oz;
+  const double z = measurement.legs_m[1] - s * ox + c * oz;
+  const double dx = x - root.reference_root_m[0], dz = z - root.reference_root_m[2];
+  const double bound_x = root.area_half_m[0] + root.area_margin_m, bound_z = root.area_half_m[1] + root.area_margin_m;
+  const double bound_yaw = root.yaw_half_rad + root.yaw_margin_rad;
+  if (!(std::fabs(dx) <= bound_x))
+    return make_status(StatusCode::kOutsideTrainedArea, "root x (mm from the centre)", static_cast<int64_t>(dx * 1e3),
+                       static_cast<int64_t>(bound_x * 1e3));
+  if (!(std::fabs(dz) <= bound_z))
+    return make_status(StatusCode::kOutsideTrainedArea, "root z (mm from the centre)", static_cast<int64_t>(dz * 1e3),
+                       static_cast<int64_t>(bound_z * 1e3));
+  if (!(std::fabs(yaw) <= bound_yaw))
+    return make_status(StatusCode::kOutsideTrainedArea, "root yaw (0.1 deg)", static_cast<int64_t>(yaw * 1800 / 3.14159265358979323846),
+                       static_cast<int64_t>(bound_yaw * 1800 / 3.14159265358979323846));
+  out.position_m[0] = static_cast<float>(x);
+  out.position_m[1] = root.pelvis_height_m;
+  out.position_m[2] = static_cast<float>(z);
+  out.yaw_rad = static_cast<float>(yaw);
+  return ok_status();
+}
+
+}  // namespace mocap

@@ -1,0 +1,31 @@
+// The root estimate's learned stage (firmware root.h), fitted on a placed training set: the shin
+// band from the body, the yaw regression and the pelvis offset from the set's measurements.
+#pragma once
+
+#include <vector>
+
+#include "mocap/blob.h"
+#include "mocap/offline/training_set.h"
+#include "mocap/sim/body.h"
+#include "mocap/sim/camera.h"
+#include "mocap/sim/placement.h"
+
+namespace mocap::offline {
+
+/// A BlobRoot without its learned stage: world heights between the rest body's ankles and knees
+/// (the shins, which no arm reaches), the pelvis height and the reference root at the rest pelvis
+/// (the centre spot), the trained area of `placement` around it (a fixed placement's area reaches
+/// its offset and turn) and the margins beyond it. Throws sim::Error when the body has no
+/// lowerleg01.L / foot.L joints.
+BlobRoot root_band(const sim::Body& body, const sim::PlacementSpec& placement);
+
+/// `band` completed from `set` (rendered with RenderSetOptions::root = band): the pelvis height, the yaw by least squares on root_yaw_features, and
+/// the pelvis offset as the mean of (pelvis − legs' centre) in each sample's own frame. Throws
+/// sim::Error naming the sample when a training sample's measurement failed.
+BlobRoot fit_root(const TrainingSet& set, const BlobRoot& band);
+
+/// A simulator camera as a blob camera record (no crop).
+BlobCamera blob_camera(const sim::Camera& camera);
+std::vector<BlobCamera> blob_cameras(const std::vector<sim::Camera>& cameras);
+
+}  // namespace mocap::offline

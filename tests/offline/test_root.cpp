@@ -1,0 +1,160 @@
+// The actor's root against the simulator's ground truth: the firmware's root stages (root.h),
+// fitted by the trainer's fit_root on placed renders, on test renders over the area and yaw range.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "blob_writer.h"
+#include "mocap/estimator.h"
+#include "mocap/offline/model_blob.h"
+#include "mocap/offline/root_fit.h"
+#include "mocap/offline/training_set.h"
+#include "mocap/root.h"
+#include "mocap/sim/placement.h"
+#include "mocap/sim/renderer.h"
+#include "mocap/sim/rig.h"
+#include "mocap/sim/skinning.h"
+
+using namespace mocap;
+using namespace mocap::offline;
+
+namespace {
+
+constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+
+const sim::Body& body() {
+  static const sim::Body b = sim::load_body(sim::default_body_path());
+  return b;
+}
+
+const sim::Rig& rig() {
+  static const sim::Rig r = sim::load_rig(MOCAP_DATA_DIR "/rigs/paper_2cam.toml");
+  return r;
+}
+
+// A placed pose set rendered with the root measured, as mocap-train and mocap-eval render theirs.
+TrainingSet placed_set(const std::string& poses, const std::string& placement, const BlobRoot& band) {
+  sim::PoseSet set = sim::make_pose_set(poses, body());
+  sim::apply_placement(sim::parse_placement(placement), body(), set);
+  RenderSetOptions options;
+  options.root = band;
+  options.root_cameras = blob_cameras(rig().cameras);
+  return render_training_set(rig(), body(), set, 2, false, nullptr, NoiseTarget::kSilhouetteBox, options);
+}
+
+// The root record of the model trained over 1 m x 1 m and ±30° (fitted once).
+const BlobRoot& trained_root() {
+  static const BlobRoot root = [] {
+    const BlobRoot band = root_band(body(), sim::parse_placement("area=1,yaw=30,seed=5"));
+    return fit_root(placed_set("left-arm:120:1", "area=1,yaw=30,seed=5", band), band);
+  }();
+  return root;
+}
+
+}  // namespace
+
+TEST_SUITE("offline.root") {
+  TEST_CASE("the root is within 2 cm and 2 degrees of the truth anywhere in 1 m x 1 m, turned up to 30 degrees") {
+    const BlobRoot& root = trained_root();
+    const TrainingSet test = placed_set("left-arm:60:9", "area=1,yaw=30,seed=77", root);
+    double position_sum_mm = 0, yaw_sum_deg = 0, position_max_mm = 0;
+    for (int32_t q = 0; q < test.n; ++q) {
+      CAPTURE(q);
+      REQUIRE(test.root_status[static_cast<size_t>(q)].ok());
+      RootEstimate estimate;
+      REQUIRE(estimate_root(test.root_measurements[static_cast<size_t>(q)], root, estimate).ok());
+      const sim::PlacementTruth& truth = test.root_truth[static_cast<size_t>(q)];
+      const Eigen::Vector3d position(estimate.position_m[0], estimate.position_m[1], estimate.position_m[2]);
+      const double error_mm = 1e3 * (position - truth.root_position_m).norm();
+      position_sum_mm += error_mm;
+      position_max_mm = std::max(position_max_mm, error_mm);
+      yaw_sum_deg += std::abs(estimate.yaw_rad - truth.root_yaw_rad) * kDegPerRad;
+    }
+    MESSAGE("root position error mean " << position_sum_mm / test.n << " mm, max " << position_max_mm
+                                        << " mm; yaw error mean " << yaw_sum_deg / test.n << " deg");
+    CHECK(position_sum_mm / test.n < 20.0);
+    CHECK(yaw_sum_deg / test.n < 2.0);
+  }
+
+  TEST_CASE("the estimator's root from the frames is the root the offline stages give, bit for bit") {
+    const BlobRoot& root = trained_root();
+    TrainingSet train = placed_set("left-arm:40:3", "area=1,yaw=30,seed=5", root);
+    BlobContents contents = make_blob_contents(train, rig(), body(), nullptr, 8, 4, 1e-3, "A", 1, "test",
+                                               EstimateMethod::kImageKnn);
+    contents.root = root;
+    const std::vector<uint8_t> bytes = write_blob(contents);
+    BlobView blob;
+    REQUIRE(open_blob(bytes.data(), bytes.size(), blob).ok());
+    EstimatorConfig config;
+    config.method = EstimateMethod::kImageKnn;
+    config.filter = false;
+    auto estimator = std::make_unique<Estimator>();
+    REQUIRE(estimator->init(blob, config).ok());
+
+    sim::PoseSet set = sim::make_pose_set("left-arm:5:11", body());
+    sim::apply_placement(sim::parse_placement("area=1,yaw=30,seed=12"), body(), set);
+    RenderSetOptions options = blob_preprocessing(blob.model);
+    const TrainingSet offline = render_training_set(rig(), body(), set, 1, false, nullptr, NoiseTarget::kSilhouetteBox, options);
+    sim::Renderer renderer(rig(), body().triangles, static_cast<uint32_t>(body().vertex_count()));
+    std::vector<Eigen::Vector3f> positions;
+    std::vector<sim::CameraImage> images;
+    Estimate e;
+    for (int32_t q = 0; q < 5; ++q) {
+      CAPTURE(q);
+      sim::skin(body(), set.poses[static_cast<size_t>(q)], positions);
+      renderer.render(positions, images);
+      FrameView frames[2];
+      for (int c = 0; c < 2; ++c)
+        frames[c] = FrameView{images[static_cast<size_t>(c)].mask.data(), images[static_cast<size_t>(c)].width_px,
+                              images[static_cast<size_t>(c)].height_px, images[static_cast<size_t>(c)].width_px};
+      REQUIRE(estimator->estimate(frames, 2, static_cast<uint64_t>(q), 1000 * static_cast<uint64_t>(q), e).ok());
+      RootEstimate expected;
+      REQUIRE(estimate_root(offline.root_measurements[static_cast<size_t>(q)], root, expected).ok());
+      CHECK(e.root_valid);
+      for (int c = 0; c < 3; ++c) CHECK(e.unfiltered_root_position_m[c] == expected.position_m[c]);
+      CHECK(e.unfiltered_root_yaw_rad == expected.yaw_rad);
+      // Without the filter the output is the measurement.
+      CHECK(e.root_position_m[0] == expected.position_m[0]);
+    }
+  }
+
+  TEST_CASE("a camera that sees nothing, a frame of the wrong size or a root off the trained area gives a status, not a root") {
+    const BlobRoot& root = trained_root();
+    sim::PoseSet set = sim::make_pose_set("left-arm:1:4", body());
+    sim::Renderer renderer(rig(), body().triangles, static_cast<uint32_t>(body().vertex_count()));
+    std::vector<Eigen::Vector3f> positions;
+    std::vector<sim::CameraImage> images;
+    const std::vector<BlobCamera> cameras = blob_cameras(rig().cameras);
+    const auto measure = [&](const std::string& placement, RootMeasurement& out, bool blank_camera_1,
+                             int32_t width_cut) {
+      sim::PoseSet placed = set;
+      sim::apply_placement(sim::parse_placement(placement), body(), placed);
+      sim::skin(body(), placed.poses[0], positions);
+      renderer.render(positions, images);
+      if (blank_camera_1) std::fill(images[1].mask.begin(), images[1].mask.end(), 0);
+      FrameView frames[2];
+      for (int c = 0; c < 2; ++c)
+        frames[c] = FrameView{images[static_cast<size_t>(c)].mask.data(), images[static_cast<size_t>(c)].width_px - width_cut,
+                              images[static_cast<size_t>(c)].height_px, images[static_cast<size_t>(c)].width_px};
+      return measure_root(frames, 2, cameras.data(), root, 1, out);
+    };
+    RootMeasurement m;
+    Status st = measure("none", m, true, 0);
+    CHECK(st.code == StatusCode::kEmptySilhouette);
+    CHECK(st.value == 1);
+    st = measure("none", m, false, 8);
+    CHECK(st.code == StatusCode::kBadValue);
+    CHECK(std::string(st.field) == "frame[0].width");
+    REQUIRE(measure("x=0.8,z=0.1", m, false, 0).ok());
+    RootEstimate estimate;
+    st = estimate_root(m, root, estimate);
+    CHECK(st.code == StatusCode::kOutsideTrainedArea);
+    CHECK(std::string(st.field) == "root x (mm from the centre)");
+    REQUIRE(measure("x=0.1,z=-0.75", m, false, 0).ok());
+    st = estimate_root(m, root, estimate);
+    CHECK(st.code == StatusCode::kOutsideTrainedArea);
+    CHECK(std::string(st.field) == "root z (mm from the centre)");
+  }
+}
