@@ -287,7 +287,8 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
     const float values[] = {root->band_low_m, root->band_high_m, root->pelvis_height_m, root->offset_body_m[0],
                             root->offset_body_m[1], root->reference_root_m[0], root->reference_root_m[1],
                             root->reference_root_m[2], root->area_half_m[0], root->area_half_m[1], root->yaw_half_rad,
-                            root->area_margin_m, root->yaw_margin_rad};
+                            root->area_margin_m, root->yaw_margin_rad, root->crop_anchor_m[0], root->crop_anchor_m[1],
+                            root->crop_anchor_m[2]};
     bad = first_non_finite(values, static_cast<int64_t>(sizeof values / sizeof values[0]));
     if (bad >= 0) return make_status(StatusCode::kNotFinite, "root (field)", bad);
     bad = first_non_finite(root->yaw_coefficients, kBlobRootMaxYawFeatures);
@@ -310,6 +311,10 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
     for (uint32_t f = features; f < static_cast<uint32_t>(kBlobRootMaxYawFeatures); ++f)
       if (root->yaw_coefficients[f] != 0.0f)
         return make_status(StatusCode::kNonzeroReserved, "root.yaw_coefficients (unused)", f);
+    if (root->crops_follow_root > 1)
+      return make_status(StatusCode::kBadValue, "root.crops_follow_root", root->crops_follow_root, 1);
+    if (root->crops_follow_root == 1 && !view.model.fixed_crop)
+      return make_status(StatusCode::kBadValue, "root.crops_follow_root (without fixed crops)", 1, 0);
     if (!all_zero(root->reserved))
       return make_status(StatusCode::kNonzeroReserved, "root.reserved",
                          static_cast<int64_t>(offsets[10] + offsetof(BlobRoot, reserved)));

@@ -185,9 +185,15 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
   }
   // Tiles go into members rather than the stack: preprocess_tile already uses ~20 kB of stack.
   const uint8_t* tile_ptrs[kMaxCameras];
+  const bool follow = model_.root != nullptr && model_.root->crops_follow_root != 0;
   for (int32_t cam = 0; cam < m; ++cam) {
+    PixelBox followed;
+    if (follow) {
+      const Status st = root_crop(model_.cameras[cam], cam, model_.crop[cam], *model_.root, root_measurement_.legs_m, followed);
+      if (!st.ok()) return out.status = st;
+    }
     const Status st = preprocess_tile(frames[cam], config_.threshold, tiles_[cam], nullptr,
-                                      model_.fixed_crop ? &model_.crop[cam] : nullptr);
+                                      follow ? &followed : model_.fixed_crop ? &model_.crop[cam] : nullptr);
     if (!st.ok()) return out.status = name_camera(st, cam);
     tile_ptrs[cam] = tiles_[cam];
   }

@@ -77,6 +77,33 @@ bool project_to_pixel(const BlobCamera& camera, const double* point_world, doubl
   return true;
 }
 
+Status root_crop(const BlobCamera& camera, int32_t camera_index, const PixelBox& trained_crop, const BlobRoot& root,
+                 const float* legs_m, PixelBox& out) {
+  const CameraGeometry g = geometry_of(camera);
+  const double reference[3] = {root.crop_anchor_m[0], root.crop_anchor_m[1], root.crop_anchor_m[2]};
+  const double anchor[3] = {legs_m[0], root.crop_anchor_m[1], legs_m[1]};
+  double p_reference[2], p_anchor[2], c_reference[3], c_anchor[3];
+  camera_point(g, reference, c_reference);
+  camera_point(g, anchor, c_anchor);
+  if (!project_to_pixel(camera, reference, p_reference) || !project_to_pixel(camera, anchor, p_anchor) ||
+      !(c_anchor[2] > 0.1))
+    return make_status(StatusCode::kBadValue, "root crop (camera)", camera_index, -1);
+  const double scale = c_reference[2] / c_anchor[2];
+  // Pixel edges (x0 - 0.5 .. x1 + 0.5) move, so the crop's size scales exactly with the depth ratio.
+  const auto place = [&](double edge, int axis) {
+    double v = p_anchor[axis] + scale * (edge - p_reference[axis]);
+    v = v < -1e6 ? -1e6 : v > 1e6 ? 1e6 : v;
+    return v;
+  };
+  const double x0 = place(trained_crop.x0 - 0.5, 0), x1 = place(trained_crop.x1 + 0.5, 0);
+  const double y0 = place(trained_crop.y0 - 0.5, 1), y1 = place(trained_crop.y1 + 0.5, 1);
+  out.x0 = static_cast<int32_t>(std::floor(x0 + 0.5));
+  out.y0 = static_cast<int32_t>(std::floor(y0 + 0.5));
+  out.x1 = static_cast<int32_t>(std::floor(x1 + 0.5)) - 1;
+  out.y1 = static_cast<int32_t>(std::floor(y1 + 0.5)) - 1;
+  return ok_status();
+}
+
 void root_yaw_features(const RootMeasurement& measurement, float* features) {
   features[0] = 1.0f;
   for (int32_t c = 0; c < measurement.cameras; ++c) {

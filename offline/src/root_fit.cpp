@@ -88,6 +88,26 @@ BlobRoot fit_root(const TrainingSet& set, const BlobRoot& band) {
   return root;
 }
 
+void set_crops_follow_root(BlobRoot& root, const sim::Rig& rig, const sim::Body& body, const sim::Pose& centre_pose,
+                           int32_t threads) {
+  sim::PoseSet one;
+  one.spec = "the centre pose";
+  one.poses = {centre_pose};
+  one.active_joints = {body.skeleton.names[0]};
+  RenderSetOptions options;
+  options.root = root;
+  options.root_cameras = blob_cameras(rig.cameras);
+  const TrainingSet centre = render_training_set(rig, body, one, threads, false, nullptr, NoiseTarget::kSilhouetteBox, options);
+  if (!centre.root_status[0].ok()) {
+    char message[160];
+    throw sim::Error("the centre spot's root band is not seen: " + std::string(centre.root_status[0].format(message, sizeof message)));
+  }
+  root.crops_follow_root = 1;
+  root.crop_anchor_m[0] = centre.root_measurements[0].legs_m[0];
+  root.crop_anchor_m[1] = root.pelvis_height_m;
+  root.crop_anchor_m[2] = centre.root_measurements[0].legs_m[1];
+}
+
 BlobCamera blob_camera(const sim::Camera& c) {
   double matrix[9], distortions[5], camera_from_world[12];
   for (int r = 0; r < 3; ++r)

@@ -117,7 +117,15 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
                               std::FILE* log) {
   sim::PoseSet pose_set;
   if (!r.poses_from_headers) pose_set = sim::make_pose_set(r.poses, body);
-  sim::apply_placement(r.placement, body, pose_set);
+  // A fixed crop follows the root (root_crop): it is cut for the actor turned on the centre spot,
+  // and each placed sample's crop is moved from there, as the device moves it.
+  const bool follow = r.crop == "upper-body";
+  sim::PlacementSpec turn_only = r.placement;
+  if (follow && turn_only.kind == sim::PlacementSpec::Kind::kRandom) turn_only.area_m = 0;
+  if (follow && turn_only.kind == sim::PlacementSpec::Kind::kFixed) turn_only.x_m = turn_only.z_m = 0;
+  // The first pose on the centre spot, facing +Z: the crop anchor's reference.
+  const sim::Pose centre_pose = pose_set.poses.empty() ? sim::Pose{} : pose_set.poses.front();
+  sim::apply_placement(follow ? turn_only : r.placement, body, pose_set);
   std::vector<TrainingPart> parts;  // checked before any rendering
   if (r.parts == "sides") {
     std::vector<int32_t> active;
@@ -155,6 +163,15 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
   render_options.coverage_parts = parts;
   render_options.root = root_band(body, r.placement);
   render_options.root_cameras = blob_cameras(rig.cameras);
+  if (follow) {
+    set_crops_follow_root(*render_options.root, rig, body, centre_pose, o.threads);
+    // Then onto the placements' spots: the turn is applied already.
+    for (size_t i = 0; i < pose_set.poses.size(); ++i) {
+      double x = 0, z = 0, yaw = 0;
+      sim::placement_of(r.placement, i, x, z, yaw);
+      pose_set.poses[i].root_translation_m += Eigen::Vector3d(x, 0, z);
+    }
+  }
   set = render_training_set(rig, body, pose_set, o.threads, o.progress, nullptr, NoiseTarget::kSilhouetteBox, render_options);
   std::fprintf(log, "  render + preprocess: %.2f s (%.2f ms per pose)\n", set.render_s, 1e3 * set.render_s / set.n);
   if (!set.parts.empty()) {
@@ -351,7 +368,7 @@ void train_model(const TrainOptions& options, std::FILE* log) {
   if (!validation.empty()) default_method = validated_default_method(set, contents, validation, oos_validation_mean, log);
   contents.metadata.default_method = static_cast<uint32_t>(default_method);
   if (!set.root_measurements.empty()) {
-    contents.root = fit_root(set, root_band(body, r.placement));
+    contents.root = fit_root(set, *set.root);
     const BlobRoot& root = *contents.root;
     std::fprintf(log, "  root: shin band %.3f..%.3f m, trained area +-%.3f x +-%.3f m, yaw +-%.1f deg, pelvis offset "
                       "(%.4f, %.4f) m\n", root.band_low_m, root.band_high_m, root.area_half_m[0], root.area_half_m[1],

@@ -39,6 +39,9 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
   for (size_t g = 0; g < set.parts.size(); ++g)
     for (uint8_t id : set.parts[g].body_parts) part_of[id] = static_cast<int32_t>(g);
   std::mutex coverage_mutex;
+  const bool follow = options.root && options.root->crops_follow_root != 0;
+  if (follow && set.crops.empty()) throw sim::Error("render_training_set: crops that follow the root need fixed crops");
+  std::vector<PixelBox> frame_crops(set.crops.empty() ? 0 : static_cast<size_t>(set.n) * set.cameras);  // per frame
   for (const std::string& name : pose_set.active_joints)
     set.active_joints.push_back(body.skeleton.require(name, pose_set.spec));
   if (set.active_joints.empty()) throw sim::Error("pose set '" + pose_set.spec + "' has no active joint");
@@ -52,6 +55,7 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
     if (options.root_cameras.size() != rig.cameras.size())
       throw sim::Error("render_training_set: " + std::to_string(options.root_cameras.size()) + " root cameras for " +
                        std::to_string(rig.cameras.size()) + " cameras");
+    set.root = options.root;
     set.root_measurements.assign(static_cast<size_t>(set.n), RootMeasurement{});
     set.root_status.assign(static_cast<size_t>(set.n), ok_status());
   }
@@ -72,13 +76,27 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
     for (int32_t c = 0; c < set.cameras; ++c)
       views[c] = FrameView{images[static_cast<size_t>(c)].mask.data(), images[static_cast<size_t>(c)].width_px,
                            images[static_cast<size_t>(c)].height_px, images[static_cast<size_t>(c)].width_px};
-    if (options.root)
-      set.root_status[static_cast<size_t>(frame)] =
-          measure_root(views, set.cameras, options.root_cameras.data(), *options.root, 1,
-                       set.root_measurements[static_cast<size_t>(frame)]);
+    PixelBox* crops = set.crops.empty() ? nullptr : frame_crops.data() + static_cast<size_t>(frame) * set.cameras;
+    for (int32_t c = 0; crops != nullptr && c < set.cameras; ++c) crops[c] = set.crops[static_cast<size_t>(c)];
+    if (options.root) {
+      Status& root_status = set.root_status[static_cast<size_t>(frame)];
+      const RootMeasurement& measurement = set.root_measurements[static_cast<size_t>(frame)];
+      root_status = measure_root(views, set.cameras, options.root_cameras.data(), *options.root, 1,
+                                 set.root_measurements[static_cast<size_t>(frame)]);
+      // The device's crops (Estimator::estimate); a frame whose root is not seen keeps the rig's
+      // crops here and counts as the device's drop (root_status).
+      for (int32_t c = 0; follow && root_status.ok() && c < set.cameras; ++c) {
+        root_status = root_crop(options.root_cameras[static_cast<size_t>(c)], c, set.crops[static_cast<size_t>(c)],
+                                *options.root, measurement.legs_m, crops[c]);
+        const sim::CameraImage& im = images[static_cast<size_t>(c)];
+        if (root_status.ok() && (crops[c].x0 < 0 || crops[c].y0 < 0 || crops[c].x1 >= im.width_px || crops[c].y1 >= im.height_px))
+          root_status = make_status(StatusCode::kBadValue, "root crop off the image (camera)", c, -1);
+      }
+      if (!root_status.ok())
+        for (int32_t c = 0; crops != nullptr && c < set.cameras; ++c) crops[c] = set.crops[static_cast<size_t>(c)];
+    }
     const Status status = preprocess_frames(views, set.cameras, 1,
-                                            set.images.data() + static_cast<size_t>(frame) * set.words_per_image,
-                                            set.crops.empty() ? nullptr : set.crops.data(),
+                                            set.images.data() + static_cast<size_t>(frame) * set.words_per_image, crops,
                                             set.bit_order.empty() ? nullptr : set.bit_order.data());
     if (!status.ok()) {
       char message[160];
@@ -100,7 +118,7 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
     std::vector<uint8_t> hit(set.parts.size() * bits, 0);
     for (int32_t c = 0; c < set.cameras; ++c) {
       const sim::CameraImage& im = images[static_cast<size_t>(c)];
-      const PixelBox& b = set.crops[static_cast<size_t>(c)];
+      const PixelBox& b = frame_crops[static_cast<size_t>(frame) * set.cameras + c];
       const int32_t bw = b.x1 - b.x0 + 1, bh = b.y1 - b.y0 + 1;
       for (int32_t y = b.y0; y <= b.y1; ++y)
         for (int32_t x = b.x0; x <= b.x1; ++x) {

@@ -2,6 +2,7 @@
 // fitted by the trainer's fit_root on placed renders, on test renders over the area and yaw range.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "mocap/estimator.h"
 #include "mocap/offline/model_blob.h"
 #include "mocap/offline/root_fit.h"
+#include "mocap/offline/training_parts.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/root.h"
 #include "mocap/sim/placement.h"
@@ -156,5 +158,62 @@ TEST_SUITE("offline.root") {
     st = estimate_root(m, root, estimate);
     CHECK(st.code == StatusCode::kOutsideTrainedArea);
     CHECK(std::string(st.field) == "root z (mm from the centre)");
+  }
+}
+
+TEST_SUITE("offline.root.crops") {
+  TEST_CASE("crops that follow the root cut the same tiles offline and in the firmware, bit for bit") {
+    // Given a four-camera upper-body model whose fixed crops follow the root, trained over the area
+    const sim::Rig ring = sim::load_rig(MOCAP_DATA_DIR "/rigs/ring_4cam.toml");
+    const sim::PlacementSpec placement = sim::parse_placement("area=1,yaw=30,seed=5");
+    sim::PoseSet train_poses = sim::make_pose_set("upper-body:40:1", body());
+    RenderSetOptions options;
+    options.crops = upper_body_crops(ring, body(), train_poses, 2);
+    options.root = root_band(body(), placement);
+    options.root_cameras = blob_cameras(ring.cameras);
+    set_crops_follow_root(*options.root, ring, body(), train_poses.poses.front(), 2);
+    sim::apply_placement(placement, body(), train_poses);
+    const TrainingSet train = render_training_set(ring, body(), train_poses, 2, false, nullptr, NoiseTarget::kSilhouetteBox, options);
+    BlobContents contents = make_blob_contents(train, ring, body(), nullptr, 8, 4, 1e-3, "B", 1, "test",
+                                               EstimateMethod::kImageKnn);
+    contents.root = fit_root(train, *train.root);
+    const std::vector<uint8_t> bytes = write_blob(contents);
+    BlobView blob;
+    REQUIRE(open_blob(bytes.data(), bytes.size(), blob).ok());
+    REQUIRE(blob.model.root->crops_follow_root == 1);
+    EstimatorConfig config;
+    config.method = EstimateMethod::kImageKnn;
+    auto estimator = std::make_unique<Estimator>();
+    REQUIRE(estimator->init(blob, config).ok());
+
+    // When placed test poses are rendered offline (the evaluator's path) and estimated from their frames
+    sim::PoseSet set = sim::make_pose_set("upper-body:6:21", body());
+    sim::apply_placement(sim::parse_placement("area=1,yaw=30,seed=22"), body(), set);
+    const TrainingSet offline = render_training_set(ring, body(), set, 1, false, nullptr, NoiseTarget::kSilhouetteBox,
+                                                    blob_preprocessing(blob.model));
+    sim::Renderer renderer(ring, body().triangles, static_cast<uint32_t>(body().vertex_count()));
+    std::vector<Eigen::Vector3f> positions;
+    std::vector<sim::CameraImage> images;
+    Estimate e;
+    int32_t moved = 0;
+    for (int32_t q = 0; q < offline.n; ++q) {
+      CAPTURE(q);
+      REQUIRE(offline.root_status[static_cast<size_t>(q)].ok());
+      sim::skin(body(), set.poses[static_cast<size_t>(q)], positions);
+      renderer.render(positions, images);
+      FrameView frames[4];
+      for (int c = 0; c < 4; ++c)
+        frames[c] = FrameView{images[static_cast<size_t>(c)].mask.data(), images[static_cast<size_t>(c)].width_px,
+                              images[static_cast<size_t>(c)].height_px, images[static_cast<size_t>(c)].width_px};
+      REQUIRE(estimator->estimate(frames, 4, static_cast<uint64_t>(q), 1000 * static_cast<uint64_t>(q), e).ok());
+      // Then the packed images agree bit for bit, and the crops did move
+      const uint64_t* expected = offline.images.data() + static_cast<size_t>(q) * offline.words_per_image;
+      CHECK(std::equal(expected, expected + offline.words_per_image, estimator->packed()));
+      PixelBox crop;
+      REQUIRE(root_crop(blob.cameras[0], 0, blob.model.crop[0], *blob.model.root,
+                        offline.root_measurements[static_cast<size_t>(q)].legs_m, crop).ok());
+      moved += crop.x0 != blob.model.crop[0].x0 ? 1 : 0;
+    }
+    CHECK(moved == offline.n);
   }
 }

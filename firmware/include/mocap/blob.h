@@ -194,9 +194,16 @@ struct BlobRoot {
   float yaw_margin_rad;          ///< the same for the yaw, >= 0
   uint32_t yaw_feature_count;    ///< root_yaw_feature_count(m)
   float yaw_coefficients[kBlobRootMaxYawFeatures];  ///< yaw (rad) = Σ coefficient · feature; unused ones zero
-  uint8_t reserved[8];           ///< zero
+  /// 1: each camera's fixed crop follows the root (root_crop): the rig's crop is the one for an
+  /// actor whose crop anchor is at crop_anchor_m, and moves and scales with the anchor's
+  /// projection. Only with fixed crops. 0: the crops stay where the rig section puts them.
+  uint32_t crops_follow_root;
+  /// The crop anchor of the training's centre spot: the legs' centre (measure_root) at the
+  /// pelvis height, world metres.
+  float crop_anchor_m[3];
+  uint8_t reserved[56];          ///< zero
 };
-static_assert(sizeof(BlobRoot) == 128, "root record is 128 bytes on disk");
+static_assert(sizeof(BlobRoot) == 192, "root record is 192 bytes on disk");
 
 /// What the estimator needs, as plain pointers: filled by open_blob from a blob, or by the trainer
 /// from its own matrices (so it can evaluate without writing a blob). The pointed-to memory is

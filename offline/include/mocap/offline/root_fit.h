@@ -9,6 +9,7 @@
 #include "mocap/sim/body.h"
 #include "mocap/sim/camera.h"
 #include "mocap/sim/placement.h"
+#include "mocap/sim/rig.h"
 
 namespace mocap::offline {
 
@@ -23,6 +24,12 @@ BlobRoot root_band(const sim::Body& body, const sim::PlacementSpec& placement);
 /// the pelvis offset as the mean of (pelvis − legs' centre) in each sample's own frame. Throws
 /// sim::Error naming the sample when a training sample's measurement failed.
 BlobRoot fit_root(const TrainingSet& set, const BlobRoot& band);
+
+/// Makes `root`'s crops follow the root: the crop anchor is where measure_root puts the legs of
+/// `centre_pose` (on the centre spot, facing +Z) rendered in `rig`, at the pelvis height. Throws
+/// sim::Error when a camera does not see the centre pose's band.
+void set_crops_follow_root(BlobRoot& root, const sim::Rig& rig, const sim::Body& body, const sim::Pose& centre_pose,
+                           int32_t threads);
 
 /// A simulator camera as a blob camera record (no crop).
 BlobCamera blob_camera(const sim::Camera& camera);

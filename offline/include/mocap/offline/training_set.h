@@ -52,6 +52,7 @@ struct TrainingSet {
   /// on its masks, and its status (a failed one leaves the measurement unspecified).
   std::vector<RootMeasurement> root_measurements;
   std::vector<Status> root_status;
+  std::optional<BlobRoot> root;       ///< the root record they were measured with (RenderSetOptions::root)
 };
 
 /// How a set's masks become tiles, and what else rendering records. Train and test sets of one
