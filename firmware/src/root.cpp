@@ -56,12 +56,19 @@ void undistort_pixel(const BlobCamera& c, double u, double v, double& x, double&
   }
 }
 
-double wrap_angle(double a) {
-  const double pi = 3.14159265358979323846;
-  while (a > pi) a -= 2 * pi;
-  while (a < -pi) a += 2 * pi;
-  return a;
+// A pixel coordinate as an int32 without undefined behaviour: clamped far outside any frame; false
+// for NaN or infinity (a camera record of extreme values).
+bool pixel_index(double v, bool round_up, int32_t& out) {
+  if (!std::isfinite(v)) return false;
+  v = v < -1e6 ? -1e6 : v > 1e6 ? 1e6 : v;
+  out = static_cast<int32_t>(round_up ? std::ceil(v) : std::floor(v));
+  return true;
 }
+
+// A status value (mm, 0.1°) without overflow.
+int64_t status_value(double v) { return static_cast<int64_t>(v < -1e15 ? -1e15 : v > 1e15 ? 1e15 : v); }
+
+double wrap_angle(double a) { return std::remainder(a, 2 * 3.14159265358979323846); }
 
 }  // namespace
 
@@ -90,17 +97,15 @@ Status root_crop(const BlobCamera& camera, int32_t camera_index, const PixelBox&
     return make_status(StatusCode::kBadValue, "root crop (camera)", camera_index, -1);
   const double scale = c_reference[2] / c_anchor[2];
   // Pixel edges (x0 - 0.5 .. x1 + 0.5) move, so the crop's size scales exactly with the depth ratio.
-  const auto place = [&](double edge, int axis) {
-    double v = p_anchor[axis] + scale * (edge - p_reference[axis]);
-    v = v < -1e6 ? -1e6 : v > 1e6 ? 1e6 : v;
-    return v;
-  };
+  const auto place = [&](double edge, int axis) { return p_anchor[axis] + scale * (edge - p_reference[axis]); };
   const double x0 = place(trained_crop.x0 - 0.5, 0), x1 = place(trained_crop.x1 + 0.5, 0);
   const double y0 = place(trained_crop.y0 - 0.5, 1), y1 = place(trained_crop.y1 + 0.5, 1);
-  out.x0 = static_cast<int32_t>(std::floor(x0 + 0.5));
-  out.y0 = static_cast<int32_t>(std::floor(y0 + 0.5));
-  out.x1 = static_cast<int32_t>(std::floor(x1 + 0.5)) - 1;
-  out.y1 = static_cast<int32_t>(std::floor(y1 + 0.5)) - 1;
+  int32_t ex1 = 0, ey1 = 0;
+  if (!pixel_index(x0 + 0.5, false, out.x0) || !pixel_index(y0 + 0.5, false, out.y0) || !pixel_index(x1 + 0.5, false, ex1) ||
+      !pixel_index(y1 + 0.5, false, ey1))
+    return make_status(StatusCode::kBadValue, "root crop (camera)", camera_index, -1);
+  out.x1 = ex1 - 1;
+  out.y1 = ey1 - 1;
   return ok_status();
 }
 
@@ -147,9 +152,11 @@ Status measure_root(const FrameView* frames, int32_t m, const BlobCamera* camera
       // Wide enough for the legs anywhere in the trained area: the arms never reach the band's rows.
       const double half = (kLegsHalfWidthM + root.area_half_m[0] + root.area_half_m[1] + root.area_margin_m) *
                           cam.matrix[0] / depth_point[2];
-      int32_t row0 = static_cast<int32_t>(std::ceil(p_high[1] < p_low[1] ? p_high[1] : p_low[1]));
-      int32_t row1 = static_cast<int32_t>(std::floor(p_high[1] < p_low[1] ? p_low[1] : p_high[1]));
-      int32_t col0 = static_cast<int32_t>(std::ceil(p_mid[0] - half)), col1 = static_cast<int32_t>(std::floor(p_mid[0] + half));
+      int32_t row0 = 0, row1 = -1, col0 = 0, col1 = -1;
+      if (!(depth_point[2] > 1e-9) || !pixel_index(p_high[1] < p_low[1] ? p_high[1] : p_low[1], true, row0) ||
+          !pixel_index(p_high[1] < p_low[1] ? p_low[1] : p_high[1], false, row1) ||
+          !pixel_index(p_mid[0] - half, true, col0) || !pixel_index(p_mid[0] + half, false, col1))
+        return make_status(StatusCode::kBadValue, "root band (camera)", c, -1);
       row0 = row0 < 0 ? 0 : row0;
       row1 = row1 > f.height - 1 ? f.height - 1 : row1;
       col0 = col0 < 0 ? 0 : col0;
@@ -225,15 +232,17 @@ Status estimate_root(const RootMeasurement& measurement, const BlobRoot& root, R
   const double dx = x - root.reference_root_m[0], dz = z - root.reference_root_m[2];
   const double bound_x = root.area_half_m[0] + root.area_margin_m, bound_z = root.area_half_m[1] + root.area_margin_m;
   const double bound_yaw = root.yaw_half_rad + root.yaw_margin_rad;
+  if (!std::isfinite(yaw) || !std::isfinite(dx) || !std::isfinite(dz))
+    return make_status(StatusCode::kNumericalFailure, "root estimate", measurement.cameras);
   if (!(std::fabs(dx) <= bound_x))
-    return make_status(StatusCode::kOutsideTrainedArea, "root x (mm from the centre)", static_cast<int64_t>(dx * 1e3),
-                       static_cast<int64_t>(bound_x * 1e3));
+    return make_status(StatusCode::kOutsideTrainedArea, "root x (mm from the centre)", status_value(dx * 1e3),
+                       status_value(bound_x * 1e3));
   if (!(std::fabs(dz) <= bound_z))
-    return make_status(StatusCode::kOutsideTrainedArea, "root z (mm from the centre)", static_cast<int64_t>(dz * 1e3),
-                       static_cast<int64_t>(bound_z * 1e3));
+    return make_status(StatusCode::kOutsideTrainedArea, "root z (mm from the centre)", status_value(dz * 1e3),
+                       status_value(bound_z * 1e3));
   if (!(std::fabs(yaw) <= bound_yaw))
-    return make_status(StatusCode::kOutsideTrainedArea, "root yaw (0.1 deg)", static_cast<int64_t>(yaw * 1800 / 3.14159265358979323846),
-                       static_cast<int64_t>(bound_yaw * 1800 / 3.14159265358979323846));
+    return make_status(StatusCode::kOutsideTrainedArea, "root yaw (0.1 deg)", status_value(yaw * 1800 / 3.14159265358979323846),
+                       status_value(bound_yaw * 1800 / 3.14159265358979323846));
   out.position_m[0] = static_cast<float>(x);
   out.position_m[1] = root.pelvis_height_m;
   out.position_m[2] = static_cast<float>(z);

@@ -48,8 +48,9 @@ void try_blob(const uint8_t* data, size_t size) {
     frames[c] = mocap::FrameView{p.data(), w, h, w};
   }
   const mocap::Status run = g_estimator.estimate(frames, mv.m, 1, 1, g_estimate);
-  // A crop inside the frame is never a bad value (only empty or full).
-  if (mv.fixed_crop && run.code == mocap::StatusCode::kBadValue) std::abort();
+  // A crop inside the frame is never a bad value (only empty or full); with a root, the band or a
+  // crop that follows it may leave the frame.
+  if (mv.fixed_crop && mv.root == nullptr && run.code == mocap::StatusCode::kBadValue) std::abort();
 }
 
 }  // namespace
