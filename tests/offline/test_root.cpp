@@ -46,6 +46,12 @@ TrainingSet placed_set(const std::string& poses, const std::string& placement, c
   return render_training_set(rig(), body(), set, 2, false, nullptr, NoiseTarget::kSilhouetteBox, options);
 }
 
+// Views of rendered masks, camera order, as a device hands them over.
+void frame_views(const std::vector<sim::CameraImage>& images, FrameView* out) {
+  for (size_t c = 0; c < images.size(); ++c)
+    out[c] = FrameView{images[c].mask.data(), images[c].width_px, images[c].height_px, images[c].width_px};
+}
+
 // The root record of the model trained over 1 m x 1 m and ±30° (fitted once).
 const BlobRoot& trained_root() {
   static const BlobRoot root = [] {
@@ -108,9 +114,7 @@ TEST_SUITE("offline.root") {
       sim::skin(body(), set.poses[static_cast<size_t>(q)], positions);
       renderer.render(positions, images);
       FrameView frames[2];
-      for (int c = 0; c < 2; ++c)
-        frames[c] = FrameView{images[static_cast<size_t>(c)].mask.data(), images[static_cast<size_t>(c)].width_px,
-                              images[static_cast<size_t>(c)].height_px, images[static_cast<size_t>(c)].width_px};
+      frame_views(images, frames);
       REQUIRE(estimator->estimate(frames, 2, static_cast<uint64_t>(q), 1000 * static_cast<uint64_t>(q), e).ok());
       RootEstimate expected;
       REQUIRE(estimate_root(offline.root_measurements[static_cast<size_t>(q)], root, expected).ok());
@@ -137,9 +141,8 @@ TEST_SUITE("offline.root") {
       renderer.render(positions, images);
       if (blank_camera_1) std::fill(images[1].mask.begin(), images[1].mask.end(), 0);
       FrameView frames[2];
-      for (int c = 0; c < 2; ++c)
-        frames[c] = FrameView{images[static_cast<size_t>(c)].mask.data(), images[static_cast<size_t>(c)].width_px - width_cut,
-                              images[static_cast<size_t>(c)].height_px, images[static_cast<size_t>(c)].width_px};
+      frame_views(images, frames);
+      for (FrameView& f : frames) f.width -= width_cut;
       return measure_root(frames, 2, cameras.data(), root, 1, out);
     };
     RootMeasurement m;
@@ -202,9 +205,7 @@ TEST_SUITE("offline.root.crops") {
       sim::skin(body(), set.poses[static_cast<size_t>(q)], positions);
       renderer.render(positions, images);
       FrameView frames[4];
-      for (int c = 0; c < 4; ++c)
-        frames[c] = FrameView{images[static_cast<size_t>(c)].mask.data(), images[static_cast<size_t>(c)].width_px,
-                              images[static_cast<size_t>(c)].height_px, images[static_cast<size_t>(c)].width_px};
+      frame_views(images, frames);
       REQUIRE(estimator->estimate(frames, 4, static_cast<uint64_t>(q), 1000 * static_cast<uint64_t>(q), e).ok());
       // Then the packed images agree bit for bit, and the crops did move
       const uint64_t* expected = offline.images.data() + static_cast<size_t>(q) * offline.words_per_image;
