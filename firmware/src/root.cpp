@@ -106,6 +106,17 @@ Status root_crop(const BlobCamera& camera, int32_t camera_index, const PixelBox&
     return make_status(StatusCode::kBadValue, "root crop (camera)", camera_index, -1);
   out.x1 = ex1 - 1;
   out.y1 = ey1 - 1;
+  // Near a camera the moved crop can pass the image's edge: it is pushed back inside, keeping its
+  // size (cut to the image when larger). Training and run time push it alike, so a tile still
+  // means the same rays for the same placement.
+  const auto keep_inside = [](int32_t& lo, int32_t& hi, int32_t size) {
+    if (hi - lo + 1 > size) lo = 0, hi = size - 1;
+    if (lo < 0) hi -= lo, lo = 0;
+    if (hi > size - 1) lo -= hi - (size - 1), hi = size - 1;
+  };
+  if (out.x1 < out.x0 || out.y1 < out.y0) return make_status(StatusCode::kBadValue, "root crop (camera)", camera_index, -1);
+  keep_inside(out.x0, out.x1, static_cast<int32_t>(camera.width_px));
+  keep_inside(out.y0, out.y1, static_cast<int32_t>(camera.height_px));
   return ok_status();
 }
 

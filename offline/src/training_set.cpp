@@ -85,13 +85,9 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
                                  set.root_measurements[static_cast<size_t>(frame)]);
       // The device's crops (Estimator::estimate); a frame whose root is not seen keeps the rig's
       // crops here and counts as the device's drop (root_status).
-      for (int32_t c = 0; follow && root_status.ok() && c < set.cameras; ++c) {
+      for (int32_t c = 0; follow && root_status.ok() && c < set.cameras; ++c)
         root_status = root_crop(options.root_cameras[static_cast<size_t>(c)], c, set.crops[static_cast<size_t>(c)],
                                 *options.root, measurement.legs_m, crops[c]);
-        const sim::CameraImage& im = images[static_cast<size_t>(c)];
-        if (root_status.ok() && (crops[c].x0 < 0 || crops[c].y0 < 0 || crops[c].x1 >= im.width_px || crops[c].y1 >= im.height_px))
-          root_status = make_status(StatusCode::kBadValue, "root crop off the image (camera)", c, -1);
-      }
       if (!root_status.ok())
         for (int32_t c = 0; crops != nullptr && c < set.cameras; ++c) crops[c] = set.crops[static_cast<size_t>(c)];
     }

@@ -61,9 +61,9 @@ void root_yaw_features(const RootMeasurement& measurement, float* features);
 /// Where a camera's fixed crop goes for an actor whose legs' centre is `legs_m` (world x, z;
 /// RootMeasurement::legs_m): `trained_crop` is the crop for the anchor at root.crop_anchor_m; the
 /// crop moves with the anchor's projection and scales with its depth ratio about it, rounded to
-/// whole pixels. Deterministic (the same on every platform for the same inputs). kBadValue
-/// "root crop (camera)" for an anchor behind the camera; a crop that leaves the image is
-/// preprocess_tile's kBadValue "crop.x1" etc.
+/// whole pixels, then pushed back inside the image where it passes an edge (keeping its size, cut
+/// to the image when larger). Deterministic (the same on every platform for the same inputs).
+/// kBadValue "root crop (camera)" for an anchor behind the camera or a degenerate crop.
 [[nodiscard]] Status root_crop(const BlobCamera& camera, int32_t camera_index, const PixelBox& trained_crop,
                                const BlobRoot& root, const float* legs_m, PixelBox& out);
 
