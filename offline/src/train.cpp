@@ -14,6 +14,7 @@
 #include "mocap/offline/heldout.h"
 #include "mocap/offline/model_blob.h"
 #include "mocap/offline/npy.h"
+#include "mocap/offline/root_fit.h"
 #include "mocap/offline/training_parts.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/pose.h"
@@ -58,6 +59,7 @@ std::string values_text(const Eigen::VectorXd& v, double next) {
 struct ResolvedOptions {
   ProtocolDefaults protocol;
   std::string poses, rig_path, crop, parts, mu;
+  sim::PlacementSpec placement;
   int32_t k = 0, k_pose = 0, dim = 0, k_out = 0;
   bool manifold = true, poses_from_headers = false;
 };
@@ -76,6 +78,9 @@ ResolvedOptions resolve(const TrainOptions& o) {
   r.dim = o.dim.value_or(p.dim);
   r.mu = o.mu.value_or(p.mu);
   r.k_out = o.k_out.value_or(p.k_out);
+  r.placement = sim::parse_placement(o.placement);
+  if (frames && r.placement.kind != sim::PlacementSpec::Kind::kNone)
+    throw sim::Error("--placement with --frames " + o.frames_dir + ": the frames are rendered already");
   r.crop = o.crop.value_or(frames ? "silhouette" : p.crop);
   r.parts = o.parts.value_or(frames ? "none" : p.parts);
   // Validating mu or k_out needs the manifold; asking for it turns the manifold on unless refused.
@@ -112,6 +117,15 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
                               std::FILE* log) {
   sim::PoseSet pose_set;
   if (!r.poses_from_headers) pose_set = sim::make_pose_set(r.poses, body);
+  // A fixed crop follows the root (root_crop): it is cut for the actor turned on the centre spot,
+  // and each placed sample's crop is moved from there, as the device moves it.
+  const bool follow = r.crop == "upper-body";
+  sim::PlacementSpec turn_only = r.placement;
+  if (follow && turn_only.kind == sim::PlacementSpec::Kind::kRandom) turn_only.area_m = 0;
+  if (follow && turn_only.kind == sim::PlacementSpec::Kind::kFixed) turn_only.x_m = turn_only.z_m = 0;
+  // The first pose on the centre spot, facing +Z: the crop anchor's reference.
+  const sim::Pose centre_pose = pose_set.poses.empty() ? sim::Pose{} : pose_set.poses.front();
+  sim::apply_placement(follow ? turn_only : r.placement, body, pose_set);
   std::vector<TrainingPart> parts;  // checked before any rendering
   if (r.parts == "sides") {
     std::vector<int32_t> active;
@@ -132,8 +146,9 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
     return set;
   }
   rig = sim::load_rig(r.rig_path);
-  std::fprintf(log, "mocap-train: %zu poses (%s), %zu cameras (%s), body %s\n", pose_set.poses.size(), r.poses.c_str(),
-               rig.cameras.size(), r.rig_path.c_str(), o.body_path.c_str());
+  std::fprintf(log, "mocap-train: %zu poses (%s), %zu cameras (%s), body %s, placement %s\n", pose_set.poses.size(),
+               r.poses.c_str(), rig.cameras.size(), r.rig_path.c_str(), o.body_path.c_str(),
+               o.placement.empty() ? "none" : o.placement.c_str());
   if (static_cast<int64_t>(pose_set.poses.size()) > kMaxN)
     throw sim::Error("--poses: n = " + std::to_string(pose_set.poses.size()) + " is above the compiled capacity " +
                      std::to_string(kMaxN));
@@ -146,6 +161,17 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
     std::fprintf(log, "\n");
   }
   render_options.coverage_parts = parts;
+  render_options.root = root_band(body, r.placement);
+  render_options.root_cameras = blob_cameras(rig.cameras);
+  if (follow) {
+    set_crops_follow_root(*render_options.root, rig, body, centre_pose, o.threads);
+    // Then onto the placements' spots: the turn is applied already.
+    for (size_t i = 0; i < pose_set.poses.size(); ++i) {
+      double x = 0, z = 0, yaw = 0;
+      sim::placement_of(r.placement, i, x, z, yaw);
+      pose_set.poses[i].root_translation_m += Eigen::Vector3d(x, 0, z);
+    }
+  }
   set = render_training_set(rig, body, pose_set, o.threads, o.progress, nullptr, NoiseTarget::kSilhouetteBox, render_options);
   std::fprintf(log, "  render + preprocess: %.2f s (%.2f ms per pose)\n", set.render_s, 1e3 * set.render_s / set.n);
   if (!set.parts.empty()) {
@@ -341,6 +367,13 @@ void train_model(const TrainOptions& options, std::FILE* log) {
                                                       : EstimateMethod::kImageKnn;
   if (!validation.empty()) default_method = validated_default_method(set, contents, validation, oos_validation_mean, log);
   contents.metadata.default_method = static_cast<uint32_t>(default_method);
+  if (!set.root_measurements.empty()) {
+    contents.root = fit_root(set, *set.root);
+    const BlobRoot& root = *contents.root;
+    std::fprintf(log, "  root: shin band %.3f..%.3f m, trained area +-%.3f x +-%.3f m, yaw +-%.1f deg, pelvis offset "
+                      "(%.4f, %.4f) m\n", root.band_low_m, root.band_high_m, root.area_half_m[0], root.area_half_m[1],
+                 root.yaw_half_rad * 180.0 / 3.14159265358979323846, root.offset_body_m[0], root.offset_body_m[1]);
+  }
   save_blob(options.out_path, contents);
   std::fprintf(log, "  blob: %s (%.3f s)\n", options.out_path.c_str(), seconds_since(t0));
   std::fprintf(log, "mocap-train: done in %.2f s\n", seconds_since(t_total));
