@@ -85,10 +85,10 @@ bool project_to_pixel(const BlobCamera& camera, const double* point_world, doubl
 }
 
 Status root_crop(const BlobCamera& camera, int32_t camera_index, const PixelBox& trained_crop, const BlobRoot& root,
-                 const float* legs_m, PixelBox& out) {
+                 const float* anchor_m, PixelBox& out) {
   const CameraGeometry g = geometry_of(camera);
   const double reference[3] = {root.crop_anchor_m[0], root.crop_anchor_m[1], root.crop_anchor_m[2]};
-  const double anchor[3] = {legs_m[0], root.crop_anchor_m[1], legs_m[1]};
+  const double anchor[3] = {anchor_m[0], root.crop_anchor_m[1], anchor_m[1]};
   double p_reference[2], p_anchor[2], c_reference[3], c_anchor[3];
   camera_point(g, reference, c_reference);
   camera_point(g, anchor, c_anchor);
@@ -149,6 +149,7 @@ Status measure_root(const FrameView* frames, int32_t m, const BlobCamera* camera
   double x = root.reference_root_m[0], z = root.reference_root_m[2];
   const double band_mid = 0.5 * (root.band_low_m + root.band_high_m);
   double width_px[kMaxCameras] = {};
+  double plane[kMaxCameras][3] = {};  // the last pass's plane per camera: normal (x, z), offset
   out.cameras = m;
   for (int32_t pass = 0; pass < kPasses; ++pass) {
     double a00 = 0, a01 = 0, a11 = 0, b0 = 0, b1 = 0;
@@ -204,6 +205,7 @@ Status measure_root(const FrameView* frames, int32_t m, const BlobCamera* camera
       const double nx = -dz / norm, nz = dx / norm;
       const double b = nx * geometry[c].centre[0] + nz * geometry[c].centre[2];
       a00 += nx * nx, a01 += nx * nz, a11 += nz * nz, b0 += nx * b, b1 += nz * b;
+      plane[c][0] = nx, plane[c][1] = nz, plane[c][2] = b;
     }
     const double det = a00 * a11 - a01 * a01;
     if (!(std::fabs(det) > 1e-6)) return make_status(StatusCode::kNumericalFailure, "root planes (parallel)", m);
@@ -222,6 +224,9 @@ Status measure_root(const FrameView* frames, int32_t m, const BlobCamera* camera
     const double bearing = std::atan2(centre[0] - x, centre[2] - z);
     const double reference = std::atan2(centre[0] - root.reference_root_m[0], centre[2] - root.reference_root_m[2]);
     out.bearing_rad[c] = static_cast<float>(wrap_angle(bearing - reference));
+    const double off_plane = plane[c][0] * x + plane[c][1] * z - plane[c][2];
+    out.anchor_m[c][0] = static_cast<float>(x - off_plane * plane[c][0]);
+    out.anchor_m[c][1] = static_cast<float>(z - off_plane * plane[c][1]);
   }
   return ok_status();
 }

@@ -212,7 +212,7 @@ TEST_SUITE("offline.root.crops") {
       CHECK(std::equal(expected, expected + offline.words_per_image, estimator->packed()));
       PixelBox crop;
       REQUIRE(root_crop(blob.cameras[0], 0, blob.model.crop[0], *blob.model.root,
-                        offline.root_measurements[static_cast<size_t>(q)].legs_m, crop).ok());
+                        offline.root_measurements[static_cast<size_t>(q)].anchor_m[0], crop).ok());
       moved += crop.x0 != blob.model.crop[0].x0 ? 1 : 0;
     }
     CHECK(moved == offline.n);

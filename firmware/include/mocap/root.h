@@ -34,6 +34,11 @@ struct RootMeasurement {
   float width_m[kMaxCameras] = {};      ///< per camera: mean band width, metres at the legs' depth
   float bearing_rad[kMaxCameras] = {};  ///< per camera: its bearing from legs_m minus that from the reference root
   float rows[kMaxCameras] = {};         ///< per camera: band rows that had person pixels
+  /// Per camera: legs_m moved onto that camera's own centroid plane, where its crop is anchored
+  /// (root_crop). The least-squares point mixes every camera's calibration; anchored on its own
+  /// plane, a camera's crop follows its own silhouette sideways, so one camera that is off moves
+  /// no other camera's tile across.
+  float anchor_m[kMaxCameras][2] = {};
 };
 
 /// The root of one frame set.
@@ -58,14 +63,14 @@ void root_yaw_features(const RootMeasurement& measurement, float* features);
 /// placements by more than BlobRoot's margins: the model has no images of an actor there.
 [[nodiscard]] Status estimate_root(const RootMeasurement& measurement, const BlobRoot& root, RootEstimate& out);
 
-/// Where a camera's fixed crop goes for an actor whose legs' centre is `legs_m` (world x, z;
-/// RootMeasurement::legs_m): `trained_crop` is the crop for the anchor at root.crop_anchor_m; the
+/// Where a camera's fixed crop goes for an actor anchored at `anchor_m` (world x, z; the camera's
+/// RootMeasurement::anchor_m): `trained_crop` is the crop for the anchor at root.crop_anchor_m; the
 /// crop moves with the anchor's projection and scales with its depth ratio about it, rounded to
 /// whole pixels, then pushed back inside the image where it passes an edge (keeping its size, cut
 /// to the image when larger). Deterministic (the same on every platform for the same inputs).
 /// kBadValue "root crop (camera)" for an anchor behind the camera or a degenerate crop.
 [[nodiscard]] Status root_crop(const BlobCamera& camera, int32_t camera_index, const PixelBox& trained_crop,
-                               const BlobRoot& root, const float* legs_m, PixelBox& out);
+                               const BlobRoot& root, const float* anchor_m, PixelBox& out);
 
 /// A world point's pixel in a blob camera (distortion applied). False (pixel untouched) for a point
 /// behind the camera.
