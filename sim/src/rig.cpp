@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <iterator>
 #include <sstream>
 #include <toml++/toml.h>
 
@@ -184,6 +185,7 @@ Rig load_rig(const std::string& path, const RigPlacement& placement, RigUnit uni
   std::vector<RawCamera> raws;
   std::optional<std::string> metadata_unit;
   int metadata_unit_line = 0;
+  std::optional<Eigen::Vector3d> metadata_facing;
   for (const auto& [key, node] : root) {
     const std::string section(key.str());
     const toml::table* table = node.as_table();
@@ -193,6 +195,11 @@ Rig load_rig(const std::string& path, const RigPlacement& placement, RigUnit uni
           metadata_unit = u->value<std::string>();
           metadata_unit_line = static_cast<int>(u->source().begin.line);
           if (!metadata_unit) throw error_at(path, metadata_unit_line, "metadata.unit: expected a string");
+        }
+        if (table->get("facing")) {
+          const FieldReader reader{path, "metadata", *table, static_cast<int>(table->source().begin.line)};
+          const std::vector<double> f = reader.numbers("facing", 3);
+          metadata_facing = Eigen::Vector3d(f[0], f[1], f[2]);
         }
       }
       continue;
@@ -227,7 +234,11 @@ Rig load_rig(const std::string& path, const RigPlacement& placement, RigUnit uni
     raw.camera.camera_from_world.translation() *= rig.file_unit_m;
     centres.push_back(raw.camera.centre_world());
   }
-  const Eigen::Isometry3d world_from_actor = actor_from_world(placement, centres).inverse();
+  RigPlacement effective = placement;
+  if (!effective.facing_world && metadata_facing) effective.facing_world = metadata_facing;
+  rig.facing_from_cameras = !effective.facing_world;
+  rig.actor_from_world = actor_from_world(effective, centres);
+  const Eigen::Isometry3d world_from_actor = rig.actor_from_world.inverse();
   for (RawCamera& raw : raws) {
     raw.camera.camera_from_world = raw.camera.camera_from_world * world_from_actor;
     rig.cameras.push_back(raw.camera);
@@ -266,6 +277,89 @@ std::string rig_to_toml(const Rig& rig) {
   }
   out << "[metadata]\nunit = \"m\"\n";
   return out.str();
+}
+
+namespace {
+
+// Byte offset of a toml++ source position (1-based line and column) in `text`.
+size_t offset_of(const std::string& text, const toml::source_position& position) {
+  size_t offset = 0;
+  for (uint32_t line = 1; line < position.line; ++line) {
+    offset = text.find('\n', offset);
+    if (offset == std::string::npos) return text.size();
+    ++offset;
+  }
+  return std::min(text.size(), offset + position.column - 1);
+}
+
+std::string number_array(const Eigen::Vector3d& v) {
+  std::ostringstream out;
+  out << std::setprecision(17) << "[" << v[0] << ", " << v[1] << ", " << v[2] << "]";
+  return out.str();
+}
+
+}  // namespace
+
+std::string rig_file_with_poses(const Rig& rig, const std::vector<Camera>& cameras) {
+  const std::string& path = rig.source_path;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw error_at(path, 0, "cannot open rig file");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    throw error_at(path, static_cast<int>(e.source().begin.line), std::string(e.description()));
+  }
+  // The camera tables in file order, as load_rig numbers them.
+  std::vector<std::pair<int, const toml::table*>> tables;
+  for (const auto& [key, node] : root)
+    if (key.str() != "metadata" && node.as_table())
+      tables.emplace_back(static_cast<int>(node.source().begin.line), node.as_table());
+  std::sort(tables.begin(), tables.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  if (tables.size() != cameras.size() || tables.size() != rig.cameras.size())
+    throw error_at(path, 0, std::to_string(tables.size()) + " camera tables, but " + std::to_string(cameras.size()) +
+                                " cameras to write");
+  struct Replacement {
+    size_t begin, end;
+    std::string value;
+  };
+  std::vector<Replacement> replacements;
+  for (size_t c = 0; c < tables.size(); ++c) {
+    const toml::table& table = *tables[c].second;
+    const toml::node* rotation = table.get("rotation");
+    const toml::node* translation = table.get("translation");
+    if (!rotation || !translation || !rotation->as_array() || !translation->as_array())
+      throw error_at(path, tables[c].first, "camera " + std::to_string(c) + ": rotation or translation is not an array");
+    const Eigen::Isometry3d camera_from_file_world = cameras[c].camera_from_world * rig.actor_from_world;
+    const Eigen::Vector3d rodrigues = rodrigues_from_rotation(camera_from_file_world.linear());
+    const Eigen::Vector3d translation_file = camera_from_file_world.translation() / rig.file_unit_m;
+    replacements.push_back({offset_of(text, rotation->source().begin), offset_of(text, rotation->source().end),
+                            number_array(rodrigues)});
+    replacements.push_back({offset_of(text, translation->source().begin), offset_of(text, translation->source().end),
+                            number_array(translation_file)});
+  }
+  // The actor's facing was derived from the cameras' centroid, which the new poses move: the file
+  // says the facing it was loaded with, so that it loads back into the same actor frame.
+  if (rig.facing_from_cameras) {
+    const std::string facing = number_array(rig.actor_from_world.linear().row(2).transpose());
+    const toml::table* metadata = root["metadata"].as_table();
+    if (metadata && metadata->get("facing")) {
+      const toml::node& node = *metadata->get("facing");
+      replacements.push_back({offset_of(text, node.source().begin), offset_of(text, node.source().end), facing});
+    } else if (metadata) {
+      const size_t header_end = text.find('\n', offset_of(text, metadata->source().begin));
+      const size_t at = header_end == std::string::npos ? text.size() : header_end + 1;
+      replacements.push_back({at, at, std::string(header_end == std::string::npos ? "\n" : "") + "facing = " + facing + "\n"});
+    } else {
+      const std::string gap = text.empty() || text.back() == '\n' ? "\n" : "\n\n";
+      replacements.push_back({text.size(), text.size(), gap + "[metadata]\nfacing = " + facing + "\n"});
+    }
+  }
+  std::sort(replacements.begin(), replacements.end(), [](const Replacement& a, const Replacement& b) { return a.begin > b.begin; });
+  std::string out = text;
+  for (const Replacement& r : replacements) out.replace(r.begin, r.end - r.begin, r.value);
+  return out;
 }
 
 }  // namespace mocap::sim

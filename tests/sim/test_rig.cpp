@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 using namespace mocap::sim;
@@ -212,5 +213,57 @@ TEST_SUITE("rig") {
       CHECK(again.cameras[c].intrinsics == rig.cameras[c].intrinsics);
     }
     std::remove(path.c_str());
+  }
+
+  TEST_CASE("new camera poses are written back in the file's world and unit, every other line kept") {
+    const std::string path = write_temp("rewrite.toml", kAniposeFile);
+    RigPlacement placement;
+    placement.actor_position_world = Eigen::Vector3d(0.2, -0.1, 1.0);
+    placement.up_world = Eigen::Vector3d(0, -1, 0.2);
+    const Rig rig = load_rig(path, placement);
+    std::vector<Camera> moved = rig.cameras;
+    for (size_t c = 0; c < moved.size(); ++c) {
+      Eigen::Isometry3d delta = Eigen::Isometry3d::Identity();
+      delta.linear() = Eigen::AngleAxisd(0.01 * double(c + 1), Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+      delta.translation() = Eigen::Vector3d(0.004, -0.002, 0.010 * double(c + 1));
+      moved[c].camera_from_world = delta * rig.cameras[c].camera_from_world;
+    }
+    const std::string text = rig_file_with_poses(rig, moved);
+    const std::string again_path = write_temp("rewritten.toml", text);
+    const Rig again = load_rig(again_path, placement);
+    CHECK(again.file_unit_m == 1e-3);
+    REQUIRE(again.cameras.size() == moved.size());
+    for (size_t c = 0; c < moved.size(); ++c) {
+      CHECK((again.cameras[c].camera_from_world.matrix() - moved[c].camera_from_world.matrix()).norm() < 1e-12);
+      CHECK(again.cameras[c].name == rig.cameras[c].name);
+      CHECK(again.cameras[c].intrinsics == rig.cameras[c].intrinsics);
+      CHECK(again.cameras[c].distortion == rig.cameras[c].distortion);
+    }
+    // Only the values of rotation and translation changed.
+    const auto lines_without_poses = [](const std::string& t) {
+      std::istringstream in(t);
+      std::string line, kept;
+      while (std::getline(in, line))
+        if (line.rfind("rotation", 0) != 0 && line.rfind("translation", 0) != 0 && line.rfind("facing", 0) != 0)
+          kept += line + "\n";
+      return kept;
+    };
+    CHECK(lines_without_poses(text) == lines_without_poses(kAniposeFile));
+    CHECK(text != kAniposeFile);
+    // The facing came from the cameras, which moved: the file keeps the one the rig was loaded with.
+    CHECK(text.find("[metadata]\nfacing = [") != std::string::npos);
+    // The unchanged poses give the file's numbers back.
+    const Rig same = load_rig(write_temp("same.toml", rig_file_with_poses(rig, rig.cameras)), placement);
+    for (size_t c = 0; c < rig.cameras.size(); ++c)
+      CHECK((same.cameras[c].camera_from_world.matrix() - rig.cameras[c].camera_from_world.matrix()).norm() < 1e-12);
+    std::remove(path.c_str());
+    std::remove(again_path.c_str());
+  }
+
+  TEST_CASE("writing poses for another number of cameras is refused") {
+    const Rig rig = load_rig(kDataDir + "/rigs/paper_2cam.toml");
+    std::vector<Camera> three = rig.cameras;
+    three.push_back(rig.cameras[0]);
+    CHECK_THROWS_WITH_AS(rig_file_with_poses(rig, three), doctest::Contains("2 camera tables, but 3 cameras"), Error);
   }
 }

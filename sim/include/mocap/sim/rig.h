@@ -11,6 +11,8 @@
 //   2. `[metadata] unit = "m"` or `"mm"` (our own rig files say it);
 //   3. Pose2Sim's writer (a `fisheye` key or 4 distortions): metres;
 //   4. otherwise aniposelib's convention: millimetres.
+// `[metadata] facing = [x, y, z]` is the facing when the caller gives none (rig_file_with_poses
+// writes it, so moved cameras load back into the actor frame they were refined in).
 //
 // Placement: the calibration's world is arbitrary (a board on the floor sets it). The user says
 // where the actor stands and which way is up there; the loader turns every camera_from_world into
@@ -44,6 +46,10 @@ struct Rig {
   std::string source_path;
   std::vector<Camera> cameras;  ///< camera_from_world maps the actor frame (m) to each camera
   double file_unit_m = 1.0;     ///< metres per translation unit of the file (after the unit rule)
+  /// The placement's transform (load_rig): the file's camera_from_world, in metres, is each
+  /// camera's camera_from_world · actor_from_world. Identity for a rig not loaded from a file.
+  Eigen::Isometry3d actor_from_world = Eigen::Isometry3d::Identity();
+  bool facing_from_cameras = false;  ///< the facing came from the cameras' centroid (no facing given)
 };
 
 /// Loads a calibration file and applies `placement`. Throws Error "FILE:LINE: what" for a
@@ -62,5 +68,14 @@ Eigen::Vector3d rodrigues_from_rotation(const Eigen::Matrix3d& rotation);
 
 /// The rig as a calibration.toml in metres (`[metadata] unit = "m"`), cameras as `cam_N`.
 std::string rig_to_toml(const Rig& rig);
+
+/// The text of `rig`'s calibration file (rig.source_path, as load_rig read it) with each camera's
+/// `rotation` and `translation` replaced by `cameras`' camera_from_world (the actor frame, as in
+/// Rig::cameras; same count and order), taken back to the file's world (rig.actor_from_world)
+/// and unit (rig.file_unit_m). Every other byte stays: names, sizes, K, distortions, comments,
+/// metadata; when rig's facing came from the cameras (facing_from_cameras), which the new poses
+/// would move, `[metadata] facing` is set to the one it was loaded with. Throws Error
+/// "FILE:LINE: what" if the file no longer holds rig's cameras.
+std::string rig_file_with_poses(const Rig& rig, const std::vector<Camera>& cameras);
 
 }  // namespace mocap::sim
