@@ -18,11 +18,7 @@
 
 namespace mocap::offline {
 
-namespace {
-
-// The frame count and camera count of a directory of EXR frames (exr_frame_path names), checked
-// to be a full n × m grid without gaps.
-std::pair<int32_t, int32_t> frame_grid(const std::string& dir) {
+std::pair<int32_t, int32_t> exr_frame_grid(const std::string& dir) {
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec)) throw sim::error_at(dir, 0, "not a directory of EXR frames");
   const std::regex name(R"(frame_(\d{6})_cam(\d+)\.exr)");
@@ -49,6 +45,8 @@ std::pair<int32_t, int32_t> frame_grid(const std::string& dir) {
                                   std::to_string(cameras) + " cameras)");
   return {frames, cameras};
 }
+
+namespace {
 
 // The first field in which camera `b` differs from `a`, or "" when they are the same camera.
 std::string camera_difference(const sim::Camera& a, const sim::Camera& b) {
@@ -82,7 +80,7 @@ sim::Pose pose_from_floats(const sim::Skeleton& skeleton, const std::vector<floa
 
 TrainingSet load_training_set(const std::string& dir, const sim::Body& body, const sim::PoseSet* poses,
                               int32_t threads, bool progress, sim::Rig& rig_out) {
-  const auto [n, m] = frame_grid(dir);
+  const auto [n, m] = exr_frame_grid(dir);
   if (poses != nullptr && static_cast<int64_t>(poses->poses.size()) != n)
     throw sim::error_at(dir, 0, std::to_string(n) + " frames, but the pose set '" + poses->spec + "' has " +
                                     std::to_string(poses->poses.size()) + " poses");

@@ -14,18 +14,30 @@ constexpr int kTile = 4;  // 4×4 pixels = one 16-ray packet
 
 struct CameraRays {
   Eigen::Vector3f origin_world;
-  std::vector<float> directions_world;  // 3 floats per pixel; camera-frame z component = 1
-  Eigen::Matrix3d rotation;             // camera_from_world, for projecting vertices
+  std::vector<float> directions_camera;  // 3 floats per pixel, z = 1 (ray_table_camera)
+  std::vector<float> directions_world;   // the same in the world frame
+  Eigen::Matrix3d rotation;              // camera_from_world, for projecting vertices
   Eigen::Vector3d translation;
 };
 
-CameraRays camera_rays(const Camera& camera) {
+bool same_lens(const Camera& a, const Camera& b) {
+  return a.width_px == b.width_px && a.height_px == b.height_px && a.intrinsics == b.intrinsics &&
+         a.distortion == b.distortion;
+}
+
+// The rays of `camera`; the camera-frame table of `previous` (a camera with the same lens) is
+// reused, since undistorting every pixel costs far more than turning it.
+CameraRays camera_rays(const Camera& camera, CameraRays* previous = nullptr) {
   CameraRays rays;
   const Eigen::Matrix3d world_from_camera = camera.camera_from_world.linear().transpose();
   rays.origin_world = camera.centre_world().cast<float>();
   rays.rotation = camera.camera_from_world.linear();
   rays.translation = camera.camera_from_world.translation();
-  const std::vector<float> table = camera.ray_table_camera();
+  if (previous)
+    rays.directions_camera.swap(previous->directions_camera);
+  else
+    rays.directions_camera = camera.ray_table_camera();
+  const std::vector<float>& table = rays.directions_camera;
   rays.directions_world.resize(table.size());
   for (size_t i = 0; i < table.size(); i += 3) {
     const Eigen::Vector3d d = world_from_camera * Eigen::Vector3d(table[i], table[i + 1], table[i + 2]);
@@ -277,8 +289,8 @@ void Renderer::set_camera(int32_t camera, const Camera& replacement) {
                 std::to_string(old.width_px) + "x" + std::to_string(old.height_px) + " to " +
                 std::to_string(replacement.width_px) + "x" + std::to_string(replacement.height_px));
   const size_t c = static_cast<size_t>(camera);
+  s.cameras[c] = camera_rays(replacement, same_lens(old, replacement) ? &s.cameras[c] : nullptr);
   s.rig.cameras[c] = replacement;
-  s.cameras[c] = camera_rays(replacement);
   s.has_distortion[c] = has_distortion(replacement);
   if (s.has_geometry) s.project_camera(c);
 }

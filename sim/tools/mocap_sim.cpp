@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -92,6 +93,9 @@ int main(int argc, char** argv) {
   app.add_option("--png", png_path, "write the silhouettes of one frame side by side to FILE.png");
   app.add_option("--png-frame", png_frame, "the frame for --png")->capture_default_str();
   app.add_option("--threads", threads, "render threads (0 = all cores)")->capture_default_str();
+  std::string rendered_rig_path;
+  app.add_option("--rendered-rig", rendered_rig_path, "write the cameras the frames were rendered with (after --noise "
+                                                      "jitter_deg / jitter_mm) as a calibration file like --rig");
   app.add_flag("--quiet", quiet, "no progress line");
   CLI11_PARSE(app, argc, argv);
 
@@ -126,6 +130,11 @@ int main(int argc, char** argv) {
         std::mt19937_64 rng = noise_rng(noise.seed, ~uint64_t{0}, c);
         render_rig.cameras[c] = jitter_camera(rig.cameras[c], noise.jitter_rotation_deg, noise.jitter_translation_mm, rng);
       }
+    }
+    if (!rendered_rig_path.empty()) {
+      std::ofstream file(rendered_rig_path);
+      file << rig_file_with_poses(rig, render_rig.cameras);
+      if (!file) throw error_at(rendered_rig_path, 0, "cannot write the rendered rig");
     }
     if (!out_dir.empty()) {
       std::error_code error;

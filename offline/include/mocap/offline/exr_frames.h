@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 
 #include "mocap/offline/training_set.h"
 #include "mocap/sim/body.h"
@@ -10,6 +11,11 @@
 #include "mocap/sim/rig.h"
 
 namespace mocap::offline {
+
+/// The frame count n and camera count m of a directory of EXR frames (DIR/frame_NNNNNN_camC.exr),
+/// checked to be a full n × m grid without gaps. Throws mocap::sim::Error naming the directory or
+/// the first missing file.
+std::pair<int32_t, int32_t> exr_frame_grid(const std::string& dir);
 
 /// A training set from frames rendered elsewhere: the EXR files DIR/frame_NNNNNN_camC.exr
 /// (sim/exr.h; C = 0..m−1 for every frame N = 0..n−1, no gaps), each a 0/1 person mask with its
