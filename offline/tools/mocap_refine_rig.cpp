@@ -45,6 +45,13 @@ int main(int argc, char** argv) {
   options.progress = !quiet;
   try {
     if (frames_dir.empty() && stream_path.empty()) throw sim::Error("give the captured frames: --frames DIR or --stream FILE");
+    // The output must be writable before the work starts; the file itself is written (through a
+    // partial file and a rename) only at the end.
+    {
+      const std::string probe = out_path + ".partial";
+      if (!std::ofstream(probe)) throw sim::error_at(out_path, 0, "cannot write the calibration here");
+      std::remove(probe.c_str());
+    }
     const sim::Rig rig = sim::load_rig(rig_path);
     MappedFile file;
     if (const Status s = file.open(blob_path.c_str()); !s.ok()) {
@@ -60,13 +67,6 @@ int main(int argc, char** argv) {
     if (!truth_path.empty() && truth.cameras.size() != rig.cameras.size())
       throw sim::error_at(truth_path, 0, std::to_string(truth.cameras.size()) + " cameras, but the rig " + rig_path +
                                              " has " + std::to_string(rig.cameras.size()));
-    // The output must be writable before the work starts; the file itself is written (through a
-    // partial file and a rename) only at the end.
-    {
-      const std::string probe = out_path + ".partial";
-      if (!std::ofstream(probe)) throw sim::error_at(out_path, 0, "cannot write the calibration here");
-      std::remove(probe.c_str());
-    }
     const CapturedFrames frames =
         frames_dir.empty() ? read_frame_stream(stream_path, max_frames) : read_exr_frames(frames_dir, max_frames);
     check_frames(frames, rig, rig_path, blob, blob_path);

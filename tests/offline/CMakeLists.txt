@@ -52,3 +52,12 @@ target_compile_definitions(test_offline_temporal_tools PRIVATE MOCAP_DATA_DIR="$
                            MOCAP_TUNE_FILTER_EXE="$<TARGET_FILE:mocap-tune-filter>")
 add_dependencies(test_offline_temporal_tools mocap-train mocap-eval mocap-tune-filter)
 doctest_discover_tests(test_offline_temporal_tools)
+
+# mocap-refine-rig: a known calibration error recovered on rendered frames (a small protocol A
+# blob, half-resolution cameras), and the refusals of its library and command line.
+add_executable(test_refine_rig test_refine_rig.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_refine_rig PRIVATE mocap_offline mocap_offline_test_support doctest::doctest mocap_warnings)
+target_compile_definitions(test_refine_rig PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}"
+                           MOCAP_REFINE_RIG_EXE="$<TARGET_FILE:mocap-refine-rig>")
+add_dependencies(test_refine_rig mocap-refine-rig)
+doctest_discover_tests(test_refine_rig)
