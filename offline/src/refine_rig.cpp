@@ -25,6 +25,7 @@
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <random>
 #include <thread>
 
 #include "mocap/capacity.h"
@@ -42,6 +43,8 @@ namespace mocap::offline {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
+// The search's last step at full resolution, as a fraction of the first.
+constexpr double kLastStep = 0.004;
 
 // `count` indices spread evenly over 0..total-1 (all of them when count is 0 or not below total).
 std::vector<int32_t> spread(int32_t total, int32_t count) {
@@ -507,11 +510,10 @@ RefineResult refine_rig(const sim::Rig& rig, const BlobView& blob, const sim::Bo
       std::fprintf(stderr, "\n");
     }
   }
-  // Per axis (a_x, a_y, a_z in rad; t_x, t_y, t_z in m): the first step and the full-resolution
-  // level's last. One pixel at 600 px focal length and 3 m is about 0.1° of roll at the
-  // silhouette's edge and 5 mm of shift; the orbit and the depth move it far less.
+  // Per axis (a_x, a_y, a_z in rad; t_x, t_y, t_z in m), the first step; the full-resolution
+  // level ends at kLastStep of it. One pixel at 600 px focal length and 3 m is about 0.1° of roll
+  // at the silhouette's edge and 5 mm of shift; the orbit and the depth move it far less.
   const std::array<double, 6> first_step = {1.0 * kDeg, 1.0 * kDeg, 0.5 * kDeg, 0.016, 0.016, 0.032};
-  const std::array<double, 6> last_step = {0.004 * kDeg, 0.004 * kDeg, 0.002 * kDeg, 0.0001, 0.0001, 0.0002};
   struct LevelPlan {
     int32_t scale, frames;
   };
@@ -543,13 +545,11 @@ RefineResult refine_rig(const sim::Rig& rig, const BlobView& blob, const sim::Bo
       scorer.set_level(&level);
       // Steps: from the first (or, in later rounds and levels, 32 times the last) down to the
       // level's last, which is the full resolution's times the scale.
-      std::vector<std::array<double, 6>> step(mc);
-      std::array<double, 6> min_step{};
-      for (size_t i = 0; i < 6; ++i) {
-        min_step[i] = last_step[i] * plan.scale;
-        const double start = l == 0 && round == 0 ? first_step[i] : 32 * min_step[i];
-        for (size_t c = 0; c < mc; ++c) step[c][i] = start;
-      }
+      // One step per camera, in units of first_step on every axis: from 1 (or, in later rounds and
+      // levels, 32 times the last) down to the level's last, the full resolution's times the scale.
+      const double min_step = kLastStep * plan.scale;
+      const double max_step = l == 0 && round == 0 ? 1.0 : 32 * min_step;
+      std::vector<double> step(mc, max_step);
       std::vector<Agreement> current(mc);
       std::vector<bool> done(mc, false);
       std::vector<std::array<double, 6>> momentum(mc, std::array<double, 6>{});
@@ -566,10 +566,21 @@ RefineResult refine_rig(const sim::Rig& rig, const BlobView& blob, const sim::Bo
         std::vector<std::vector<std::array<double, 6>>> points(mc);
         for (size_t c = 0; c < mc; ++c) {
           if (done[c]) continue;
-          for (size_t i = 0; i < 6; ++i)
+          // The poll directions: the axes first, then a random orthonormal basis each iteration,
+          // so that no valley stays oblique to every direction tried (mesh adaptive direct search).
+          Eigen::Matrix<double, 6, 6> basis = Eigen::Matrix<double, 6, 6>::Identity();
+          if (iteration > 1) {
+            std::mt19937_64 rng(0x5eed + 1000003 * c + static_cast<uint64_t>(iteration) + 7919 * static_cast<uint64_t>(l + 10 * round));
+            std::normal_distribution<double> normal;
+            Eigen::Matrix<double, 6, 6> random;
+            for (int r = 0; r < 6; ++r)
+              for (int k = 0; k < 6; ++k) random(r, k) = normal(rng);
+            basis = Eigen::HouseholderQR<Eigen::Matrix<double, 6, 6>>(random).householderQ();
+          }
+          for (int j = 0; j < 6; ++j)
             for (const double sign : {1.0, -1.0}) {
               std::array<double, 6> y = x[c];
-              y[i] += sign * step[c][i];
+              for (size_t i = 0; i < 6; ++i) y[i] += sign * step[c] * first_step[i] * basis(static_cast<int>(i), j);
               points[c].push_back(y);
             }
           // Along the recent moves, once and twice: a valley the axes cross obliquely is
@@ -599,16 +610,8 @@ RefineResult refine_rig(const sim::Rig& rig, const BlobView& blob, const sim::Bo
             current[c] = a[c][static_cast<size_t>(best)];
             correction[c] = correction_of(x[c], pivot[c]);
           }
-          for (size_t i = 0; i < 6; ++i) {
-            const bool helped = a[c][2 * i].xor_px < before || a[c][2 * i + 1].xor_px < before;
-            if (best >= 0 && static_cast<size_t>(best) / 2 == i)
-              step[c][i] = std::min(2 * step[c][i], std::max(first_step[i], 32 * min_step[i]));
-            else if (!helped)
-              step[c][i] /= 2;
-          }
-          bool small = true;
-          for (size_t i = 0; i < 6; ++i) small = small && step[c][i] <= min_step[i];
-          done[c] = small;
+          step[c] = best >= 0 ? std::min(2 * step[c], max_step) : step[c] / 2;
+          done[c] = step[c] < min_step;
           all_done = all_done && done[c];
         }
         if (options.progress) {
@@ -617,8 +620,7 @@ RefineResult refine_rig(const sim::Rig& rig, const BlobView& blob, const sim::Bo
           // ETA: halvings left on the slowest camera's largest step, at this iteration's pace.
           double halvings = 0;
           for (size_t c = 0; c < mc; ++c)
-            if (!done[c])
-              for (size_t i = 0; i < 6; ++i) halvings = std::max(halvings, std::log2(step[c][i] / min_step[i]));
+            if (!done[c]) halvings = std::max(halvings, std::log2(step[c] / min_step));
           std::string line;
           char buf[160];
           for (size_t c = 0; c < mc; ++c) {
