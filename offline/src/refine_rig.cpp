@@ -6,11 +6,12 @@
 // while t shifts and scales it: the axes of the search are then nearly independent, where a
 // rotation about the camera centre and a sideways move shift the silhouette alike.
 //
-// The search is a compass search per camera, all cameras at once: each iteration renders ±step on
-// every axis over the level's frames, moves to the best candidate if it lowers the XOR count,
-// grows the step of the axis that won and halves the steps of the axes where neither direction
-// helped, until every step is below the level's smallest. Levels go from a quarter of the
-// resolution on a few frames to the full resolution on all of them.
+// The search is a direct search per camera, all cameras at once: each iteration renders ± one
+// step along six directions (the axes first, then a random orthonormal basis each iteration, so
+// that no valley stays oblique to every direction tried) and along the recent moves, over the
+// level's frames; it moves to the candidate with the fewest XOR pixels if that lowers the count
+// and doubles the step, or else halves it, until the step is below the level's last. Levels go
+// from a quarter of the resolution on a few frames to the full resolution on all of them.
 //
 // Later rounds estimate the poses again from the captured masks mapped into the believed cameras
 // (the corrections' homography through the plane of the pivot, perpendicular to the optical axis):

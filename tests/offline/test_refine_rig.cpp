@@ -11,6 +11,8 @@
 #include "mocap/offline/refine_rig.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/sim/error.h"
+#include "mocap/sim/exr.h"
+#include "mocap/sim/frame_stream_writer.h"
 #include "mocap/sim/noise.h"
 #include "mocap/sim/pose_set.h"
 #include "mocap/sim/renderer.h"
@@ -114,6 +116,51 @@ TEST_SUITE("refine_rig") {
       CHECK(deg < deg_before);
       CHECK(result.cameras[c].iou_after > result.cameras[c].iou_before);
     }
+  }
+
+  TEST_CASE("frames read from EXR files and from a frame stream are the masks that were written") {
+    Fixture& f = fixture();
+    const CapturedFrames frames = f.capture(f.believed, "left-arm-motion:5:3");
+    const std::string dir = "/tmp/mocap_test_refine_rig_exr";
+    const std::string stream_path = "/tmp/mocap_test_refine_rig.stream";
+    std::system(("rm -rf " + dir + " && mkdir -p " + dir).c_str());
+    {
+      sim::FrameStreamWriter stream(stream_path, f.believed.cameras);
+      for (int32_t i = 0; i < frames.frames(); ++i) {
+        std::vector<sim::CameraImage> images(f.believed.cameras.size());
+        for (size_t c = 0; c < images.size(); ++c) {
+          images[c].width_px = frames.width_px[c];
+          images[c].height_px = frames.height_px[c];
+          images[c].mask = frames.masks[static_cast<size_t>(i)][c];
+          sim::ExrFrame exr;
+          exr.camera = f.believed.cameras[c];
+          exr.image = images[c];
+          sim::write_exr(sim::exr_frame_path(dir, i, c), exr);
+        }
+        stream.write(static_cast<uint64_t>(i), 0, {1.0f, 2.0f, 3.0f}, images);
+      }
+      stream.finish();
+    }
+    // At most 3 of the 5 frames, spread evenly: frames 0, 1 and 3.
+    for (const CapturedFrames& read : {read_exr_frames(dir, 3), read_frame_stream(stream_path, 3)}) {
+      CAPTURE(read.source);
+      REQUIRE(read.frames() == 3);
+      REQUIRE(read.cameras == 2);
+      CHECK(read.width_px == frames.width_px);
+      CHECK(read.height_px == frames.height_px);
+      const int32_t expected[] = {0, 1, 3};
+      for (int32_t i = 0; i < 3; ++i)
+        for (size_t c = 0; c < 2; ++c) {
+          const std::vector<uint8_t>& a = read.masks[static_cast<size_t>(i)][c];
+          const std::vector<uint8_t>& b = frames.masks[static_cast<size_t>(expected[i])][c];
+          REQUIRE(a.size() == b.size());
+          bool same = true;
+          for (size_t p = 0; p < a.size(); ++p) same = same && ((a[p] != 0) == (b[p] != 0));
+          CHECK(same);
+        }
+    }
+    std::system(("rm -rf " + dir).c_str());
+    std::remove(stream_path.c_str());
   }
 
   TEST_CASE("frames of another size or camera count than the rig's are refused with the numbers") {

@@ -3,6 +3,9 @@
 // (its default method), rendered with Embree through the believed cameras moved by a candidate
 // correction, and the correction that makes the rendered silhouettes agree best with the captured
 // ones (the fewest pixels in their XOR, at full resolution in the end) is kept, per camera.
+// Pixels where a limb that moves with the estimated joints is rendered are left out of the counts
+// (and of the IoU reported): a wrong limb estimate would pull the camera; the rest of the body
+// stands as in training and shows the camera's pose.
 //
 // The gauge: silhouettes place a camera only relative to the actor. The actor is taken to stand
 // where training put it (the rig's centre spot, facing +Z: the root of the training poses, which
