@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "mocap/sim/error.h"
 #include "mocap/sim/skeleton.h"
 
 namespace mocap::offline {
@@ -104,6 +105,15 @@ sim::Rig rig_from_blob(const BlobView& blob, const std::string& source_path) {
     rig.cameras.push_back(cam);
   }
   return rig;
+}
+
+BlobView open_blob_file(const std::string& path, MappedFile& file) {
+  char message[160];
+  if (const Status s = file.open(path.c_str()); !s.ok()) throw sim::error_at(path, 0, s.format(message, sizeof message));
+  BlobView blob;
+  if (const Status s = open_blob(file.data(), file.size(), blob); !s.ok())
+    throw sim::error_at(path, 0, s.format(message, sizeof message));
+  return blob;
 }
 
 }  // namespace mocap::offline

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "mocap/blob.h"
+#include "mocap/offline/model_blob.h"
 #include "mocap/offline/refine_rig.h"
 #include "mocap/offline/report_file.h"
 #include "mocap/sim/body.h"
@@ -54,15 +55,7 @@ int main(int argc, char** argv) {
     }
     const sim::Rig rig = sim::load_rig(rig_path);
     MappedFile file;
-    if (const Status s = file.open(blob_path.c_str()); !s.ok()) {
-      char m[160];
-      throw sim::error_at(blob_path, 0, s.format(m, sizeof m));
-    }
-    BlobView blob;
-    if (const Status s = open_blob(file.data(), file.size(), blob); !s.ok()) {
-      char m[160];
-      throw sim::error_at(blob_path, 0, s.format(m, sizeof m));
-    }
+    const BlobView blob = open_blob_file(blob_path, file);
     const sim::Rig truth = truth_path.empty() ? sim::Rig{} : sim::load_rig(truth_path);
     if (!truth_path.empty() && truth.cameras.size() != rig.cameras.size())
       throw sim::error_at(truth_path, 0, std::to_string(truth.cameras.size()) + " cameras, but the rig " + rig_path +

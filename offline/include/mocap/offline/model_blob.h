@@ -33,4 +33,8 @@ RenderSetOptions blob_preprocessing(const ModelView& model);
 /// with the rig the blob was trained for. `source_path` names the blob in the rig's messages.
 sim::Rig rig_from_blob(const BlobView& blob, const std::string& source_path);
 
+/// Maps the blob file `path` into `file` and validates it (open_blob). Throws mocap::sim::Error
+/// "PATH: status" when it cannot be read or is not a valid blob. The view points into `file`.
+BlobView open_blob_file(const std::string& path, MappedFile& file);
+
 }  // namespace mocap::offline
