@@ -58,6 +58,6 @@ doctest_discover_tests(test_offline_temporal_tools)
 add_executable(test_refine_rig test_refine_rig.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
 target_link_libraries(test_refine_rig PRIVATE mocap_offline mocap_offline_test_support doctest::doctest mocap_warnings)
 target_compile_definitions(test_refine_rig PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}"
-                           MOCAP_REFINE_RIG_EXE="$<TARGET_FILE:mocap-refine-rig>")
-add_dependencies(test_refine_rig mocap-refine-rig)
+                           MOCAP_REFINE_RIG_EXE="$<TARGET_FILE:mocap-refine-rig>" MOCAP_SIM_EXE="$<TARGET_FILE:mocap-sim>")
+add_dependencies(test_refine_rig mocap-refine-rig mocap-sim)
 doctest_discover_tests(test_refine_rig)

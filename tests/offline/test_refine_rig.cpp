@@ -227,4 +227,26 @@ TEST_SUITE("refine_rig") {
     CHECK_FALSE(std::ifstream(out + ".partial").good());
     std::remove(blob_path.c_str());
   }
+
+  TEST_CASE("mocap-sim --rendered-rig writes the jittered cameras it rendered with, in the rig file's format") {
+    const std::string out = "/tmp/mocap_test_refine_rig_rendered.toml";
+    const std::string rig_path = MOCAP_DATA_DIR "/rigs/paper_2cam.toml";
+    const std::string command = std::string(MOCAP_SIM_EXE) + " --rig " + rig_path +
+                                " --poses left-arm:1:1 --noise jitter_deg=2,jitter_mm=20,seed=9 --png /tmp/mocap_test_refine_rig.png"
+                                " --rendered-rig " + out + " --quiet > /dev/null";
+    REQUIRE(std::system(command.c_str()) == 0);
+    const sim::Rig believed = sim::load_rig(rig_path);
+    const sim::Rig rendered = sim::load_rig(out);
+    REQUIRE(rendered.cameras.size() == believed.cameras.size());
+    for (size_t c = 0; c < believed.cameras.size(); ++c) {
+      std::mt19937_64 rng = sim::noise_rng(9, ~uint64_t{0}, c);
+      const sim::Camera truth = sim::jitter_camera(believed.cameras[c], 2.0, 20.0, rng);
+      const auto [deg, mm] = camera_error(rendered.cameras[c], truth);
+      CHECK(deg < 1e-9);
+      CHECK(mm < 1e-9);
+      CHECK(rendered.cameras[c].name == believed.cameras[c].name);
+    }
+    std::remove(out.c_str());
+    std::remove("/tmp/mocap_test_refine_rig.png");
+  }
 }
