@@ -257,6 +257,9 @@ std::vector<std::vector<Eigen::Vector3f>> estimate_poses(const BlobView& blob, c
                                                          const std::vector<std::vector<std::vector<uint8_t>>>& masks,
                                                          const std::vector<int32_t>& width, const std::vector<int32_t>& height,
                                                          std::vector<int32_t>& used) {
+  if (blob.model.pose_encoding != kPoseEncodingRot6d)
+    throw sim::Error("blob pose_encoding = " + std::to_string(blob.model.pose_encoding) +
+                     ": the refinement renders joint rotations, which only the 6-D encoding gives");
   std::vector<int32_t> joints;
   for (int32_t j = 0; j < blob.joint_count; ++j)
     if (blob.joints[j].active) joints.push_back(body.skeleton.require(blob.joints[j].name, "the blob's skeleton"));
