@@ -7,8 +7,9 @@
 // rotation about the camera centre and a sideways move shift the silhouette alike.
 //
 // The search is a direct search per camera, all cameras at once: each iteration renders ± one
-// step along six directions (the axes first, then a random orthonormal basis each iteration, so
-// that no valley stays oblique to every direction tried) and along the recent moves, over the
+// and ± three steps along six directions (the axes first, then a random orthonormal basis each
+// iteration, so that no valley stays oblique to every direction tried; the longer steps get over
+// the small bumps a pixel grid leaves in the counts) and along the recent moves, over the
 // level's frames; it moves to the candidate with the fewest XOR pixels if that lowers the count
 // and doubles the step, or else halves it, until the step is below the level's last. Levels go
 // from a quarter of the resolution on a few frames to the full resolution on all of them.
@@ -582,7 +583,7 @@ RefineResult refine_rig(const sim::Rig& rig, const BlobView& blob, const sim::Bo
             basis = Eigen::HouseholderQR<Eigen::Matrix<double, 6, 6>>(random).householderQ();
           }
           for (int j = 0; j < 6; ++j)
-            for (const double sign : {1.0, -1.0}) {
+            for (const double sign : {1.0, -1.0, 3.0, -3.0}) {
               std::array<double, 6> y = x[c];
               for (size_t i = 0; i < 6; ++i) y[i] += sign * step[c] * first_step[i] * basis(static_cast<int>(i), j);
               points[c].push_back(y);
