@@ -67,3 +67,12 @@ add_executable(test_root_zero_alloc test_root_zero_allocation.cpp $<TARGET_OBJEC
 target_link_libraries(test_root_zero_alloc PRIVATE mocap_offline mocap_alloc_counter doctest::doctest mocap_warnings)
 target_compile_definitions(test_root_zero_alloc PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
 doctest_discover_tests(test_root_zero_alloc)
+
+# mocap-refine-rig: a known calibration error recovered on rendered frames (a small protocol A
+# blob, half-resolution cameras), and the refusals of its library and command line.
+add_executable(test_refine_rig test_refine_rig.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_refine_rig PRIVATE mocap_offline mocap_offline_test_support doctest::doctest mocap_warnings)
+target_compile_definitions(test_refine_rig PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}"
+                           MOCAP_REFINE_RIG_EXE="$<TARGET_FILE:mocap-refine-rig>" MOCAP_SIM_EXE="$<TARGET_FILE:mocap-sim>")
+add_dependencies(test_refine_rig mocap-refine-rig mocap-sim)
+doctest_discover_tests(test_refine_rig)

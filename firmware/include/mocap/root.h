@@ -1,4 +1,4 @@
-// The actor's root (DESIGN §4): where the pelvis is in the rig's world (metres) and which way the
+// The actor's root (DESIGN §4.10): where the pelvis is in the rig's world (metres) and which way the
 // actor faces (yaw about +Y; 0 = facing +Z, positive turns +Z towards +X), from the m silhouettes
 // and the calibrated cameras (BlobCamera).
 //
