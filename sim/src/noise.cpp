@@ -1,9 +1,9 @@
 #include <mocap/sim/error.h>
+#include <mocap/sim/key_numbers.h>
 #include <mocap/sim/noise.h>
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 namespace mocap::sim {
 namespace {
@@ -71,21 +71,10 @@ void grow(std::vector<uint8_t>& mask, int32_t width, int32_t height, int32_t rad
 NoiseSpec parse_noise_spec(const std::string& text) {
   NoiseSpec spec;
   if (text.empty() || text == "none") return spec;
-  std::istringstream stream(text);
-  std::string item;
   const auto fail = [&](const std::string& what) { return Error("noise '" + text + "': " + what); };
-  while (std::getline(stream, item, ',')) {
-    const size_t eq = item.find('=');
-    if (eq == std::string::npos) throw fail("expected key=value, found '" + item + "'");
-    const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
-    double number = 0;
-    try {
-      size_t used = 0;
-      number = std::stod(value, &used);
-      if (used != value.size()) throw std::invalid_argument(value);
-    } catch (const std::exception&) {
-      throw fail("'" + key + "' needs a number, found '" + value + "'");
-    }
+  for (const KeyNumber& item : parse_key_numbers(text, "noise")) {
+    const std::string& key = item.key;
+    const double number = item.number;
     const auto whole = [&](double lo) {
       if (number < lo || number != std::floor(number) || number > 1e9) {
         throw fail("'" + key + "' needs a whole number >= " + std::to_string(static_cast<int>(lo)));

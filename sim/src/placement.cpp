@@ -1,9 +1,9 @@
 #include <mocap/sim/error.h>
+#include <mocap/sim/key_numbers.h>
 #include <mocap/sim/placement.h>
 
 #include <cmath>
 #include <random>
-#include <sstream>
 
 namespace mocap::sim {
 namespace {
@@ -16,20 +16,10 @@ PlacementSpec parse_placement(const std::string& text) {
   if (text.empty() || text == "none") return spec;
   const auto fail = [&](const std::string& what) { return Error("placement '" + text + "': " + what); };
   bool has_area = false, has_xz = false, has_seed = false;
-  std::istringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ',')) {
-    const size_t eq = item.find('=');
-    if (eq == std::string::npos) throw fail("expected key=value, found '" + item + "'");
-    const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
-    double number = 0;
-    try {
-      size_t used = 0;
-      number = std::stod(value, &used);
-      if (used != value.size() || !std::isfinite(number)) throw std::invalid_argument(value);
-    } catch (const std::exception&) {
-      throw fail("'" + key + "' needs a number, found '" + value + "'");
-    }
+  for (const KeyNumber& item : parse_key_numbers(text, "placement")) {
+    const std::string& key = item.key;
+    const std::string& value = item.value;
+    const double number = item.number;
     if (key == "x") {
       spec.x_m = number, has_xz = true;
     } else if (key == "z") {
