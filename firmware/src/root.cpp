@@ -70,12 +70,14 @@ int64_t status_value(double v) { return static_cast<int64_t>(v < -1e15 ? -1e15 :
 
 double wrap_angle(double a) { return std::remainder(a, 2 * 3.14159265358979323846); }
 
-}  // namespace
-
-bool project_to_pixel(const BlobCamera& camera, const double* point_world, double* pixel) {
-  const CameraGeometry g = geometry_of(camera);
+// A world point's pixel in a camera (distortion applied) and its camera-frame point. False (pixel
+// untouched) for a point behind the camera.
+bool project_point(const CameraGeometry& g, const BlobCamera& camera, const double* point_world, double* pixel,
+                   double* camera_point_out) {
   double p[3];
   camera_point(g, point_world, p);
+  if (camera_point_out != nullptr)
+    for (int i = 0; i < 3; ++i) camera_point_out[i] = p[i];
   if (!(p[2] > 1e-9)) return false;
   double xd = 0, yd = 0;
   distort(camera.distortions, p[0] / p[2], p[1] / p[2], xd, yd);
@@ -84,15 +86,15 @@ bool project_to_pixel(const BlobCamera& camera, const double* point_world, doubl
   return true;
 }
 
+}  // namespace
+
 Status root_crop(const BlobCamera& camera, int32_t camera_index, const PixelBox& trained_crop, const BlobRoot& root,
                  const float* anchor_m, PixelBox& out) {
   const CameraGeometry g = geometry_of(camera);
   const double reference[3] = {root.crop_anchor_m[0], root.crop_anchor_m[1], root.crop_anchor_m[2]};
   const double anchor[3] = {anchor_m[0], root.crop_anchor_m[1], anchor_m[1]};
   double p_reference[2], p_anchor[2], c_reference[3], c_anchor[3];
-  camera_point(g, reference, c_reference);
-  camera_point(g, anchor, c_anchor);
-  if (!project_to_pixel(camera, reference, p_reference) || !project_to_pixel(camera, anchor, p_anchor) ||
+  if (!project_point(g, camera, reference, p_reference, c_reference) || !project_point(g, camera, anchor, p_anchor, c_anchor) ||
       !(c_anchor[2] > 0.1))
     return make_status(StatusCode::kBadValue, "root crop (camera)", camera_index, -1);
   const double scale = c_reference[2] / c_anchor[2];
@@ -158,8 +160,8 @@ Status measure_root(const FrameView* frames, int32_t m, const BlobCamera* camera
       const FrameView& f = frames[c];
       const double high[3] = {x, root.band_high_m, z}, low[3] = {x, root.band_low_m, z}, mid[3] = {x, band_mid, z};
       double p_high[2], p_low[2], p_mid[2], depth_point[3];
-      camera_point(geometry[c], mid, depth_point);
-      if (!project_to_pixel(cam, high, p_high) || !project_to_pixel(cam, low, p_low) || !project_to_pixel(cam, mid, p_mid))
+      if (!project_point(geometry[c], cam, high, p_high, nullptr) || !project_point(geometry[c], cam, low, p_low, nullptr) ||
+          !project_point(geometry[c], cam, mid, p_mid, depth_point))
         return make_status(StatusCode::kBadValue, "root band (camera)", c, -1);
       // Wide enough for the legs anywhere in the trained area: the arms never reach the band's rows.
       const double half = (kLegsHalfWidthM + root.area_half_m[0] + root.area_half_m[1] + root.area_margin_m) *

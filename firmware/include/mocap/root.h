@@ -72,8 +72,4 @@ void root_yaw_features(const RootMeasurement& measurement, float* features);
 [[nodiscard]] Status root_crop(const BlobCamera& camera, int32_t camera_index, const PixelBox& trained_crop,
                                const BlobRoot& root, const float* anchor_m, PixelBox& out);
 
-/// A world point's pixel in a blob camera (distortion applied). False (pixel untouched) for a point
-/// behind the camera.
-bool project_to_pixel(const BlobCamera& camera, const double* point_world, double* pixel);
-
 }  // namespace mocap
