@@ -1,7 +1,7 @@
 # Benchmarks: separate executables printing JSON, not timed tests.
 # bench_estimator (fwcore): frame → pose latency of the firmware core, scan bandwidth.
 add_executable(bench_estimator bench_estimator.cpp)
-target_link_libraries(bench_estimator PRIVATE mocap_firmware_test_support mocap_warnings)
+target_link_libraries(bench_estimator PRIVATE mocap_firmware_test_support mocap_runtime mocap_warnings)
 
 # bench_lle* (offline): trainer numerics stage times; bench_lle_sklearn.sh: the sklearn speed run.
 if(NOT MOCAP_FIRMWARE_ONLY)

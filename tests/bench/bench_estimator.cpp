@@ -17,6 +17,10 @@
 //                       the scans see real silhouettes; p50_us etc. time both, preprocess_p50_us
 //                       the first alone
 //     --pool4-candidates N  with --blob: the 4×4 level's candidates of the default part-knn run
+//     --stream FILE     with --blob: frame sets from a frame stream (mocap-sim --stream) instead of
+//                       drawn masks, timed through the run-time path Estimator::estimate (the root's
+//                       measurement, crops that follow it, preprocessing, the scans) per method; beside
+//                       it, on the same frames, the root stage alone and the scans alone
 //
 // Training images are random bits: without pruning the scan's cost does not depend on their
 // content. One more configuration (n = 20k, m = 2, "bars") trains on drawn bar silhouettes, where
@@ -28,9 +32,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fcntl.h>
 #include <memory>
 #include <random>
 #include <string>
+#include <unistd.h>
 #include <vector>
 
 #include "blob_writer.h"
@@ -38,6 +44,8 @@
 #include "mocap/knn.h"
 #include "mocap/popcount.h"
 #include "mocap/preprocess.h"
+#include "mocap/root.h"
+#include "mocap/runtime/camera.h"
 #include "mocap/statistics.h"
 #include "synthetic_model.h"
 
@@ -229,13 +237,123 @@ double load_average() {
 Estimator g_estimator;  // static, as the Estimator header asks
 Estimate g_estimate;
 
+// Every frame set of a frame stream, masks copied out (camera order).
+struct StreamFrames {
+  int32_t m = 0;
+  int32_t width[kMaxCameras] = {}, height[kMaxCameras] = {};
+  std::vector<std::vector<uint8_t>> masks;  // per frame set, m masks back to back
+};
+
+bool read_stream(const std::string& path, StreamFrames& out) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) {
+    std::fprintf(stderr, "bench_estimator: %s: cannot open the frame stream\n", path.c_str());
+    return false;
+  }
+  StreamCameraSource source(fd, path.c_str());
+  bool ok = source.open();
+  if (ok) {
+    out.m = source.camera_count();
+    bool advance[kMaxCameras];
+    std::fill(advance, advance + kMaxCameras, true);
+    FrameSet set;
+    PullResult r;
+    while ((r = source.next_frames(advance, set)) == PullResult::kOk || r == PullResult::kInterrupted) {
+      if (r == PullResult::kInterrupted) continue;
+      std::vector<uint8_t> masks;
+      for (int32_t c = 0; c < out.m; ++c) {
+        const Frame& f = set.frames[c];
+        out.width[c] = f.width;
+        out.height[c] = f.height;
+        masks.insert(masks.end(), f.pixels, f.pixels + static_cast<size_t>(f.width) * f.height);
+      }
+      out.masks.push_back(std::move(masks));
+    }
+    ok = r == PullResult::kEnd && !out.masks.empty();
+  }
+  if (!ok) std::fprintf(stderr, "bench_estimator: %s\n", source.error()[0] ? source.error() : "the frame stream has no frame set");
+  ::close(fd);
+  return ok;
+}
+
+// The stream's frame sets through the run-time path, per method the blob allows, each frame
+// `repeats` times; beside it the root stage (measure_root + estimate_root) and the scans
+// (estimate_from_packed of the image the run-time path packed) alone. Prints one JSON object.
+int run_stream(const std::string& blob_path, const BlobView& view, const std::string& stream_path, int32_t frames) {
+  StreamFrames stream;
+  if (!read_stream(stream_path, stream)) return 1;
+  const ModelView& mv = view.model;
+  if (stream.m != mv.m) {
+    std::fprintf(stderr, "bench_estimator: %s: %d cameras; the blob has %d\n", stream_path.c_str(), stream.m, mv.m);
+    return 1;
+  }
+  const double load_start = load_average();
+  const int32_t sets = static_cast<int32_t>(stream.masks.size());
+  std::string methods_json;
+  int32_t failures = 0;
+  for (const EstimateMethod method : {EstimateMethod::kOutOfSample, EstimateMethod::kImageKnn, EstimateMethod::kPartKnn}) {
+    if (method == EstimateMethod::kPartKnn && mv.part_count == 0) continue;
+    if (method == EstimateMethod::kOutOfSample && mv.d == 0) continue;
+    EstimatorConfig config;
+    config.filter = false;
+    config.method = method;
+    if (!g_estimator.init(view, config).ok()) return 1;
+    std::vector<double> total_us, root_us, scan_us;
+    for (int32_t f = -20; f < frames; ++f) {  // 20 warm-up frames
+      const std::vector<uint8_t>& masks = stream.masks[static_cast<size_t>(f + 20) % static_cast<size_t>(sets)];
+      FrameView views[kMaxCameras];
+      size_t offset = 0;
+      for (int32_t c = 0; c < mv.m; ++c) {
+        views[c] = FrameView{masks.data() + offset, stream.width[c], stream.height[c], stream.width[c]};
+        offset += static_cast<size_t>(stream.width[c]) * stream.height[c];
+      }
+      const auto t0 = Clock::now();
+      const bool ok = g_estimator.estimate(views, mv.m, static_cast<uint64_t>(f + 21), 0, g_estimate).ok();
+      const auto t1 = Clock::now();
+      bool root_ok = true;
+      if (mv.root != nullptr) {
+        static RootMeasurement measurement;
+        static RootEstimate root;
+        root_ok = measure_root(views, mv.m, mv.cameras, *mv.root, config.threshold, measurement).ok() &&
+                  estimate_root(measurement, *mv.root, root).ok();
+      }
+      const auto t2 = Clock::now();
+      static uint64_t packed[kMaxWordsPerImage];
+      std::copy(g_estimator.packed(), g_estimator.packed() + mv.words_per_image, packed);
+      const auto t3 = Clock::now();
+      const bool scan_ok = g_estimator.estimate_from_packed(packed, mv.words_per_image, method, -1, g_estimate).ok();
+      const auto t4 = Clock::now();
+      if (!ok || !root_ok || !scan_ok) ++failures;
+      if (f < 0) continue;
+      total_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+      root_us.push_back(std::chrono::duration<double, std::micro>(t2 - t1).count());
+      scan_us.push_back(std::chrono::duration<double, std::micro>(t4 - t3).count());
+    }
+    const double max_us = *std::max_element(total_us.begin(), total_us.end());
+    char entry[384];
+    std::snprintf(entry, sizeof entry,
+                  "%s{\"method\": \"%s\", \"p50_us\": %.1f, \"p99_us\": %.1f, \"max_us\": %.1f, "
+                  "\"root_p50_us\": %.1f, \"root_p99_us\": %.1f, \"scan_p50_us\": %.1f, \"scan_p99_us\": %.1f}",
+                  methods_json.empty() ? "" : ", ", estimate_method_name(method), percentile_of(total_us, 0.5),
+                  percentile_of(total_us, 0.99), max_us, mv.root ? percentile_of(root_us, 0.5) : 0.0,
+                  mv.root ? percentile_of(root_us, 0.99) : 0.0, percentile_of(scan_us, 0.5), percentile_of(scan_us, 0.99));
+    methods_json += entry;
+  }
+  std::printf("{\"benchmark\": \"bench_estimator\", \"blob\": \"%s\", \"stream\": \"%s\", \"frame_sets\": %d, "
+              "\"n\": %d, \"m\": %d, \"width\": %d, \"height\": %d, \"root\": %s, \"frames\": %d, \"popcount_backend\": \"%s\", "
+              "\"methods\": [%s], \"failures\": %d, \"load_average_1min_at_start\": %.2f, \"load_average_1min_at_end\": %.2f}\n",
+              blob_path.c_str(), stream_path.c_str(), sets, mv.n, mv.m, stream.width[0], stream.height[0],
+              mv.root ? "true" : "false", frames, popcount_backend(), methods_json.c_str(), failures, load_start, load_average());
+  return failures == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int32_t frames = 1000;
   bool quick = false;
   int32_t count_frames = -1;
-  std::string blob_path;
+  std::string blob_path, stream_path;
   int32_t pool4_candidates = EstimatorConfig{}.pool4_candidates;  // --blob runs: the default part-knn run's 4x4 count
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -243,9 +361,10 @@ int main(int argc, char** argv) {
     else if (arg == "--quick") quick = true;
     else if (arg == "--count-frames" && i + 1 < argc) count_frames = std::atoi(argv[++i]);
     else if (arg == "--blob" && i + 1 < argc) blob_path = argv[++i];
+    else if (arg == "--stream" && i + 1 < argc) stream_path = argv[++i];
     else if (arg == "--pool4-candidates" && i + 1 < argc) pool4_candidates = std::atoi(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--frames N] [--quick] [--count-frames N] [--blob FILE [--pool4-candidates N]]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--frames N] [--quick] [--count-frames N] [--blob FILE [--pool4-candidates N] [--stream FILE]]\n", argv[0]);
       return 2;
     }
   }
@@ -262,6 +381,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "bench_estimator: %s: %s\n", blob_path.c_str(), st.format(msg, sizeof msg));
       return 1;
     }
+    if (!stream_path.empty()) return run_stream(blob_path, view, stream_path, frames);
     EstimatorConfig config;
     config.filter = false;
     config.method = Estimator::default_method(view);
