@@ -311,10 +311,20 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
     for (uint32_t f = features; f < static_cast<uint32_t>(kBlobRootMaxYawFeatures); ++f)
       if (root->yaw_coefficients[f] != 0.0f)
         return make_status(StatusCode::kNonzeroReserved, "root.yaw_coefficients (unused)", f);
-    if (root->crops_follow_root > 1)
-      return make_status(StatusCode::kBadValue, "root.crops_follow_root", root->crops_follow_root, 1);
-    if (root->crops_follow_root == 1 && !view.model.fixed_crop)
-      return make_status(StatusCode::kBadValue, "root.crops_follow_root (without fixed crops)", 1, 0);
+    const uint32_t max_follow = h.format_version < 5 ? 1 : 2;
+    if (root->crops_follow_root > max_follow)
+      return make_status(StatusCode::kBadValue, "root.crops_follow_root", root->crops_follow_root, max_follow);
+    if (root->crops_follow_root != 0 && !view.model.fixed_crop)
+      return make_status(StatusCode::kBadValue, "root.crops_follow_root (without fixed crops)", root->crops_follow_root, 0);
+    bad = first_non_finite(root->foot_height_m, kBlobRootMaxCameras);
+    if (bad >= 0) return make_status(StatusCode::kNotFinite, "root.foot_height_m", bad);
+    for (int32_t c = 0; c < kBlobRootMaxCameras; ++c) {
+      const bool used = root->crops_follow_root == 2 && c < static_cast<int32_t>(h.m);
+      if (!used && root->foot_height_m[c] != 0.0f)
+        return make_status(StatusCode::kNonzeroReserved, "root.foot_height_m (unused)", c);
+      if (used && !(std::fabs(root->foot_height_m[c]) <= 10.0f))
+        return make_status(StatusCode::kBadValue, "root.foot_height_m (mm)", static_cast<int64_t>(root->foot_height_m[c] * 1e3f), 10000);
+    }
     if (!all_zero(root->reserved))
       return make_status(StatusCode::kNonzeroReserved, "root.reserved",
                          static_cast<int64_t>(offsets[10] + offsetof(BlobRoot, reserved)));

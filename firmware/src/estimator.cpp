@@ -190,7 +190,8 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
   for (int32_t cam = 0; cam < m; ++cam) {
     PixelBox followed;
     if (follow) {
-      const Status st = root_crop(model_.cameras[cam], cam, model_.crop[cam], *model_.root, root_measurement_.anchor_m[cam], followed);
+      const Status st = root_crop(model_.cameras[cam], cam, model_.crop[cam], *model_.root, root_measurement_.anchor_m[cam],
+                                  root_measurement_.foot_row_px[cam], followed);
       if (!st.ok()) return out.status = st;
     }
     const Status st = preprocess_tile(frames[cam], config_.threshold, tiles_[cam], nullptr,

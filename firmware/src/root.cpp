@@ -11,6 +11,8 @@ constexpr int32_t kPasses = 4;             // band placement passes: the first o
 constexpr int32_t kUndistortIterations = 20;
 constexpr int32_t kMinBandRows = 4;        // fewer visible band rows: the camera cannot say
 constexpr double kLegsHalfWidthM = 0.45;   // half-width of the column window around the legs' projection
+constexpr int32_t kMinFootPixels = 2;      // a row with fewer person pixels in the legs' columns is below the feet
+constexpr int32_t kFootHeightIterations = 60;
 
 struct CameraGeometry {
   double r[9];       // rotation of camera_from_world, row-major
@@ -89,7 +91,9 @@ bool project_point(const CameraGeometry& g, const BlobCamera& camera, const doub
 }  // namespace
 
 Status root_crop(const BlobCamera& camera, int32_t camera_index, const PixelBox& trained_crop, const BlobRoot& root,
-                 const float* anchor_m, PixelBox& out) {
+                 const float* anchor_m, float foot_row_px, PixelBox& out) {
+  if (camera_index < 0 || camera_index >= kBlobRootMaxCameras)
+    return make_status(StatusCode::kBadValue, "root crop (camera)", camera_index, kBlobRootMaxCameras - 1);
   const CameraGeometry g = geometry_of(camera);
   const double reference[3] = {root.crop_anchor_m[0], root.crop_anchor_m[1], root.crop_anchor_m[2]};
   const double anchor[3] = {anchor_m[0], root.crop_anchor_m[1], anchor_m[1]};
@@ -97,11 +101,21 @@ Status root_crop(const BlobCamera& camera, int32_t camera_index, const PixelBox&
   if (!project_point(g, camera, reference, p_reference, c_reference) || !project_point(g, camera, anchor, p_anchor, c_anchor) ||
       !(c_anchor[2] > 0.1))
     return make_status(StatusCode::kBadValue, "root crop (camera)", camera_index, -1);
+  // The feet's row against the calibration's: what the camera's tilt off its calibration moves.
+  double shift_y = 0;
+  if (root.crops_follow_root == 2 && foot_row_px >= 0) {
+    const double foot[3] = {anchor_m[0], root.foot_height_m[camera_index], anchor_m[1]};
+    double p_foot[2];
+    if (!project_point(g, camera, foot, p_foot, nullptr) || !std::isfinite(p_foot[1]))
+      return make_status(StatusCode::kBadValue, "root crop (camera)", camera_index, -1);
+    // Whole rows: the feet's row is a whole row, so on the spot the crop was cut for it stays put.
+    shift_y = std::round(foot_row_px - p_foot[1]);
+  }
   const double scale = c_reference[2] / c_anchor[2];
   // Pixel edges (x0 - 0.5 .. x1 + 0.5) move, so the crop's size scales exactly with the depth ratio.
   const auto place = [&](double edge, int axis) { return p_anchor[axis] + scale * (edge - p_reference[axis]); };
   const double x0 = place(trained_crop.x0 - 0.5, 0), x1 = place(trained_crop.x1 + 0.5, 0);
-  const double y0 = place(trained_crop.y0 - 0.5, 1), y1 = place(trained_crop.y1 + 0.5, 1);
+  const double y0 = place(trained_crop.y0 - 0.5, 1) + shift_y, y1 = place(trained_crop.y1 + 0.5, 1) + shift_y;
   int32_t ex1 = 0, ey1 = 0;
   if (!pixel_index(x0 + 0.5, false, out.x0) || !pixel_index(y0 + 0.5, false, out.y0) || !pixel_index(x1 + 0.5, false, ex1) ||
       !pixel_index(y1 + 0.5, false, ey1))
@@ -119,6 +133,31 @@ Status root_crop(const BlobCamera& camera, int32_t camera_index, const PixelBox&
   if (out.x1 < out.x0 || out.y1 < out.y0) return make_status(StatusCode::kBadValue, "root crop (camera)", camera_index, -1);
   keep_inside(out.x0, out.x1, static_cast<int32_t>(camera.width_px));
   keep_inside(out.y0, out.y1, static_cast<int32_t>(camera.height_px));
+  return ok_status();
+}
+
+Status root_foot_height(const BlobCamera& camera, int32_t camera_index, const float* anchor_m, float foot_row_px,
+                        float& height_m) {
+  const CameraGeometry g = geometry_of(camera);
+  const auto row_at = [&](double h, double& row) {
+    const double point[3] = {anchor_m[0], h, anchor_m[1]};
+    double pixel[2];
+    if (!project_point(g, camera, point, pixel, nullptr)) return false;
+    row = pixel[1];
+    return std::isfinite(row);
+  };
+  // The row falls as the height rises (image rows grow downwards) for a camera above the floor's
+  // horizon; a bracket that does not hold the row says the camera cannot place it.
+  double lo = -10, hi = 10, row_lo = 0, row_hi = 0;
+  if (!row_at(lo, row_lo) || !row_at(hi, row_hi) || !(row_lo >= foot_row_px && foot_row_px >= row_hi))
+    return make_status(StatusCode::kBadValue, "root foot row (camera)", camera_index, -1);
+  for (int32_t i = 0; i < kFootHeightIterations; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    double row = 0;
+    if (!row_at(mid, row)) return make_status(StatusCode::kBadValue, "root foot row (camera)", camera_index, -1);
+    (row >= foot_row_px ? lo : hi) = mid;
+  }
+  height_m = static_cast<float>(0.5 * (lo + hi));
   return ok_status();
 }
 
@@ -152,6 +191,7 @@ Status measure_root(const FrameView* frames, int32_t m, const BlobCamera* camera
   const double band_mid = 0.5 * (root.band_low_m + root.band_high_m);
   double width_px[kMaxCameras] = {};
   double plane[kMaxCameras][3] = {};  // the last pass's plane per camera: normal (x, z), offset
+  int32_t window[kMaxCameras][2] = {};  // the last pass's band columns per camera
   out.cameras = m;
   for (int32_t pass = 0; pass < kPasses; ++pass) {
     double a00 = 0, a01 = 0, a11 = 0, b0 = 0, b1 = 0;
@@ -176,6 +216,7 @@ Status measure_root(const FrameView* frames, int32_t m, const BlobCamera* camera
       col0 = col0 < 0 ? 0 : col0;
       col1 = col1 > f.width - 1 ? f.width - 1 : col1;
       if (row1 - row0 + 1 < kMinBandRows || col1 < col0) return make_status(StatusCode::kBadValue, "root band (camera)", c, -1);
+      window[c][0] = col0, window[c][1] = col1;
       int64_t count = 0, sum_x = 0, sum_y = 0, width_sum = 0, rows = 0;
       for (int32_t y = row0; y <= row1; ++y) {
         const uint8_t* line = f.pixels + static_cast<int64_t>(y) * f.stride;
@@ -229,6 +270,24 @@ Status measure_root(const FrameView* frames, int32_t m, const BlobCamera* camera
     const double off_plane = plane[c][0] * x + plane[c][1] * z - plane[c][2];
     out.anchor_m[c][0] = static_cast<float>(x - off_plane * plane[c][0]);
     out.anchor_m[c][1] = static_cast<float>(z - off_plane * plane[c][1]);
+    out.foot_row_px[c] = -1;
+    // The feet: down from the band's lower edge, in the columns the band used, while a row still
+    // shows the legs; a run that reaches the image's bottom does not show where they end.
+    const FrameView& f = frames[c];
+    const double low[3] = {x, root.band_low_m, z};
+    double p_low[2];
+    int32_t row = 0, col0 = window[c][0], col1 = window[c][1];
+    if (!project_point(geometry[c], cameras[c], low, p_low, nullptr) || !pixel_index(p_low[1], false, row)) continue;
+    row = row < 0 ? 0 : row;
+    int32_t last = -1;
+    for (; row < f.height; ++row) {
+      const uint8_t* line = f.pixels + static_cast<int64_t>(row) * f.stride;
+      int32_t count = 0;
+      for (int32_t px = col0; px <= col1 && count < kMinFootPixels; ++px) count += line[px] >= threshold;
+      if (count < kMinFootPixels) break;
+      last = row;
+    }
+    if (last >= 0 && last < f.height - 1) out.foot_row_px[c] = static_cast<float>(last);
   }
   return ok_status();
 }

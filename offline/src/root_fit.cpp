@@ -102,10 +102,20 @@ void set_crops_follow_root(BlobRoot& root, const sim::Rig& rig, const sim::Body&
     char message[160];
     throw sim::Error("the centre spot's root band is not seen: " + std::string(centre.root_status[0].format(message, sizeof message)));
   }
-  root.crops_follow_root = 1;
-  root.crop_anchor_m[0] = centre.root_measurements[0].legs_m[0];
+  const RootMeasurement& measured = centre.root_measurements[0];
+  root.crops_follow_root = 2;
+  root.crop_anchor_m[0] = measured.legs_m[0];
   root.crop_anchor_m[1] = root.pelvis_height_m;
-  root.crop_anchor_m[2] = centre.root_measurements[0].legs_m[1];
+  root.crop_anchor_m[2] = measured.legs_m[1];
+  for (size_t c = 0; c < rig.cameras.size(); ++c) {
+    const int32_t camera = static_cast<int32_t>(c);
+    char message[160];
+    if (measured.foot_row_px[c] < 0)
+      throw sim::Error("camera " + rig.cameras[c].name + " does not show the feet on the centre spot (its crop cannot follow them)");
+    const Status st = root_foot_height(options.root_cameras[c], camera, measured.anchor_m[c], measured.foot_row_px[c],
+                                       root.foot_height_m[c]);
+    if (!st.ok()) throw sim::Error("camera " + rig.cameras[c].name + ": " + st.format(message, sizeof message));
+  }
 }
 
 BlobCamera blob_camera(const sim::Camera& c) {

@@ -87,7 +87,7 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
       // crops here and counts as the device's drop (root_status).
       for (int32_t c = 0; follow && root_status.ok() && c < set.cameras; ++c)
         root_status = root_crop(options.root_cameras[static_cast<size_t>(c)], c, set.crops[static_cast<size_t>(c)],
-                                *options.root, measurement.anchor_m[c], crops[c]);
+                                *options.root, measurement.anchor_m[c], measurement.foot_row_px[c], crops[c]);
       if (!root_status.ok())
         for (int32_t c = 0; crops != nullptr && c < set.cameras; ++c) crops[c] = set.crops[static_cast<size_t>(c)];
     }

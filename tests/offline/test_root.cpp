@@ -183,7 +183,7 @@ TEST_SUITE("offline.root.crops") {
     const std::vector<uint8_t> bytes = write_blob(contents);
     BlobView blob;
     REQUIRE(open_blob(bytes.data(), bytes.size(), blob).ok());
-    REQUIRE(blob.model.root->crops_follow_root == 1);
+    REQUIRE(blob.model.root->crops_follow_root == 2);
     EstimatorConfig config;
     config.method = EstimateMethod::kImageKnn;
     auto estimator = std::make_unique<Estimator>();
@@ -212,9 +212,60 @@ TEST_SUITE("offline.root.crops") {
       CHECK(std::equal(expected, expected + offline.words_per_image, estimator->packed()));
       PixelBox crop;
       REQUIRE(root_crop(blob.cameras[0], 0, blob.model.crop[0], *blob.model.root,
-                        offline.root_measurements[static_cast<size_t>(q)].anchor_m[0], crop).ok());
+                        offline.root_measurements[static_cast<size_t>(q)].anchor_m[0],
+                        offline.root_measurements[static_cast<size_t>(q)].foot_row_px[0], crop).ok());
       moved += crop.x0 != blob.model.crop[0].x0 ? 1 : 0;
     }
     CHECK(moved == offline.n);
+  }
+
+  TEST_CASE("a camera tilted off its calibration moves its crop with the feet, by the rows the tilt moves the body") {
+    // Given a four-camera model whose crops follow the root and the feet, trained on the centre spot
+    const sim::Rig ring = sim::load_rig(MOCAP_DATA_DIR "/rigs/ring_4cam.toml");
+    const sim::PoseSet poses = sim::make_pose_set("upper-body:1:3", body());
+    BlobRoot root = root_band(body(), sim::PlacementSpec{});
+    const std::vector<BlobCamera> cameras = blob_cameras(ring.cameras);
+    set_crops_follow_root(root, ring, body(), poses.poses.front(), 2);
+    REQUIRE(root.crops_follow_root == 2);
+    const PixelBox trained{160, 60, 479, 329};
+
+    // When camera 0 is really tilted down by 0.5 degrees while the calibration says it is not
+    sim::Renderer renderer(ring, body().triangles, static_cast<uint32_t>(body().vertex_count()));
+    std::vector<Eigen::Vector3f> positions;
+    sim::skin(body(), poses.poses.front(), positions);
+    std::vector<sim::CameraImage> level, tilted;
+    renderer.render(positions, level);
+    sim::Camera moved = ring.cameras[0];
+    moved.camera_from_world = Eigen::AngleAxisd(0.5 / kDegPerRad, Eigen::Vector3d::UnitX()) * moved.camera_from_world;
+    renderer.set_camera(0, moved);
+    renderer.render(positions, tilted);
+    const auto lowest_row = [](const sim::CameraImage& im) {
+      int32_t lowest = -1;
+      for (int32_t y = 0; y < im.height_px; ++y)
+        for (int32_t x = 0; x < im.width_px; ++x)
+          if (im.mask[static_cast<size_t>(y * im.width_px + x)] != 0) lowest = y;
+      return lowest;
+    };
+    const int32_t body_shift = lowest_row(tilted[0]) - lowest_row(level[0]);
+    REQUIRE(std::abs(body_shift) >= 4);
+
+    // Then the crop measured from the tilted frames moves by the body's rows (to a pixel), not sideways
+    PixelBox crops[2], without_feet;
+    const std::vector<sim::CameraImage>* sets[2] = {&level, &tilted};
+    for (int i = 0; i < 2; ++i) {
+      FrameView frames[4];
+      frame_views(*sets[i], frames);
+      RootMeasurement measurement;
+      REQUIRE(measure_root(frames, 4, cameras.data(), root, 1, measurement).ok());
+      REQUIRE(measurement.foot_row_px[0] >= 0);
+      REQUIRE(root_crop(cameras[0], 0, trained, root, measurement.anchor_m[0], measurement.foot_row_px[0], crops[i]).ok());
+      if (i == 0) REQUIRE(root_crop(cameras[0], 0, trained, root, measurement.anchor_m[0], -1, without_feet).ok());
+    }
+    CHECK(std::abs((crops[1].y0 - crops[0].y0) - body_shift) <= 1);
+    CHECK(crops[1].y1 - crops[1].y0 == crops[0].y1 - crops[0].y0);
+    CHECK(std::abs(crops[1].x0 - crops[0].x0) <= 1);
+    // And with the true calibration the feet leave the crop where the root alone puts it
+    CHECK(crops[0].y0 == without_feet.y0);
+    CHECK(crops[0].x0 == without_feet.x0);
   }
 }

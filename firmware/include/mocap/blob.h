@@ -35,7 +35,8 @@
 // and zeros there (no parts, the silhouette's own box, out-of-sample). Version 3 added header
 // without_manifold: a model trained without the aligned manifold (d = 0, so kernel_weights,
 // training_embedding and eigenvalues are empty), which serves the image methods only. Version 4
-// added the root section (empty in a blob trained without it).
+// added the root section (empty in a blob trained without it). Version 5 added crops that also
+// follow the feet's row (BlobRoot::crops_follow_root 2, BlobRoot::foot_height_m).
 #pragma once
 
 #include <cstddef>
@@ -48,7 +49,7 @@
 namespace mocap {
 
 inline constexpr char kBlobMagic[8] = {'L', 'L', 'E', 'M', 'O', 'C', 'A', 'P'};
-inline constexpr uint32_t kBlobFormatVersion = 4;
+inline constexpr uint32_t kBlobFormatVersion = 5;
 inline constexpr size_t kBlobAlignment = 64;
 inline constexpr int32_t kBlobMaxSections = 16;
 inline constexpr int32_t kBlobMaxSkeletonJoints = 256;  ///< the skeleton is read in place: no memory cost
@@ -86,7 +87,10 @@ inline constexpr int32_t kBlobSectionCount = 10;  ///< sections of the current f
 /// Sections of a blob of `format_version` (8 in version 1, 9 in versions 2 and 3, 10 from version
 /// 4), 0 for an unknown version.
 constexpr int32_t blob_section_count(uint32_t format_version) {
-  return format_version == 1 ? 8 : format_version == 2 || format_version == 3 ? 9 : format_version == 4 ? 10 : 0;
+  return format_version == 1                          ? 8
+         : format_version == 2 || format_version == 3 ? 9
+         : format_version == 4 || format_version == 5 ? 10
+                                                      : 0;
 }
 /// "packed_images" etc.; "unknown" for an id outside 1..10.
 const char* blob_section_name(uint32_t id);
@@ -179,6 +183,7 @@ struct BlobPart {
 static_assert(sizeof(BlobPart) == 64, "part record is 64 bytes on disk");
 
 inline constexpr int32_t kBlobRootMaxYawFeatures = 16;
+inline constexpr int32_t kBlobRootMaxCameras = 5;  ///< 1 + 3·5 yaw features fill kBlobRootMaxYawFeatures
 
 /// The root section (version 4): how the estimator finds the actor's root (root.h). World
 /// coordinates are the rig's (the actor frame of DESIGN §3), metres and radians.
@@ -196,12 +201,19 @@ struct BlobRoot {
   float yaw_coefficients[kBlobRootMaxYawFeatures];  ///< yaw (rad) = Σ coefficient · feature; unused ones zero
   /// 1: each camera's fixed crop follows the root (root_crop): the rig's crop is the one for an
   /// actor whose crop anchor is at crop_anchor_m, and moves and scales with the anchor's
-  /// projection. Only with fixed crops. 0: the crops stay where the rig section puts them.
+  /// projection. 2 (version 5): and it moves up or down with the feet's lowest row in that camera
+  /// (RootMeasurement::foot_row_px) against where foot_height_m puts it, so a camera tilted off its
+  /// calibration keeps its tile on the body. Only with fixed crops. 0: the crops stay where the rig
+  /// section puts them.
   uint32_t crops_follow_root;
   /// The crop anchor of the training's centre spot: the legs' centre (measure_root) at the
   /// pelvis height, world metres.
   float crop_anchor_m[3];
-  uint8_t reserved[56];          ///< zero
+  /// Per camera (version 5, with crops_follow_root 2): the world height at the crop anchor that
+  /// projects onto the feet's lowest row on the training's centre spot (about the floor); unused
+  /// entries zero.
+  float foot_height_m[kBlobRootMaxCameras];
+  uint8_t reserved[36];          ///< zero
 };
 static_assert(sizeof(BlobRoot) == 192, "root record is 192 bytes on disk");
 

@@ -26,6 +26,7 @@ namespace mocap {
 /// legs' centre relative to the training's reference (rad), and the width squared.
 constexpr int32_t root_yaw_feature_count(int32_t m) { return 1 + 3 * m; }
 static_assert(1 + 3 * kMaxCameras <= kBlobRootMaxYawFeatures, "the blob's root record holds every yaw feature");
+static_assert(kMaxCameras <= kBlobRootMaxCameras, "the blob's root record holds every camera's foot height");
 
 /// What the geometric stage sees in one frame set.
 struct RootMeasurement {
@@ -39,6 +40,9 @@ struct RootMeasurement {
   /// plane, a camera's crop follows its own silhouette sideways, so one camera that is off moves
   /// no other camera's tile across.
   float anchor_m[kMaxCameras][2] = {};
+  /// Per camera: the feet's lowest image row, the last of the person rows that run down from the
+  /// shin band in the legs' columns (−1 when it reaches the image's bottom or shows no feet).
+  float foot_row_px[kMaxCameras] = {};
 };
 
 /// The root of one frame set.
@@ -65,11 +69,19 @@ void root_yaw_features(const RootMeasurement& measurement, float* features);
 
 /// Where a camera's fixed crop goes for an actor anchored at `anchor_m` (world x, z; the camera's
 /// RootMeasurement::anchor_m): `trained_crop` is the crop for the anchor at root.crop_anchor_m; the
-/// crop moves with the anchor's projection and scales with its depth ratio about it, rounded to
-/// whole pixels, then pushed back inside the image where it passes an edge (keeping its size, cut
-/// to the image when larger). Deterministic (the same on every platform for the same inputs).
-/// kBadValue "root crop (camera)" for an anchor behind the camera or a degenerate crop.
+/// crop moves with the anchor's projection and scales with its depth ratio about it; with
+/// root.crops_follow_root 2 and `foot_row_px` >= 0 it also moves by the feet's row minus the
+/// projection of (anchor, root.foot_height_m[camera]). Rounded to whole pixels, then pushed back
+/// inside the image where it passes an edge (keeping its size, cut to the image when larger).
+/// Deterministic (the same on every platform for the same inputs). kBadValue "root crop (camera)"
+/// for an anchor behind the camera or a degenerate crop.
 [[nodiscard]] Status root_crop(const BlobCamera& camera, int32_t camera_index, const PixelBox& trained_crop,
-                               const BlobRoot& root, const float* anchor_m, PixelBox& out);
+                               const BlobRoot& root, const float* anchor_m, float foot_row_px, PixelBox& out);
+
+/// The trainer's side of crops_follow_root 2: the world height at `anchor_m` (x, z) whose
+/// projection in `camera` lies on image row `foot_row_px` (bisection over ±10 m). kBadValue
+/// "root foot row (camera)" when no height there projects onto that row.
+[[nodiscard]] Status root_foot_height(const BlobCamera& camera, int32_t camera_index, const float* anchor_m,
+                                      float foot_row_px, float& height_m);
 
 }  // namespace mocap

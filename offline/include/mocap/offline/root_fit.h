@@ -25,9 +25,10 @@ BlobRoot root_band(const sim::Body& body, const sim::PlacementSpec& placement);
 /// sim::Error naming the sample when a training sample's measurement failed.
 BlobRoot fit_root(const TrainingSet& set, const BlobRoot& band);
 
-/// Makes `root`'s crops follow the root: the crop anchor is where measure_root puts the legs of
-/// `centre_pose` (on the centre spot, facing +Z) rendered in `rig`, at the pelvis height. Throws
-/// sim::Error when a camera does not see the centre pose's band.
+/// Makes `root`'s crops follow the root and the feet (crops_follow_root 2): the crop anchor is where
+/// measure_root puts the legs of `centre_pose` (on the centre spot, facing +Z) rendered in `rig`,
+/// at the pelvis height, and each camera's foot height the one its feet's row there gives. Throws
+/// sim::Error when a camera does not see the centre pose's band or feet.
 void set_crops_follow_root(BlobRoot& root, const sim::Rig& rig, const sim::Body& body, const sim::Pose& centre_pose,
                            int32_t threads);
 
