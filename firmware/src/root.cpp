@@ -13,6 +13,7 @@ constexpr int32_t kMinBandRows = 4;        // fewer visible band rows: the camer
 constexpr double kLegsHalfWidthM = 0.45;   // half-width of the column window around the legs' projection
 constexpr int32_t kMinFootPixels = 2;      // a row with fewer person pixels in the legs' columns is below the feet
 constexpr int32_t kFootHeightIterations = 60;
+constexpr double kFootStillRows = 1;       // a feet's row this close to the calibration's moves no crop
 
 struct CameraGeometry {
   double r[9];       // rotation of camera_from_world, row-major
@@ -108,8 +109,10 @@ Status root_crop(const BlobCamera& camera, int32_t camera_index, const PixelBox&
     double p_foot[2];
     if (!project_point(g, camera, foot, p_foot, nullptr) || !std::isfinite(p_foot[1]))
       return make_status(StatusCode::kBadValue, "root crop (camera)", camera_index, -1);
-    // Whole rows: the feet's row is a whole row, so on the spot the crop was cut for it stays put.
+    // Whole rows, and none for a row's difference: the feet's lowest row moves by one as the actor
+    // steps or turns, which the root's projection already follows; a tilt moves it by several.
     shift_y = std::round(foot_row_px - p_foot[1]);
+    if (std::fabs(shift_y) <= kFootStillRows) shift_y = 0;
   }
   const double scale = c_reference[2] / c_anchor[2];
   // Pixel edges (x0 - 0.5 .. x1 + 0.5) move, so the crop's size scales exactly with the depth ratio.
