@@ -156,11 +156,11 @@ TEST_SUITE("offline.real_rigs") {
     const fs::path blob = s.dir / "b.blob";
     run_ok(s.dir, quoted(MOCAP_TRAIN_EXE) + " --protocol B --poses upper-body:1000:3 --threads 2 --quiet --out " +
                       quoted(blob.string()));
-    // And camera 1 of its rig tilted by 2° about its horizontal axis (a bump after calibration; a
-    // pan mostly slides the silhouette sideways, which the crop anchored on that camera's own
-    // silhouette follows, so the estimate hardly changes)
+    // And camera 1 of its rig rolled by 4° about its optical axis (a bump after calibration; a pan
+    // or a tilt mostly slides the silhouette, which the crop that follows that camera's own
+    // silhouette and feet absorbs, so the estimate hardly changes)
     mocap::sim::Rig moved = mocap::sim::load_rig(rig);
-    const Eigen::Isometry3d turn(Eigen::AngleAxisd(2.0 * 3.14159265358979323846 / 180, Eigen::Vector3d::UnitX()));
+    const Eigen::Isometry3d turn(Eigen::AngleAxisd(4.0 * 3.14159265358979323846 / 180, Eigen::Vector3d::UnitZ()));
     moved.cameras[1].camera_from_world = turn * moved.cameras[1].camera_from_world;
     const fs::path moved_rig = s.dir / "moved.toml";
     std::ofstream(moved_rig) << mocap::sim::rig_to_toml(moved);
