@@ -73,6 +73,7 @@ add_library(mocap_runtime STATIC
   src/runtime/sync.cpp
   src/runtime/output.cpp
   src/runtime/udp_output.cpp
+  src/runtime/vmc_output.cpp
   src/runtime/bvh_recorder.cpp
   src/runtime/v4l2_camera.cpp
   src/runtime/daemon_options.cpp

@@ -49,12 +49,15 @@ add_executable(test_runtime
   test_runtime_daemon.cpp
   test_runtime_config.cpp
   test_runtime_udp.cpp
+  test_runtime_vmc.cpp
   test_runtime_bvh.cpp
   test_runtime_camera_watch.cpp
   test_runtime_v4l2.cpp
   $<TARGET_OBJECTS:mocap_doctest_main>)
 target_link_libraries(test_runtime PRIVATE mocap_runtime_test_support doctest::doctest Threads::Threads mocap_warnings)
 add_dependencies(test_runtime mocapd)
+# The VMC test's OSC decoder (liblo, not mocapd's encoder), run with /usr/bin/python3.
+target_compile_definitions(test_runtime PRIVATE MOCAP_VMC_RECEIVER="${CMAKE_CURRENT_SOURCE_DIR}/vmc_receive.py")
 doctest_discover_tests(test_runtime)
 
 # Its own binary: the allocation counter replaces the C allocator and operator new for the whole process.

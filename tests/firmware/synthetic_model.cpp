@@ -211,6 +211,74 @@ void join_two_bar_parts(BlobContents& c, bool chain) {
   }
 }
 
+std::vector<BlobJoint> makehuman_body_joints(const std::vector<std::string>& active) {
+  struct Row {
+    const char* name;
+    int32_t parent;
+    double head[3], tail[3];
+  };
+  static const Row kRows[] = {
+    {"root", -1, {0.00000, 0.05639, -0.07609}, {0.00000, 0.07268, 0.01445}},
+    {"pelvis.L", 0, {0.00000, 0.07268, 0.01445}, {0.11037, 0.04862, 0.01229}},
+    {"upperleg01.L", 1, {0.11037, 0.04862, 0.01229}, {0.10819, -0.03170, 0.02294}},
+    {"upperleg02.L", 2, {0.10819, -0.03170, 0.02294}, {0.15812, -0.36948, 0.03202}},
+    {"lowerleg01.L", 3, {0.15812, -0.36948, 0.03202}, {0.18887, -0.55713, 0.01556}},
+    {"lowerleg02.L", 4, {0.18887, -0.55713, 0.01556}, {0.21962, -0.74479, -0.00091}},
+    {"foot.L", 5, {0.21962, -0.74479, -0.00091}, {0.21974, -0.77747, 0.05997}},
+    {"pelvis.R", 0, {0.00000, 0.07268, 0.01445}, {-0.11037, 0.04862, 0.01229}},
+    {"upperleg01.R", 7, {-0.11037, 0.04862, 0.01229}, {-0.10819, -0.03170, 0.02294}},
+    {"upperleg02.R", 8, {-0.10819, -0.03170, 0.02294}, {-0.15812, -0.36948, 0.03202}},
+    {"lowerleg01.R", 9, {-0.15812, -0.36948, 0.03202}, {-0.18887, -0.55713, 0.01556}},
+    {"lowerleg02.R", 10, {-0.18887, -0.55713, 0.01556}, {-0.21962, -0.74479, -0.00091}},
+    {"foot.R", 11, {-0.21962, -0.74479, -0.00091}, {-0.21974, -0.77747, 0.05997}},
+    {"spine05", 0, {0.00000, 0.07268, 0.01445}, {0.00000, 0.11868, -0.00963}},
+    {"spine04", 13, {0.00000, 0.11868, -0.00963}, {0.00000, 0.18666, 0.01486}},
+    {"spine03", 14, {0.00000, 0.18666, 0.01486}, {0.00000, 0.27966, 0.02595}},
+    {"spine02", 15, {0.00000, 0.27966, 0.02595}, {0.00000, 0.43285, -0.00713}},
+    {"spine01", 16, {0.00000, 0.43285, -0.00713}, {0.00000, 0.58903, 0.00681}},
+    {"clavicle.L", 17, {0.02656, 0.51914, 0.06943}, {0.11833, 0.55224, 0.05074}},
+    {"shoulder01.L", 18, {0.11833, 0.55224, 0.05074}, {0.16771, 0.52458, 0.01460}},
+    {"upperarm01.L", 19, {0.16771, 0.52458, 0.01460}, {0.20594, 0.47645, 0.01245}},
+    {"upperarm02.L", 20, {0.20594, 0.47645, 0.01245}, {0.31294, 0.34932, 0.01320}},
+    {"lowerarm01.L", 21, {0.31294, 0.34932, 0.01320}, {0.37206, 0.29725, 0.09443}},
+    {"lowerarm02.L", 22, {0.37206, 0.29725, 0.09443}, {0.43118, 0.24518, 0.17566}},
+    {"wrist.L", 23, {0.43118, 0.24518, 0.17566}, {0.42912, 0.22262, 0.19686}},
+    {"clavicle.R", 17, {-0.02656, 0.51914, 0.06943}, {-0.11833, 0.55224, 0.05074}},
+    {"shoulder01.R", 25, {-0.11833, 0.55224, 0.05074}, {-0.16771, 0.52458, 0.01460}},
+    {"upperarm01.R", 26, {-0.16771, 0.52458, 0.01460}, {-0.20594, 0.47645, 0.01245}},
+    {"upperarm02.R", 27, {-0.20594, 0.47645, 0.01245}, {-0.31294, 0.34932, 0.01320}},
+    {"lowerarm01.R", 28, {-0.31294, 0.34932, 0.01320}, {-0.37206, 0.29725, 0.09443}},
+    {"lowerarm02.R", 29, {-0.37206, 0.29725, 0.09443}, {-0.43118, 0.24518, 0.17566}},
+    {"wrist.R", 30, {-0.43118, 0.24518, 0.17566}, {-0.42912, 0.22262, 0.19686}},
+    {"neck01", 17, {0.00000, 0.58903, 0.00681}, {0.00000, 0.62681, 0.02249}},
+    {"neck02", 32, {0.00000, 0.62681, 0.02249}, {0.00000, 0.66203, 0.03411}},
+    {"neck03", 33, {0.00000, 0.66203, 0.03411}, {0.00000, 0.69750, 0.01607}},
+    {"head", 34, {0.00000, 0.69750, 0.01607}, {0.00000, 0.84044, 0.00825}},
+  };
+  std::vector<BlobJoint> joints;
+  size_t next_active = 0;
+  for (const Row& row : kRows) {
+    const bool is_active = next_active < active.size() && active[next_active] == row.name;
+    next_active += is_active;
+    float offset[3], direction[3];
+    double norm = 0;
+    for (int c = 0; c < 3; ++c) norm += (row.tail[c] - row.head[c]) * (row.tail[c] - row.head[c]);
+    for (int c = 0; c < 3; ++c) {
+      offset[c] = static_cast<float>(row.head[c] - (row.parent >= 0 ? kRows[row.parent].head[c] : 0.0));
+      direction[c] = static_cast<float>((row.tail[c] - row.head[c]) / std::sqrt(norm));
+    }
+    joints.push_back(make_blob_joint(row.name, row.parent, is_active, offset, direction));
+  }
+  if (next_active != active.size()) throw std::runtime_error("makehuman_body_joints: an active joint is not in the table (or out of order)");
+  return joints;
+}
+
+BlobContents makehuman_two_bar_model(int32_t n, uint64_t seed) {
+  BlobContents c = two_bar_model(n, 0.1, 1.5, seed);
+  c.joints = makehuman_body_joints({"upperarm02.L", "lowerarm01.R"});
+  return c;
+}
+
 std::vector<uint64_t> random_images(int32_t n, int32_t m, uint64_t seed, double density) {
   const int32_t words = words_per_image(m);
   std::vector<uint64_t> images(static_cast<size_t>(n) * words, 0);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "blob_writer.h"
@@ -63,6 +64,15 @@ BlobContents two_bar_model(int32_t n, double lo_rad, double hi_rad, uint64_t see
 /// the second joint also hangs off the first through an inactive joint "mid" (joints root, left,
 /// mid, right), which makes the part a limb (Estimator::limb_parts); without, they stay siblings.
 void join_two_bar_parts(BlobContents& c, bool chain);
+
+/// The 36 joints of the MakeHuman default rig that VMC's bones span (root, legs, spine, arms,
+/// neck, head; mocap/runtime/vmc_output.h), rest heads and tails as in
+/// data/mesh/makehuman_body_default_rig_joints.json, parents first; the joints named in `active`
+/// (which must be listed in this order) are the pose's.
+std::vector<BlobJoint> makehuman_body_joints(const std::vector<std::string>& active);
+/// The two-bar model on that skeleton: its two joints are upperarm02.L (angle a) and
+/// lowerarm01.R (angle b).
+BlobContents makehuman_two_bar_model(int32_t n, uint64_t seed);
 
 /// Random packed images with zero pad bits, seeded.
 std::vector<uint64_t> random_images(int32_t n, int32_t m, uint64_t seed, double density = 0.5);

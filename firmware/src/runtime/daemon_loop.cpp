@@ -41,6 +41,16 @@ void Daemon::watch_cameras(const TriggerEvent& trigger) {
   if (n > 0) (void)!::write(config_.warning_fd, line, static_cast<size_t>(n) < sizeof line ? static_cast<size_t>(n) : sizeof line - 1);
 }
 
+bool Daemon::add_pose_recorder(PoseRecorder* recorder) {
+  for (PoseRecorder*& slot : recorders_) {
+    if (slot == nullptr) {
+      slot = recorder;
+      return true;
+    }
+  }
+  return false;
+}
+
 void Daemon::emit(const char* line, size_t length) {
   if (length == 0) {
     ++counters_.output_errors;  // a line that did not fit its buffer: count, never truncate
@@ -125,9 +135,11 @@ bool Daemon::handle_trigger(const TriggerEvent& trigger, const volatile std::sig
       ++counters_.poses;
       counters_.latency.record(latency_us);
       watch_cameras(trigger);
-      if (recorder_ != nullptr && !recorder_->record(estimate_)) {
-        ++counters_.output_errors;
-        recorder_ = nullptr;  // its error() says why; mocapd reports it at exit
+      for (PoseRecorder*& recorder : recorders_) {
+        if (recorder != nullptr && !recorder->record(estimate_)) {
+          ++counters_.output_errors;
+          recorder = nullptr;  // its error() says why; mocapd reports it at exit
+        }
       }
       length = format_pose_line(trigger, sync_.frame_sequence_of(trigger.sequence), estimate_,
                                 layout_, latency_us, line_, sizeof line_);

@@ -93,6 +93,7 @@ int mocapd_main(int argc, const char* const* argv, const MocapdExtensions& exten
     const bool closed = started.bvh.close();
     if (!recorded || !closed) std::fprintf(stderr, "mocapd: %s\n", started.bvh.error());
   }
+  if (started.vmc.error()[0] != '\0') std::fprintf(stderr, "mocapd: %s\n", started.vmc.error());
   char counters_line[kCountersLineCapacity];
   const size_t length = format_counters_json(daemon.counters(), counters_line,
                                              sizeof counters_line);

@@ -148,15 +148,16 @@ bool set_camera(DaemonOptions& o, const std::string&, const std::string& value, 
 }
 
 bool set_output(DaemonOptions& o, const std::string&, const std::string& value, std::string& error) {
-  if (value.rfind("udp:", 0) == 0) {
+  const bool udp = value.rfind("udp:", 0) == 0, vmc = value.rfind("vmc:", 0) == 0;
+  if (udp || vmc) {
     std::string host;
     uint16_t port = 0;
-    if (!parse_udp_destination(value.substr(4), host, port, error)) {
+    if (!parse_udp_destination(value.substr(4), host, port, error, udp ? "udp" : "vmc")) {
       error = "--output " + error;
       return false;
     }
   } else if (value != "stdout") {
-    error = "--output " + value + ": unknown output (stdout | udp:HOST:PORT)";
+    error = "--output " + value + ": unknown output (stdout | udp:HOST:PORT | vmc:HOST:PORT)";
     return false;
   }
   o.output = value;
@@ -334,9 +335,16 @@ const OptionRow kOptions[] = {
      [](DaemonOptions& o, const std::string& key, const std::string& v, std::string& e) {
        return parse_text(key, v, "a file name", o.bvh, e);
      }},
-    {"output", "stdout|udp:HOST:PORT",
-     "where the JSON lines go: stdout, or one UDP datagram per line\n"
-     "(lines sent while nobody listens are lost) (default stdout)",
+    {"output", "stdout|udp:HOST:PORT|vmc:HOST:PORT",
+     "where the poses go (default stdout):\n"
+     "stdout: the JSON lines\n"
+     "udp:HOST:PORT: the JSON lines, one UDP datagram per line\n"
+     "  (lines sent while nobody listens are lost)\n"
+     "vmc:HOST:PORT: the live pose as a VMC protocol bundle (OSC over\n"
+     "  UDP) per pose, in Unity's humanoid bones, for VSeeFace, Unity\n"
+     "  (EVMC4U) or Blender (VMC4B), which listen on port 39539 by\n"
+     "  default; the JSON lines stay on stdout. One --output only:\n"
+     "  the last one given counts",
      set_output},
     {"config", "FILE",
      "options from FILE, one \"key = value\" per line (the long\n"

@@ -180,8 +180,10 @@ DaemonLoopConfig loop_config(const DaemonOptions& options, const BlobView& blob)
   return loop;
 }
 
+bool is_vmc_output(const DaemonOptions& options) { return options.output.rfind("vmc:", 0) == 0; }
+
 bool make_output(const DaemonOptions& options, DaemonStartup& s, std::string& error) {
-  if (options.output.rfind("udp:", 0) != 0) {
+  if (options.output.rfind("udp:", 0) != 0) {  // stdout, also beside the VMC stream
     s.output = std::make_unique<FdPoseOutput>(STDOUT_FILENO);
     return true;
   }
@@ -210,27 +212,42 @@ bool add_strobe_check(const DaemonOptions& options, const MocapdExtensions& exte
   return true;
 }
 
+bool add_vmc_stream(const DaemonOptions& options, DaemonStartup& s, std::string& error) {
+  if (!is_vmc_output(options)) return true;
+  std::string host, reason;
+  uint16_t port = 0;
+  if (!parse_udp_destination(options.output.substr(4), host, port, reason, "vmc"))
+    return fail(error, "--output %s", reason.c_str());
+  if (!s.vmc.open(s.blob, host, port)) return fail(error, "%s", s.vmc.error());
+  if (!s.daemon->add_pose_recorder(&s.vmc)) return fail(error, "--output %s: no recorder slot left", options.output.c_str());
+  return true;
+}
+
 bool add_bvh_recording(const DaemonOptions& options, DaemonStartup& s, std::string& error) {
   if (options.bvh.empty()) return true;
   const double frame_time_s = options.trigger_rate_hz > 0 ? 1.0 / options.trigger_rate_hz : 1.0 / 30;
   // With the filter's smoothing on, a recording takes the smoothed poses (it can wait).
   if (!s.bvh.open(options.bvh.c_str(), s.blob, frame_time_s, options.filter ? s.estimator_config.kalman.smoothing_lag : 0))
     return fail(error, "%s", s.bvh.error());
-  s.daemon->set_pose_recorder(&s.bvh);
+  if (!s.daemon->add_pose_recorder(&s.bvh)) return fail(error, "--bvh %s: no recorder slot left", options.bvh.c_str());
   return true;
 }
 
 void print_summary(const DaemonOptions& options, const DaemonStartup& s) {
   const ModelView& model = s.blob.model;
+  char vmc_note[64] = "";
+  if (is_vmc_output(options))
+    std::snprintf(vmc_note, sizeof vmc_note, " (%zu-byte bundles, JSON lines on stdout)", s.vmc.bundle_size());
   std::fprintf(stderr,
                "mocapd: blob %s (n=%d m=%d d=%d P=%d k=%d k_out=%d), method %s%s, camera %s, trigger %s, "
-               "filter %s, continuity %s, smoothing lag %d\n",
+               "filter %s, continuity %s, smoothing lag %d, output %s%s\n",
                options.blob.c_str(), model.n, model.m, model.d, model.pose_dim, model.k, model.k_out,
                estimate_method_name(s.estimator_config.method),
                options.method.empty() ? " (the blob's default)" : "", options.camera.c_str(),
                options.trigger.c_str(), options.filter ? "on" : "off",
                s.estimator_config.continuity_bits > 0.0f ? "on" : "off",
-               options.filter ? static_cast<int>(s.estimator_config.kalman.smoothing_lag) : 0);
+               options.filter ? static_cast<int>(s.estimator_config.kalman.smoothing_lag) : 0,
+               options.output.c_str(), vmc_note);
 }
 
 bool apply_realtime(const DaemonOptions& options, std::string& error) {
@@ -264,7 +281,7 @@ bool start_daemon(const DaemonOptions& options, const MocapdExtensions& extensio
   const DaemonLoopConfig loop = loop_config(options, s.blob);
   s.daemon = std::make_unique<Daemon>(*s.trigger, *s.source, *s.estimator, s.layout, *s.output, loop);
   if (!add_strobe_check(options, extensions, loop.sync.window_ns, s, error) ||
-      !add_bvh_recording(options, s, error))
+      !add_vmc_stream(options, s, error) || !add_bvh_recording(options, s, error))
     return false;
   print_summary(options, s);
   return apply_realtime(options, error);

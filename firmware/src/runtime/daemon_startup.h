@@ -8,6 +8,7 @@
 #include "mocap/blob.h"
 #include "mocap/estimator.h"
 #include "mocap/runtime/daemon.h"
+#include "mocap/runtime/vmc_output.h"
 
 namespace mocap {
 
@@ -25,11 +26,12 @@ struct DaemonStartup {
   std::unique_ptr<PoseOutput> output;
   std::unique_ptr<ExposureCheck> strobes;
   BvhRecorder bvh;
+  VmcOutput vmc;
   std::unique_ptr<Daemon> daemon;
 };
 
-/// Opens the blob, the estimator, the camera source, the trigger, the output, the strobe check and
-/// the BVH recording of `options`, checks them against each other (camera count, frame size),
+/// Opens the blob, the estimator, the camera source, the trigger, the output (and the VMC
+/// stream), the strobe check and the BVH recording of `options`, checks them against each other (camera count, frame size),
 /// prints the one-line summary to stderr, and applies the real-time settings (--cpu,
 /// --rt-priority) last, so that a page fault or a late wake-up cannot land in the loop. False with
 /// a one-line `error` (without the "mocapd: " prefix).

@@ -12,7 +12,7 @@
 namespace mocap {
 
 bool parse_udp_destination(const std::string& text, std::string& host, uint16_t& port,
-                           std::string& error) {
+                           std::string& error, const char* scheme) {
   const size_t colon = text.rfind(':');
   std::string h = colon == std::string::npos ? std::string() : text.substr(0, colon);
   const std::string p = colon == std::string::npos ? std::string() : text.substr(colon + 1);
@@ -21,7 +21,7 @@ bool parse_udp_destination(const std::string& text, std::string& host, uint16_t&
   const unsigned long value = p.empty() ? 0 : std::strtoul(p.c_str(), &end, 10);
   if (h.empty() || p.empty() || *end != '\0' || value < 1 || value > 65535 ||
       p.find_first_not_of("0123456789") != std::string::npos) {
-    error = "udp:" + text + ": expected udp:HOST:PORT with PORT in 1..65535";
+    error = std::string(scheme) + ":" + text + ": expected " + scheme + ":HOST:PORT with PORT in 1..65535";
     return false;
   }
   host = h;
@@ -33,8 +33,8 @@ UdpPoseOutput::~UdpPoseOutput() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-bool UdpPoseOutput::open(const std::string& host, uint16_t port) {
-  std::snprintf(destination_, sizeof destination_, "%s:%u", host.c_str(), unsigned{port});
+bool UdpPoseOutput::open(const std::string& host, uint16_t port, const char* scheme) {
+  std::snprintf(destination_, sizeof destination_, "%s:%s:%u", scheme, host.c_str(), unsigned{port});
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;
   hints.ai_socktype = SOCK_DGRAM;
@@ -43,7 +43,7 @@ bool UdpPoseOutput::open(const std::string& host, uint16_t port) {
   addrinfo* found = nullptr;
   const int rc = ::getaddrinfo(host.c_str(), service, &hints, &found);
   if (rc != 0) {
-    error_.set("output udp:%s: cannot resolve: %s", destination_, gai_strerror(rc));
+    error_.set("output %s: cannot resolve: %s", destination_, gai_strerror(rc));
     return false;
   }
   int last_errno = 0;
@@ -62,7 +62,7 @@ bool UdpPoseOutput::open(const std::string& host, uint16_t port) {
   }
   ::freeaddrinfo(found);
   if (fd_ < 0) {
-    error_.set("output udp:%s: cannot connect a UDP socket: %s", destination_, std::strerror(last_errno));
+    error_.set("output %s: cannot connect a UDP socket: %s", destination_, std::strerror(last_errno));
     return false;
   }
   return true;
@@ -77,7 +77,7 @@ bool UdpPoseOutput::write_line(const char* line, size_t length) {
       ++refused_;
       return true;
     }
-    error_.set("output udp:%s: send failed: %s", destination_,
+    error_.set("output %s: send failed: %s", destination_,
                r < 0 ? std::strerror(errno) : "short datagram");
     return false;
   }

@@ -59,9 +59,10 @@ class Daemon {
   /// `*stop` becomes nonzero (checked between triggers and whenever a blocking call is
   /// interrupted), or something fails. May be called again to continue. Never allocates.
   [[nodiscard]] DaemonExit run(const volatile std::sig_atomic_t* stop);
-  /// Every pose is also handed to `recorder` (not owned; null = none), e.g. the BVH file. A
-  /// recorder that fails is counted in output_errors and not called again; the JSON lines go on.
-  void set_pose_recorder(PoseRecorder* recorder) { recorder_ = recorder; }
+  /// Every pose is also handed to each recorder added (not owned; up to kMaxPoseRecorders: the
+  /// BVH file and the VMC stream). A recorder that fails is counted in output_errors and not
+  /// called again; the JSON lines go on. False when all slots are taken.
+  [[nodiscard]] bool add_pose_recorder(PoseRecorder* recorder);
   /// Before estimating, every matched trigger is checked by `check` (not owned; null = none):
   /// a camera whose exposure did not fire drops the trigger as "no_strobe".
   void set_exposure_check(ExposureCheck* check) { exposure_ = check; }
@@ -92,7 +93,8 @@ class Daemon {
   bool has_last_trigger_ = false;
   uint64_t last_trigger_sequence_ = 0;
   bool output_failed_ = false;
-  PoseRecorder* recorder_ = nullptr;
+  static constexpr int32_t kMaxPoseRecorders = 2;
+  PoseRecorder* recorders_[kMaxPoseRecorders] = {};
   ExposureCheck* exposure_ = nullptr;
   char line_[kPoseLineCapacity] = {};
 };

@@ -42,7 +42,8 @@ struct DaemonOptions {
   /// (field=value items as mocap-eval and mocap-tune-filter take them: kalman.h's
   /// parse_kalman_line); the defaults without it
   KalmanConfig kalman;
-  std::string output = "stdout";   ///< key "output": stdout | udp:HOST:PORT
+  std::string output = "stdout";   ///< key "output": stdout | udp:HOST:PORT | vmc:HOST:PORT (VMC
+                                   ///< bundles; the JSON lines on stdout)
   double sync_window_ms = -1;      ///< key "sync-window-ms": late-frame window; <0 = auto
                                    ///< (one trigger period; 100 ms for gpio-in; no time check
                                    ///< when free-running)

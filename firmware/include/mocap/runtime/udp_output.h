@@ -11,9 +11,10 @@
 
 namespace mocap {
 
-/// Splits "HOST:PORT" (HOST a name, an IPv4 address or [IPv6]). False with `error`.
+/// Splits "HOST:PORT" (HOST a name, an IPv4 address or [IPv6]). False with `error` naming
+/// SCHEME:TEXT (udp: or vmc:, the --output value).
 [[nodiscard]] bool parse_udp_destination(const std::string& text, std::string& host, uint16_t& port,
-                                         std::string& error);
+                                         std::string& error, const char* scheme = "udp");
 
 class UdpPoseOutput final : public PoseOutput {
  public:
@@ -22,8 +23,8 @@ class UdpPoseOutput final : public PoseOutput {
   UdpPoseOutput(const UdpPoseOutput&) = delete;
   UdpPoseOutput& operator=(const UdpPoseOutput&) = delete;
   /// Start-up: resolves HOST (getaddrinfo, may allocate) and connects a UDP socket to it. False
-  /// with error() naming the destination.
-  [[nodiscard]] bool open(const std::string& host, uint16_t port);
+  /// with error() naming the destination as SCHEME:HOST:PORT (the --output value).
+  [[nodiscard]] bool open(const std::string& host, uint16_t port, const char* scheme = "udp");
   [[nodiscard]] bool write_line(const char* line, size_t length) override;
   [[nodiscard]] const char* error() const override { return error_.text; }
   /// Lines lost because nobody was listening.
