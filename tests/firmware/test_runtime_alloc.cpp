@@ -7,7 +7,7 @@
 // written, drops included. The loop is run in this process both directly (Daemon::run) and
 // through mocapd_main, whose hooks (MocapdExtensions::before_first_trigger and
 // after_last_trigger) arm and stop the count; there every output of the host is covered: stdout,
-// UDP and the BVH recording, with each method.
+// UDP, the VMC stream and the BVH recording, with each method.
 //
 // Under AddressSanitizer the allocator belongs to ASan and the hooks wrap our own objects only,
 // missing libc's allocations, so the tests are skipped (the release and cross builds run them).
@@ -291,6 +291,37 @@ TEST_SUITE("runtime zero allocation") {
     const MocapdRun unheard = run_mocapd_counted(
         dir, {"--blob", blob, "--camera", "files:" + frames.path(), "--output",
               "udp:127.0.0.1:" + std::to_string(closed_port)});
+    CHECK_MESSAGE(unheard.exit_code == 0, unheard.err);
+    CHECK(unheard.loops_counted == 1);
+    CHECK(unheard.allocations == 0);
+  }
+
+  TEST_CASE("mocapd streaming VMC bundles allocates nothing from the first trigger on, listened to or not" * doctest::skip(!MOCAP_ALLOC_HOOKS)) {
+    TempDir dir, frames;
+    const std::string blob = dir.write("body.blob", write_blob(makehuman_two_bar_model(120, 77)));
+    write_two_bar_frames(frames, 40);
+    UdpReceiver rx;
+    for (const std::string filter : {"on", "off"}) {
+      CAPTURE(filter);
+      const MocapdRun heard = run_mocapd_counted(
+          dir, {"--blob", blob, "--camera", "files:" + frames.path(), "--filter", filter, "--output",
+                "vmc:127.0.0.1:" + std::to_string(rx.port())});
+      CHECK_MESSAGE(heard.exit_code == 0, heard.err);
+      CHECK(heard.loops_counted == 1);
+      CHECK(count_poses(heard.out) == 40);  // the JSON lines stay on stdout
+      CHECK(heard.allocations == 0);
+      size_t bundles = 0;
+      for (std::string d = rx.next(200); !d.empty(); d = rx.next(200)) bundles += d.rfind("#bundle", 0) == 0;
+      CHECK(bundles == 40);
+    }
+    uint16_t closed_port = 0;
+    {
+      UdpReceiver gone;
+      closed_port = gone.port();
+    }
+    const MocapdRun unheard = run_mocapd_counted(
+        dir, {"--blob", blob, "--camera", "files:" + frames.path(), "--output",
+              "vmc:127.0.0.1:" + std::to_string(closed_port)});
     CHECK_MESSAGE(unheard.exit_code == 0, unheard.err);
     CHECK(unheard.loops_counted == 1);
     CHECK(unheard.allocations == 0);
