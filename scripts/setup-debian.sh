@@ -12,6 +12,7 @@ host_packages=(
   clang-14 libclang-rt-14-dev
   python3-numpy python3-scipy python3-sklearn python3-matplotlib libopenblas0-pthread
   qemu-system-x86 qemu-system-arm busybox-static cpio kmod
+  python3-liblo blender
 )
 cross_packages=(
   libgpiod-dev:arm64 pkgconf:arm64 libgpiod-dev:armhf pkgconf:armhf
