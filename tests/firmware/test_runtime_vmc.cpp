@@ -99,23 +99,37 @@ void write_frames(const TempDir& dir, int count) {
 }
 
 // What the VMC header says a bone's rotation is, recomputed: C_parent⁻¹ · (q_first ⋯ q_last) · C_b
-// in the project's frame, C the least rotation from the T-pose side onto the rest direction.
+// in the project's frame, C the least rotation from the T-pose side onto the bone's rest
+// direction: from its head to its child bone's head (the hand: its joint's own bone).
 struct ExpectedBones {
   std::vector<Eigen::Quaterniond> turn;
   std::vector<std::vector<std::string>> joints;
   explicit ExpectedBones(const std::vector<BlobJoint>& skeleton) {
-    for (const VmcBone& bone : kVmcBones) {
+    auto find = [&](const std::string& name) {
+      for (size_t j = 0; j < skeleton.size(); ++j)
+        if (name == skeleton[j].name) return j;
+      FAIL("no joint " << name);
+      return size_t{0};
+    };
+    std::vector<Eigen::Vector3d> head;
+    for (const BlobJoint& j : skeleton) {
+      const Eigen::Vector3d offset(j.offset_from_parent_m[0], j.offset_from_parent_m[1], j.offset_from_parent_m[2]);
+      head.push_back(j.parent >= 0 ? head[static_cast<size_t>(j.parent)] + offset : offset);
+    }
+    for (size_t b = 0; b < static_cast<size_t>(kVmcBoneCount); ++b) {
+      const VmcBone& bone = kVmcBones[b];
       std::vector<std::string> names;
       for (const char* j : bone.joints)
         if (j != nullptr) names.push_back(j);
       joints.push_back(names);
       Eigen::Quaterniond c = Eigen::Quaterniond::Identity();
       if (bone.t_pose_side != 0) {
-        for (const BlobJoint& j : skeleton) {
-          if (names.back() != j.name) continue;
-          const Eigen::Vector3d rest(j.rest_bone_direction[0], j.rest_bone_direction[1], j.rest_bone_direction[2]);
-          c = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(bone.t_pose_side, 0, 0), rest);
-        }
+        const BlobJoint& last = skeleton[find(names.back())];
+        Eigen::Vector3d rest(last.rest_bone_direction[0], last.rest_bone_direction[1], last.rest_bone_direction[2]);
+        for (size_t child = 0; child < static_cast<size_t>(kVmcBoneCount); ++child)
+          if (kVmcBones[child].parent == static_cast<int32_t>(b))
+            rest = head[find(kVmcBones[child].head)] - head[find(bone.head)];
+        c = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(bone.t_pose_side, 0, 0), rest.normalized());
       }
       turn.push_back(c);
     }
@@ -209,9 +223,13 @@ TEST_SUITE("runtime vmc output") {
     CHECK(std::abs(bundles[0][3 + 7].number(7) - bundles.back()[3 + 7].number(7)) > 1e-3);
     CHECK(bundles[0][3 + 12].args[0] == "RightLowerArm");
     CHECK(std::abs(bundles[0][3 + 12].number(7) - bundles.back()[3 + 12].number(7)) > 1e-3);
-    // And the Hips stand above the soles by the rig's rest height of its root over its lowest joint
+    // And the Hips (the pelvis's centre, where the spine and the legs start) stand above the soles
+    // by the rig's rest height over its lowest joint, the upper legs at its hip joints
     CHECK(bundles[0][3].args[0] == "Hips");
-    CHECK(bundles[0][3].number(2) == doctest::Approx(0.05639 + 0.74479).epsilon(1e-5));
+    CHECK(bundles[0][3].number(2) == doctest::Approx(0.07268 + 0.74479).epsilon(1e-5));
+    CHECK(bundles[0][3 + 14].args[0] == "LeftUpperLeg");
+    CHECK(bundles[0][3 + 14].number(1) == doctest::Approx(-0.11037).epsilon(1e-5));  // the left side is Unity's -x
+    CHECK(bundles[0][3 + 14].number(2) == doctest::Approx(0.04862 - 0.07268).epsilon(1e-5));
   }
 
   TEST_CASE("each bundle is one datagram of the size mocapd announces at start-up") {

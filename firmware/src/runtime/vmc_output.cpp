@@ -6,26 +6,26 @@
 namespace mocap {
 
 const VmcBone kVmcBones[kVmcBoneCount] = {
-    {"Hips", -1, {"root", nullptr, nullptr}, 0},
-    {"Spine", 0, {"spine05", "spine04", nullptr}, 0},
-    {"Chest", 1, {"spine03", nullptr, nullptr}, 0},
-    {"UpperChest", 2, {"spine02", "spine01", nullptr}, 0},
-    {"Neck", 3, {"neck01", "neck02", "neck03"}, 0},
-    {"Head", 4, {"head", nullptr, nullptr}, 0},
-    {"LeftShoulder", 3, {"clavicle.L", "shoulder01.L", nullptr}, +1},
-    {"LeftUpperArm", 6, {"upperarm01.L", "upperarm02.L", nullptr}, +1},
-    {"LeftLowerArm", 7, {"lowerarm01.L", "lowerarm02.L", nullptr}, +1},
-    {"LeftHand", 8, {"wrist.L", nullptr, nullptr}, +1},
-    {"RightShoulder", 3, {"clavicle.R", "shoulder01.R", nullptr}, -1},
-    {"RightUpperArm", 10, {"upperarm01.R", "upperarm02.R", nullptr}, -1},
-    {"RightLowerArm", 11, {"lowerarm01.R", "lowerarm02.R", nullptr}, -1},
-    {"RightHand", 12, {"wrist.R", nullptr, nullptr}, -1},
-    {"LeftUpperLeg", 0, {"pelvis.L", "upperleg01.L", "upperleg02.L"}, 0},
-    {"LeftLowerLeg", 14, {"lowerleg01.L", "lowerleg02.L", nullptr}, 0},
-    {"LeftFoot", 15, {"foot.L", nullptr, nullptr}, 0},
-    {"RightUpperLeg", 0, {"pelvis.R", "upperleg01.R", "upperleg02.R"}, 0},
-    {"RightLowerLeg", 17, {"lowerleg01.R", "lowerleg02.R", nullptr}, 0},
-    {"RightFoot", 18, {"foot.R", nullptr, nullptr}, 0},
+    {"Hips", -1, {"root", nullptr, nullptr}, "spine05", 0},
+    {"Spine", 0, {"spine05", "spine04", nullptr}, "spine04", 0},
+    {"Chest", 1, {"spine03", nullptr, nullptr}, "spine03", 0},
+    {"UpperChest", 2, {"spine02", "spine01", nullptr}, "spine02", 0},
+    {"Neck", 3, {"neck01", "neck02", "neck03"}, "neck01", 0},
+    {"Head", 4, {"head", nullptr, nullptr}, "head", 0},
+    {"LeftShoulder", 3, {"clavicle.L", "shoulder01.L", nullptr}, "clavicle.L", +1},
+    {"LeftUpperArm", 6, {"upperarm01.L", "upperarm02.L", nullptr}, "upperarm01.L", +1},
+    {"LeftLowerArm", 7, {"lowerarm01.L", "lowerarm02.L", nullptr}, "lowerarm01.L", +1},
+    {"LeftHand", 8, {"wrist.L", nullptr, nullptr}, "wrist.L", +1},
+    {"RightShoulder", 3, {"clavicle.R", "shoulder01.R", nullptr}, "clavicle.R", -1},
+    {"RightUpperArm", 10, {"upperarm01.R", "upperarm02.R", nullptr}, "upperarm01.R", -1},
+    {"RightLowerArm", 11, {"lowerarm01.R", "lowerarm02.R", nullptr}, "lowerarm01.R", -1},
+    {"RightHand", 12, {"wrist.R", nullptr, nullptr}, "wrist.R", -1},
+    {"LeftUpperLeg", 0, {"pelvis.L", "upperleg01.L", "upperleg02.L"}, "upperleg01.L", 0},
+    {"LeftLowerLeg", 14, {"lowerleg01.L", "lowerleg02.L", nullptr}, "lowerleg01.L", 0},
+    {"LeftFoot", 15, {"foot.L", nullptr, nullptr}, "foot.L", 0},
+    {"RightUpperLeg", 0, {"pelvis.R", "upperleg01.R", "upperleg02.R"}, "upperleg01.R", 0},
+    {"RightLowerLeg", 17, {"lowerleg01.R", "lowerleg02.R", nullptr}, "lowerleg01.R", 0},
+    {"RightFoot", 18, {"foot.R", nullptr, nullptr}, "foot.R", 0},
 };
 
 namespace {
@@ -166,7 +166,7 @@ bool VmcBundle::layout(const BlobView& blob) {
     active_of[j] = joint.active != 0 ? active++ : -1;
     if (j == 0 || head[j][1] < lowest_m) lowest_m = head[j][1];
   }
-  int32_t first[kVmcBoneCount] = {}, last[kVmcBoneCount] = {};
+  int32_t head_of[kVmcBoneCount] = {}, last[kVmcBoneCount] = {};
   for (int32_t b = 0; b < kVmcBoneCount; ++b) {
     const VmcBone& row = kVmcBones[b];
     Bone& bone = bones_[b];
@@ -185,23 +185,37 @@ bool VmcBundle::layout(const BlobView& blob) {
         return false;
       }
       bone.joints[bone.joint_count++] = active_of[j];
-      if (i == 0) first[b] = j;
       last[b] = j;
       previous = j;
     }
-    if (row.t_pose_side != 0) {
-      const float* d = blob.joints[last[b]].rest_bone_direction;
-      const double n = std::sqrt(double{d[0]} * d[0] + double{d[1]} * d[1] + double{d[2]} * d[2]);
-      if (!(n > 0)) {
-        error_.set("joint %s (bone %s) has no rest bone direction", blob.joints[last[b]].name, row.name);
-        return false;
-      }
-      const double side[3] = {static_cast<double>(row.t_pose_side), 0, 0};
-      const double rest[3] = {d[0] / n, d[1] / n, d[2] / n};
-      least_rotation(side, rest, bone.turn);
+    head_of[b] = find_joint(blob, row.head);
+    if (head_of[b] < 0) {
+      error_.set("the blob's skeleton has no joint %s (bone %s; VMC maps the MakeHuman default rig)", row.head,
+                 row.name);
+      return false;
     }
   }
-  for (int c = 0; c < 3; ++c) root_rest_m_[c] = head[first[0]][c];
+  // An arm bone's rest direction: from its head to its child bone's head (the hand, without one:
+  // its joint's own bone).
+  for (int32_t b = 0; b < kVmcBoneCount; ++b) {
+    const VmcBone& row = kVmcBones[b];
+    if (row.t_pose_side == 0) continue;
+    double rest[3];
+    const float* d = blob.joints[last[b]].rest_bone_direction;
+    for (int c = 0; c < 3; ++c) rest[c] = d[c];
+    for (int32_t child = b + 1; child < kVmcBoneCount; ++child)
+      if (kVmcBones[child].parent == b)
+        for (int c = 0; c < 3; ++c) rest[c] = head[head_of[child]][c] - head[head_of[b]][c];
+    const double n = std::sqrt(rest[0] * rest[0] + rest[1] * rest[1] + rest[2] * rest[2]);
+    if (!(n > 0)) {
+      error_.set("bone %s has no rest direction in the blob's skeleton", row.name);
+      return false;
+    }
+    for (double& v : rest) v /= n;
+    const double side[3] = {static_cast<double>(row.t_pose_side), 0, 0};
+    least_rotation(side, rest, bones_[b].turn);
+  }
+  for (int c = 0; c < 3; ++c) root_rest_m_[c] = head[find_joint(blob, kVmcBones[0].joints[0])][c];
 
   OscWriter w(buffer_, sizeof buffer_);
   w.string("#bundle");
@@ -228,16 +242,16 @@ bool VmcBundle::layout(const BlobView& blob) {
   w.end_element();
   for (int32_t b = 0; b < kVmcBoneCount; ++b) {
     const VmcBone& row = kVmcBones[b];
-    // The offset from the parent bone's head at rest (Hips: from the soles below the root).
+    // The offset from the parent bone's head at rest (Hips: above the soles).
     double offset[3];
     const float identity[4] = {1, 0, 0, 0};
     const float* parent_turn = identity;
     if (row.parent >= 0) {
-      for (int c = 0; c < 3; ++c) offset[c] = head[first[b]][c] - head[first[row.parent]][c];
+      for (int c = 0; c < 3; ++c) offset[c] = head[head_of[b]][c] - head[head_of[row.parent]][c];
       parent_turn = bones_[row.parent].turn;
     } else {
       offset[0] = 0;
-      offset[1] = head[first[b]][1] - lowest_m;
+      offset[1] = head[head_of[b]][1] - lowest_m;
       offset[2] = 0;
     }
     float p[3];

@@ -16,11 +16,12 @@
 // kVmcBones); its local rotation is the product of those joints' rotations (inactive joints rest).
 // The rig rests in an A-pose, a VMC avatar (a normalised VRM) in a T-pose: each arm bone is
 // turned at start-up by C_b, the least rotation from the T-pose's direction (out to its side)
-// onto the rig's rest direction of the bone, so that the rig's rest shows as the same A-pose on
-// the avatar: local_b = C_parent⁻¹ · (q_first ⋯ q_last) · C_b, with C = identity for the other bones.
-// Bone positions are the rig's rest offsets in the parent bone's frame (Hips: above the soles);
-// a tool that drives an avatar of other proportions should take the rotations only (EVMC4U:
-// BonePositionSynchronize off).
+// onto the rig's rest direction of the bone (from its head to its child bone's head), so that the
+// rig's rest shows as the same A-pose on the avatar:
+//   local_b = C_parent⁻¹ · (q_first ⋯ q_last) · C_b,   C = identity for the other bones.
+// Bone positions are the rig's rest offsets between the bones' heads, in the parent bone's frame
+// (Hips: above the soles, taken as the rig's lowest joint); a tool that drives an avatar of other
+// proportions should take the rotations only (EVMC4U: BonePositionSynchronize off).
 //
 // Memory: the bundle is laid out once at start-up in a fixed buffer (names, type tags, positions);
 // each pose only overwrites the floats of T, the root and each bone's rotation (big-endian) and
@@ -42,6 +43,7 @@ struct VmcBone {
   const char* name;
   int32_t parent;         ///< row of the parent bone in kVmcBones; -1 for Hips (the avatar's root)
   const char* joints[3];  ///< the rig's joints, null-terminated when fewer than 3
+  const char* head;       ///< the joint whose rest head is the bone's head (its position)
   int32_t t_pose_side;    ///< +1: points out to the left in a T-pose, -1: to the right, 0: not turned
 };
 
