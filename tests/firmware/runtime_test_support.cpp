@@ -122,10 +122,25 @@ TempDir::~TempDir() {
 
 std::string TempDir::write(const std::string& name, const std::vector<uint8_t>& bytes) const {
   const std::string p = file(name);
-  std::ofstream out(p, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  if (!out) throw std::runtime_error("cannot write " + p);
+  write_file_bytes(p, bytes);
   return p;
+}
+
+void write_file_bytes(const std::string& path, const std::vector<uint8_t>& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  if (!out) throw std::runtime_error("cannot write " + path);
+}
+
+void write_two_bar_frames(const std::string& dir, int32_t count) {
+  for (int32_t i = 0; i < count; ++i) {
+    const std::vector<Mask> masks = two_bar_scene(0.3 + 0.02 * i, 1.3 - 0.015 * i);
+    for (int32_t c = 0; c < 2; ++c) {
+      char name[64];
+      std::snprintf(name, sizeof name, "/frame_%06d_cam%d.pgm", i, c);
+      write_file_bytes(dir + name, pgm_bytes(masks[static_cast<size_t>(c)]));
+    }
+  }
 }
 
 std::vector<uint8_t> read_file_bytes(const std::string& path) {

@@ -43,6 +43,11 @@ class TempDir {
   std::string path_;
 };
 
+/// Writes `bytes` to `path`; throws std::runtime_error when it cannot.
+void write_file_bytes(const std::string& path, const std::vector<uint8_t>& bytes);
+/// `count` frame sets of the two-bar scene (synthetic_model.h), both angles sweeping inside
+/// 0.1..1.5 rad for up to 50 frames, as PGM files DIR/frame_%06d_cam%d.pgm.
+void write_two_bar_frames(const std::string& dir, int32_t count);
 std::vector<uint8_t> read_file_bytes(const std::string& path);
 std::vector<std::string> read_lines(const std::string& path);
 

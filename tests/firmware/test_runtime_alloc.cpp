@@ -161,16 +161,21 @@ MocapdRun run_mocapd_counted(const TempDir& dir, std::vector<std::string> args) 
   return r;
 }
 
-// `count` frame sets of the two-bar scene as PGM files in `dir`: frame_%06d_cam%d.pgm.
-void write_two_bar_frames(const TempDir& dir, int32_t count) {
-  for (int32_t i = 0; i < count; ++i) {
-    const std::vector<Mask> masks = two_bar_scene(0.3 + 0.02 * i, 1.3 - 0.015 * i);
-    for (int32_t c = 0; c < 2; ++c) {
-      char name[64];
-      std::snprintf(name, sizeof name, "frame_%06d_cam%d.pgm", i, c);
-      dir.write(name, pgm_bytes(masks[static_cast<size_t>(c)]));
-    }
+// mocapd sending `scheme` (udp or vmc) to a port of 127.0.0.1 that was free a moment ago and is
+// closed now: nobody listens, the kernel refuses the sends, and that allocates nothing either.
+void check_unheard_run_allocates_nothing(const TempDir& dir, const std::string& blob, const std::string& frames,
+                                         const std::string& scheme) {
+  uint16_t closed_port = 0;
+  {
+    UdpReceiver gone;
+    closed_port = gone.port();
   }
+  const MocapdRun unheard = run_mocapd_counted(
+      dir, {"--blob", blob, "--camera", "files:" + frames, "--output",
+            scheme + ":127.0.0.1:" + std::to_string(closed_port)});
+  CHECK_MESSAGE(unheard.exit_code == 0, unheard.err);
+  CHECK(unheard.loops_counted == 1);
+  CHECK(unheard.allocations == 0);
 }
 
 size_t count_poses(const std::vector<std::string>& lines) {
@@ -251,7 +256,7 @@ TEST_SUITE("runtime zero allocation") {
   TEST_CASE("mocapd with part-knn, and with each other method, allocates nothing from the first trigger on" * doctest::skip(!MOCAP_ALLOC_HOOKS)) {
     TempDir dir, frames;
     const std::string blob = dir.write("parts.blob", write_blob(two_bar_model(120, 0.1, 1.5, 77)));
-    write_two_bar_frames(frames, 40);
+    write_two_bar_frames(frames.path(), 40);
     for (const std::string method : {"part-knn", "image-knn", "oos"}) {
       CAPTURE(method);
       for (const std::string filter : {"on", "off"}) {
@@ -270,7 +275,7 @@ TEST_SUITE("runtime zero allocation") {
   TEST_CASE("mocapd sending its lines over UDP allocates nothing from the first trigger on, listened to or not" * doctest::skip(!MOCAP_ALLOC_HOOKS)) {
     TempDir dir, frames;
     const std::string blob = dir.write("parts.blob", write_blob(two_bar_model(120, 0.1, 1.5, 77)));
-    write_two_bar_frames(frames, 40);
+    write_two_bar_frames(frames.path(), 40);
     UdpReceiver rx;
     const MocapdRun heard = run_mocapd_counted(
         dir, {"--blob", blob, "--camera", "files:" + frames.path(), "--output",
@@ -283,23 +288,13 @@ TEST_SUITE("runtime zero allocation") {
     while (!rx.next(200).empty()) ++datagrams;
     CHECK(datagrams == 40);
 
-    uint16_t closed_port = 0;
-    {
-      UdpReceiver gone;  // a port that was free a moment ago and is closed now
-      closed_port = gone.port();
-    }
-    const MocapdRun unheard = run_mocapd_counted(
-        dir, {"--blob", blob, "--camera", "files:" + frames.path(), "--output",
-              "udp:127.0.0.1:" + std::to_string(closed_port)});
-    CHECK_MESSAGE(unheard.exit_code == 0, unheard.err);
-    CHECK(unheard.loops_counted == 1);
-    CHECK(unheard.allocations == 0);
+    check_unheard_run_allocates_nothing(dir, blob, frames.path(), "udp");
   }
 
   TEST_CASE("mocapd streaming VMC bundles allocates nothing from the first trigger on, listened to or not" * doctest::skip(!MOCAP_ALLOC_HOOKS)) {
     TempDir dir, frames;
     const std::string blob = dir.write("body.blob", write_blob(makehuman_two_bar_model(120, 77)));
-    write_two_bar_frames(frames, 40);
+    write_two_bar_frames(frames.path(), 40);
     UdpReceiver rx;
     for (const std::string filter : {"on", "off"}) {
       CAPTURE(filter);
@@ -314,23 +309,13 @@ TEST_SUITE("runtime zero allocation") {
       for (std::string d = rx.next(200); !d.empty(); d = rx.next(200)) bundles += d.rfind("#bundle", 0) == 0;
       CHECK(bundles == 40);
     }
-    uint16_t closed_port = 0;
-    {
-      UdpReceiver gone;
-      closed_port = gone.port();
-    }
-    const MocapdRun unheard = run_mocapd_counted(
-        dir, {"--blob", blob, "--camera", "files:" + frames.path(), "--output",
-              "vmc:127.0.0.1:" + std::to_string(closed_port)});
-    CHECK_MESSAGE(unheard.exit_code == 0, unheard.err);
-    CHECK(unheard.loops_counted == 1);
-    CHECK(unheard.allocations == 0);
+    check_unheard_run_allocates_nothing(dir, blob, frames.path(), "vmc");
   }
 
   TEST_CASE("mocapd recording a BVH file allocates nothing from the first trigger on" * doctest::skip(!MOCAP_ALLOC_HOOKS)) {
     TempDir dir, frames;
     const std::string blob = dir.write("parts.blob", write_blob(two_bar_model(120, 0.1, 1.5, 77)));
-    write_two_bar_frames(frames, 40);
+    write_two_bar_frames(frames.path(), 40);
     for (const std::string filter : {"on", "off"}) {
       CAPTURE(filter);
       const std::string bvh = dir.file("poses_filter_" + filter + ".bvh");

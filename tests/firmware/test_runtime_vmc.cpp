@@ -86,18 +86,6 @@ Eigen::Quaterniond json_joint(const std::string& line, const std::string& name) 
   return Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
 }
 
-// The pose's frames: the two-bar scene at angles that stay inside the model's range.
-void write_frames(const TempDir& dir, int count) {
-  for (int i = 0; i < count; ++i) {
-    const std::vector<Mask> masks = two_bar_scene(0.3 + 0.07 * i, 1.2 - 0.05 * i);
-    for (int c = 0; c < 2; ++c) {
-      char name[64];
-      std::snprintf(name, sizeof name, "frame_%06d_cam%d.pgm", i, c);
-      dir.write(name, pgm_bytes(masks[static_cast<size_t>(c)]));
-    }
-  }
-}
-
 // What the VMC header says a bone's rotation is, recomputed: C_parent⁻¹ · (q_first ⋯ q_last) · C_b
 // in the project's frame, C the least rotation from the T-pose side onto the bone's rest
 // direction: from its head to its child bone's head (the hand: its joint's own bone).
@@ -154,7 +142,7 @@ TEST_SUITE("runtime vmc output") {
     const BlobContents contents = makehuman_two_bar_model(120, 77);
     const std::string blob = dir.write("model.blob", write_blob(contents));
     constexpr int kPoses = 12;
-    write_frames(frames, kPoses);
+    write_two_bar_frames(frames.path(), kPoses);
     LibloReceiver rx(kPoses);
     // When mocapd streams it over VMC
     const ProcessResult r = run_mocapd({"--blob", blob, "--camera", "files:" + frames.path(), "--output",
@@ -235,7 +223,7 @@ TEST_SUITE("runtime vmc output") {
   TEST_CASE("each bundle is one datagram of the size mocapd announces at start-up") {
     TempDir dir, frames;
     const std::string blob = dir.write("model.blob", write_blob(makehuman_two_bar_model(60, 5)));
-    write_frames(frames, 3);
+    write_two_bar_frames(frames.path(), 3);
     UdpReceiver rx;
     const ProcessResult r = run_mocapd({"--blob", blob, "--camera", "files:" + frames.path(), "--output",
                                         "vmc:127.0.0.1:" + std::to_string(rx.port())});
@@ -255,7 +243,7 @@ TEST_SUITE("runtime vmc output") {
   TEST_CASE("a bad vmc destination is a one-line error naming the value") {
     TempDir dir, frames;
     const std::string blob = dir.write("model.blob", write_blob(makehuman_two_bar_model(30, 5)));
-    write_frames(frames, 1);
+    write_two_bar_frames(frames.path(), 1);
     for (const std::string bad : {"vmc:localhost", "vmc:127.0.0.1:0", "vmc::39539", "vmc:host:65536"}) {
       CAPTURE(bad);
       const ProcessResult r = run_mocapd({"--blob", blob, "--camera", "files:" + frames.path(), "--output", bad});
@@ -272,7 +260,7 @@ TEST_SUITE("runtime vmc output") {
   TEST_CASE("a skeleton that is not the MakeHuman rig is refused at start-up, naming the missing joint") {
     TempDir dir, frames;
     const std::string blob = dir.write("model.blob", write_blob(two_bar_model(30, 0.1, 1.5, 5)));
-    write_frames(frames, 1);
+    write_two_bar_frames(frames.path(), 1);
     const ProcessResult r = run_mocapd({"--blob", blob, "--camera", "files:" + frames.path(), "--output",
                                         "vmc:127.0.0.1:39539"});
     CHECK(r.exit_code == 1);
