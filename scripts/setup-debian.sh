@@ -12,6 +12,7 @@ host_packages=(
   clang-14 libclang-rt-14-dev
   python3-numpy python3-scipy python3-sklearn python3-matplotlib libopenblas0-pthread
   qemu-system-x86 qemu-system-arm busybox-static cpio kmod
+  chromium
 )
 cross_packages=(
   libgpiod-dev:arm64 pkgconf:arm64 libgpiod-dev:armhf pkgconf:armhf
@@ -39,7 +40,24 @@ done
 
 mapfile -t todo_host < <(missing "${host_packages[@]}")
 mapfile -t todo_cross < <(missing "${cross_packages[@]}")
+# mocap-view's Node packages (view/package-lock.json), installed again only when the lock changed.
+# The machine's Node.js and npm serve when present (a packaged nodejs that bundles npm conflicts
+# with Debian's npm); Debian's are installed otherwise.
+view_packages() {
+  if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+    echo "setup: installing nodejs npm"
+    "${sudo_cmd[@]}" apt-get update -q
+    DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends nodejs npm
+  fi
+  if ! cmp -s view/package-lock.json view/node_modules/.mocap-installed-lock; then
+    echo "setup: npm ci in view/"
+    (cd view && npm ci --no-audit --no-fund --loglevel=error && cp package-lock.json node_modules/.mocap-installed-lock)
+  fi
+}
+cd "$(dirname "$0")/.."
+
 if [ "${#todo_host[@]}" -eq 0 ] && [ "${#todo_cross[@]}" -eq 0 ] && [ "$need_arch" -eq 0 ]; then
+  view_packages
   echo "setup: all packages present"
   exit 0
 fi
@@ -55,4 +73,5 @@ if [ "${#todo_cross[@]}" -gt 0 ]; then
   # --no-remove: multiarch must never remove host packages to satisfy a foreign one.
   "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends --no-remove "${todo_cross[@]}"
 fi
+view_packages
 echo "setup: done"
