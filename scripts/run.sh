@@ -7,9 +7,17 @@
 #  4. simulate a fresh 10 s arm motion, run mocapd on it through the soft trigger at 30 Hz, and
 #     score its poses against the ground truth: accuracy and latency, the live poses and the
 #     smoothed ones (one frame later).
-# Usage: scripts/run.sh [OUT_DIR]   (default out/run)
+# Usage: scripts/run.sh [--view] [OUT_DIR]   (default out/run)
+#   --view: watch step 4 live in the browser: mocap-view serves the page (its URL is printed) and
+#   mocapd sends its lines there over UDP (mocap-view saves them for the score); mocap-view keeps
+#   serving after the run until Ctrl-C.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+view=0
+if [ "${1:-}" = "--view" ]; then
+  view=1
+  shift
+fi
 out=${1:-out/run}
 # 4000 training poses: chosen for the oos maximum against the paper's 13.87° on validation sets
 # (seeds other than the test set's; research/protocol_a/validation.md), well inside 2 min.
@@ -38,11 +46,32 @@ echo "== 3. accuracy on 200 test directions (seed disjoint from training)"
 echo "== 4. mocapd on a fresh simulated motion (300 frames, soft trigger at 30 Hz)"
 "${bin}/sim/mocap-sim" --rig data/rigs/paper_2cam.toml --poses left-arm-motion:300:7 \
   --stream "${out}/motion.stream" --quiet
-"${bin}/firmware/mocapd" --blob "${out}/protocol_a.blob" --trigger soft:30 --camera stdin \
-  < "${out}/motion.stream" > "${out}/motion_poses.jsonl" 2> "${out}/mocapd_counters.json"
+if [ "${view}" = 1 ]; then
+  node view/bin/mocap-view --blob "${out}/protocol_a.blob" --udp 127.0.0.1:9870 \
+    --save "${out}/motion_poses.jsonl" > "${out}/mocap_view.log" &
+  view_pid=$!
+  trap 'kill "${view_pid}" 2>/dev/null || true' EXIT
+  until grep -q '^mocap-view: http' "${out}/mocap_view.log"; do
+    kill -0 "${view_pid}" 2>/dev/null || exit 1  # it said why on stderr
+    sleep 0.2
+  done
+  echo "watch live: $(sed -n 's/^mocap-view: \(http[^ ]*\).*/\1/p' "${out}/mocap_view.log") (mocapd starts in 5 s)"
+  sleep 5
+  "${bin}/firmware/mocapd" --blob "${out}/protocol_a.blob" --trigger soft:30 --camera stdin \
+    --output udp:127.0.0.1:9870 < "${out}/motion.stream" 2> "${out}/mocapd_counters.json"
+  sleep 0.5  # the last datagrams reach mocap-view's file
+else
+  "${bin}/firmware/mocapd" --blob "${out}/protocol_a.blob" --trigger soft:30 --camera stdin \
+    < "${out}/motion.stream" > "${out}/motion_poses.jsonl" 2> "${out}/mocapd_counters.json"
+fi
 cat "${out}/mocapd_counters.json"
 /usr/bin/python3 offline/tools/score_live.py "${out}/motion.stream" "${out}/motion_poses.jsonl" \
   data/mesh/makehuman_body_default_rig_joints.json --json "${out}/motion_score.json"
 
 echo "results in ${out}/: silhouettes/ (EXR per frame and camera), silhouettes.png, protocol_a.blob,"
 echo "  protocol_a_eval.json, motion.stream, motion_poses.jsonl (mocapd's output), motion_score.json"
+if [ "${view}" = 1 ]; then
+  echo "mocap-view keeps serving the last pose (Ctrl-C stops it); replay the run with"
+  echo "  node view/bin/mocap-view --blob ${out}/protocol_a.blob --replay ${out}/motion_poses.jsonl"
+  wait "${view_pid}"
+fi

@@ -59,14 +59,15 @@ function loadBody(m) {
   bodyBones = [];
   new GLTFLoader().load('/body.glb', (gltf) => {
     if (model !== m) return;  // a newer model arrived meanwhile
-    const byName = new Map(m.joints.map((j, i) => [j.name, i]));
+    // The loader strips '.', ':', '/' and brackets from node names ("upperarm01.L" → "upperarm01L").
+    const byName = new Map(m.joints.map((j, i) => [THREE.PropertyBinding.sanitizeNodeName(j.name), i]));
     let mesh = null;
     gltf.scene.traverse((o) => {
       if (o.isSkinnedMesh) mesh = o;
       if (o.isBone && byName.has(o.name)) bodyBones.push([byName.get(o.name), o]);
     });
     if (mesh === null) return;
-    bodyMaterial = new THREE.MeshStandardMaterial({ color: 0x8a9bb0, roughness: 0.8, transparent: true });
+    bodyMaterial = new THREE.MeshLambertMaterial({ color: 0x8a9bb0, transparent: true });
     mesh.material = bodyMaterial;
     mesh.frustumCulled = false;
     scene.add(gltf.scene);
@@ -130,7 +131,7 @@ function buildModel(m) {
   m.cameras.forEach((c, i) => all.expandByPoint(addCamera(c, kCameraColours[i % kCameraColours.length], i)));
   // From the actor's front, above, far enough back for the skeleton and every camera.
   const sphere = all.getBoundingSphere(new THREE.Sphere());
-  const distance = (0.8 * sphere.radius) / Math.sin((view.fov * Math.PI) / 360);
+  const distance = (0.65 * sphere.radius) / Math.sin((view.fov * Math.PI) / 360);
   controls.target.copy(sphere.center);
   view.position.copy(sphere.center).add(new THREE.Vector3(0.35, 0.45, 1).normalize().multiplyScalar(distance));
   controls.update();
@@ -379,6 +380,11 @@ window.mocapView = {
   state: () => viewState(),
   bannerText: () => el('banner').textContent,
   bodyLoaded: () => bodyBones.length > 0,
+  // The body's bones in the drawn pose: [[joint name, x, y, z], ...] (m, world).
+  bodyBonePositions() {
+    const v = new THREE.Vector3();
+    return bodyBones.map(([i, bone]) => [model.joints[i].name, ...bone.getWorldPosition(v).toArray()]);
+  },
   counts: () => ({ received, skipped, drawn: drawnCount }),
   frames: () => frameLog.slice(),
   clearFrames() { frameLog.length = 0; },

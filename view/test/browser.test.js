@@ -61,6 +61,11 @@ describe('mocap-view in headless Chromium', () => {
     assert.ok(worst < kTolerance, `joint error ${worst} m`);
     // The arm moves: the check is not on a still pose.
     const first = new Map(seen.get(sequences[0]).map(([n, ...p]) => [n, p]));
+    // The skinned body's bones are posed with the skeleton.
+    await page.waitForFunction(() => window.mocapView.bodyLoaded(), null, { timeout: 30000 });
+    const bones = await page.evaluate(() => window.mocapView.bodyBonePositions());
+    assert.ok(bones && bones.length === joints.length, 'the body has a bone per joint');
+    assert.ok(largestError(bones, jointPositions(joints, bySequence.get(last))) < kTolerance, 'the body follows the pose');
     const hand = seen.get(last).find(([n]) => n === 'wrist.L');
     assert.ok(Math.hypot(...hand.slice(1).map((v, c) => v - first.get('wrist.L')[c])) > 0.05, 'the left wrist moved');
   });
