@@ -14,7 +14,16 @@ const el = (id) => document.getElementById(id);
 const nowMs = () => performance.timeOrigin + performance.now();
 
 const container = el('scene');
-const renderer = new THREE.WebGLRenderer({ antialias: true });
+// Multisampling only on a GPU: with it a software renderer (SwiftShader, llvmpipe) spends about
+// twice the time on each frame of the body.
+function softwareRenderer() {
+  const gl = document.createElement('canvas').getContext('webgl2');
+  const info = gl && gl.getExtension('WEBGL_debug_renderer_info');
+  const name = info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : '';
+  gl?.getExtension('WEBGL_lose_context')?.loseContext();
+  return /SwiftShader|llvmpipe|softpipe|Software/i.test(name);
+}
+const renderer = new THREE.WebGLRenderer({ antialias: !softwareRenderer() });
 renderer.setPixelRatio(window.devicePixelRatio);
 container.appendChild(renderer.domElement);
 const scene = new THREE.Scene();
@@ -140,7 +149,8 @@ function buildModel(m) {
   updateSkeleton();
   needsRender = true;
   el('model').textContent = `${m.joints.length} joints (${m.joints.filter((j) => j.active).length} in the pose), ` +
-    `${m.cameras.length} cameras, ${m.pose_encoding}, protocol ${m.protocol || '?'}, blob format ${m.format_version}`;
+    `${m.cameras.length} cameras, ${m.pose_encoding}, protocol ${m.protocol || '?'}, blob format ${m.format_version}` +
+    (m.pose_encoding === 'rot6d' ? '' : ' — its lines carry bone directions, not rotations: the skeleton stays at rest');
   el('source').textContent = m.source;
 }
 
