@@ -140,9 +140,9 @@ function buildModel(m) {
   m.cameras.forEach((c, i) => all.expandByPoint(addCamera(c, kCameraColours[i % kCameraColours.length], i)));
   // From the actor's front, above, far enough back for the skeleton and every camera.
   const sphere = all.getBoundingSphere(new THREE.Sphere());
-  const distance = (0.65 * sphere.radius) / Math.sin((view.fov * Math.PI) / 360);
+  const distance = (0.85 * sphere.radius) / Math.sin((view.fov * Math.PI) / 360);
   controls.target.copy(sphere.center);
-  view.position.copy(sphere.center).add(new THREE.Vector3(0.35, 0.45, 1).normalize().multiplyScalar(distance));
+  view.position.copy(sphere.center).add(new THREE.Vector3(0.25, 0.5, 1).normalize().multiplyScalar(distance));
   controls.update();
   bodyMaterial = null;
   if (m.body) loadBody(m);
@@ -259,13 +259,15 @@ function connect() {
     if (msg.type === 'model') {
       buildModel(msg);
     } else if (msg.type === 'status') {
-      const t = nowMs();
-      if (status !== null && lastRateSample !== null && t > lastRateSample.t + 900) {
-        lineRateHz = ((msg.lines - lastRateSample.lines) * 1000) / (t - lastRateSample.t);
-        lastRateSample = { t, lines: msg.lines };
-      } else if (lastRateSample === null) {
-        lastRateSample = { t, lines: msg.lines };
+      // The line rate on mocap-view's clock: a page that is slow to read its messages gets them
+      // in bursts.
+      if (lastRateSample === null || msg.now_ms < lastRateSample.t) {
+        lastRateSample = { t: msg.now_ms, lines: msg.lines };
+      } else if (msg.now_ms > lastRateSample.t + 900) {
+        lineRateHz = ((msg.lines - lastRateSample.lines) * 1000) / (msg.now_ms - lastRateSample.t);
+        lastRateSample = { t: msg.now_ms, lines: msg.lines };
       }
+      const t = nowMs();
       status = msg;
       statusAtMs = t;
     } else if (msg.type === 'pose') {

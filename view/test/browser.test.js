@@ -13,7 +13,7 @@ const { fixture, freePort, startView, stopView, bodyJoints, jointPositions, larg
 
 const kTolerance = 1e-4;  // m
 const kStale = 0.5;       // s, mocap-view --stale
-const kRateHz = 10;  // the 90-line clip plays 9 s: enough drawn poses on a loaded machine
+const kRateHz = 15;  // the 90-line clip plays 6 s: enough drawn poses on a loaded machine
 
 describe('mocap-view in headless Chromium', () => {
   const fx = fixture();
