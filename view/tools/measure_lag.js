@@ -6,7 +6,7 @@
 // by then). The page's clock is set against this process's by the quickest of 20 round trips.
 // Prints one JSON object.
 //
-// usage: measure_lag.js --blob FILE --lines FILE.jsonl [--rates 60,120] [--seconds S] [--body none]
+// usage: measure_lag.js --blob FILE --lines FILE.jsonl [--rates 60,120] [--seconds S] [--body none] [--size WxH]
 'use strict';
 
 const dgram = require('dgram');
@@ -15,7 +15,7 @@ const { performance } = require('perf_hooks');
 const { freePort, startView, stopView, launchChromium } = require('../test/support');
 
 function args() {
-  const o = { blob: null, lines: null, rates: [60, 120], seconds: 5, body: null };
+  const o = { blob: null, lines: null, rates: [60, 120], seconds: 5, body: null, width: 1280, height: 720 };
   const a = process.argv.slice(2);
   for (let i = 0; i < a.length; i += 2) {
     if (a[i] === '--blob') o.blob = a[i + 1];
@@ -23,9 +23,10 @@ function args() {
     else if (a[i] === '--rates') o.rates = a[i + 1].split(',').map(Number);
     else if (a[i] === '--seconds') o.seconds = Number(a[i + 1]);
     else if (a[i] === '--body') o.body = a[i + 1];
+    else if (a[i] === '--size') [o.width, o.height] = a[i + 1].split('x').map(Number);
     else throw new Error(`unknown argument ${a[i]}`);
   }
-  if (!o.blob || !o.lines) throw new Error('usage: measure_lag.js --blob FILE --lines FILE.jsonl [--rates 60,120] [--seconds S] [--body none]');
+  if (!o.blob || !o.lines) throw new Error('usage: measure_lag.js --blob FILE --lines FILE.jsonl [--rates 60,120] [--seconds S] [--body none] [--size WxH]');
   return o;
 }
 
@@ -55,13 +56,13 @@ async function main() {
   const view = await startView(['--blob', o.blob, '--udp', `127.0.0.1:${udpPort}`, '--http', String(await freePort()),
                                 ...(o.body ? ['--body', o.body] : [])]);
   const browser = await launchChromium();
-  const page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+  const page = await browser.newPage({ viewport: { width: o.width, height: o.height } });
   await page.goto(view.url);
   await page.waitForFunction(() => window.mocapView && window.mocapView.state().state === 'waiting', null, { timeout: 60000 });
   if (!o.body) await page.waitForFunction(() => window.mocapView.bodyLoaded(), null, { timeout: 60000 });
   const socket = dgram.createSocket('udp4');
   const result = { gl_renderer: await page.evaluate(() => window.mocapView.glRenderer()), body: o.body !== 'none',
-                   viewport: '1280x720', seconds: o.seconds, runs: [] };
+                   viewport: `${o.width}x${o.height}`, seconds: o.seconds, runs: [] };
   let sequence = 0;
   for (const rate of o.rates) {
     const clock = await pageClockOffset(page);
