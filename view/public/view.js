@@ -63,8 +63,9 @@ function addLights() {
 }
 
 // The skinned body: its bones carry the blob's joint names and rest offsets (no rest rotations),
-// so each frame copies the joints' local transforms onto them.
-function loadBody(m) {
+// so each frame copies the joints' local transforms onto them. Calls done() once it is drawn or
+// has failed.
+function loadBody(m, done) {
   bodyBones = [];
   new GLTFLoader().load('/body.glb', (gltf) => {
     if (model !== m) return;  // a newer model arrived meanwhile
@@ -75,13 +76,20 @@ function loadBody(m) {
       if (o.isSkinnedMesh) mesh = o;
       if (o.isBone && byName.has(o.name)) bodyBones.push([byName.get(o.name), o]);
     });
-    if (mesh === null) return;
+    if (mesh === null) {
+      el('model').textContent += ' — the body file has no skinned mesh';
+      return done();
+    }
     bodyMaterial = new THREE.MeshLambertMaterial({ color: 0x8a9bb0, transparent: true });
     mesh.material = bodyMaterial;
     mesh.frustumCulled = false;
     scene.add(gltf.scene);
     updateSkeleton();
     needsRender = true;
+    done();
+  }, undefined, (error) => {
+    el('model').textContent += ` — the body did not load (${error.message || error})`;
+    done();
   });
 }
 
@@ -145,7 +153,10 @@ function buildModel(m) {
   view.position.copy(sphere.center).add(new THREE.Vector3(0.25, 0.5, 1).normalize().multiplyScalar(distance));
   controls.update();
   bodyMaterial = null;
-  if (m.body) loadBody(m);
+  // Ready to draw: a replay starts playing for the first page that says so.
+  const ready = () => { if (socket !== null && socket.readyState === WebSocket.OPEN) socket.send('{"type":"ready"}'); };
+  if (m.body) loadBody(m, ready);
+  else ready();
   updateSkeleton();
   needsRender = true;
   el('model').textContent = `${m.joints.length} joints (${m.joints.filter((j) => j.active).length} in the pose), ` +
@@ -261,7 +272,7 @@ function connect() {
     } else if (msg.type === 'status') {
       // The line rate on mocap-view's clock: a page that is slow to read its messages gets them
       // in bursts.
-      if (lastRateSample === null || msg.now_ms < lastRateSample.t) {
+      if (lastRateSample === null || msg.now_ms < lastRateSample.t || msg.lines < lastRateSample.lines) {
         lastRateSample = { t: msg.now_ms, lines: msg.lines };
       } else if (msg.now_ms > lastRateSample.t + 900) {
         lineRateHz = ((msg.lines - lastRateSample.lines) * 1000) / (msg.now_ms - lastRateSample.t);
@@ -275,7 +286,13 @@ function connect() {
       if (pendingLine !== null) skipped += 1;  // replaced before it was drawn: only the latest counts
       pendingLine = msg.line;
       pendingRecvMs = msg.recv_ms;
-      if (status !== null) { status.since_last_ms = 0; statusAtMs = nowMs(); }
+      // A line newer than the last status is fresh; the last line that a (re)connected page is
+      // sent first is not, and must not make a stopped stream look live.
+      if (status !== null && msg.recv_ms > status.now_ms) {
+        status.since_last_ms = 0;
+        status.now_ms = msg.recv_ms;
+        statusAtMs = nowMs();
+      }
     }
   };
 }
