@@ -132,9 +132,17 @@ function largestError(pagePositions, expected) {
 
 const kChromiumArgs = ['--headless=new', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--no-sandbox'];
 
+// Debian's Chromium (MOCAP_VIEW_CHROMIUM overrides the path), never a downloaded browser.
 async function launchChromium() {
-  const { chromium } = require('playwright-core');
-  return chromium.launch({ executablePath: process.env.MOCAP_VIEW_CHROMIUM || '/usr/bin/chromium', headless: true, args: kChromiumArgs });
+  const executablePath = process.env.MOCAP_VIEW_CHROMIUM || '/usr/bin/chromium';
+  if (!fs.existsSync(executablePath)) throw new Error(`no ${executablePath}: scripts/setup-debian.sh installs Debian's chromium`);
+  let chromium;
+  try {
+    ({ chromium } = require('playwright-core'));
+  } catch (e) {
+    throw new Error(`playwright-core is not installed in view/node_modules: run scripts/setup-debian.sh (npm ci in view/)`);
+  }
+  return chromium.launch({ executablePath, headless: true, args: kChromiumArgs });
 }
 
 module.exports = { fixture, freePort, startView, stopView, runView, bodyJoints, jointPositions, largestError, launchChromium, kView };
