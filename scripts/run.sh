@@ -9,8 +9,8 @@
 #     smoothed ones (one frame later).
 # Usage: scripts/run.sh [--view] [OUT_DIR]   (default out/run)
 #   --view: watch step 4 live in the browser: mocap-view serves the page (its URL is printed) and
-#   mocapd sends its lines there over UDP (mocap-view saves them for the score); mocap-view keeps
-#   serving after the run until Ctrl-C.
+#   mocapd, once a page is open (or after 60 s), sends its lines there over UDP (mocap-view saves
+#   them for the score); mocap-view keeps serving after the run until Ctrl-C.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 view=0
@@ -47,6 +47,7 @@ echo "== 4. mocapd on a fresh simulated motion (300 frames, soft trigger at 30 H
 "${bin}/sim/mocap-sim" --rig data/rigs/paper_2cam.toml --poses left-arm-motion:300:7 \
   --stream "${out}/motion.stream" --quiet
 if [ "${view}" = 1 ]; then
+  : > "${out}/mocap_view.log"  # emptied before the background start, so no earlier run's URL is read
   node view/bin/mocap-view --blob "${out}/protocol_a.blob" --udp 127.0.0.1:9870 \
     --save "${out}/motion_poses.jsonl" > "${out}/mocap_view.log" &
   view_pid=$!
@@ -55,8 +56,12 @@ if [ "${view}" = 1 ]; then
     kill -0 "${view_pid}" 2>/dev/null || exit 1  # it said why on stderr
     sleep 0.2
   done
-  echo "watch live: $(sed -n 's/^mocap-view: \(http[^ ]*\).*/\1/p' "${out}/mocap_view.log") (mocapd starts in 5 s)"
-  sleep 5
+  echo "watch live: $(sed -n 's/^mocap-view: \(http[^ ]*\).*/\1/p' "${out}/mocap_view.log")" \
+    "(mocapd starts when a page is open, or in 60 s)"
+  for _ in $(seq 300); do
+    grep -q '^mocap-view: a page is ready' "${out}/mocap_view.log" && break
+    sleep 0.2
+  done
   "${bin}/firmware/mocapd" --blob "${out}/protocol_a.blob" --trigger soft:30 --camera stdin \
     --output udp:127.0.0.1:9870 < "${out}/motion.stream" 2> "${out}/mocapd_counters.json"
   sleep 0.5  # the last datagrams reach mocap-view's file
@@ -72,6 +77,7 @@ echo "results in ${out}/: silhouettes/ (EXR per frame and camera), silhouettes.p
 echo "  protocol_a_eval.json, motion.stream, motion_poses.jsonl (mocapd's output), motion_score.json"
 if [ "${view}" = 1 ]; then
   echo "mocap-view keeps serving the last pose (Ctrl-C stops it); replay the run with"
-  echo "  node view/bin/mocap-view --blob ${out}/protocol_a.blob --replay ${out}/motion_poses.jsonl"
+  echo "  : > "${out}/mocap_view.log"  # emptied before the background start, so no earlier run's URL is read
+  node view/bin/mocap-view --blob ${out}/protocol_a.blob --replay ${out}/motion_poses.jsonl"
   wait "${view_pid}"
 fi
