@@ -38,18 +38,21 @@ void apply_silhouette_noise(const sim::NoiseSpec& noise, std::vector<uint8_t>& m
         box.y1 = std::max(box.y1, y);
       }
   if (box.x1 < 0) return;  // empty: preprocessing reports it
-  const int32_t grow = noise.dilate_px;
+  const int32_t grow = noise.dilate_px + (noise.outline_flip_fraction > 0 ? noise.outline_px : 0);
   const Box grown{std::max(0, box.x0 - grow), std::max(0, box.y0 - grow), std::min(width - 1, box.x1 + grow),
                   std::min(height - 1, box.y1 + grow)};
   on_crop(mask, width, grown, [&](std::vector<uint8_t>& crop, int32_t w, int32_t h) {
     if (noise.blob_count > 0) sim::remove_blobs(crop, w, h, noise.blob_count, noise.blob_radius_px, rng);
+    if (noise.hole_count > 0) sim::punch_holes(crop, w, h, noise.hole_count, noise.hole_radius_px, rng);
     if (noise.erode_px > 0) sim::erode(crop, w, h, noise.erode_px);
     if (noise.dilate_px > 0) sim::dilate(crop, w, h, noise.dilate_px);
+    if (noise.outline_flip_fraction > 0) sim::flip_outline(crop, w, h, noise.outline_flip_fraction, noise.outline_px, rng);
   });
   if (noise.flip_fraction > 0)
     on_crop(mask, width, box, [&](std::vector<uint8_t>& crop, int32_t, int32_t) {
       sim::flip_pixels(crop, noise.flip_fraction, rng);
     });
+  if (noise.speckle_count > 0) sim::add_speckle(mask, width, height, noise.speckle_count, noise.speckle_radius_px, rng);
 }
 
 void flip_tile_bits(uint64_t* packed, int32_t bits, double fraction, std::mt19937_64& rng) {

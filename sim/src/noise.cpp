@@ -29,11 +29,49 @@ std::vector<std::pair<int32_t, int32_t>> disc_offsets(int32_t radius_px) {
 
 // Sets every pixel within `radius_px` of a pixel whose value is `source` (and that is itself not
 // `source`) to `source`: dilation of `source`, i.e. dilation of 255 or erosion of 255 (= dilation of 0).
-void grow(std::vector<uint8_t>& mask, int32_t width, int32_t height, int32_t radius_px, uint8_t source) {
-  if (radius_px <= 0) return;
+void check_size(const std::vector<uint8_t>& mask, int32_t width, int32_t height) {
   if (mask.size() != static_cast<size_t>(width) * static_cast<size_t>(height)) {
     throw Error("noise: mask size does not match " + std::to_string(width) + "x" + std::to_string(height));
   }
+}
+
+// Indices of the person pixels (or of the background ones).
+std::vector<size_t> pixels_equal_to(const std::vector<uint8_t>& mask, bool person) {
+  std::vector<size_t> out;
+  for (size_t i = 0; i < mask.size(); ++i)
+    if ((mask[i] != 0) == person) out.push_back(i);
+  return out;
+}
+
+// Calls f(index) for every pixel of the image within `radius` (Euclidean, pixel centres) of (cx, cy).
+template <class F>
+void for_disc(int32_t width, int32_t height, int32_t cx, int32_t cy, double radius, F&& f) {
+  const int32_t reach = static_cast<int32_t>(std::floor(radius));
+  for (int32_t y = std::max(0, cy - reach); y <= std::min(height - 1, cy + reach); ++y)
+    for (int32_t x = std::max(0, cx - reach); x <= std::min(width - 1, cx + reach); ++x) {
+      const double dx = x - cx, dy = y - cy;
+      if (dx * dx + dy * dy <= radius * radius) f(static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x));
+    }
+}
+
+void set_disc(std::vector<uint8_t>& mask, int32_t width, int32_t height, int32_t cx, int32_t cy, double radius,
+              uint8_t value) {
+  for_disc(width, height, cx, cy, radius, [&](size_t i) { mask[i] = value; });
+}
+
+// Whether the disc lies inside the image and every pixel of it is `value` (nonzero = person).
+bool disc_all(const std::vector<uint8_t>& mask, int32_t width, int32_t height, int32_t cx, int32_t cy, double radius,
+              uint8_t value) {
+  const int32_t reach = static_cast<int32_t>(std::floor(radius));
+  if (cx - reach < 0 || cy - reach < 0 || cx + reach >= width || cy + reach >= height) return false;
+  bool all = true;
+  for_disc(width, height, cx, cy, radius, [&](size_t i) { all = all && (mask[i] != 0) == (value != 0); });
+  return all;
+}
+
+void grow(std::vector<uint8_t>& mask, int32_t width, int32_t height, int32_t radius_px, uint8_t source) {
+  if (radius_px <= 0) return;
+  check_size(mask, width, height);
   const auto offsets = disc_offsets(radius_px);
   const std::vector<uint8_t> in = mask;
   const auto is_source = [&](int32_t x, int32_t y) {
@@ -93,6 +131,21 @@ NoiseSpec parse_noise_spec(const std::string& text) {
     } else if (key == "blob_radius") {
       if (!(number > 0)) throw fail("'blob_radius' must be > 0");
       spec.blob_radius_px = number;
+    } else if (key == "holes") {
+      spec.hole_count = static_cast<int32_t>(whole(0));
+    } else if (key == "hole_radius") {
+      if (!(number >= 1 && number <= 1e4)) throw fail("'hole_radius' is in [1, 10000] px");
+      spec.hole_radius_px = number;
+    } else if (key == "speckle") {
+      spec.speckle_count = static_cast<int32_t>(whole(0));
+    } else if (key == "speckle_radius") {
+      if (!(number >= 0 && number <= 1e4)) throw fail("'speckle_radius' is in [0, 10000] px");
+      spec.speckle_radius_px = number;
+    } else if (key == "outline_flips") {
+      if (!(number >= 0 && number <= 1)) throw fail("'outline_flips' is a fraction in [0, 1]");
+      spec.outline_flip_fraction = number;
+    } else if (key == "outline_px") {
+      spec.outline_px = static_cast<int32_t>(whole(1));
     } else if (key == "jitter_deg") {
       if (!(number >= 0 && number <= 180)) throw fail("'jitter_deg' is in [0, 180]");
       spec.jitter_rotation_deg = number;
@@ -102,7 +155,8 @@ NoiseSpec parse_noise_spec(const std::string& text) {
     } else if (key == "seed") {
       spec.seed = static_cast<uint64_t>(whole(0));
     } else {
-      throw fail("unknown key '" + key + "' (flips, erode, dilate, blobs, blob_radius, jitter_deg, jitter_mm, seed)");
+      throw fail("unknown key '" + key + "' (flips, erode, dilate, blobs, blob_radius, holes, hole_radius, speckle, speckle_radius, "
+                 "outline_flips, outline_px, jitter_deg, jitter_mm, seed)");
     }
   }
   return spec;
@@ -135,10 +189,7 @@ void dilate(std::vector<uint8_t>& mask, int32_t width, int32_t height, int32_t r
 
 void remove_blobs(std::vector<uint8_t>& mask, int32_t width, int32_t height, int32_t count, double radius_px,
                   std::mt19937_64& rng) {
-  std::vector<size_t> person;
-  for (size_t i = 0; i < mask.size(); ++i) {
-    if (mask[i]) person.push_back(i);
-  }
+  const std::vector<size_t> person = pixels_equal_to(mask, true);
   if (person.empty()) return;
   std::uniform_int_distribution<size_t> pick(0, person.size() - 1);
   std::uniform_real_distribution<double> scale(0.5, 1.0);
@@ -161,12 +212,64 @@ void remove_blobs(std::vector<uint8_t>& mask, int32_t width, int32_t height, int
   }
 }
 
+void punch_holes(std::vector<uint8_t>& mask, int32_t width, int32_t height, int32_t count, double radius_px,
+                 std::mt19937_64& rng) {
+  check_size(mask, width, height);
+  const std::vector<size_t> person = pixels_equal_to(mask, true);
+  if (person.empty()) return;
+  const std::vector<uint8_t> in = mask;
+  std::uniform_int_distribution<size_t> pick(0, person.size() - 1);
+  std::uniform_real_distribution<double> scale(0.5, 1.0);
+  constexpr int32_t kTries = 32;
+  for (int32_t h = 0; h < count; ++h) {
+    const double r = radius_px * scale(rng);
+    // The disc, and a one-pixel ring around it, must be person in the mask as given.
+    const double room = r + 1.5;
+    for (int32_t t = 0; t < kTries; ++t) {
+      const size_t centre = person[pick(rng)];
+      const int32_t cx = static_cast<int32_t>(centre % static_cast<size_t>(width));
+      const int32_t cy = static_cast<int32_t>(centre / static_cast<size_t>(width));
+      if (!disc_all(in, width, height, cx, cy, room, 255)) continue;
+      set_disc(mask, width, height, cx, cy, r, 0);
+      break;
+    }
+  }
+}
+
+void add_speckle(std::vector<uint8_t>& mask, int32_t width, int32_t height, int32_t count, double radius_px,
+                 std::mt19937_64& rng) {
+  check_size(mask, width, height);
+  const std::vector<size_t> background = pixels_equal_to(mask, false);
+  if (background.empty()) return;
+  std::uniform_int_distribution<size_t> pick(0, background.size() - 1);
+  for (int32_t s = 0; s < count; ++s) {
+    const size_t centre = background[pick(rng)];
+    set_disc(mask, width, height, static_cast<int32_t>(centre % static_cast<size_t>(width)),
+             static_cast<int32_t>(centre / static_cast<size_t>(width)), radius_px, 255);
+  }
+}
+
+void flip_outline(std::vector<uint8_t>& mask, int32_t width, int32_t height, double fraction, int32_t band_px,
+                  std::mt19937_64& rng) {
+  check_size(mask, width, height);
+  if (!(fraction > 0) || band_px < 1) return;
+  std::vector<uint8_t> outer = mask, inner = mask;
+  dilate(outer, width, height, band_px);
+  erode(inner, width, height, band_px);
+  std::bernoulli_distribution flip(fraction);
+  for (size_t i = 0; i < mask.size(); ++i)
+    if (outer[i] != inner[i] && flip(rng)) mask[i] = mask[i] ? 0 : 255;
+}
+
 void apply_image_noise(const NoiseSpec& spec, std::vector<uint8_t>& mask, int32_t width, int32_t height,
                        std::mt19937_64& rng) {
   if (spec.blob_count > 0) remove_blobs(mask, width, height, spec.blob_count, spec.blob_radius_px, rng);
+  if (spec.hole_count > 0) punch_holes(mask, width, height, spec.hole_count, spec.hole_radius_px, rng);
   if (spec.erode_px > 0) erode(mask, width, height, spec.erode_px);
   if (spec.dilate_px > 0) dilate(mask, width, height, spec.dilate_px);
+  if (spec.outline_flip_fraction > 0) flip_outline(mask, width, height, spec.outline_flip_fraction, spec.outline_px, rng);
   if (spec.flip_fraction > 0) flip_pixels(mask, spec.flip_fraction, rng);
+  if (spec.speckle_count > 0) add_speckle(mask, width, height, spec.speckle_count, spec.speckle_radius_px, rng);
 }
 
 Camera jitter_camera(const Camera& camera, double rotation_deg, double translation_mm, std::mt19937_64& rng) {

@@ -89,7 +89,8 @@ int main(int argc, char** argv) {
   app.add_flag("--depth", depth, "add a depth channel to the EXR files (camera z, metres)");
   app.add_flag("--parts", parts, "add a body-part id channel to the EXR files");
   app.add_option("--noise", noise_text,
-                 "noise models, e.g. flips=0.05,erode=2,dilate=1,blobs=3,blob_radius=10,jitter_deg=0.5,jitter_mm=5,seed=7 "
+                 "noise models, e.g. flips=0.05,erode=2,dilate=1,blobs=3,blob_radius=10,holes=3,hole_radius=4,speckle=10,"
+                 "speckle_radius=1,outline_flips=0.05,outline_px=2,jitter_deg=0.5,jitter_mm=5,seed=7 "
                  "(image noise on the mask only; jitter moves the rendering cameras, the headers keep the rig's)");
   app.add_option("--placement", placement_text,
                  "where the actor stands and faces in the capture area: x=0.2,z=-0.1,yaw=15 (metres, metres, degrees; "

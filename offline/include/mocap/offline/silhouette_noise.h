@@ -1,5 +1,5 @@
-// Segmentation noise on the training and test silhouettes: blobs, erosion, dilation and flips
-// near the person, or bit flips on the preprocessed tiles.
+// Segmentation noise on the training and test silhouettes: blobs, holes, erosion, dilation and
+// flips near the person, speckle in the frame, or bit flips on the preprocessed tiles.
 #pragma once
 
 #include <cstdint>
@@ -13,10 +13,11 @@ namespace mocap::offline {
 /// Where render_training_set's `noise` goes (image models only; cameras are jittered by the
 /// caller). i.i.d. flips over the whole 640×480 frame would put foreground pixels everywhere and
 /// make the preprocessing's bounding box the whole frame, which no segmenter does; so
-/// `kSilhouetteBox` corrupts each mask inside the person's bounding box only: blobs, erosion and
-/// dilation on the box grown by dilate_px (so a dilation is not clipped), flips inside the clean
-/// box itself (so they can neither grow nor move the box, and the tile's scale stays that of the
-/// clean silhouette). A segmenter's misclassifications lie near the person. Flips in the box are
+/// `kSilhouetteBox` corrupts each mask near the person: blobs, holes, erosion, dilation and
+/// outline flips on the box grown by dilate_px (+ outline_px with outline flips, so neither is
+/// clipped), flips inside the clean box itself (so they can neither grow nor move the box, and the
+/// tile's scale stays that of the clean silhouette). Speckle alone goes anywhere in the frame: a
+/// few isolated false specks far from the person are what a real segmenter leaves. Flips in the box are
 /// mostly absorbed by the area-average downsampling to the 60×60 tile (each tile pixel averages
 /// ~30 frame pixels before the 0.5 threshold), so `kTile` instead flips each bit of the
 /// preprocessed tiles with probability flip_fraction: the prototype's "5 % i.i.d. flips on the
