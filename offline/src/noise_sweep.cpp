@@ -38,12 +38,19 @@ NoiseLevel make_level(const std::string& kind, double level, uint64_t seed) {
   } else if (kind == "blobs") {
     if (!(level > 0)) throw sim::Error("noise sweep: 'blobs:" + std::string(value) + "': a radius in px > 0");
     l.spec = "blobs=" + std::to_string(kBlobsPerFrame) + ",blob_radius=" + value + s;
+  } else if (kind == "holes" || kind == "speckle") {
+    if (!(level >= 1 && level == static_cast<double>(static_cast<int32_t>(level))))
+      throw sim::Error("noise sweep: '" + kind + ":" + value + "': a whole count >= 1");
+    l.spec = kind + "=" + value + s;
+  } else if (kind == "outline_flips") {
+    if (!(level > 0 && level <= 1)) throw sim::Error("noise sweep: 'outline_flips:" + std::string(value) + "': a fraction in (0, 1]");
+    l.spec = std::string("outline_flips=") + value + s;
   } else if (kind == "camera_deg") {
     if (!(level > 0 && level <= 180)) throw sim::Error("noise sweep: 'camera_deg:" + std::string(value) + "': in (0, 180]");
     l.spec = std::string("jitter_deg=") + value + s;
   } else {
     throw sim::Error("noise sweep: unknown kind '" + kind +
-                     "' (clean, flips_box, flips_tile, erode, dilate, blobs, camera_deg)");
+                     "' (clean, flips_box, flips_tile, erode, dilate, blobs, holes, speckle, outline_flips, camera_deg)");
   }
   return l;
 }
@@ -84,8 +91,8 @@ std::string json_number(double x) {
 std::vector<NoiseLevel> default_noise_levels(uint64_t seed) {
   return parse_noise_levels(
       "flips_box:0.01,flips_box:0.02,flips_box:0.05,flips_box:0.1,flips_tile:0.01,flips_tile:0.02,flips_tile:0.05,"
-      "flips_tile:0.1,erode:1,erode:2,erode:3,dilate:1,dilate:2,dilate:3,blobs:10,blobs:20,blobs:40,camera_deg:1,"
-      "camera_deg:2",
+      "flips_tile:0.1,erode:1,erode:2,erode:3,dilate:1,dilate:2,dilate:3,blobs:10,blobs:20,blobs:40,holes:3,holes:10,"
+      "speckle:3,speckle:20,outline_flips:0.05,outline_flips:0.2,camera_deg:1,camera_deg:2",
       seed);
 }
 

@@ -58,24 +58,30 @@ TEST_SUITE("offline.noise_sweep") {
     CHECK_THROWS_AS(roc_auc({}, {1}), mocap::sim::Error);
   }
 
-  TEST_CASE("the default levels are flips, erosion, dilation, blobs and camera error, clean first, and a level list names what it rejects") {
+  TEST_CASE("the default levels are flips, erosion, dilation, blobs, holes, speckle, outline flips and camera error, clean first, and a level list names what it rejects") {
     const std::vector<NoiseLevel> levels = default_noise_levels(3);
-    REQUIRE(levels.size() == 20);
+    REQUIRE(levels.size() == 26);
     CHECK(levels[0].kind == "clean");
     CHECK(levels[0].spec.empty());
-    int32_t flips = 0, morphology = 0, blobs = 0, camera = 0;
+    int32_t flips = 0, morphology = 0, blobs = 0, camera = 0, segmenter = 0;
     for (const NoiseLevel& l : levels) {
       flips += l.kind == "flips_box" || l.kind == "flips_tile";
       morphology += l.kind == "erode" || l.kind == "dilate";
       blobs += l.kind == "blobs";
       camera += l.kind == "camera_deg";
+      segmenter += l.kind == "holes" || l.kind == "speckle" || l.kind == "outline_flips";
     }
+    CHECK(segmenter == 6);
     CHECK(flips == 8);
     CHECK(morphology == 6);
     CHECK(blobs == 3);
     CHECK(camera == 2);
-    const std::vector<NoiseLevel> parsed = parse_noise_levels("flips_tile:0.05,blobs:20,camera_deg:1", 7);
-    REQUIRE(parsed.size() == 4);
+    const std::vector<NoiseLevel> parsed = parse_noise_levels("flips_tile:0.05,blobs:20,camera_deg:1,holes:3,speckle:20,outline_flips:0.05", 7);
+    REQUIRE(parsed.size() == 7);
+    CHECK(parsed[4].spec == "holes=3,seed=7");
+    CHECK(parsed[5].spec == "speckle=20,seed=7");
+    CHECK(parsed[6].spec == "outline_flips=0.05,seed=7");
+    CHECK_THROWS_WITH_AS(parse_noise_levels("holes:2.5"), doctest::Contains("holes:2.5"), mocap::sim::Error);
     CHECK(parsed[1].spec == "flips=0.05,seed=7");
     CHECK(parsed[1].flips_on == NoiseTarget::kTile);
     CHECK(parsed[2].spec == "blobs=2,blob_radius=20,seed=7");

@@ -24,8 +24,9 @@
 namespace mocap::offline {
 
 /// One level of one kind: `kind` names the model ("clean", "flips_box", "flips_tile", "erode",
-/// "dilate", "blobs", "camera_deg"), `level` its size in the kind's unit (fraction, px, blob radius
-/// px, degrees), `spec` the parse_noise_spec text.
+/// "dilate", "blobs", "holes", "speckle", "outline_flips", "camera_deg"), `level` its size in the
+/// kind's unit (fraction, px, blob radius px, count of holes or specks, fraction, degrees), `spec`
+/// the parse_noise_spec text.
 struct NoiseLevel {
   std::string kind;
   double level = 0;
@@ -34,12 +35,13 @@ struct NoiseLevel {
 };
 
 /// The default sweep: flips 1, 2, 5, 10 % (inside the person's box and on the tile bits), erosion
-/// and dilation 1, 2, 3 px, 2 missing blobs of radius 10, 20, 40 px, camera rotation error 1° and
-/// 2°, all seeded with `seed`; the first level is "clean".
+/// and dilation 1, 2, 3 px, 2 missing blobs of radius 10, 20, 40 px, 3 and 10 holes (radius up to
+/// 4 px), 3 and 20 specks (radius 1 px), 5 and 20 % flips in the 2 px band around the outline,
+/// camera rotation error 1° and 2°, all seeded with `seed`; the first level is "clean".
 std::vector<NoiseLevel> default_noise_levels(uint64_t seed = 3);
 
 /// Parses "kind:level,kind:level,..." (kinds as above, "clean" needs no level; a "blobs" level is
-/// the radius of 2 blobs) into levels seeded with `seed`, "clean" first whether listed or not.
+/// the radius of 2 blobs, a "holes" / "speckle" level their count) into levels seeded with `seed`, "clean" first whether listed or not.
 /// Throws sim::Error naming the item.
 std::vector<NoiseLevel> parse_noise_levels(const std::string& text, uint64_t seed = 3);
 
