@@ -242,6 +242,16 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
   if (!all_zero(meta->reserved))
     return make_status(StatusCode::kNonzeroReserved, "metadata.reserved",
                        static_cast<int64_t>(offsets[8] + offsetof(BlobMetadata, reserved)));
+  if (h.format_version < 5) {
+    const auto* added = reinterpret_cast<const uint8_t*>(meta->body_shape);
+    for (size_t i = 0; i < sizeof(meta->body_shape) + sizeof(meta->mask_cleanup); ++i)
+      if (added[i] != 0)
+        return make_status(StatusCode::kNonzeroReserved, "metadata.reserved",
+                           static_cast<int64_t>(offsets[8] + offsetof(BlobMetadata, body_shape) + i));
+  }
+  if (!known_mask_cleanup(meta->mask_cleanup))
+    return make_status(StatusCode::kBadValue, "metadata.mask_cleanup", meta->mask_cleanup,
+                       static_cast<int64_t>(MaskCleanup::kDenseBox));
   // 0 out-of-sample, 1 image-knn, 2 part-knn (EstimateMethod; estimator.h is above the blob).
   const uint32_t max_method = h.format_version < 2 ? 0 : h.part_count > 0 ? 2 : 1;  // version 1: zero
   if (meta->default_method > max_method)
@@ -339,6 +349,7 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
   view.model.bit_order = bit_order;
   view.model.root = root;
   view.model.cameras = cameras;
+  view.model.mask_cleanup = meta->mask_cleanup;
   view.cameras = cameras;
   view.joints = joints;
   view.joint_count = static_cast<int32_t>(joint_count);
@@ -376,6 +387,8 @@ Status validate_model(const ModelView& m) {
     return make_status(StatusCode::kBadValue, "pose_encoding", m.pose_encoding, kPoseEncodingRot6d);
   if (m.pose_dim % per_joint != 0)
     return make_status(StatusCode::kBadValue, "pose_dim", m.pose_dim, (m.pose_dim / per_joint + 1) * per_joint);
+  if (!known_mask_cleanup(m.mask_cleanup))
+    return make_status(StatusCode::kBadValue, "mask_cleanup", m.mask_cleanup, static_cast<int64_t>(MaskCleanup::kDenseBox));
   if (m.packed_images == nullptr) return make_status(StatusCode::kInvalidArgument, "packed_images");
   if (m.d > 0 && m.kernel_weights == nullptr) return make_status(StatusCode::kInvalidArgument, "kernel_weights");
   if (m.d > 0 && m.training_embedding == nullptr)

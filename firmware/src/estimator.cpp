@@ -194,7 +194,8 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
       if (!st.ok()) return out.status = st;
     }
     const Status st = preprocess_tile(frames[cam], config_.threshold, tiles_[cam], nullptr,
-                                      follow ? &followed : model_.fixed_crop ? &model_.crop[cam] : nullptr);
+                                      follow ? &followed : model_.fixed_crop ? &model_.crop[cam] : nullptr,
+                                      static_cast<MaskCleanup>(model_.mask_cleanup));
     if (!st.ok()) return out.status = name_camera(st, cam);
     tile_ptrs[cam] = tiles_[cam];
   }

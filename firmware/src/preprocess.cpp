@@ -54,17 +54,7 @@ const char* camera_field(const char* field, int32_t cam) {
   return field;
 }
 
-}  // namespace
-
-Status name_camera(Status st, int32_t cam) {
-  if (st.code == StatusCode::kEmptySilhouette || st.code == StatusCode::kFullSilhouette) st.value = cam;
-  else st.field = camera_field(st.field, cam);
-  return st;
-}
-
-Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_out, PixelBox* box_out,
-                       const PixelBox* fixed_crop) {
-  if (tile_out == nullptr) return make_status(StatusCode::kInvalidArgument, "tile_out");
+Status check_frame(const FrameView& frame, uint8_t threshold) {
   if (frame.pixels == nullptr) return make_status(StatusCode::kInvalidArgument, "frame.pixels");
   if (threshold < 1) return make_status(StatusCode::kBelowMinimum, "threshold", threshold, 1);
   if (frame.width < 1) return make_status(StatusCode::kBelowMinimum, "frame.width", frame.width, 1);
@@ -75,6 +65,78 @@ Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_
     return make_status(StatusCode::kFrameTooLarge, "frame.height", frame.height, kMaxFrameHeight);
   if (frame.stride < frame.width)
     return make_status(StatusCode::kBelowMinimum, "frame.stride", frame.stride, frame.width);
+  return ok_status();
+}
+
+// The box of the dense person pixels: those with at least kDenseNeighbours person pixels in their
+// 3×3 neighbourhood (themselves included; outside the frame is background, so a speck on the edge
+// is no denser than one inside). One pass, each row's 3-wide counts in a ring. x1 < 0 when no
+// pixel is dense.
+constexpr uint8_t kDenseNeighbours = 6;
+PixelBox dense_box(const FrameView& frame, uint8_t threshold) {
+  const int32_t w = frame.width, h = frame.height;
+  uint8_t ring[3][kMaxFrameWidth];
+  uint8_t column_any[kMaxFrameWidth];
+  std::memset(column_any, 0, static_cast<size_t>(w));
+  const auto row_counts = [&](int32_t y, uint8_t* out) {
+    const uint8_t* row = frame.pixels + static_cast<int64_t>(y) * frame.stride;
+    out[0] = static_cast<uint8_t>((row[0] >= threshold) + (w > 1 && row[1] >= threshold));
+    for (int32_t x = 1; x + 1 < w; ++x)
+      out[x] = static_cast<uint8_t>((row[x - 1] >= threshold) + (row[x] >= threshold) + (row[x + 1] >= threshold));
+    if (w > 1) out[w - 1] = static_cast<uint8_t>((row[w - 2] >= threshold) + (row[w - 1] >= threshold));
+  };
+
+  PixelBox box{w, h, -1, -1};
+  uint8_t outside[kMaxFrameWidth];
+  std::memset(outside, 0, static_cast<size_t>(w));
+  row_counts(0, ring[0]);
+  for (int32_t y = 0; y < h; ++y) {
+    if (y + 1 < h) row_counts(y + 1, ring[(y + 1) % 3]);
+    const uint8_t* up = y > 0 ? ring[(y - 1) % 3] : outside;
+    const uint8_t* mid = ring[y % 3];
+    const uint8_t* down = y + 1 < h ? ring[(y + 1) % 3] : outside;
+    uint8_t any = 0;
+    for (int32_t x = 0; x < w; ++x) {
+      const uint8_t dense = static_cast<uint8_t>(up[x] + mid[x] + down[x] >= kDenseNeighbours);
+      column_any[x] |= dense;
+      any |= dense;
+    }
+    if (!any) continue;
+    if (box.y0 > y) box.y0 = y;
+    box.y1 = y;
+  }
+  if (box.y1 < 0) return box;
+  for (int32_t x = 0; x < w; ++x)
+    if (column_any[x]) { box.x0 = x; break; }
+  for (int32_t x = w - 1; x >= 0; --x)
+    if (column_any[x]) { box.x1 = x; break; }
+  return box;
+}
+
+}  // namespace
+
+const char* mask_cleanup_name(uint32_t value) {
+  switch (value) {
+    case static_cast<uint32_t>(MaskCleanup::kNone): return "none";
+    case static_cast<uint32_t>(MaskCleanup::kDenseBox): return "dense-box";
+    default: return "unknown";
+  }
+}
+
+Status name_camera(Status st, int32_t cam) {
+  if (st.code == StatusCode::kEmptySilhouette || st.code == StatusCode::kFullSilhouette) st.value = cam;
+  else st.field = camera_field(st.field, cam);
+  return st;
+}
+
+Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_out, PixelBox* box_out,
+                       const PixelBox* fixed_crop, MaskCleanup cleanup) {
+  if (tile_out == nullptr) return make_status(StatusCode::kInvalidArgument, "tile_out");
+  const Status checked = check_frame(frame, threshold);
+  if (!checked.ok()) return checked;
+  if (!known_mask_cleanup(static_cast<uint32_t>(cleanup)))
+    return make_status(StatusCode::kBadValue, "mask_cleanup", static_cast<int64_t>(cleanup),
+                       static_cast<int64_t>(MaskCleanup::kDenseBox));
 
   const int32_t w = frame.width;
   const int32_t h = frame.height;
@@ -85,6 +147,11 @@ Status preprocess_tile(const FrameView& frame, uint8_t threshold, uint8_t* tile_
     if (box.y0 < 0) return make_status(StatusCode::kBadValue, "crop.y0", box.y0, 0);
     if (box.x1 < box.x0 || box.x1 >= w) return make_status(StatusCode::kBadValue, "crop.x1", box.x1, w - 1);
     if (box.y1 < box.y0 || box.y1 >= h) return make_status(StatusCode::kBadValue, "crop.y1", box.y1, h - 1);
+  } else if (cleanup == MaskCleanup::kDenseBox) {
+    box = dense_box(frame, threshold);
+    if (box.y1 < 0) return make_status(StatusCode::kEmptySilhouette, "silhouette", 0);
+    if (box.x0 == 0 && box.y0 == 0 && box.x1 == w - 1 && box.y1 == h - 1)
+      return make_status(StatusCode::kFullSilhouette, "silhouette", 0);
   } else {
     // One pass over every pixel: per-row and per-column maxima, both plain loops the compiler
     // vectorises (this pass reads the whole frame; the rest touches only the box).
@@ -182,7 +249,7 @@ void pack_tiles(const uint8_t* const* tiles, int32_t m, uint64_t* packed_out, co
 }
 
 Status preprocess_frames(const FrameView* frames, int32_t m, uint8_t threshold, uint64_t* packed_out,
-                         const PixelBox* fixed_crops, const uint16_t* bit_order) {
+                         const PixelBox* fixed_crops, const uint16_t* bit_order, MaskCleanup cleanup) {
   if (frames == nullptr) return make_status(StatusCode::kInvalidArgument, "frames");
   if (packed_out == nullptr) return make_status(StatusCode::kInvalidArgument, "packed_out");
   if (m < 1) return make_status(StatusCode::kBelowMinimum, "m", m, 1);
@@ -191,7 +258,7 @@ Status preprocess_frames(const FrameView* frames, int32_t m, uint8_t threshold, 
   const uint8_t* tile_ptrs[kMaxCameras];
   for (int32_t cam = 0; cam < m; ++cam) {
     const Status st = preprocess_tile(frames[cam], threshold, tiles[cam], nullptr,
-                                      fixed_crops != nullptr ? &fixed_crops[cam] : nullptr);
+                                      fixed_crops != nullptr ? &fixed_crops[cam] : nullptr, cleanup);
     if (!st.ok()) return name_camera(st, cam);
     tile_ptrs[cam] = tiles[cam];
   }

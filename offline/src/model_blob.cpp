@@ -69,11 +69,13 @@ BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, con
   }
   b.metadata = make_blob_metadata(protocol, tool_version, seed, trained != nullptr ? trained->mu : 0.0);
   b.metadata.default_method = static_cast<uint32_t>(default_method);
+  b.metadata.mask_cleanup = set.mask_cleanup;
   return b;
 }
 
 RenderSetOptions blob_preprocessing(const ModelView& model) {
   RenderSetOptions options;
+  options.mask_cleanup = model.mask_cleanup;
   if (model.fixed_crop) options.crops.assign(model.crop, model.crop + model.m);
   if (model.bit_order != nullptr) options.bit_order.assign(model.bit_order, model.bit_order + model.m * kTileBits);
   if (model.root != nullptr && model.cameras != nullptr) {

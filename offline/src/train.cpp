@@ -18,6 +18,7 @@
 #include "mocap/offline/training_parts.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/pose.h"
+#include "mocap/preprocess.h"
 #include "mocap/sim/error.h"
 
 namespace mocap::offline {
@@ -59,6 +60,7 @@ std::string values_text(const Eigen::VectorXd& v, double next) {
 struct ResolvedOptions {
   ProtocolDefaults protocol;
   std::string poses, rig_path, crop, parts, mu;
+  uint32_t mask_cleanup = 0;
   sim::PlacementSpec placement;
   int32_t k = 0, k_pose = 0, dim = 0, k_out = 0;
   bool manifold = true, poses_from_headers = false;
@@ -88,6 +90,13 @@ ResolvedOptions resolve(const TrainOptions& o) {
   r.manifold = o.manifold.value_or(p.manifold || validate);
   if (!r.manifold && validate)
     throw sim::Error("--manifold off with --mu auto or --k-out 0: validation chooses the manifold's mu and k_out");
+  const std::string cleanup = o.mask_cleanup.value_or(frames ? "none" : p.mask_cleanup);
+  r.mask_cleanup = 0;
+  while (known_mask_cleanup(r.mask_cleanup) && cleanup != mask_cleanup_name(r.mask_cleanup)) ++r.mask_cleanup;
+  if (!known_mask_cleanup(r.mask_cleanup))
+    throw sim::Error("--mask-cleanup " + cleanup + ": expected none or dense-box");
+  if (frames && r.mask_cleanup != 0)
+    throw sim::Error("--mask-cleanup " + cleanup + " with --frames " + o.frames_dir + ": the clean-up runs on masks rendered here");
   if (r.crop != "silhouette" && r.crop != "upper-body")
     throw sim::Error("--crop " + r.crop + ": expected silhouette or upper-body");
   if (r.parts != "none" && r.parts != "sides") throw sim::Error("--parts " + r.parts + ": expected none or sides");
@@ -146,9 +155,9 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
     return set;
   }
   rig = sim::load_rig(r.rig_path);
-  std::fprintf(log, "mocap-train: %zu poses (%s), %zu cameras (%s), body %s, placement %s\n", pose_set.poses.size(),
-               r.poses.c_str(), rig.cameras.size(), r.rig_path.c_str(), o.body_path.c_str(),
-               o.placement.empty() ? "none" : o.placement.c_str());
+  std::fprintf(log, "mocap-train: %zu poses (%s), %zu cameras (%s), body %s, placement %s, mask clean-up %s\n",
+               pose_set.poses.size(), r.poses.c_str(), rig.cameras.size(), r.rig_path.c_str(), o.body_path.c_str(),
+               o.placement.empty() ? "none" : o.placement.c_str(), mask_cleanup_name(r.mask_cleanup));
   if (static_cast<int64_t>(pose_set.poses.size()) > kMaxN)
     throw sim::Error("--poses: n = " + std::to_string(pose_set.poses.size()) + " is above the compiled capacity " +
                      std::to_string(kMaxN));
@@ -161,6 +170,7 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
     std::fprintf(log, "\n");
   }
   render_options.coverage_parts = parts;
+  render_options.mask_cleanup = r.mask_cleanup;
   render_options.root = root_band(body, r.placement);
   render_options.root_cameras = blob_cameras(rig.cameras);
   if (follow) {

@@ -16,6 +16,9 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
   TrainingSet set;
   set.crops = options.crops;
   set.bit_order = options.bit_order;
+  set.mask_cleanup = options.mask_cleanup;
+  if (!known_mask_cleanup(options.mask_cleanup))
+    throw sim::Error("render_training_set: unknown mask clean-up " + std::to_string(options.mask_cleanup));
   set.n = static_cast<int32_t>(pose_set.poses.size());
   set.cameras = static_cast<int32_t>(rig.cameras.size());
   if (set.n < 1) throw sim::Error("pose set '" + pose_set.spec + "' is empty");
@@ -93,7 +96,8 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
     }
     const Status status = preprocess_frames(views, set.cameras, 1,
                                             set.images.data() + static_cast<size_t>(frame) * set.words_per_image, crops,
-                                            set.bit_order.empty() ? nullptr : set.bit_order.data());
+                                            set.bit_order.empty() ? nullptr : set.bit_order.data(),
+                                            static_cast<MaskCleanup>(set.mask_cleanup));
     if (!status.ok()) {
       char message[160];
       throw sim::Error("pose " + std::to_string(frame) + " of '" + pose_set.spec +

@@ -63,6 +63,13 @@ int main(int argc, char** argv) {
                                              "default: the protocol's (A silhouette, B upper-body)");
   add_protocol_option(app, "--parts", o.parts, "part-knn parts: none, or sides (the .L and .R active joints, each with the "
                                                "tile bits it shows in; needs a fixed crop); default: the protocol's (A none, B sides)");
+  add_protocol_option(app, "--mask-cleanup", o.mask_cleanup, "mask clean-up in preprocessing, recorded in the blob and "
+                                                             "run the same on the device: none, or dense-box (the "
+                                                             "silhouette crop is the box of the pixels with 6 or more "
+                                                             "person pixels in their 3x3 neighbourhood, so specks off "
+                                                             "the person do not stretch it; no effect with a fixed "
+                                                             "crop); default: the protocol's")
+      ->check(CLI::IsMember({"none", "dense-box"}));
   app.add_option("--placement", o.placement, "where the training actor stands and faces: x=0.2,z=-0.1,yaw=15 (every "
                                              "pose) or area=1,yaw=30,seed=3 (per pose, uniform in +-area/2 m and +-yaw "
                                              "deg around the centre spot); default none (the centre, facing +Z)");

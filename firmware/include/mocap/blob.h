@@ -35,7 +35,8 @@
 // and zeros there (no parts, the silhouette's own box, out-of-sample). Version 3 added header
 // without_manifold: a model trained without the aligned manifold (d = 0, so kernel_weights,
 // training_embedding and eigenvalues are empty), which serves the image methods only. Version 4
-// added the root section (empty in a blob trained without it).
+// added the root section (empty in a blob trained without it). Version 5 added BlobMetadata's
+// body_shape and mask_cleanup (the preprocessing's mask clean-up, preprocess.h).
 #pragma once
 
 #include <cstddef>
@@ -48,7 +49,7 @@
 namespace mocap {
 
 inline constexpr char kBlobMagic[8] = {'L', 'L', 'E', 'M', 'O', 'C', 'A', 'P'};
-inline constexpr uint32_t kBlobFormatVersion = 4;
+inline constexpr uint32_t kBlobFormatVersion = 5;
 inline constexpr size_t kBlobAlignment = 64;
 inline constexpr int32_t kBlobMaxSections = 16;
 inline constexpr int32_t kBlobMaxSkeletonJoints = 256;  ///< the skeleton is read in place: no memory cost
@@ -86,7 +87,10 @@ inline constexpr int32_t kBlobSectionCount = 10;  ///< sections of the current f
 /// Sections of a blob of `format_version` (8 in version 1, 9 in versions 2 and 3, 10 from version
 /// 4), 0 for an unknown version.
 constexpr int32_t blob_section_count(uint32_t format_version) {
-  return format_version == 1 ? 8 : format_version == 2 || format_version == 3 ? 9 : format_version == 4 ? 10 : 0;
+  return format_version == 1                          ? 8
+         : format_version == 2 || format_version == 3 ? 9
+         : format_version == 4 || format_version == 5 ? 10
+                                                      : 0;
 }
 /// "packed_images" etc.; "unknown" for an id outside 1..10.
 const char* blob_section_name(uint32_t id);
@@ -166,7 +170,11 @@ struct BlobMetadata {
   uint32_t k_out_chosen;   ///< k_out chosen by validation (equals header k_out)
   uint32_t default_method; ///< EstimateMethod the runtime uses unless told otherwise (version 2;
                            ///< 0 = out-of-sample, all a version-1 blob can say)
-  uint8_t reserved[40];    ///< zero
+  float body_shape[5];     ///< the shape the model was trained for (h1)
+  /// MaskCleanup preprocessing runs on every mask before the root and the tiles (version 5; 0 =
+  /// none, all an older version can say). A value this reader does not know is refused.
+  uint32_t mask_cleanup;
+  uint8_t reserved[16];    ///< zero
 };
 static_assert(sizeof(BlobMetadata) == 128, "metadata record is 128 bytes on disk");
 
@@ -235,6 +243,8 @@ struct ModelView {
   /// (m, camera order; the blob's rig, or a refined calibration of the same cameras).
   const BlobRoot* root = nullptr;
   const BlobCamera* cameras = nullptr;
+  /// MaskCleanup run on every mask before the root and the tiles (BlobMetadata::mask_cleanup).
+  uint32_t mask_cleanup = 0;
 };
 
 /// Checks a ModelView's dimensions against each other and the compiled capacities (not the data).

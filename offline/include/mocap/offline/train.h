@@ -27,6 +27,7 @@ struct ProtocolDefaults {
   std::string mu = "auto";           ///< "auto": validated on the training set
   int32_t k_out = 0;                 ///< 0: validated in k_out_min..k_out_max
   bool manifold = true;              ///< learn the aligned manifold (out-of-sample needs it)
+  std::string mask_cleanup = "none"; ///< the preprocessing's mask clean-up (mask_cleanup_name, preprocess.h)
 };
 
 /// "A" or "B"; throws mocap::sim::Error naming the protocol otherwise.
@@ -41,7 +42,7 @@ struct TrainOptions {
   std::string export_npy_dir;             ///< non-empty: also write images.npy and poses.npy (sklearn peer)
   std::optional<std::string> poses;       ///< with frames_dir: the frames' poses (else their headers)
   std::optional<std::string> rig_path;    ///< not with frames_dir (the cameras come from the files)
-  std::optional<std::string> crop, parts, mu;
+  std::optional<std::string> crop, parts, mu, mask_cleanup;
   std::optional<int32_t> k, k_pose, dim, k_out;
   std::optional<bool> manifold;
   std::string placement;                  ///< sim::parse_placement spec of the training poses ("" = the centre spot)

@@ -53,6 +53,7 @@ struct TrainingSet {
   std::vector<RootMeasurement> root_measurements;
   std::vector<Status> root_status;
   std::optional<BlobRoot> root;       ///< the root record they were measured with (RenderSetOptions::root)
+  uint32_t mask_cleanup = 0;          ///< the masks' clean-up (RenderSetOptions::mask_cleanup)
 };
 
 /// How a set's masks become tiles, and what else rendering records. Train and test sets of one
@@ -65,6 +66,8 @@ struct RenderSetOptions {
   /// calibration the estimator believes; m of them), as the firmware does at run time.
   std::optional<BlobRoot> root;
   std::vector<BlobCamera> root_cameras;
+  /// The preprocessing's MaskCleanup (preprocess.h), after the noise.
+  uint32_t mask_cleanup = 0;
 };
 
 /// Renders every pose of `pose_set` in every camera of `rig` (all cores, progress on stderr) and
