@@ -1,7 +1,9 @@
 #include "mocap/offline/silhouette_noise.h"
 
 #include <algorithm>
+#include <cmath>
 
+#include "mocap/sim/error.h"
 #include "mocap/sim/noise.h"
 
 namespace mocap::offline {
@@ -59,6 +61,50 @@ void flip_tile_bits(uint64_t* packed, int32_t bits, double fraction, std::mt1993
   std::bernoulli_distribution flip(fraction);
   for (int32_t b = 0; b < bits; ++b)
     if (flip(rng)) packed[b / 64] ^= uint64_t{1} << (b % 64);
+}
+
+std::vector<sim::NoiseSpec> training_noise(const sim::NoiseSpec& spec, double fraction, int32_t n) {
+  if (!(fraction > 0 && fraction <= 1)) throw sim::Error("--train-noise-fraction: " + std::to_string(fraction) + " is not in (0, 1]");
+  if (spec.jitter_rotation_deg > 0 || spec.jitter_translation_mm > 0)
+    throw sim::Error("--train-noise: camera jitter (jitter_deg, jitter_mm) is not a segmentation error");
+  if (!spec.any_image_noise()) throw sim::Error("--train-noise: no image noise kind given");
+  // One setter per kind the spec names; each keeps only its own key of `spec`.
+  using Kind = void (*)(const sim::NoiseSpec&, sim::NoiseSpec&, std::mt19937_64&);
+  std::vector<Kind> kinds;
+  if (spec.erode_px > 0)
+    kinds.push_back([](const sim::NoiseSpec& s, sim::NoiseSpec& o, std::mt19937_64& r) {
+      o.erode_px = std::uniform_int_distribution<int32_t>(1, s.erode_px)(r);
+    });
+  if (spec.dilate_px > 0)
+    kinds.push_back([](const sim::NoiseSpec& s, sim::NoiseSpec& o, std::mt19937_64& r) {
+      o.dilate_px = std::uniform_int_distribution<int32_t>(1, s.dilate_px)(r);
+    });
+  if (spec.flip_fraction > 0)
+    kinds.push_back([](const sim::NoiseSpec& s, sim::NoiseSpec& o, std::mt19937_64&) { o.flip_fraction = s.flip_fraction; });
+  if (spec.blob_count > 0)
+    kinds.push_back([](const sim::NoiseSpec& s, sim::NoiseSpec& o, std::mt19937_64&) { o.blob_count = s.blob_count; });
+  if (spec.hole_count > 0)
+    kinds.push_back([](const sim::NoiseSpec& s, sim::NoiseSpec& o, std::mt19937_64&) { o.hole_count = s.hole_count; });
+  if (spec.speckle_count > 0)
+    kinds.push_back([](const sim::NoiseSpec& s, sim::NoiseSpec& o, std::mt19937_64&) { o.speckle_count = s.speckle_count; });
+  if (spec.outline_flip_fraction > 0)
+    kinds.push_back([](const sim::NoiseSpec& s, sim::NoiseSpec& o, std::mt19937_64&) {
+      o.outline_flip_fraction = s.outline_flip_fraction;
+    });
+  std::vector<sim::NoiseSpec> out(static_cast<size_t>(n));
+  for (int32_t i = 0; i < n; ++i) {
+    if (std::floor((i + 1) * fraction) <= std::floor(i * fraction)) continue;
+    sim::NoiseSpec& o = out[static_cast<size_t>(i)];
+    // The sizes and seed stay the spec's; only the kind and its level are drawn.
+    o.blob_radius_px = spec.blob_radius_px;
+    o.hole_radius_px = spec.hole_radius_px;
+    o.speckle_radius_px = spec.speckle_radius_px;
+    o.outline_px = spec.outline_px;
+    o.seed = spec.seed;
+    std::mt19937_64 rng = sim::noise_rng(spec.seed, static_cast<uint64_t>(i), ~uint64_t{0});
+    kinds[std::uniform_int_distribution<size_t>(0, kinds.size() - 1)(rng)](spec, o, rng);
+  }
+  return out;
 }
 
 }  // namespace mocap::offline

@@ -61,6 +61,8 @@ struct ResolvedOptions {
   ProtocolDefaults protocol;
   std::string poses, rig_path, crop, parts, mu;
   uint32_t mask_cleanup = 0;
+  std::string train_noise;
+  double train_noise_fraction = 0;
   sim::PlacementSpec placement;
   int32_t k = 0, k_pose = 0, dim = 0, k_out = 0;
   bool manifold = true, poses_from_headers = false;
@@ -95,6 +97,12 @@ ResolvedOptions resolve(const TrainOptions& o) {
   while (known_mask_cleanup(r.mask_cleanup) && cleanup != mask_cleanup_name(r.mask_cleanup)) ++r.mask_cleanup;
   if (!known_mask_cleanup(r.mask_cleanup))
     throw sim::Error("--mask-cleanup " + cleanup + ": expected none or dense-box");
+  r.train_noise = o.train_noise.value_or(frames ? "" : p.train_noise);
+  if (r.train_noise == "none") r.train_noise.clear();
+  r.train_noise_fraction = o.train_noise_fraction.value_or(p.train_noise_fraction);
+  if (frames && !r.train_noise.empty())
+    throw sim::Error("--train-noise " + r.train_noise + " with --frames " + o.frames_dir + ": the noise goes on masks rendered here");
+  if (!r.train_noise.empty()) (void)sim::parse_noise_spec(r.train_noise);
   if (frames && r.mask_cleanup != 0)
     throw sim::Error("--mask-cleanup " + cleanup + " with --frames " + o.frames_dir + ": the clean-up runs on masks rendered here");
   if (r.crop != "silhouette" && r.crop != "upper-body")
@@ -171,6 +179,11 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
   }
   render_options.coverage_parts = parts;
   render_options.mask_cleanup = r.mask_cleanup;
+  if (!r.train_noise.empty()) {
+    render_options.sample_noise = training_noise(sim::parse_noise_spec(r.train_noise), r.train_noise_fraction,
+                                                 static_cast<int32_t>(pose_set.poses.size()));
+    std::fprintf(log, "  training noise: %s on %.0f %% of the samples\n", r.train_noise.c_str(), 100 * r.train_noise_fraction);
+  }
   render_options.root = root_band(body, r.placement);
   render_options.root_cameras = blob_cameras(rig.cameras);
   if (follow) {

@@ -17,6 +17,8 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
   set.crops = options.crops;
   set.bit_order = options.bit_order;
   set.mask_cleanup = options.mask_cleanup;
+  if (!options.sample_noise.empty() && (noise != nullptr || options.sample_noise.size() != pose_set.poses.size()))
+    throw sim::Error("render_training_set: per-sample noise needs one spec per pose and no common noise");
   if (!known_mask_cleanup(options.mask_cleanup))
     throw sim::Error("render_training_set: unknown mask clean-up " + std::to_string(options.mask_cleanup));
   set.n = static_cast<int32_t>(pose_set.poses.size());
@@ -68,7 +70,9 @@ TrainingSet render_training_set(const sim::Rig& rig, const sim::Body& body, cons
   };
   const sim::FrameFn preprocess = [&](int32_t frame, std::vector<sim::CameraImage>& images) {
     FrameView views[kMaxCameras];
-    sim::NoiseSpec frame_noise = noise ? *noise : sim::NoiseSpec{};
+    sim::NoiseSpec frame_noise = !options.sample_noise.empty() ? options.sample_noise[static_cast<size_t>(frame)]
+                                 : noise                       ? *noise
+                                                               : sim::NoiseSpec{};
     if (flips_on == NoiseTarget::kTile) frame_noise.flip_fraction = 0;
     if (frame_noise.any_image_noise())
       for (int32_t c = 0; c < set.cameras; ++c) {

@@ -70,6 +70,13 @@ int main(int argc, char** argv) {
                                                              "the person do not stretch it; no effect with a fixed "
                                                              "crop); default: the protocol's")
       ->check(CLI::IsMember({"none", "dense-box"}));
+  add_protocol_option(app, "--train-noise", o.train_noise, "segmentation noise on a share of the training samples "
+                                                           "(sim/noise.h keys; each noisy sample gets one of the kinds "
+                                                           "given, erode/dilate by a radius uniform in 1..R), e.g. "
+                                                           "erode=2,dilate=2,seed=5; 'none' = clean; default: the protocol's");
+  add_protocol_option(app, "--train-noise-fraction", o.train_noise_fraction, "the share of the training samples "
+                                                                             "--train-noise goes on, spread evenly")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--placement", o.placement, "where the training actor stands and faces: x=0.2,z=-0.1,yaw=15 (every "
                                              "pose) or area=1,yaw=30,seed=3 (per pose, uniform in +-area/2 m and +-yaw "
                                              "deg around the centre spot); default none (the centre, facing +Z)");

@@ -127,7 +127,7 @@ TEST_SUITE("firmware.blob") {
     const size_t n_at = offsetof(BlobHeader, n);
     const HeaderCorruption cases[] = {
         {"magic", 0, 1, 'X', false, StatusCode::kBadMagic, "magic"},
-        {"newer version", offsetof(BlobHeader, format_version), 4, 5, false, StatusCode::kUnsupportedVersion, "format_version"},
+        {"newer version", offsetof(BlobHeader, format_version), 4, 6, false, StatusCode::kUnsupportedVersion, "format_version"},
         {"version 0", offsetof(BlobHeader, format_version), 4, 0, false, StatusCode::kBelowMinimum, "format_version"},
         {"header size", offsetof(BlobHeader, header_size), 4, 704, false, StatusCode::kSizeMismatch, "header_size"},
         {"total size too big", offsetof(BlobHeader, total_size), 8, -1, false, StatusCode::kTruncated, "total_size"},
@@ -202,7 +202,7 @@ TEST_SUITE("firmware.blob") {
     CHECK(message(open(blob)) == "n = " + std::to_string(kMaxN + 1) + " is above the limit " + std::to_string(kMaxN));
     blob = good_blob();
     put<uint32_t>(blob, offsetof(BlobHeader, format_version), 7);
-    CHECK(message(open(blob)) == "format_version = 7 is newer than the newest supported 4");
+    CHECK(message(open(blob)) == "format_version = 7 is newer than the newest supported 5");
     blob = good_blob();
     blob.resize(blob.size() - 64);
     CHECK(message(open(blob)) == "total_size: truncated, " + std::to_string(blob.size()) +
@@ -408,7 +408,7 @@ TEST_SUITE("firmware.blob.format2") {
     const std::vector<uint8_t> blob = write_blob(c);
     BlobView view;
     REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
-    CHECK(view.header->format_version == 4);
+    CHECK(view.header->format_version == kBlobFormatVersion);
     CHECK(view.header->section_count == 10);
     CHECK(view.header->part_count == 2);
     const ModelView& mv = view.model;
@@ -713,7 +713,7 @@ TEST_SUITE("firmware.blob.format4") {
   TEST_CASE("a version-4 blob with a root reads it back in place, and one without has none") {
     BlobView view;
     REQUIRE(open_blob(root_blob().data(), root_blob().size(), view).ok());
-    CHECK(view.header->format_version == 4);
+    CHECK(view.header->format_version == kBlobFormatVersion);
     REQUIRE(view.model.root != nullptr);
     CHECK(reinterpret_cast<const uint8_t*>(view.model.root) == root_blob().data() + root_at(root_blob(), 0));
     CHECK(view.model.root->band_high_m == -0.43f);
@@ -722,6 +722,38 @@ TEST_SUITE("firmware.blob.format4") {
     BlobView plain;
     REQUIRE(open_blob(good_blob().data(), good_blob().size(), plain).ok());
     CHECK(plain.model.root == nullptr);
+  }
+
+  TEST_CASE("a blob's mask clean-up reads back, an unknown one is refused naming the field, and a version-4 blob cannot set it") {
+    const uint64_t at = section_of(good_blob(), BlobSectionId::kMetadata).offset + offsetof(BlobMetadata, mask_cleanup);
+    BlobView view;
+    REQUIRE(open_blob(good_blob().data(), good_blob().size(), view).ok());
+    CHECK(view.model.mask_cleanup == 0);
+    std::vector<uint8_t> blob = good_blob();
+    put<uint32_t>(blob, at, static_cast<uint32_t>(MaskCleanup::kDenseBox));
+    reseal_blob(blob);
+    REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
+    CHECK(view.model.mask_cleanup == static_cast<uint32_t>(MaskCleanup::kDenseBox));
+    CHECK(std::string(mask_cleanup_name(view.model.mask_cleanup)) == "dense-box");
+
+    put<uint32_t>(blob, at, 2);  // a clean-up this reader does not know
+    reseal_blob(blob);
+    Status bad = open(blob);
+    CHECK(bad.code == StatusCode::kBadValue);
+    CHECK(std::string(bad.field) == "metadata.mask_cleanup");
+    CHECK(bad.value == 2);
+    CHECK(bad.limit == 1);
+
+    blob = good_blob();  // version 4: those bytes were reserved
+    put<uint32_t>(blob, offsetof(BlobHeader, format_version), 4);
+    put<uint32_t>(blob, at, 1);
+    reseal_blob(blob);
+    bad = open(blob);
+    CHECK(bad.code == StatusCode::kNonzeroReserved);
+    CHECK(std::string(bad.field) == "metadata.reserved");
+    put<uint32_t>(blob, at, 0);
+    reseal_blob(blob);
+    CHECK(open(blob).ok());
   }
 
   TEST_CASE("a version-3 blob is still read, without a root") {

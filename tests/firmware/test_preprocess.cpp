@@ -132,6 +132,59 @@ TEST_SUITE("firmware.preprocess") {
     CHECK(preprocess_tile(corners.view(), 1, tile).code == StatusCode::kFullSilhouette);
   }
 
+  TEST_CASE("with the dense-box clean-up specks off the person neither move nor stretch the crop, and a limb 3 px wide still reaches it") {
+    // Given a body with a 3 px wide arm, and the same body with specks all over the frame
+    Mask body = test::blank_mask(320, 240);
+    test::fill_rect(body, 140, 60, 180, 200);
+    test::fill_rect(body, 181, 100, 260, 102);  // the arm: 3 px wide, to x = 260
+    Mask speckled = body;
+    const auto cross = [&](int32_t x, int32_t y) {  // a speck: a 1 px radius disc, 5 pixels
+      for (const auto& [dx, dy] : {std::pair{0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1}})
+        if (x + dx >= 0 && x + dx < 320 && y + dy >= 0 && y + dy < 240)
+          speckled.pixels[static_cast<size_t>((y + dy) * 320 + x + dx)] = 255;
+    };
+    cross(10, 10), cross(300, 230), cross(0, 120), cross(319, 0), cross(160, 239), cross(60, 30);
+    speckled.pixels[static_cast<size_t>(5 * 320 + 200)] = 255;  // and a lone pixel
+    uint8_t clean_tile[kTileBits], tile[kTileBits], plain_tile[kTileBits];
+    PixelBox clean_box, box, plain_box;
+    // When both are preprocessed with the clean-up
+    REQUIRE(preprocess_tile(body.view(), 1, clean_tile, &clean_box, nullptr, MaskCleanup::kDenseBox).ok());
+    REQUIRE(preprocess_tile(speckled.view(), 1, tile, &box, nullptr, MaskCleanup::kDenseBox).ok());
+    // Then the crop is the body's own box, arm included, and so is the tile
+    REQUIRE(preprocess_tile(body.view(), 1, plain_tile, &plain_box).ok());
+    CHECK(clean_box.x0 == 140);
+    CHECK(clean_box.x1 == 260);
+    CHECK(clean_box.y0 == 60);
+    CHECK(clean_box.y1 == 200);
+    CHECK(std::equal(clean_tile, clean_tile + kTileBits, plain_tile));
+    CHECK(box.x0 == clean_box.x0);
+    CHECK(box.x1 == clean_box.x1);
+    CHECK(box.y0 == clean_box.y0);
+    CHECK(box.y1 == clean_box.y1);
+    CHECK(std::equal(tile, tile + kTileBits, clean_tile));
+    // Without it the specks stretch the crop to the whole frame
+    CHECK(preprocess_tile(speckled.view(), 1, tile).code == StatusCode::kFullSilhouette);
+    // A 2 px wide arm reaches it less its last pixel, a 1 px line not at all; a fixed crop is cut
+    // where it is, clean-up or not
+    Mask thin = body;
+    test::fill_rect(thin, 100, 150, 139, 151);  // to x = 100
+    REQUIRE(preprocess_tile(thin.view(), 1, tile, &box, nullptr, MaskCleanup::kDenseBox).ok());
+    CHECK(box.x0 == 101);
+    Mask line = test::blank_mask(64, 48);
+    test::fill_rect(line, 5, 20, 60, 20);
+    CHECK(preprocess_tile(line.view(), 1, tile, nullptr, nullptr, MaskCleanup::kDenseBox).code ==
+          StatusCode::kEmptySilhouette);
+    const PixelBox crop{0, 0, 199, 199};
+    REQUIRE(preprocess_tile(speckled.view(), 1, plain_tile, nullptr, &crop).ok());
+    REQUIRE(preprocess_tile(speckled.view(), 1, tile, nullptr, &crop, MaskCleanup::kDenseBox).ok());
+    CHECK(std::equal(tile, tile + kTileBits, plain_tile));
+    // An unknown clean-up is refused, naming it
+    const Status st = preprocess_tile(body.view(), 1, tile, nullptr, nullptr, static_cast<MaskCleanup>(7));
+    CHECK(st.code == StatusCode::kBadValue);
+    CHECK(std::string(st.field) == "mask_cleanup");
+    CHECK(std::string(mask_cleanup_name(7)) == "unknown");
+  }
+
   TEST_CASE("preprocess_frames names the failing camera") {
     Mask good = test::blank_mask(64, 48);
     test::fill_rect(good, 10, 10, 30, 40);

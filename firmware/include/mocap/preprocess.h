@@ -39,8 +39,8 @@ enum class MaskCleanup : uint32_t {
   /// The silhouette's box (the crop without a fixed crop) is that of the dense person pixels,
   /// those with at least 6 person pixels in their 3×3 neighbourhood (outside the frame counts
   /// as background): specks and flips of a pixel or two off the person do not move or stretch the
-  /// crop, while limbs 2 px wide still reach it. The tile averages the mask itself. Nothing
-  /// changes with a fixed crop.
+  /// crop, while limbs 3 px wide still reach it (2 px wide ones less their last pixel). The tile
+  /// averages the mask itself. Nothing changes with a fixed crop.
   kDenseBox = 1,
 };
 /// Whether `value` is a MaskCleanup this build knows.

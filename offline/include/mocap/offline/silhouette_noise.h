@@ -31,4 +31,12 @@ void flip_tile_bits(uint64_t* packed, int32_t bits, double fraction, std::mt1993
 void apply_silhouette_noise(const sim::NoiseSpec& noise, std::vector<uint8_t>& mask, int32_t width, int32_t height,
                             std::mt19937_64& rng);
 
+/// The per-sample noise of an augmented training set (mocap-train --train-noise): the samples i
+/// with floor((i + 1)·fraction) > floor(i·fraction), a `fraction` of the n spread evenly, each get
+/// one of the image kinds `spec` names, drawn uniformly with the generator seeded by (spec.seed,
+/// i): erosion or dilation by a radius uniform in 1..the spec's, the other kinds (flips, blobs,
+/// holes, speckle, outline flips) at the spec's level; the others get no noise. Throws sim::Error
+/// when `spec` has no image kind or camera jitter, or fraction is outside (0, 1].
+std::vector<sim::NoiseSpec> training_noise(const sim::NoiseSpec& spec, double fraction, int32_t n);
+
 }  // namespace mocap::offline

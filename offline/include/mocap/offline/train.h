@@ -28,6 +28,8 @@ struct ProtocolDefaults {
   int32_t k_out = 0;                 ///< 0: validated in k_out_min..k_out_max
   bool manifold = true;              ///< learn the aligned manifold (out-of-sample needs it)
   std::string mask_cleanup = "none"; ///< the preprocessing's mask clean-up (mask_cleanup_name, preprocess.h)
+  std::string train_noise;           ///< segmentation noise of the augmented samples (training_noise); "" = none
+  double train_noise_fraction = 0.5; ///< the share of the training samples that get it
 };
 
 /// "A" or "B"; throws mocap::sim::Error naming the protocol otherwise.
@@ -42,7 +44,8 @@ struct TrainOptions {
   std::string export_npy_dir;             ///< non-empty: also write images.npy and poses.npy (sklearn peer)
   std::optional<std::string> poses;       ///< with frames_dir: the frames' poses (else their headers)
   std::optional<std::string> rig_path;    ///< not with frames_dir (the cameras come from the files)
-  std::optional<std::string> crop, parts, mu, mask_cleanup;
+  std::optional<std::string> crop, parts, mu, mask_cleanup, train_noise;
+  std::optional<double> train_noise_fraction;
   std::optional<int32_t> k, k_pose, dim, k_out;
   std::optional<bool> manifold;
   std::string placement;                  ///< sim::parse_placement spec of the training poses ("" = the centre spot)

@@ -68,6 +68,9 @@ struct RenderSetOptions {
   std::vector<BlobCamera> root_cameras;
   /// The preprocessing's MaskCleanup (preprocess.h), after the noise.
   uint32_t mask_cleanup = 0;
+  /// Per sample, the noise of its masks (training_noise), in place of render_training_set's
+  /// `noise`; empty = that one for every sample.
+  std::vector<sim::NoiseSpec> sample_noise;
 };
 
 /// Renders every pose of `pose_set` in every camera of `rig` (all cores, progress on stderr) and
