@@ -305,6 +305,8 @@ ProtocolDefaults protocol_defaults(const std::string& protocol) {
   if (protocol == "A") {
     p.poses = "left-arm:4000:1";
     p.rig = MOCAP_DATA_DIR "/rigs/paper_2cam.toml";
+    // The silhouette crop is the person's box: a single speck off the person would stretch it.
+    p.mask_cleanup = "dense-box";
     return p;
   }
   if (protocol == "B") {

@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
                                            "from their headers or from --poses (frame i = pose i)");
   app.add_option("--protocol", o.protocol, "experiment protocol; A = the paper's left-arm experiment: poses "
                                            "left-arm:4000:1, k = 12, k_pose = 12, d = 3, mu and k_out validated (k_out in "
-                                           "8..12), paper rig, the aligned manifold; B = the upper body: poses "
+                                           "8..12), paper rig, the aligned manifold, --mask-cleanup dense-box; B = the upper body: poses "
                                            "upper-body-elbow:54750:1 (elbow hinge and forearm roll from the train clips) + "
                                            "upper-body-elbow-near:18250:2:30 (arms within 30° of the clips') + the shoulders "
                                            "and elbows of data/bvh/train/*.bvh every 4th frame, k = 24, four-camera ring, "
@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
                                                              "silhouette crop is the box of the pixels with 6 or more "
                                                              "person pixels in their 3x3 neighbourhood, so specks off "
                                                              "the person do not stretch it; no effect with a fixed "
-                                                             "crop); default: the protocol's")
+                                                             "crop); default: the protocol's (A dense-box, B none)")
       ->check(CLI::IsMember({"none", "dense-box"}));
   add_protocol_option(app, "--train-noise", o.train_noise, "segmentation noise on a share of the training samples "
                                                            "(sim/noise.h keys; each noisy sample gets one of the kinds "

@@ -333,7 +333,8 @@ int main(int argc, char** argv) {
         uint64_t preprocessed[kMaxWordsPerImage];
         const auto t0 = Clock::now();
         const bool pre_ok = preprocess_frames(views, mv.m, config.threshold, preprocessed,
-                                              mv.fixed_crop ? mv.crop : nullptr, mv.bit_order).ok();
+                                              mv.fixed_crop ? mv.crop : nullptr, mv.bit_order,
+                                              static_cast<MaskCleanup>(mv.mask_cleanup)).ok();
         const auto t1 = Clock::now();
         const bool ok =
             g_estimator.estimate_from_packed(packed, words, method, i, g_estimate, run.continuity ? previous_pose : nullptr).ok();

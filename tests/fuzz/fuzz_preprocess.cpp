@@ -60,9 +60,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (spare > 0 && (moved[words - 1] >> (64 - spare)) != 0) std::abort();
   }
   uint8_t tile[kTileBits];
-  if (preprocess_tile(frames[0], threshold, tile).ok())
+  PixelBox plain_box;
+  const bool plain_ok = preprocess_tile(frames[0], threshold, tile, &plain_box).ok();
+  if (plain_ok)
     for (int32_t i = 0; i < kTileBits; ++i)
       if (tile[i] > 1) std::abort();
+  // The dense-box clean-up: its crop lies inside the plain silhouette box, its tile is 0/1.
+  PixelBox dense_box;
+  if (preprocess_tile(frames[0], threshold, tile, &dense_box, nullptr, MaskCleanup::kDenseBox).ok()) {
+    if (!plain_ok) std::abort();
+    if (dense_box.x0 < plain_box.x0 || dense_box.y0 < plain_box.y0 || dense_box.x1 > plain_box.x1 ||
+        dense_box.y1 > plain_box.y1 || dense_box.x0 > dense_box.x1 || dense_box.y0 > dense_box.y1)
+      std::abort();
+    for (int32_t i = 0; i < kTileBits; ++i)
+      if (tile[i] > 1) std::abort();
+  }
   // A fixed crop from the input's last 8 bytes, up to a pixel beyond each border: inside the
   // frame it gives a tile or a silhouette status, outside a bad value, never a read outside.
   if (size >= 10) {

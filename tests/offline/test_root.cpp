@@ -12,8 +12,11 @@
 #include "mocap/offline/model_blob.h"
 #include "mocap/offline/root_fit.h"
 #include "mocap/offline/training_parts.h"
+#include "mocap/offline/silhouette_noise.h"
 #include "mocap/offline/training_set.h"
+#include "mocap/preprocess.h"
 #include "mocap/root.h"
+#include "mocap/sim/noise.h"
 #include "mocap/sim/placement.h"
 #include "mocap/sim/renderer.h"
 #include "mocap/sim/rig.h"
@@ -216,5 +219,56 @@ TEST_SUITE("offline.root.crops") {
       moved += crop.x0 != blob.model.crop[0].x0 ? 1 : 0;
     }
     CHECK(moved == offline.n);
+  }
+
+  TEST_CASE("the dense-box clean-up cuts the same tiles offline and in the firmware, bit for bit, on speckled masks") {
+    // Given a silhouette-crop model trained with the clean-up
+    sim::PoseSet train_poses = sim::make_pose_set("left-arm:40:1", body());
+    RenderSetOptions options;
+    options.mask_cleanup = static_cast<uint32_t>(MaskCleanup::kDenseBox);
+    const TrainingSet train = render_training_set(rig(), body(), train_poses, 2, false, nullptr,
+                                                  NoiseTarget::kSilhouetteBox, options);
+    const BlobContents contents = make_blob_contents(train, rig(), body(), nullptr, 8, 4, 1e-3, "A", 1, "test",
+                                                     EstimateMethod::kImageKnn);
+    const std::vector<uint8_t> bytes = write_blob(contents);
+    BlobView blob;
+    REQUIRE(open_blob(bytes.data(), bytes.size(), blob).ok());
+    REQUIRE(blob.model.mask_cleanup == static_cast<uint32_t>(MaskCleanup::kDenseBox));
+    EstimatorConfig config;
+    config.method = EstimateMethod::kImageKnn;
+    auto estimator = std::make_unique<Estimator>();
+    REQUIRE(estimator->init(blob, config).ok());
+
+    // When test poses with specks all over the frames are rendered offline (the evaluator's path)
+    // and the same speckled masks are estimated from their frames
+    const sim::PoseSet set = sim::make_pose_set("left-arm:6:21", body());
+    const sim::NoiseSpec noise = sim::parse_noise_spec("speckle=20,seed=4");
+    const TrainingSet offline = render_training_set(rig(), body(), set, 1, false, &noise, NoiseTarget::kSilhouetteBox,
+                                                    blob_preprocessing(blob.model));
+    const TrainingSet unclean = render_training_set(rig(), body(), set, 1, false, &noise, NoiseTarget::kSilhouetteBox,
+                                                    blob_preprocessing(ModelView{}));
+    sim::Renderer renderer(rig(), body().triangles, static_cast<uint32_t>(body().vertex_count()));
+    std::vector<Eigen::Vector3f> positions;
+    std::vector<sim::CameraImage> images;
+    Estimate e;
+    int32_t differs_without = 0;
+    for (int32_t q = 0; q < offline.n; ++q) {
+      CAPTURE(q);
+      sim::skin(body(), set.poses[static_cast<size_t>(q)], positions);
+      renderer.render(positions, images);
+      for (size_t c = 0; c < images.size(); ++c) {
+        std::mt19937_64 rng = sim::noise_rng(noise.seed, static_cast<uint64_t>(q), c);
+        apply_silhouette_noise(noise, images[c].mask, images[c].width_px, images[c].height_px, rng);
+      }
+      FrameView frames[2];
+      frame_views(images, frames);
+      REQUIRE(estimator->estimate(frames, 2, static_cast<uint64_t>(q), 1000 * static_cast<uint64_t>(q), e).ok());
+      // Then the packed images agree bit for bit, where preprocessing without it cuts other tiles
+      const uint64_t* expected = offline.images.data() + static_cast<size_t>(q) * offline.words_per_image;
+      CHECK(std::equal(expected, expected + offline.words_per_image, estimator->packed()));
+      const uint64_t* plain = unclean.images.data() + static_cast<size_t>(q) * unclean.words_per_image;
+      differs_without += std::equal(plain, plain + unclean.words_per_image, expected) ? 0 : 1;
+    }
+    CHECK(differs_without == offline.n);
   }
 }
