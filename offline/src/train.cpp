@@ -102,7 +102,7 @@ ResolvedOptions resolve(const TrainOptions& o) {
   r.train_noise_fraction = o.train_noise_fraction.value_or(p.train_noise_fraction);
   if (frames && !r.train_noise.empty())
     throw sim::Error("--train-noise " + r.train_noise + " with --frames " + o.frames_dir + ": the noise goes on masks rendered here");
-  if (!r.train_noise.empty()) (void)sim::parse_noise_spec(r.train_noise);
+  if (!r.train_noise.empty()) (void)training_noise(sim::parse_noise_spec(r.train_noise), r.train_noise_fraction, 1);
   if (frames && r.mask_cleanup != 0)
     throw sim::Error("--mask-cleanup " + cleanup + " with --frames " + o.frames_dir + ": the clean-up runs on masks rendered here");
   if (r.crop != "silhouette" && r.crop != "upper-body")

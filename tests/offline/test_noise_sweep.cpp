@@ -14,6 +14,7 @@
 #include "mocap/offline/align.h"
 #include "mocap/offline/model_blob.h"
 #include "mocap/offline/noise_sweep.h"
+#include "mocap/offline/silhouette_noise.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/sim/body.h"
 #include "mocap/sim/error.h"
@@ -89,6 +90,36 @@ TEST_SUITE("offline.noise_sweep") {
     CHECK_THROWS_WITH_AS(parse_noise_levels("smudge:3"), doctest::Contains("smudge"), mocap::sim::Error);
     CHECK_THROWS_WITH_AS(parse_noise_levels("erode:1.5"), doctest::Contains("erode:1.5"), mocap::sim::Error);
     CHECK_THROWS_WITH_AS(parse_noise_levels("flips_box"), doctest::Contains("kind:level"), mocap::sim::Error);
+  }
+
+  TEST_CASE("training noise puts one kind at a drawn level on the given share of the samples, spread evenly, and refuses what is no segmentation error") {
+    const mocap::sim::NoiseSpec spec = mocap::sim::parse_noise_spec("erode=2,dilate=2,speckle=3,seed=5");
+    const std::vector<mocap::sim::NoiseSpec> noise = training_noise(spec, 0.25, 400);
+    REQUIRE(noise.size() == 400);
+    int32_t noisy = 0, erode[3] = {}, dilate[3] = {}, speckle = 0;
+    for (size_t i = 0; i < noise.size(); ++i) {
+      const mocap::sim::NoiseSpec& n = noise[i];
+      const int32_t kinds = (n.erode_px > 0) + (n.dilate_px > 0) + (n.speckle_count > 0);
+      CHECK(kinds == (i % 4 == 3 ? 1 : 0));  // every fourth sample, exactly one kind
+      noisy += kinds;
+      erode[n.erode_px] += n.erode_px > 0;
+      dilate[n.dilate_px] += n.dilate_px > 0;
+      speckle += n.speckle_count == 3;
+      CHECK(n.flip_fraction == 0);
+    }
+    CHECK(noisy == 100);
+    // About a third of each kind, and both radii of erosion and dilation
+    CHECK(erode[1] + erode[2] > 20);
+    CHECK(dilate[1] + dilate[2] > 20);
+    CHECK(speckle > 20);
+    CHECK(erode[1] > 5);
+    CHECK(erode[2] > 5);
+    CHECK(training_noise(spec, 0.25, 400)[3].erode_px == noise[3].erode_px);  // seeded
+    CHECK_THROWS_WITH_AS(training_noise(mocap::sim::parse_noise_spec("jitter_deg=1"), 0.5, 10),
+                         doctest::Contains("camera jitter"), mocap::sim::Error);
+    CHECK_THROWS_WITH_AS(training_noise(mocap::sim::parse_noise_spec("seed=3"), 0.5, 10),
+                         doctest::Contains("no image noise kind"), mocap::sim::Error);
+    CHECK_THROWS_WITH_AS(training_noise(spec, 0, 10), doctest::Contains("--train-noise-fraction"), mocap::sim::Error);
   }
 
   TEST_CASE("a small sweep on rendered silhouettes: noise raises the error, lowers the confidence, and is reproducible") {
