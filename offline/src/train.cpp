@@ -18,6 +18,7 @@
 #include "mocap/offline/training_parts.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/pose.h"
+#include "mocap/preprocess.h"
 #include "mocap/sim/error.h"
 
 namespace mocap::offline {
@@ -59,6 +60,9 @@ std::string values_text(const Eigen::VectorXd& v, double next) {
 struct ResolvedOptions {
   ProtocolDefaults protocol;
   std::string poses, rig_path, crop, parts, mu;
+  uint32_t mask_cleanup = 0;
+  std::string train_noise;
+  double train_noise_fraction = 0;
   sim::PlacementSpec placement;
   int32_t k = 0, k_pose = 0, dim = 0, k_out = 0;
   bool manifold = true, poses_from_headers = false;
@@ -88,6 +92,19 @@ ResolvedOptions resolve(const TrainOptions& o) {
   r.manifold = o.manifold.value_or(p.manifold || validate);
   if (!r.manifold && validate)
     throw sim::Error("--manifold off with --mu auto or --k-out 0: validation chooses the manifold's mu and k_out");
+  const std::string cleanup = o.mask_cleanup.value_or(frames ? "none" : p.mask_cleanup);
+  r.mask_cleanup = 0;
+  while (known_mask_cleanup(r.mask_cleanup) && cleanup != mask_cleanup_name(r.mask_cleanup)) ++r.mask_cleanup;
+  if (!known_mask_cleanup(r.mask_cleanup))
+    throw sim::Error("--mask-cleanup " + cleanup + ": expected none or dense-box");
+  r.train_noise = o.train_noise.value_or(frames ? "" : p.train_noise);
+  if (r.train_noise == "none") r.train_noise.clear();
+  r.train_noise_fraction = o.train_noise_fraction.value_or(p.train_noise_fraction);
+  if (frames && !r.train_noise.empty())
+    throw sim::Error("--train-noise " + r.train_noise + " with --frames " + o.frames_dir + ": the noise goes on masks rendered here");
+  if (!r.train_noise.empty()) (void)training_noise(sim::parse_noise_spec(r.train_noise), r.train_noise_fraction, 1);
+  if (frames && r.mask_cleanup != 0)
+    throw sim::Error("--mask-cleanup " + cleanup + " with --frames " + o.frames_dir + ": the clean-up runs on masks rendered here");
   if (r.crop != "silhouette" && r.crop != "upper-body")
     throw sim::Error("--crop " + r.crop + ": expected silhouette or upper-body");
   if (r.parts != "none" && r.parts != "sides") throw sim::Error("--parts " + r.parts + ": expected none or sides");
@@ -146,9 +163,9 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
     return set;
   }
   rig = sim::load_rig(r.rig_path);
-  std::fprintf(log, "mocap-train: %zu poses (%s), %zu cameras (%s), body %s, placement %s\n", pose_set.poses.size(),
-               r.poses.c_str(), rig.cameras.size(), r.rig_path.c_str(), o.body_path.c_str(),
-               o.placement.empty() ? "none" : o.placement.c_str());
+  std::fprintf(log, "mocap-train: %zu poses (%s), %zu cameras (%s), body %s, placement %s, mask clean-up %s\n",
+               pose_set.poses.size(), r.poses.c_str(), rig.cameras.size(), r.rig_path.c_str(), o.body_path.c_str(),
+               o.placement.empty() ? "none" : o.placement.c_str(), mask_cleanup_name(r.mask_cleanup));
   if (static_cast<int64_t>(pose_set.poses.size()) > kMaxN)
     throw sim::Error("--poses: n = " + std::to_string(pose_set.poses.size()) + " is above the compiled capacity " +
                      std::to_string(kMaxN));
@@ -161,6 +178,12 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
     std::fprintf(log, "\n");
   }
   render_options.coverage_parts = parts;
+  render_options.mask_cleanup = r.mask_cleanup;
+  if (!r.train_noise.empty()) {
+    render_options.sample_noise = training_noise(sim::parse_noise_spec(r.train_noise), r.train_noise_fraction,
+                                                 static_cast<int32_t>(pose_set.poses.size()));
+    std::fprintf(log, "  training noise: %s on %.0f %% of the samples\n", r.train_noise.c_str(), 100 * r.train_noise_fraction);
+  }
   render_options.root = root_band(body, r.placement);
   render_options.root_cameras = blob_cameras(rig.cameras);
   if (follow) {
@@ -282,6 +305,8 @@ ProtocolDefaults protocol_defaults(const std::string& protocol) {
   if (protocol == "A") {
     p.poses = "left-arm:4000:1";
     p.rig = MOCAP_DATA_DIR "/rigs/paper_2cam.toml";
+    // The silhouette crop is the person's box: a single speck off the person would stretch it.
+    p.mask_cleanup = "dense-box";
     return p;
   }
   if (protocol == "B") {

@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
                                            "from their headers or from --poses (frame i = pose i)");
   app.add_option("--protocol", o.protocol, "experiment protocol; A = the paper's left-arm experiment: poses "
                                            "left-arm:4000:1, k = 12, k_pose = 12, d = 3, mu and k_out validated (k_out in "
-                                           "8..12), paper rig, the aligned manifold; B = the upper body: poses "
+                                           "8..12), paper rig, the aligned manifold, --mask-cleanup dense-box; B = the upper body: poses "
                                            "upper-body-elbow:54750:1 (elbow hinge and forearm roll from the train clips) + "
                                            "upper-body-elbow-near:18250:2:30 (arms within 30° of the clips') + the shoulders "
                                            "and elbows of data/bvh/train/*.bvh every 4th frame, k = 24, four-camera ring, "
@@ -63,6 +63,20 @@ int main(int argc, char** argv) {
                                              "default: the protocol's (A silhouette, B upper-body)");
   add_protocol_option(app, "--parts", o.parts, "part-knn parts: none, or sides (the .L and .R active joints, each with the "
                                                "tile bits it shows in; needs a fixed crop); default: the protocol's (A none, B sides)");
+  add_protocol_option(app, "--mask-cleanup", o.mask_cleanup, "mask clean-up in preprocessing, recorded in the blob and "
+                                                             "run the same on the device: none, or dense-box (the "
+                                                             "silhouette crop is the box of the pixels with 6 or more "
+                                                             "person pixels in their 3x3 neighbourhood, so specks off "
+                                                             "the person do not stretch it; no effect with a fixed "
+                                                             "crop); default: the protocol's (A dense-box, B none)")
+      ->check(CLI::IsMember({"none", "dense-box"}));
+  add_protocol_option(app, "--train-noise", o.train_noise, "segmentation noise on a share of the training samples "
+                                                           "(sim/noise.h keys; each noisy sample gets one of the kinds "
+                                                           "given, erode/dilate by a radius uniform in 1..R), e.g. "
+                                                           "erode=2,dilate=2,seed=5; 'none' = clean; default: the protocol's");
+  add_protocol_option(app, "--train-noise-fraction", o.train_noise_fraction, "the share of the training samples "
+                                                                             "--train-noise goes on, spread evenly")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--placement", o.placement, "where the training actor stands and faces: x=0.2,z=-0.1,yaw=15 (every "
                                              "pose) or area=1,yaw=30,seed=3 (per pose, uniform in +-area/2 m and +-yaw "
                                              "deg around the centre spot); default none (the centre, facing +Z)");

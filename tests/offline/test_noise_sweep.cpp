@@ -14,6 +14,7 @@
 #include "mocap/offline/align.h"
 #include "mocap/offline/model_blob.h"
 #include "mocap/offline/noise_sweep.h"
+#include "mocap/offline/silhouette_noise.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/sim/body.h"
 #include "mocap/sim/error.h"
@@ -58,24 +59,30 @@ TEST_SUITE("offline.noise_sweep") {
     CHECK_THROWS_AS(roc_auc({}, {1}), mocap::sim::Error);
   }
 
-  TEST_CASE("the default levels are flips, erosion, dilation, blobs and camera error, clean first, and a level list names what it rejects") {
+  TEST_CASE("the default levels are flips, erosion, dilation, blobs, holes, speckle, outline flips and camera error, clean first, and a level list names what it rejects") {
     const std::vector<NoiseLevel> levels = default_noise_levels(3);
-    REQUIRE(levels.size() == 20);
+    REQUIRE(levels.size() == 26);
     CHECK(levels[0].kind == "clean");
     CHECK(levels[0].spec.empty());
-    int32_t flips = 0, morphology = 0, blobs = 0, camera = 0;
+    int32_t flips = 0, morphology = 0, blobs = 0, camera = 0, segmenter = 0;
     for (const NoiseLevel& l : levels) {
       flips += l.kind == "flips_box" || l.kind == "flips_tile";
       morphology += l.kind == "erode" || l.kind == "dilate";
       blobs += l.kind == "blobs";
       camera += l.kind == "camera_deg";
+      segmenter += l.kind == "holes" || l.kind == "speckle" || l.kind == "outline_flips";
     }
+    CHECK(segmenter == 6);
     CHECK(flips == 8);
     CHECK(morphology == 6);
     CHECK(blobs == 3);
     CHECK(camera == 2);
-    const std::vector<NoiseLevel> parsed = parse_noise_levels("flips_tile:0.05,blobs:20,camera_deg:1", 7);
-    REQUIRE(parsed.size() == 4);
+    const std::vector<NoiseLevel> parsed = parse_noise_levels("flips_tile:0.05,blobs:20,camera_deg:1,holes:3,speckle:20,outline_flips:0.05", 7);
+    REQUIRE(parsed.size() == 7);
+    CHECK(parsed[4].spec == "holes=3,seed=7");
+    CHECK(parsed[5].spec == "speckle=20,seed=7");
+    CHECK(parsed[6].spec == "outline_flips=0.05,seed=7");
+    CHECK_THROWS_WITH_AS(parse_noise_levels("holes:2.5"), doctest::Contains("holes:2.5"), mocap::sim::Error);
     CHECK(parsed[1].spec == "flips=0.05,seed=7");
     CHECK(parsed[1].flips_on == NoiseTarget::kTile);
     CHECK(parsed[2].spec == "blobs=2,blob_radius=20,seed=7");
@@ -83,6 +90,36 @@ TEST_SUITE("offline.noise_sweep") {
     CHECK_THROWS_WITH_AS(parse_noise_levels("smudge:3"), doctest::Contains("smudge"), mocap::sim::Error);
     CHECK_THROWS_WITH_AS(parse_noise_levels("erode:1.5"), doctest::Contains("erode:1.5"), mocap::sim::Error);
     CHECK_THROWS_WITH_AS(parse_noise_levels("flips_box"), doctest::Contains("kind:level"), mocap::sim::Error);
+  }
+
+  TEST_CASE("training noise puts one kind at a drawn level on the given share of the samples, spread evenly, and refuses what is no segmentation error") {
+    const mocap::sim::NoiseSpec spec = mocap::sim::parse_noise_spec("erode=2,dilate=2,speckle=3,seed=5");
+    const std::vector<mocap::sim::NoiseSpec> noise = training_noise(spec, 0.25, 400);
+    REQUIRE(noise.size() == 400);
+    int32_t noisy = 0, erode[3] = {}, dilate[3] = {}, speckle = 0;
+    for (size_t i = 0; i < noise.size(); ++i) {
+      const mocap::sim::NoiseSpec& n = noise[i];
+      const int32_t kinds = (n.erode_px > 0) + (n.dilate_px > 0) + (n.speckle_count > 0);
+      CHECK(kinds == (i % 4 == 3 ? 1 : 0));  // every fourth sample, exactly one kind
+      noisy += kinds;
+      erode[n.erode_px] += n.erode_px > 0;
+      dilate[n.dilate_px] += n.dilate_px > 0;
+      speckle += n.speckle_count == 3;
+      CHECK(n.flip_fraction == 0);
+    }
+    CHECK(noisy == 100);
+    // About a third of each kind, and both radii of erosion and dilation
+    CHECK(erode[1] + erode[2] > 20);
+    CHECK(dilate[1] + dilate[2] > 20);
+    CHECK(speckle > 20);
+    CHECK(erode[1] > 5);
+    CHECK(erode[2] > 5);
+    CHECK(training_noise(spec, 0.25, 400)[3].erode_px == noise[3].erode_px);  // seeded
+    CHECK_THROWS_WITH_AS(training_noise(mocap::sim::parse_noise_spec("jitter_deg=1"), 0.5, 10),
+                         doctest::Contains("camera jitter"), mocap::sim::Error);
+    CHECK_THROWS_WITH_AS(training_noise(mocap::sim::parse_noise_spec("seed=3"), 0.5, 10),
+                         doctest::Contains("no image noise kind"), mocap::sim::Error);
+    CHECK_THROWS_WITH_AS(training_noise(spec, 0, 10), doctest::Contains("--train-noise-fraction"), mocap::sim::Error);
   }
 
   TEST_CASE("a small sweep on rendered silhouettes: noise raises the error, lowers the confidence, and is reproducible") {

@@ -35,8 +35,9 @@
 // and zeros there (no parts, the silhouette's own box, out-of-sample). Version 3 added header
 // without_manifold: a model trained without the aligned manifold (d = 0, so kernel_weights,
 // training_embedding and eigenvalues are empty), which serves the image methods only. Version 4
-// added the root section (empty in a blob trained without it). Version 5 added crops that also
-// follow the feet's row (BlobRoot::crops_follow_root 2, BlobRoot::foot_height_m).
+// added the root section (empty in a blob trained without it). Version 5 added BlobMetadata's
+// body_shape and mask_cleanup (the preprocessing's mask clean-up, preprocess.h), and crops that
+// also follow the feet's row (BlobRoot::crops_follow_root 2, BlobRoot::foot_height_m).
 #pragma once
 
 #include <cstddef>
@@ -170,7 +171,11 @@ struct BlobMetadata {
   uint32_t k_out_chosen;   ///< k_out chosen by validation (equals header k_out)
   uint32_t default_method; ///< EstimateMethod the runtime uses unless told otherwise (version 2;
                            ///< 0 = out-of-sample, all a version-1 blob can say)
-  uint8_t reserved[40];    ///< zero
+  float body_shape[5];     ///< the shape the model was trained for (h1)
+  /// MaskCleanup preprocessing runs on every mask before the root and the tiles (version 5; 0 =
+  /// none, all an older version can say). A value this reader does not know is refused.
+  uint32_t mask_cleanup;
+  uint8_t reserved[16];    ///< zero
 };
 static_assert(sizeof(BlobMetadata) == 128, "metadata record is 128 bytes on disk");
 
@@ -247,6 +252,8 @@ struct ModelView {
   /// (m, camera order; the blob's rig, or a refined calibration of the same cameras).
   const BlobRoot* root = nullptr;
   const BlobCamera* cameras = nullptr;
+  /// MaskCleanup run on every mask before the root and the tiles (BlobMetadata::mask_cleanup).
+  uint32_t mask_cleanup = 0;
 };
 
 /// Checks a ModelView's dimensions against each other and the compiled capacities (not the data).
