@@ -12,6 +12,8 @@ target_link_libraries(mocap_sim PUBLIC Eigen3::Eigen mocap_warnings)
 target_sources(mocap_sim PRIVATE
   src/rig.cpp src/camera.cpp src/renderer.cpp src/render_frames.cpp src/exr.cpp src/noise.cpp src/key_numbers.cpp src/frame_stream_writer.cpp
   src/placement.cpp)
+# The actor's build: scale factors on the shipped body (--body-shape).
+target_sources(mocap_sim PRIVATE src/body_shape.cpp)
 # mocap_core carries the frame stream wire format (firmware/include/mocap/frame_stream.h).
 target_link_libraries(mocap_sim PUBLIC embree OpenEXR::OpenEXR mocap_core
   PRIVATE tomlplusplus::tomlplusplus)

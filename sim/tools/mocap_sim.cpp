@@ -1,6 +1,7 @@
 // mocap-sim: render silhouettes of the skinned body in a camera rig, for a pose set, to EXR files,
 // a frame stream and/or a PNG. Thin: parsing here, everything else in the mocap_sim library.
 #include <mocap/sim/body.h>
+#include <mocap/sim/body_shape.h>
 #include <mocap/sim/error.h>
 #include <mocap/sim/exr.h>
 #include <mocap/sim/frame_stream_writer.h>
@@ -68,7 +69,7 @@ int main(int argc, char** argv) {
       "(OUT/frame_NNNNNN_camC.exr: mask, optional depth and part id, pose and camera in the header), "
       "a binary frame stream for mocapd, and/or a side-by-side PNG."};
   std::string rig_path, body_path = default_body_path(), poses, out_dir, stream_path, png_path, noise_text, rig_unit = "auto",
-              placement_text;
+              placement_text, body_shape_text;
   std::vector<double> actor_position{0, 0, 0}, up{0, 1, 0}, facing;
   bool depth = false, parts = false, quiet = false;
   int32_t threads = 0, png_frame = 0, frame_limit = 0;
@@ -83,6 +84,9 @@ int main(int argc, char** argv) {
                  "the direction the actor faces in the rig's world, X,Y,Z (default: towards the cameras)")
       ->expected(3)->delimiter(',');
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
+  app.add_option("--body-shape", body_shape_text,
+                 "the actor's build: height=1.04,arms=0.97,legs=1,shoulders=1.02,girth=1.1 (scale factors in "
+                 "0.7..1.4, missing ones 1) or FILE.json (mocap-fit-actor writes it); default the shipped body");
   app.add_option("--poses", poses, "pose set: " + pose_set_kind_names())->required();
   app.add_option("--frames", frame_limit, "render only the first N poses of the set (0 = all)")->capture_default_str();
   app.add_option("--out", out_dir, "directory for the EXR files (created if missing)");
@@ -116,8 +120,9 @@ int main(int argc, char** argv) {
     // Cheap checks first, so a typo fails before the body is loaded and the poses are built.
     const NoiseSpec noise = parse_noise_spec(noise_text);
     const PlacementSpec placement_spec = parse_placement(placement_text);
+    const BodyShape body_shape = parse_body_shape(body_shape_text);
     const Rig rig = load_rig(rig_path, placement, parse_rig_unit(rig_unit));
-    const Body body = load_body(body_path);
+    const Body body = shape_body(load_body(body_path), body_shape);
     PoseSet pose_set = make_pose_set(poses, body);
     apply_placement(placement_spec, body, pose_set);
     std::vector<int32_t> active;

@@ -60,7 +60,7 @@ TEST_SUITE("mocap-sim") {
     const Run r = run("--help");
     CHECK(r.exit_code == 0);
     for (const char* option : {"--rig", "--rig-unit", "--actor-position", "--up", "--facing", "--body", "--poses", "--frames",
-                               "--out", "--depth", "--parts", "--noise", "--stream", "--png", "--png-frame", "--threads"}) {
+                               "--out", "--depth", "--parts", "--noise", "--stream", "--png", "--png-frame", "--threads", "--body-shape"}) {
       CHECK(r.output.find(option) != std::string::npos);
     }
     // --poses names every pose-set kind, from the same table as the parser's error
@@ -90,5 +90,21 @@ TEST_SUITE("mocap-sim") {
     const Run nothing = run("--rig " + kData + "/rigs/paper_2cam.toml --poses left-arm:1");
     CHECK(nothing.exit_code == 1);
     CHECK(nothing.output.find("nothing to write") != std::string::npos);
+  }
+
+  TEST_CASE("mocap-sim renders a shaped body and refuses a bad body shape with one line") {
+    const std::string png = "/tmp/mocap_test_cli_shape.png";
+    const Run shaped = run("--rig " + kData + "/rigs/paper_2cam.toml --poses left-arm:1 --png " + png +
+                           " --body-shape height=1.1,girth=1.2 --quiet");
+    INFO(shaped.output);
+    CHECK(shaped.exit_code == 0);
+    CHECK(std::filesystem::file_size(png) > 100);
+    std::remove(png.c_str());
+    const Run bad = run("--rig " + kData + "/rigs/paper_2cam.toml --poses left-arm:1 --png " + png + " --body-shape arms=2");
+    CHECK(bad.exit_code == 1);
+    CHECK(bad.output == "mocap-sim: body shape 'arms=2': 'arms' must be in [0.7, 1.4], found '2'\n");
+    const Run missing = run("--rig " + kData + "/rigs/paper_2cam.toml --poses left-arm:1 --png " + png + " --body-shape /nonexistent/shape.json");
+    CHECK(missing.exit_code == 1);
+    CHECK(missing.output == "mocap-sim: /nonexistent/shape.json: cannot open body shape file\n");
   }
 }
