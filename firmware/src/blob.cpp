@@ -248,6 +248,19 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
     return make_status(StatusCode::kBadValue, "metadata.default_method", meta->default_method, max_method);
   if (h.without_manifold != 0 && meta->default_method == 0)
     return make_status(StatusCode::kBadValue, "metadata.default_method (oos without a manifold)", 0, 1);
+  // The body shape: a version-5 factor is 0 (the shipped body) or in 0.7..1.4; before version 5
+  // these bytes were reserved.
+  bad = first_non_finite(meta->body_shape, kBlobBodyShapeFactors);
+  if (bad >= 0) return make_status(StatusCode::kNotFinite, "metadata.body_shape", bad);
+  for (int32_t i = 0; i < kBlobBodyShapeFactors; ++i) {
+    const float factor = meta->body_shape[i];
+    if (factor != 0.0f && h.format_version < 5)
+      return make_status(StatusCode::kNonzeroReserved, "metadata.reserved",
+                         static_cast<int64_t>(offsets[8] + offsetof(BlobMetadata, body_shape) + sizeof(float) * static_cast<size_t>(i)));
+    if (factor != 0.0f && !(factor >= kBlobBodyShapeMin && factor <= kBlobBodyShapeMax))
+      return make_status(StatusCode::kBadValue, kBlobBodyShapeFields[i], static_cast<int64_t>(factor * 1e3f),
+                         factor < kBlobBodyShapeMin ? 700 : 1400);
+  }
 
   // Parts: records, then masks. Each mask inside the image bits (pad bits zero) and not empty; the
   // records' joint runs (disjoint, in order, within the active joints) are validate_model's.

@@ -72,6 +72,22 @@ BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, con
   return b;
 }
 
+void set_blob_body_shape(BlobMetadata& metadata, const sim::BodyShape& shape) {
+  const double factors[kBlobBodyShapeFactors] = {shape.height, shape.arms, shape.legs, shape.shoulders, shape.girth};
+  for (int32_t i = 0; i < kBlobBodyShapeFactors; ++i) metadata.body_shape[i] = static_cast<float>(factors[i]);
+}
+
+sim::BodyShape blob_body_shape(const BlobMetadata& metadata) {
+  double factors[kBlobBodyShapeFactors];
+  for (int32_t i = 0; i < kBlobBodyShapeFactors; ++i) {
+    const float f = metadata.body_shape[i];
+    factors[i] = f == 0.0f ? 1.0 : static_cast<double>(f);
+  }
+  sim::BodyShape shape;
+  shape.height = factors[0], shape.arms = factors[1], shape.legs = factors[2], shape.shoulders = factors[3], shape.girth = factors[4];
+  return shape;
+}
+
 RenderSetOptions blob_preprocessing(const ModelView& model) {
   RenderSetOptions options;
   if (model.fixed_crop) options.crops.assign(model.crop, model.crop + model.m);

@@ -306,8 +306,9 @@ ProtocolDefaults protocol_defaults(const std::string& protocol) {
 
 void train_model(const TrainOptions& options, std::FILE* log) {
   const ResolvedOptions r = resolve(options);
+  const sim::BodyShape body_shape = sim::parse_body_shape(options.body_shape);
   const auto t_total = std::chrono::steady_clock::now();
-  const sim::Body body = sim::load_body(options.body_path);
+  const sim::Body body = sim::shape_body(sim::load_body(options.body_path), body_shape);
   sim::Rig rig;
   const TrainingSet set = make_training_set(options, r, body, rig, log);
   if (set.n > kMaxN)
@@ -361,6 +362,7 @@ void train_model(const TrainOptions& options, std::FILE* log) {
   const auto t0 = std::chrono::steady_clock::now();
   BlobContents contents = make_blob_contents(set, rig, body, trained.get(), r.k, k_out, options.reg, options.protocol,
                                              options.seed, kToolVersion);
+  set_blob_body_shape(contents.metadata, body_shape);
   // Without validation: part-knn when there are parts, else out-of-sample (image-knn without a manifold).
   EstimateMethod default_method = !set.parts.empty() ? EstimateMethod::kPartKnn
                                   : trained           ? EstimateMethod::kOutOfSample

@@ -34,6 +34,7 @@
 #include "mocap/sim/error.h"
 #include "mocap/sim/noise.h"
 #include "mocap/sim/placement.h"
+#include "mocap/sim/body_shape.h"
 #include "mocap/sim/pose_set.h"
 
 using namespace mocap;
@@ -145,7 +146,7 @@ int main(int argc, char** argv) {
   CLI::App app{"mocap-eval: estimate a rendered test set with a trained blob and report the pose error"};
   std::string per_pose_csv_path;
   std::string blob_path, test_spec, rig_path, body_path = sim::default_body_path(), json_path, plots_dir, noise_text;
-  std::string placement_text, estimator_rig_path;
+  std::string placement_text, estimator_rig_path, body_shape_text;
   std::vector<std::string> methods;
   int32_t threads = 0;
   EstimatorConfig config;  // mocapd's defaults; the flags below write into it
@@ -160,6 +161,10 @@ int main(int argc, char** argv) {
                                                 "pose) or area=1,yaw=30,seed=3 (per pose, uniform in +-area/2 m and "
                                                 "+-yaw deg around the centre spot); default none (the centre, facing +Z)");
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
+  app.add_option("--body-shape", body_shape_text, "the test actor's build: height=1.04,arms=0.97,legs=1,shoulders=1.02,"
+                                                  "girth=1.1 (scale factors in 0.7..1.4, missing ones 1) or FILE.json; "
+                                                  "shapes the rendered person only, the model stays the body it was "
+                                                  "trained for; default the shipped body");
   app.add_option("--method", methods, std::string(estimate_method_names()) + ", or resolve (the equation-7 re-solve); "
                                       "repeatable (default: the blob's default method, as mocapd runs)");
   app.add_option("--k-out", config.k_out, "manifold neighbours (0 = the blob's)")->capture_default_str();
@@ -298,7 +303,7 @@ int main(int argc, char** argv) {
         std::mt19937_64 rng = sim::noise_rng(noise.seed, ~uint64_t{0}, c);
         rig.cameras[c] = sim::jitter_camera(rig.cameras[c], noise.jitter_rotation_deg, noise.jitter_translation_mm, rng);
       }
-    const sim::Body body = sim::load_body(body_path);
+    const sim::Body body = sim::shape_body(sim::load_body(body_path), sim::parse_body_shape(body_shape_text));
     sim::PoseSet pose_set = sim::make_pose_set(test_spec, body);
     // A clip moves more joints than the model knows: evaluate it on the blob's joints (pose-vector
     // order = the blob's joint order), every other joint at rest, as the model was trained.

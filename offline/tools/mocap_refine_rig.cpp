@@ -22,7 +22,8 @@ using namespace mocap::offline;
 
 int main(int argc, char** argv) {
   CLI::App app{"mocap-refine-rig: correct each camera's pose in a calibration from captured silhouettes"};
-  std::string rig_path, frames_dir, stream_path, blob_path, out_path, truth_path, body_path = sim::default_body_path();
+  std::string rig_path, frames_dir, stream_path, blob_path, out_path, truth_path, body_path = sim::default_body_path(),
+              body_shape_text;
   RefineOptions options;
   int32_t max_frames = 40;
   bool quiet = false;
@@ -35,6 +36,8 @@ int main(int argc, char** argv) {
   app.add_option("--blob", blob_path, "the model blob whose estimator gives the poses (trained for this rig)")->required();
   app.add_option("--out", out_path, "the corrected calibration to write (same format and unit as --rig)")->required();
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
+  app.add_option("--body-shape", body_shape_text, "the actor's build for the renders: height=1.04,arms=0.97,... or "
+                                                  "FILE.json (default: the shape recorded in the blob)");
   app.add_option("--threads", options.threads, "render threads (0 = all cores)")->capture_default_str();
   app.add_option("--max-frames", max_frames, "use at most N frames, spread evenly over the set (0 = all)")
       ->check(CLI::NonNegativeNumber)
@@ -63,7 +66,9 @@ int main(int argc, char** argv) {
     const CapturedFrames frames =
         frames_dir.empty() ? read_frame_stream(stream_path, max_frames) : read_exr_frames(frames_dir, max_frames);
     check_frames(frames, rig, rig_path, blob, blob_path);
-    const sim::Body body = sim::load_body(body_path);
+    const sim::BodyShape body_shape =
+        body_shape_text.empty() ? blob_body_shape(*blob.metadata) : sim::parse_body_shape(body_shape_text);
+    const sim::Body body = sim::shape_body(sim::load_body(body_path), body_shape);
     const RefineResult result = refine_rig(rig, blob, body, frames, options);
     write_report_file(out_path, sim::rig_file_with_poses(rig, result.rig.cameras));
     std::printf("mocap-refine-rig: %d frames with a pose, %.1f s; wrote %s\n", result.frames_used, result.seconds,

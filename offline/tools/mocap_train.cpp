@@ -34,6 +34,10 @@ int main(int argc, char** argv) {
   add_protocol_option(app, "--rig", o.rig_path, "calibration.toml of the cameras (default: the protocol's: A paper_2cam, "
                                                 "B ring_4cam)");
   app.add_option("--body", o.body_path, "skinned glTF 2.0 body")->capture_default_str();
+  app.add_option("--body-shape", o.body_shape, "the actor's build the model is trained for: height=1.04,arms=0.97,legs=1,"
+                                               "shoulders=1.02,girth=1.1 (scale factors in 0.7..1.4, missing ones 1) or "
+                                               "FILE.json (mocap-fit-actor writes it); recorded in the blob; default the "
+                                               "shipped body");
   add_protocol_option(app, "--poses", o.poses, "training pose set: left-arm:N[:seed], upper-body:N[:seed], bvh:FILE[:stride], "
                                                "bvh-upper-body:FILE[:stride], SPEC+SPEC+... (default: the protocol's set)");
   app.add_option("--frames", o.frames_dir, "train on frames rendered elsewhere: DIR/frame_NNNNNN_camC.exr (sim/exr.h; "

@@ -127,7 +127,7 @@ TEST_SUITE("firmware.blob") {
     const size_t n_at = offsetof(BlobHeader, n);
     const HeaderCorruption cases[] = {
         {"magic", 0, 1, 'X', false, StatusCode::kBadMagic, "magic"},
-        {"newer version", offsetof(BlobHeader, format_version), 4, 5, false, StatusCode::kUnsupportedVersion, "format_version"},
+        {"newer version", offsetof(BlobHeader, format_version), 4, 6, false, StatusCode::kUnsupportedVersion, "format_version"},
         {"version 0", offsetof(BlobHeader, format_version), 4, 0, false, StatusCode::kBelowMinimum, "format_version"},
         {"header size", offsetof(BlobHeader, header_size), 4, 704, false, StatusCode::kSizeMismatch, "header_size"},
         {"total size too big", offsetof(BlobHeader, total_size), 8, -1, false, StatusCode::kTruncated, "total_size"},
@@ -202,7 +202,7 @@ TEST_SUITE("firmware.blob") {
     CHECK(message(open(blob)) == "n = " + std::to_string(kMaxN + 1) + " is above the limit " + std::to_string(kMaxN));
     blob = good_blob();
     put<uint32_t>(blob, offsetof(BlobHeader, format_version), 7);
-    CHECK(message(open(blob)) == "format_version = 7 is newer than the newest supported 4");
+    CHECK(message(open(blob)) == "format_version = 7 is newer than the newest supported 5");
     blob = good_blob();
     blob.resize(blob.size() - 64);
     CHECK(message(open(blob)) == "total_size: truncated, " + std::to_string(blob.size()) +
@@ -408,7 +408,7 @@ TEST_SUITE("firmware.blob.format2") {
     const std::vector<uint8_t> blob = write_blob(c);
     BlobView view;
     REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
-    CHECK(view.header->format_version == 4);
+    CHECK(view.header->format_version == 5);
     CHECK(view.header->section_count == 10);
     CHECK(view.header->part_count == 2);
     const ModelView& mv = view.model;
@@ -713,7 +713,7 @@ TEST_SUITE("firmware.blob.format4") {
   TEST_CASE("a version-4 blob with a root reads it back in place, and one without has none") {
     BlobView view;
     REQUIRE(open_blob(root_blob().data(), root_blob().size(), view).ok());
-    CHECK(view.header->format_version == 4);
+    CHECK(view.header->format_version == 5);
     REQUIRE(view.model.root != nullptr);
     CHECK(reinterpret_cast<const uint8_t*>(view.model.root) == root_blob().data() + root_at(root_blob(), 0));
     CHECK(view.model.root->band_high_m == -0.43f);
@@ -771,5 +771,65 @@ TEST_SUITE("firmware.blob.format4") {
     st = open(blob);
     CHECK(st.code == StatusCode::kNonzeroReserved);
     CHECK(std::string(st.field) == "root.reserved");
+  }
+}
+
+namespace {
+
+size_t body_shape_at(const std::vector<uint8_t>& blob, int32_t factor) {
+  return section_of(blob, BlobSectionId::kMetadata).offset + offsetof(BlobMetadata, body_shape) +
+         sizeof(float) * static_cast<size_t>(factor);
+}
+
+}  // namespace
+
+TEST_SUITE("firmware.blob.format5") {
+  TEST_CASE("a version-5 blob records the body shape it was trained for, and zeros are the shipped body") {
+    BlobContents c = test::two_bar_model(30, 0.1, 1.5, 9);
+    const float shape[kBlobBodyShapeFactors] = {1.05f, 0.95f, 1.0f, 1.1f, 0.9f};
+    std::copy(shape, shape + kBlobBodyShapeFactors, c.metadata.body_shape);
+    const std::vector<uint8_t> blob = write_blob(c);
+    BlobView view;
+    REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
+    CHECK(view.header->format_version == 5);
+    for (int32_t i = 0; i < kBlobBodyShapeFactors; ++i) CHECK(view.metadata->body_shape[i] == shape[i]);
+    BlobView plain;
+    REQUIRE(open_blob(good_blob().data(), good_blob().size(), plain).ok());
+    for (int32_t i = 0; i < kBlobBodyShapeFactors; ++i) CHECK(plain.metadata->body_shape[i] == 0.0f);
+  }
+
+  TEST_CASE("a body-shape factor outside 0.7..1.4 or not finite is refused, and so is one in a version-4 blob") {
+    const struct {
+      const char* what;
+      int32_t factor;
+      float value;
+      StatusCode code;
+      const char* field;
+    } cases[] = {
+        {"too short", 0, 0.5f, StatusCode::kBadValue, "metadata.body_shape.height (per mille)"},
+        {"too broad", 4, 1.5f, StatusCode::kBadValue, "metadata.body_shape.girth (per mille)"},
+        {"negative", 1, -1.0f, StatusCode::kBadValue, "metadata.body_shape.arms (per mille)"},
+        {"not finite", 2, NAN, StatusCode::kNotFinite, "metadata.body_shape"},
+    };
+    for (const auto& c : cases) {
+      CAPTURE(c.what);
+      std::vector<uint8_t> blob = good_blob();
+      put<float>(blob, body_shape_at(blob, c.factor), c.value);
+      reseal_blob(blob);
+      const Status st = open(blob);
+      CHECK(st.code == c.code);
+      CHECK(std::string(st.field) == c.field);
+    }
+    std::vector<uint8_t> blob = good_blob();
+    put<float>(blob, body_shape_at(blob, 1), 2.0f);
+    reseal_blob(blob);
+    CHECK(message(open(blob)) == "metadata.body_shape.arms (per mille) = 2000 is invalid (expected 1400)");
+    blob = good_blob();
+    put<float>(blob, body_shape_at(blob, 3), 1.1f);
+    put<uint32_t>(blob, offsetof(BlobHeader, format_version), 4);
+    reseal_blob(blob);
+    const Status st = open(blob);
+    CHECK(st.code == StatusCode::kNonzeroReserved);
+    CHECK(std::string(st.field) == "metadata.reserved");
   }
 }

@@ -232,7 +232,8 @@ TEST_SUITE("runtime mocapd binary") {
     for (const char* line : {"n: 64", "m: 2", "S: 60", "d: 2", "P: 6", "k: 8", "k_out: 4",
                              "pose_encoding: rot6d", "protocol: synthetic-bar",
                              "joints: 1 active of 2: bar", "cameras: cam_0 200x160, cam_1 200x160",
-                             "default_method: oos", "parts: none", "manifold: aligned"})
+                             "default_method: oos", "parts: none", "manifold: aligned",
+                             "body_shape: height=1 arms=1 legs=1 shoulders=1 girth=1"})
       CHECK_MESSAGE(r.out.find(std::string(line) + "\n") != std::string::npos, line);
     CHECK(r.out.find("sections: packed_images ") != std::string::npos);
     CHECK(r.out.find("total_size: " + std::to_string(model.bytes.size()) + " bytes") != std::string::npos);
@@ -254,6 +255,17 @@ TEST_SUITE("runtime mocapd binary") {
     const ProcessResult one = run_mocapd({"--blob", joined_path, "--check"});
     CHECK(one.exit_code == 0);
     CHECK(one.out.find("parts: 1\npart 0: 2 joints: left, right\n") != std::string::npos);
+  }
+
+  TEST_CASE("mocapd --check prints the body shape a blob was trained for") {
+    TempDir dir;
+    BlobContents model = two_bar_model(40, 0.1, 1.5, 7);
+    const float shape[kBlobBodyShapeFactors] = {1.05f, 0.95f, 1.2f, 1.1f, 0.85f};
+    std::copy(shape, shape + kBlobBodyShapeFactors, model.metadata.body_shape);
+    const std::string path = dir.write("shaped.blob", write_blob(model));
+    const ProcessResult r = run_mocapd({"--blob", path, "--check"});
+    CHECK(r.exit_code == 0);
+    CHECK(r.out.find("body_shape: height=1.05 arms=0.95 legs=1.2 shoulders=1.1 girth=0.85\n") != std::string::npos);
   }
 
   TEST_CASE("mocapd --check says when a blob was trained without the aligned manifold") {

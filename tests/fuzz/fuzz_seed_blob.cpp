@@ -3,8 +3,10 @@
 // crops and a bit order that is not the identity (the bits reversed, the images and masks stored
 // in that order), so estimate() packs the fuzzed frames through it. With LIMB_PATH, also the same
 // model with both joints in one limb part (the second hanging off the first through an inactive
-// joint), so mutations reach Estimator::init's limb walk and part-knn's twist alignment.
+// joint), so mutations reach Estimator::init's limb walk and part-knn's twist alignment. The
+// metadata records a body shape, so mutations reach its range checks.
 // Usage: fuzz_seed_blob PATH [LIMB_PATH]
+#include <algorithm>
 #include <cstdio>
 #include <cstdint>
 #include <exception>
@@ -20,6 +22,8 @@ int main(int argc, char** argv) {
   try {
     using namespace mocap;
     BlobContents c = test::two_bar_model(20, 0.1, 1.5, 3, 6, 4);
+    const float body_shape[kBlobBodyShapeFactors] = {1.05f, 0.95f, 1.1f, 1.0f, 0.9f};
+    std::copy(body_shape, body_shape + kBlobBodyShapeFactors, c.metadata.body_shape);
     BlobContents limb = c;
     test::join_two_bar_parts(limb, true);
     if (argc == 3) save_blob(argv[2], limb);

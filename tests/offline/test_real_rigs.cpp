@@ -133,6 +133,22 @@ TEST_SUITE("offline.real_rigs") {
     }
   }
 
+  TEST_CASE("a model trained for a shaped body records the shape, mocapd --check prints it, and a bad shape is refused") {
+    const Scratch s("mocap_body_shape_");
+    const fs::path blob = s.dir / "shaped.blob";
+    run_ok(s.dir, quoted(MOCAP_TRAIN_EXE) + " --poses left-arm:200:5 --mu 0.1 --k-out 10 --threads 2 --quiet "
+                  "--body-shape height=1.05,arms=0.95,girth=1.1 --out " + quoted(blob.string()));
+    run_ok(s.dir, quoted(MOCAPD_EXE) + " --blob " + quoted(blob.string()) + " --check");
+    const std::string check = read_text(s.dir / "out");
+    INFO(check);
+    CHECK(check.find("body_shape: height=1.05 arms=0.95 legs=1 shoulders=1 girth=1.1\n") != std::string::npos);
+    const fs::path bad = s.dir / "bad.blob";
+    CHECK(run(quoted(MOCAP_TRAIN_EXE) + " --poses left-arm:200:5 --quiet --body-shape legs=0.5 --out " + quoted(bad.string()),
+              s.dir / "out", s.dir / "err") != 0);
+    CHECK(read_text(s.dir / "err") == "mocap-train: body shape 'legs=0.5': 'legs' must be in [0.7, 1.4], found '0.5'\n");
+    CHECK(!fs::exists(bad));
+  }
+
   TEST_CASE("a camera one pixel wider than the frame capacity is refused by mocap-train in one line") {
     Scratch s("mocap_rig_too_wide_");
     const fs::path rig = s.dir / "wide.toml", blob = s.dir / "wide.blob", out = s.dir / "out", err = s.dir / "err";

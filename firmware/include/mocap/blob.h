@@ -35,7 +35,8 @@
 // and zeros there (no parts, the silhouette's own box, out-of-sample). Version 3 added header
 // without_manifold: a model trained without the aligned manifold (d = 0, so kernel_weights,
 // training_embedding and eigenvalues are empty), which serves the image methods only. Version 4
-// added the root section (empty in a blob trained without it).
+// added the root section (empty in a blob trained without it). Version 5 added
+// BlobMetadata::body_shape (zeros: the shipped body).
 #pragma once
 
 #include <cstddef>
@@ -48,7 +49,7 @@
 namespace mocap {
 
 inline constexpr char kBlobMagic[8] = {'L', 'L', 'E', 'M', 'O', 'C', 'A', 'P'};
-inline constexpr uint32_t kBlobFormatVersion = 4;
+inline constexpr uint32_t kBlobFormatVersion = 5;
 inline constexpr size_t kBlobAlignment = 64;
 inline constexpr int32_t kBlobMaxSections = 16;
 inline constexpr int32_t kBlobMaxSkeletonJoints = 256;  ///< the skeleton is read in place: no memory cost
@@ -86,7 +87,7 @@ inline constexpr int32_t kBlobSectionCount = 10;  ///< sections of the current f
 /// Sections of a blob of `format_version` (8 in version 1, 9 in versions 2 and 3, 10 from version
 /// 4), 0 for an unknown version.
 constexpr int32_t blob_section_count(uint32_t format_version) {
-  return format_version == 1 ? 8 : format_version == 2 || format_version == 3 ? 9 : format_version == 4 ? 10 : 0;
+  return format_version == 1 ? 8 : format_version == 2 || format_version == 3 ? 9 : format_version == 4 || format_version == 5 ? 10 : 0;
 }
 /// "packed_images" etc.; "unknown" for an id outside 1..10.
 const char* blob_section_name(uint32_t id);
@@ -158,6 +159,15 @@ struct BlobJoint {
 static_assert(sizeof(BlobJoint) == 88, "joint record is 88 bytes on disk");
 
 /// The metadata section.
+inline constexpr int32_t kBlobBodyShapeFactors = 5;
+inline constexpr float kBlobBodyShapeMin = 0.7f;
+inline constexpr float kBlobBodyShapeMax = 1.4f;
+/// Names of BlobMetadata::body_shape's factors, in order; the field names of the reader's errors.
+inline constexpr const char* kBlobBodyShapeNames[kBlobBodyShapeFactors] = {"height", "arms", "legs", "shoulders", "girth"};
+inline constexpr const char* kBlobBodyShapeFields[kBlobBodyShapeFactors] = {
+    "metadata.body_shape.height (per mille)", "metadata.body_shape.arms (per mille)", "metadata.body_shape.legs (per mille)",
+    "metadata.body_shape.shoulders (per mille)", "metadata.body_shape.girth (per mille)"};
+
 struct BlobMetadata {
   char protocol[32];       ///< e.g. "left-arm", NUL-terminated, zero-padded
   char tool_version[32];   ///< the trainer's version string
@@ -166,7 +176,11 @@ struct BlobMetadata {
   uint32_t k_out_chosen;   ///< k_out chosen by validation (equals header k_out)
   uint32_t default_method; ///< EstimateMethod the runtime uses unless told otherwise (version 2;
                            ///< 0 = out-of-sample, all a version-1 blob can say)
-  uint8_t reserved[40];    ///< zero
+  /// The body the model was trained for (version 5): height, arms, legs, shoulders, girth, the
+  /// scale factors of sim/body_shape.h, each in 0.7..1.4; zero = 1 (the shipped body, all an
+  /// older blob can say).
+  float body_shape[kBlobBodyShapeFactors];
+  uint8_t reserved[20];    ///< zero
 };
 static_assert(sizeof(BlobMetadata) == 128, "metadata record is 128 bytes on disk");
 

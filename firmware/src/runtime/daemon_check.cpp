@@ -63,6 +63,12 @@ int check_blob(const char* path, std::FILE* out, std::FILE* err) {
   std::fprintf(out, "tool_version: %s\n", blob.metadata->tool_version);
   std::fprintf(out, "seed: %" PRIu64 "\n", blob.metadata->seed);
   std::fprintf(out, "mu: %g\n", blob.metadata->mu);
+  std::fprintf(out, "body_shape:");
+  for (int32_t i = 0; i < kBlobBodyShapeFactors; ++i) {
+    const float factor = blob.metadata->body_shape[i];
+    std::fprintf(out, " %s=%g", kBlobBodyShapeNames[i], factor == 0.0f ? 1.0 : static_cast<double>(factor));
+  }
+  std::fprintf(out, "\n");
   std::fprintf(out, "cameras:");
   for (int32_t c = 0; c < blob.model.m; ++c)
     std::fprintf(out, " %s %" PRIu32 "x%" PRIu32 "%s", blob.cameras[c].name,

@@ -13,6 +13,7 @@
 #include "mocap/offline/align.h"
 #include "mocap/offline/training_set.h"
 #include "mocap/sim/body.h"
+#include "mocap/sim/body_shape.h"
 #include "mocap/sim/rig.h"
 
 namespace mocap::offline {
@@ -24,6 +25,12 @@ BlobContents make_blob_contents(const TrainingSet& set, const sim::Rig& rig, con
                                 const TrainedManifold* trained, int32_t k, int32_t k_out, double reg,
                                 const std::string& protocol, uint64_t seed, const std::string& tool_version,
                                 EstimateMethod default_method = EstimateMethod::kOutOfSample);
+
+/// Records `shape` in the metadata (every factor; the shipped body's are written as 1).
+void set_blob_body_shape(BlobMetadata& metadata, const sim::BodyShape& shape);
+
+/// The body a blob was trained for; zeros (a blob older than version 5) are the shipped body.
+sim::BodyShape blob_body_shape(const BlobMetadata& metadata);
 
 /// A blob's preprocessing (its fixed crops and bit order, empty where it has none; its root band
 /// and cameras when it has a root): what a test set for the blob must be rendered with.

@@ -36,6 +36,7 @@ ProtocolDefaults protocol_defaults(const std::string& protocol);
 struct TrainOptions {
   std::string protocol = "A";
   std::string body_path;                  ///< skinned glTF body
+  std::string body_shape;                 ///< sim::parse_body_shape spec or JSON file ("" = the shipped body); in the blob
   std::string out_path;                   ///< the blob to write
   std::string frames_dir;                 ///< non-empty: train on DIR/frame_NNNNNN_camC.exr (exr_frames.h)
   std::string export_npy_dir;             ///< non-empty: also write images.npy and poses.npy (sklearn peer)
