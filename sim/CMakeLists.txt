@@ -30,7 +30,7 @@ target_sources(mocap_sim PRIVATE
 # Pose sets: the spec parser (pose_set.cpp), one file per family of kinds, the self-contact model
 # the samplers keep their arms by, and the elbow prior fitted to clips.
 target_sources(mocap_sim PRIVATE
-  src/pose_set.cpp src/pose_set_left_arm.cpp src/pose_set_upper_body.cpp src/pose_set_clip.cpp
+  src/pose_set.cpp src/pose_set_left_arm.cpp src/pose_set_upper_body.cpp src/pose_set_clip.cpp src/pose_set_reference.cpp
   src/self_contact.cpp src/elbow_prior.cpp)
 target_link_libraries(mocap_sim PRIVATE TinyGLTF::TinyGLTF)
 # The shipped body is the default actor; its path is baked in so the tools work from any directory.

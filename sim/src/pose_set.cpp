@@ -72,22 +72,24 @@ SizedClipSpec parse_sized_clip_spec(const std::string& spec, const std::string& 
 
 namespace {
 
-// Every kind, in the order the unknown-kind error lists them. A sampled kind takes "N[:seed]"; a
-// kind that reads clips parses its own fields.
+// Every kind, in the order the unknown-kind error lists them. A sampled kind takes "N[:seed]"
+// (N may be left out where default_count > 0); a kind that reads clips parses its own fields.
 struct Kind {
   const char* name;
-  const char* fields;
+  const char* fields;  // after the name, as the help and the errors show it
   PoseSet (*sampled)(const std::string& spec, const SizeAndSeed& size, const Body& body);
   PoseSet (*from_clips)(const std::string& spec, const std::string& rest, const Body& body);
+  int32_t default_count;
 };
 constexpr Kind k_kinds[] = {
-    {"left-arm", "N[:seed]", left_arm_set, nullptr},
-    {"left-arm-motion", "N[:seed]", left_arm_motion_set, nullptr},
-    {"upper-body", "N[:seed]", upper_body_set, nullptr},
-    {"bvh", "FILE[:stride]", nullptr, bvh_set},
-    {"bvh-upper-body", "FILE[:stride]", nullptr, bvh_upper_body_set},
-    {"upper-body-elbow", "N:seed:FILE[:stride]", nullptr, upper_body_elbow_set},
-    {"upper-body-elbow-near", "N:seed:JITTER_DEG:FILE[:stride]", nullptr, upper_body_elbow_near_set},
+    {"left-arm", ":N[:seed]", left_arm_set, nullptr, 0},
+    {"left-arm-motion", ":N[:seed]", left_arm_motion_set, nullptr, 0},
+    {"upper-body", ":N[:seed]", upper_body_set, nullptr, 0},
+    {"bvh", ":FILE[:stride]", nullptr, bvh_set, 0},
+    {"bvh-upper-body", ":FILE[:stride]", nullptr, bvh_upper_body_set, 0},
+    {"upper-body-elbow", ":N:seed:FILE[:stride]", nullptr, upper_body_elbow_set, 0},
+    {"upper-body-elbow-near", ":N:seed:JITTER_DEG:FILE[:stride]", nullptr, upper_body_elbow_near_set, 0},
+    {"reference", "[:N[:seed]]", reference_set, nullptr, k_reference_default_frames},
 };
 
 PoseSet single_pose_set(const std::string& spec, const Body& body) {
@@ -97,7 +99,8 @@ PoseSet single_pose_set(const std::string& spec, const Body& body) {
   for (const Kind& k : k_kinds) {
     if (kind != k.name) continue;
     if (k.from_clips != nullptr) return k.from_clips(spec, rest, body);
-    if (colon == std::string::npos) throw Error("spec '" + spec + "': expected " + kind + ":" + k.fields);
+    if (colon == std::string::npos && k.default_count > 0) return k.sampled(spec, SizeAndSeed{k.default_count, 1}, body);
+    if (colon == std::string::npos) throw Error("spec '" + spec + "': expected " + kind + k.fields);
     return k.sampled(spec, parse_size_and_seed(spec, rest), body);
   }
   throw Error("spec '" + spec + "': unknown kind '" + kind + "' (expected " + pose_set_kind_names() + ")");
@@ -107,7 +110,7 @@ PoseSet single_pose_set(const std::string& spec, const Body& body) {
 
 std::string pose_set_kind_names() {
   std::string names;
-  for (const Kind& k : k_kinds) names += std::string(k.name) + ":" + k.fields + ", ";
+  for (const Kind& k : k_kinds) names += std::string(k.name) + k.fields + ", ";
   return names + "or SPEC+SPEC+...";
 }
 

@@ -66,5 +66,6 @@ PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, c
 PoseSet upper_body_elbow_near_set(const std::string& spec, const std::string& rest, const Body& body);
 PoseSet bvh_set(const std::string& spec, const std::string& rest, const Body& body);
 PoseSet bvh_upper_body_set(const std::string& spec, const std::string& rest, const Body& body);
+PoseSet reference_set(const std::string& spec, const SizeAndSeed& size, const Body& body);
 
 }  // namespace mocap::sim

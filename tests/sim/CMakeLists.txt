@@ -18,7 +18,7 @@ target_link_libraries(bench_renderer PRIVATE mocap_sim mocap_warnings)
 
 # Body, BVH, retargeting and pose-set tests; the corpus holds broken files that must be rejected.
 target_sources(test_sim PRIVATE test_body.cpp test_bvh.cpp test_retarget.cpp test_pose_set.cpp
-  test_pose_set_protocol_b.cpp test_placement.cpp test_body_shape.cpp sim_test_support.cpp)
+  test_pose_set_protocol_b.cpp test_placement.cpp test_body_shape.cpp test_pose_set_reference.cpp sim_test_support.cpp)
 target_compile_definitions(test_sim PRIVATE MOCAP_TEST_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/corpus")
 
 # Skinning speed of the default body: JSON on stdout, not a test.

@@ -59,12 +59,24 @@ struct PoseSet {
 ///    (root fixed). Active joints: those of "upper-body", in its order.
 ///    For every clip kind, a '*' in the last path component of FILE names every matching file,
 ///    in name order (e.g. "bvh-upper-body:data/bvh/train/*.bvh:4"); no match is an error.
+///  - "reference[:N[:seed]]": the pose a user holds at bring-up (mocap-fit-actor fits the body to
+///    it): reference_pose with a small natural sway, N frames at 30 Hz (N = 60 if left out): the
+///    spine leans by up to 1.5° forward and sideways, each arm's elevation and forward swing vary
+///    by up to 2°, each a seeded sum of three slow sines (0.1-0.4 Hz). The legs stay at rest.
+///    Active joints: spine05, upperarm01.L, lowerarm01.L, upperarm01.R, lowerarm01.R.
 ///  - "SPEC+SPEC+...": the sets one after another. All parts must have the same active joints
 ///    (as a set; the pose vectors use the first part's order). frame_time_s is kept only if every
 ///    part has the same one.
 /// The seed defaults to 1. The same spec gives the same poses. Throws Error "spec 'S': what" on a
 /// bad spec, or the file error for a bad clip.
 PoseSet make_pose_set(const std::string& spec, const Body& body);
+
+inline constexpr int32_t k_reference_default_frames = 60;
+
+/// The reference pose: facing +Z, both upper arms 45° below the horizontal out to the sides in
+/// the frontal plane, elbows straight, the legs at rest (the shipped body's feet are about 44 cm
+/// apart at the ankles).
+Pose reference_pose(const Body& body);
 
 /// Every kind with its fields, for help texts and errors: "left-arm:N[:seed], ..., or SPEC+SPEC+...".
 std::string pose_set_kind_names();
