@@ -7,7 +7,7 @@ add_library(mocap_offline STATIC
   src/align.cpp src/eigensolver.cpp src/kernel_weights.cpp src/knn_graph.cpp src/lle.cpp src/npy.cpp
   src/progress.cpp src/report_file.cpp src/resolve.cpp src/synthetic.cpp src/training_set.cpp src/pose_features.cpp
   src/silhouette_noise.cpp src/training_parts.cpp src/exr_frames.cpp src/heldout.cpp src/train.cpp src/evaluate.cpp src/model_blob.cpp src/root_fit.cpp src/temporal.cpp
-  src/noise_sweep.cpp src/refine_rig.cpp)
+  src/noise_sweep.cpp src/refine_rig.cpp src/silhouette_agreement.cpp src/fit_actor.cpp)
 target_include_directories(mocap_offline PUBLIC include)
 # The held-out guard knows where the shipped held-out clips are; the protocols name the shipped rigs and clips.
 target_compile_definitions(mocap_offline PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
@@ -50,6 +50,10 @@ target_compile_definitions(mocap-study PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}
 # chooses its config on the train clips.
 add_executable(mocap-tune-filter tools/mocap_tune_filter.cpp)
 target_link_libraries(mocap-tune-filter PRIVATE mocap_offline CLI11::CLI11 mocap_warnings)
+
+# The actor's build at bring-up: body shape and placement fitted to frames of the reference pose.
+add_executable(mocap-fit-actor tools/mocap_fit_actor.cpp)
+target_link_libraries(mocap-fit-actor PRIVATE mocap_offline CLI11::CLI11 mocap_warnings)
 
 # Calibration refinement: each camera's correction from captured silhouettes, the calibration file rewritten.
 add_executable(mocap-refine-rig tools/mocap_refine_rig.cpp)

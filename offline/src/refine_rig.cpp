@@ -34,6 +34,7 @@
 #include "mocap/estimator.h"
 #include "mocap/frame_stream.h"
 #include "mocap/offline/exr_frames.h"
+#include "mocap/offline/silhouette_agreement.h"
 #include "mocap/preprocess.h"
 #include "mocap/sim/error.h"
 #include "mocap/sim/exr.h"
@@ -48,17 +49,6 @@ constexpr double kDeg = M_PI / 180.0;
 // The search's last step at full resolution, as a fraction of the first.
 constexpr double kLastStep = 0.004;
 
-// `count` indices spread evenly over 0..total-1 (all of them when count is 0 or not below total).
-std::vector<int32_t> spread(int32_t total, int32_t count) {
-  std::vector<int32_t> out;
-  if (count <= 0 || count >= total) {
-    for (int32_t i = 0; i < total; ++i) out.push_back(i);
-    return out;
-  }
-  for (int32_t i = 0; i < count; ++i) out.push_back(static_cast<int32_t>((int64_t(i) * total) / count));
-  return out;
-}
-
 // The correction of parameters x (a: rad, t: m) about the pivot P (camera frame, m).
 Eigen::Isometry3d correction_of(const std::array<double, 6>& x, const Eigen::Vector3d& pivot) {
   const Eigen::Vector3d a(x[0], x[1], x[2]);
@@ -67,70 +57,6 @@ Eigen::Isometry3d correction_of(const std::array<double, 6>& x, const Eigen::Vec
   out.translation() = pivot - out.linear() * pivot + Eigen::Vector3d(x[3], x[4], x[5]);
   return out;
 }
-
-// Camera `camera` at 1/scale of its resolution (pixel centres kept: u' = (u + 0.5)/scale − 0.5).
-sim::Camera scaled_camera(const sim::Camera& camera, int32_t scale) {
-  sim::Camera out = camera;
-  if (scale == 1) return out;
-  out.width_px = camera.width_px / scale;
-  out.height_px = camera.height_px / scale;
-  const double s = 1.0 / scale;
-  out.intrinsics(0, 0) *= s;
-  out.intrinsics(0, 1) *= s;
-  out.intrinsics(1, 1) *= s;
-  out.intrinsics(0, 2) = (camera.intrinsics(0, 2) + 0.5) * s - 0.5;
-  out.intrinsics(1, 2) = (camera.intrinsics(1, 2) + 0.5) * s - 0.5;
-  return out;
-}
-
-// A mask (0 / nonzero) at 1/scale: a pixel is person where at least half of its block is.
-std::vector<uint8_t> scaled_mask(const std::vector<uint8_t>& mask, int32_t width, int32_t height, int32_t scale) {
-  if (scale == 1) return mask;
-  const int32_t w = width / scale, h = height / scale;
-  std::vector<uint8_t> out(static_cast<size_t>(w) * static_cast<size_t>(h), 0);
-  for (int32_t y = 0; y < h; ++y)
-    for (int32_t x = 0; x < w; ++x) {
-      int32_t set = 0;
-      for (int32_t dy = 0; dy < scale; ++dy)
-        for (int32_t dx = 0; dx < scale; ++dx)
-          set += mask[static_cast<size_t>(y * scale + dy) * static_cast<size_t>(width) + static_cast<size_t>(x * scale + dx)] != 0;
-      out[static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)] = 2 * set >= scale * scale ? 1 : 0;
-    }
-  return out;
-}
-
-void put_error(std::mutex& mutex, std::string& first, const std::exception& e) {
-  std::lock_guard<std::mutex> lock(mutex);
-  if (first.empty()) first = e.what();
-}
-
-// Runs work(thread, item) for items 0..count-1 on `threads` threads; rethrows the first error.
-template <class Work>
-void parallel_for(int32_t threads, int32_t count, const Work& work) {
-  std::atomic<int32_t> next{0};
-  std::mutex mutex;
-  std::string first_error;
-  const auto worker = [&](int32_t thread) {
-    for (int32_t i = next++; i < count; i = next++) {
-      try {
-        work(thread, i);
-      } catch (const std::exception& e) {
-        put_error(mutex, first_error, e);
-        next = count;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int32_t t = 1; t < threads; ++t) pool.emplace_back(worker, t);
-  worker(0);
-  for (std::thread& t : pool) t.join();
-  if (!first_error.empty()) throw sim::Error(first_error);
-}
-
-struct Agreement {
-  int64_t xor_px = 0, union_px = 0;
-  double iou() const { return union_px > 0 ? 1.0 - double(xor_px) / double(union_px) : 1.0; }
-};
 
 // One resolution level: the believed cameras and the captured masks at 1/scale, on some frames.
 struct Level {
@@ -186,25 +112,7 @@ class Scorer {
           camera.camera_from_world = candidates[c][k] * camera.camera_from_world;
           renderer->set_camera(static_cast<int32_t>(c), camera);
           renderer->render_camera(static_cast<int32_t>(c), image);
-          int64_t rendered = 0, both = 0, left_out = 0;
-          const sim::PixelBox& box = image.rendered_box;
-          for (int32_t y = box.y0; y < box.y1; ++y) {
-            const size_t row = static_cast<size_t>(y) * static_cast<size_t>(image.width_px);
-            for (int32_t x = box.x0; x < box.x1; ++x) {
-              const size_t i = row + static_cast<size_t>(x);
-              const bool p = captured[i] != 0;
-              if (moving_part_[image.part[i]]) {
-                left_out += p;
-                continue;
-              }
-              const bool r = image.mask[i] != 0;
-              rendered += r;
-              both += r && p;
-            }
-          }
-          Agreement& a = per_thread[static_cast<size_t>(thread)][c][k];
-          a.xor_px += rendered + captured_px - left_out - 2 * both;
-          a.union_px += rendered + captured_px - left_out - both;
+          per_thread[static_cast<size_t>(thread)][c][k] += agreement(image, captured, captured_px, &moving_part_);
         }
       }
       for (size_t c = 0; c < m; ++c) renders_ += static_cast<int64_t>(candidates[c].size());
@@ -212,10 +120,7 @@ class Scorer {
     std::vector<std::vector<Agreement>> out = per_thread[0];
     for (size_t t = 1; t < per_thread.size(); ++t)
       for (size_t c = 0; c < m; ++c)
-        for (size_t k = 0; k < out[c].size(); ++k) {
-          out[c][k].xor_px += per_thread[t][c][k].xor_px;
-          out[c][k].union_px += per_thread[t][c][k].union_px;
-        }
+        for (size_t k = 0; k < out[c].size(); ++k) out[c][k] += per_thread[t][c][k];
     return out;
   }
 
@@ -312,12 +217,6 @@ std::vector<int32_t> pixel_map(const sim::Camera& believed, const Eigen::Isometr
     out[i] = static_cast<int32_t>(y * believed.width_px + x);
   }
   return out;
-}
-
-std::string format_seconds(double s) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, s < 10 ? "%.1f s" : "%.0f s", s);
-  return buf;
 }
 
 }  // namespace
@@ -421,6 +320,11 @@ void check_frames(const CapturedFrames& frames, const sim::Rig& rig, const std::
   if (static_cast<int32_t>(blob.model.m) != rig_m)
     throw sim::error_at(blob_path, 0, "m = " + std::to_string(blob.model.m) + " cameras, but the rig " + rig_path +
                                           " has " + std::to_string(rig_m));
+  check_frames(frames, rig, rig_path);
+}
+
+void check_frames(const CapturedFrames& frames, const sim::Rig& rig, const std::string& rig_path) {
+  const int32_t rig_m = static_cast<int32_t>(rig.cameras.size());
   if (frames.cameras != rig_m)
     throw sim::error_at(frames.source, 0, std::to_string(frames.cameras) + " cameras, but the rig " + rig_path +
                                               " has " + std::to_string(rig_m));

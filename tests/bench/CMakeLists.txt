@@ -7,4 +7,8 @@ target_link_libraries(bench_estimator PRIVATE mocap_firmware_test_support mocap_
 if(NOT MOCAP_FIRMWARE_ONLY)
   add_executable(bench_lle bench_lle.cpp)
   target_link_libraries(bench_lle PRIVATE mocap_offline mocap_warnings)
+  # bench_fit_actor: mocap-fit-actor's errors on rendered frames of random shapes (a study, JSON lines).
+  add_executable(bench_fit_actor bench_fit_actor.cpp)
+  target_link_libraries(bench_fit_actor PRIVATE mocap_offline mocap_warnings)
+  target_compile_definitions(bench_fit_actor PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
 endif()

@@ -76,3 +76,12 @@ target_compile_definitions(test_refine_rig PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_
                            MOCAP_REFINE_RIG_EXE="$<TARGET_FILE:mocap-refine-rig>" MOCAP_SIM_EXE="$<TARGET_FILE:mocap-sim>")
 add_dependencies(test_refine_rig mocap-refine-rig mocap-sim)
 doctest_discover_tests(test_refine_rig)
+
+# mocap-fit-actor: a known body shape and placement recovered from rendered frames of the reference
+# pose (the ring at half resolution), and the refusals of its command line.
+add_executable(test_fit_actor test_fit_actor.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_fit_actor PRIVATE mocap_offline doctest::doctest mocap_warnings)
+target_compile_definitions(test_fit_actor PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}"
+                           MOCAP_FIT_ACTOR_EXE="$<TARGET_FILE:mocap-fit-actor>" MOCAP_SIM_EXE="$<TARGET_FILE:mocap-sim>")
+add_dependencies(test_fit_actor mocap-fit-actor mocap-sim)
+doctest_discover_tests(test_fit_actor)

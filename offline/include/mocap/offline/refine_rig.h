@@ -51,6 +51,9 @@ CapturedFrames read_frame_stream(const std::string& path, int32_t max_frames);
 /// person in any frame (the message lists every such camera).
 void check_frames(const CapturedFrames& frames, const sim::Rig& rig, const std::string& rig_path,
                   const BlobView& blob, const std::string& blob_path);
+/// The same checks without a blob: the camera count and sizes against the rig, and a person seen
+/// by every camera.
+void check_frames(const CapturedFrames& frames, const sim::Rig& rig, const std::string& rig_path);
 
 struct RefineOptions {
   int32_t threads = 0;            ///< render threads (0 = every core)
