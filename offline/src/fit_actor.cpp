@@ -149,12 +149,8 @@ Agreement total(const std::vector<Agreement>& cameras) {
   return sum;
 }
 
-}  // namespace
-
-ActorFit fit_actor(const sim::Rig& rig, const sim::Body& body, const CapturedFrames& frames, const FitActorOptions& options) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const int32_t threads =
-      std::max<int32_t>(1, options.threads > 0 ? options.threads : static_cast<int32_t>(std::thread::hardware_concurrency()));
+// The frames in which every camera sees the person; throws naming the source if there is none.
+std::vector<const std::vector<std::vector<uint8_t>>*> usable_frames(const CapturedFrames& frames) {
   std::vector<const std::vector<std::vector<uint8_t>>*> usable;
   for (const auto& row : frames.masks) {
     const bool everywhere = std::all_of(row.begin(), row.end(), [](const std::vector<uint8_t>& mask) {
@@ -165,6 +161,26 @@ ActorFit fit_actor(const sim::Rig& rig, const sim::Body& body, const CapturedFra
   if (usable.empty())
     throw sim::error_at(frames.source, 0, "no frame shows the person in every camera (of " +
                                               std::to_string(frames.frames()) + " frames)");
+  return usable;
+}
+
+}  // namespace
+
+double actor_iou(const sim::Rig& rig, const sim::Body& body, const CapturedFrames& frames, const sim::BodyShape& shape,
+                 double x_m, double z_m, double yaw_deg) {
+  const auto usable = usable_frames(frames);
+  const Level full = make_level(rig, usable, spread(static_cast<int32_t>(usable.size()), 0), 1);
+  Scorer scorer(body, 1);
+  scorer.set_level(&full);
+  const Point p = {shape.height, shape.arms, shape.legs, shape.shoulders, shape.girth, x_m, z_m, yaw_deg};
+  return total(scorer.score({p})[0]).iou();
+}
+
+ActorFit fit_actor(const sim::Rig& rig, const sim::Body& body, const CapturedFrames& frames, const FitActorOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int32_t threads =
+      std::max<int32_t>(1, options.threads > 0 ? options.threads : static_cast<int32_t>(std::thread::hardware_concurrency()));
+  const auto usable = usable_frames(frames);
   const int32_t n = static_cast<int32_t>(usable.size());
   Scorer scorer(body, threads);
   const Level full = make_level(rig, usable, spread(n, 0), 1);

@@ -303,7 +303,8 @@ int main(int argc, char** argv) {
         std::mt19937_64 rng = sim::noise_rng(noise.seed, ~uint64_t{0}, c);
         rig.cameras[c] = sim::jitter_camera(rig.cameras[c], noise.jitter_rotation_deg, noise.jitter_translation_mm, rng);
       }
-    const sim::Body body = sim::shape_body(sim::load_body(body_path), sim::parse_body_shape(body_shape_text));
+    const sim::BodyShape test_body_shape = sim::parse_body_shape(body_shape_text);
+    const sim::Body body = sim::shape_body(sim::load_body(body_path), test_body_shape);
     sim::PoseSet pose_set = sim::make_pose_set(test_spec, body);
     // A clip moves more joints than the model knows: evaluate it on the blob's joints (pose-vector
     // order = the blob's joint order), every other joint at rest, as the model was trained.
@@ -462,7 +463,8 @@ int main(int argc, char** argv) {
                     r.seconds_per_query, manifold_precision, precision.image, precision.chance,
                     (noise_text + (noise_text.empty() ? "" : " on " + noise_on)).c_str());
       json += buf;
-      std::snprintf(buf, sizeof buf, ", \"placement\": \"%s\"", placement_text.empty() ? "none" : placement_text.c_str());
+      std::snprintf(buf, sizeof buf, ", \"placement\": \"%s\", \"body_shape\": \"%s\"",
+                    placement_text.empty() ? "none" : placement_text.c_str(), test_body_shape.text().c_str());
       json += buf + joint_members + root_members;
       if (multi_joint && per_pose_csv) {
         for (int32_t q = 0; q < r.n_test; ++q) {

@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
       options.threads = threads;
       options.progress = false;
       const offline::ActorFit fit = offline::fit_actor(rig, body, frames, options);
+      const double truth_iou = offline::actor_iou(rig, body, frames, truth, placement.x_m, placement.z_m, placement.yaw_deg);
       const double stature_cm = 100 * (sim::body_stature_m(sim::shape_body(body, fit.shape)) - sim::body_stature_m(shaped));
       const double factors_pct[4] = {100 * (fit.shape.arms / truth.arms - 1), 100 * (fit.shape.legs / truth.legs - 1),
                                      100 * (fit.shape.shoulders / truth.shoulders - 1), 100 * (fit.shape.girth / truth.girth - 1)};
@@ -69,9 +70,9 @@ int main(int argc, char** argv) {
       met += std::abs(stature_cm) <= 1.0 && worst <= 3.0;
       std::printf("{\"trial\": %d, \"truth\": \"%s\", \"placement\": \"%s\", \"fit\": \"%s\", \"fit_placement\": "
                   "\"x=%.3f,z=%.3f,yaw=%.1f\", \"stature_error_cm\": %.2f, \"arms_error_pct\": %.2f, \"legs_error_pct\": %.2f, "
-                  "\"shoulders_error_pct\": %.2f, \"girth_error_pct\": %.2f, \"iou\": %.4f, \"evaluations\": %d, \"seconds\": %.1f}\n",
+                  "\"shoulders_error_pct\": %.2f, \"girth_error_pct\": %.2f, \"iou\": %.4f, \"truth_iou\": %.4f, \"evaluations\": %d, \"seconds\": %.1f}\n",
                   t, truth.text().c_str(), placement_text, fit.shape.text().c_str(), fit.x_m, fit.z_m, fit.yaw_deg, stature_cm,
-                  factors_pct[0], factors_pct[1], factors_pct[2], factors_pct[3], fit.iou_after, fit.evaluations, fit.seconds);
+                  factors_pct[0], factors_pct[1], factors_pct[2], factors_pct[3], fit.iou_after, truth_iou, fit.evaluations, fit.seconds);
       std::fflush(stdout);
     }
     std::printf("{\"rig\": \"%s\", \"trials\": %d, \"seed\": %llu, \"within_goal\": %d, \"worst_stature_error_cm\": %.2f, "

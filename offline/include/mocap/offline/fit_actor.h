@@ -41,6 +41,11 @@ struct ActorFit {
 ActorFit fit_actor(const sim::Rig& rig, const sim::Body& body, const CapturedFrames& frames,
                    const FitActorOptions& options = {});
 
+/// The agreement the fit maximises (IoU at full resolution over the usable frames) at a given
+/// shape and placement: how well a body explains the frames. Throws like fit_actor.
+double actor_iou(const sim::Rig& rig, const sim::Body& body, const CapturedFrames& frames, const sim::BodyShape& shape,
+                 double x_m, double z_m, double yaw_deg);
+
 /// The silhouettes of `set`'s poses of `body` in `rig`'s cameras, as the rig would capture them
 /// (a simulation's frames for studies and tests of the fit). `source` names them in messages.
 CapturedFrames render_captured_frames(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& set,

@@ -73,10 +73,18 @@ PoseSet make_pose_set(const std::string& spec, const Body& body);
 
 inline constexpr int32_t k_reference_default_frames = 60;
 
+/// How a held reference pose departs from the reference (degrees): the spine's lean at spine05
+/// (forward: about +X, sideways: about +Z), each upper arm's extra angle below the 45° and its
+/// swing forward (towards +Z); [0] the left arm, [1] the right.
+struct ReferenceSway {
+  double lean_forward_deg = 0, lean_side_deg = 0;
+  double arm_down_deg[2] = {0, 0}, arm_forward_deg[2] = {0, 0};
+};
+
 /// The reference pose: facing +Z, both upper arms 45° below the horizontal out to the sides in
 /// the frontal plane, elbows straight, the legs at rest (the shipped body's feet are about 44 cm
-/// apart at the ankles).
-Pose reference_pose(const Body& body);
+/// apart at the ankles); moved by `sway`.
+Pose reference_pose(const Body& body, const ReferenceSway& sway = {});
 
 /// Every kind with its fields, for help texts and errors: "left-arm:N[:seed], ..., or SPEC+SPEC+...".
 std::string pose_set_kind_names();
