@@ -23,6 +23,9 @@ using Point = std::array<double, kParameters>;
 constexpr Point kStart = {1, 1, 1, 1, 1, 0, 0, 0};
 // The first step on each axis; a level's steps are multiples of it.
 constexpr Point kFirstStep = {0.04, 0.04, 0.04, 0.04, 0.04, 0.03, 0.03, 3.0};
+// The coarse scan's half-span around the start on each axis, in kScanSteps steps each way.
+constexpr Point kScanSpan = {0.2, 0.2, 0.2, 0.2, 0.2, 0.25, 0.25, 15.0};
+constexpr int32_t kScanSteps = 5;
 
 sim::BodyShape shape_of(const Point& p) {
   sim::BodyShape s;
@@ -226,6 +229,24 @@ ActorFit fit_actor(const sim::Rig& rig, const sim::Body& body, const CapturedFra
         out.push_back(in_range(p) ? total(scores[k++]) : Agreement{std::numeric_limits<int64_t>::max(), 1});
       return out;
     };
+    if (l == 0) {
+      // A scan of each parameter over its plausible span, twice round, before the simplex: from
+      // the shipped body a factor far from 1 can sit behind a local minimum of the pixel counts.
+      for (int32_t sweep = 0; sweep < 2; ++sweep)
+        for (size_t i = 0; i < kParameters; ++i) {
+          std::vector<Point> line;
+          for (int32_t k = -kScanSteps; k <= kScanSteps; ++k) {
+            Point p = x;
+            p[i] = kStart[i] + k * kScanSpan[i] / kScanSteps;
+            line.push_back(p);
+          }
+          const std::vector<Agreement> values = cost(line);
+          size_t best = 0;
+          for (size_t k = 1; k < values.size(); ++k)
+            if (values[k].xor_px < values[best].xor_px) best = k;
+          x = line[best];
+        }
+    }
     for (int32_t run = 0; run < plan.runs; ++run) {
       std::vector<Point> simplex(kParameters + 1, x);
       for (size_t i = 0; i < kParameters; ++i) simplex[i + 1][i] += plan.first_step * kFirstStep[i];
