@@ -210,109 +210,117 @@ ActorFit fit_actor(const sim::Rig& rig, const sim::Body& body, const CapturedFra
   constexpr double kReflect = 1.0, kExpand = 1.0 + 2.0 / kParameters, kContract = 0.75 - 0.5 / kParameters,
                    kShrink = 1.0 - 1.0 / kParameters;
   constexpr int32_t kMaxIterations = 150;
-  Point x = kStart;
-  for (size_t l = 0; l < std::size(plans); ++l) {
-    const LevelPlan& plan = plans[l];
-    const Level level = make_level(rig, usable, spread(n, plan.frames), plan.scale);
-    scorer.set_level(&level);
-    const auto level_t0 = std::chrono::steady_clock::now();
-    const int32_t evaluations0 = scorer.evaluations();
-    // Out of range costs more than any silhouette can.
-    const auto cost = [&](const std::vector<Point>& points) {
-      std::vector<Point> inside;
-      for (const Point& p : points)
-        if (in_range(p)) inside.push_back(p);
-      const std::vector<std::vector<Agreement>> scores = scorer.score(inside);
-      std::vector<Agreement> out;
-      size_t k = 0;
-      for (const Point& p : points)
-        out.push_back(in_range(p) ? total(scores[k++]) : Agreement{std::numeric_limits<int64_t>::max(), 1});
-      return out;
-    };
-    if (l == 0) {
-      // A scan of each parameter over its plausible span, twice round, before the simplex: from
-      // the shipped body a factor far from 1 can sit behind a local minimum of the pixel counts.
-      for (int32_t sweep = 0; sweep < 2; ++sweep)
-        for (size_t i = 0; i < kParameters; ++i) {
-          std::vector<Point> line;
-          for (int32_t k = -kScanSteps; k <= kScanSteps; ++k) {
-            Point p = x;
-            p[i] = kStart[i] + k * kScanSpan[i] / kScanSteps;
-            line.push_back(p);
+  // Two searches, from the shipped body and from a scan of each parameter over its plausible span
+  // (a factor far from 1 can sit behind a local minimum of the pixel counts, and the scan on the
+  // coarsest images can as well land in the wrong valley); the one that agrees best at full
+  // resolution wins.
+  const auto search = [&](bool scan) {
+    Point x = kStart;
+    for (size_t l = 0; l < std::size(plans); ++l) {
+      const LevelPlan& plan = plans[l];
+      const Level level = make_level(rig, usable, spread(n, plan.frames), plan.scale);
+      scorer.set_level(&level);
+      const auto level_t0 = std::chrono::steady_clock::now();
+      const int32_t evaluations0 = scorer.evaluations();
+      // Out of range costs more than any silhouette can.
+      const auto cost = [&](const std::vector<Point>& points) {
+        std::vector<Point> inside;
+        for (const Point& p : points)
+          if (in_range(p)) inside.push_back(p);
+        const std::vector<std::vector<Agreement>> scores = scorer.score(inside);
+        std::vector<Agreement> out;
+        size_t k = 0;
+        for (const Point& p : points)
+          out.push_back(in_range(p) ? total(scores[k++]) : Agreement{std::numeric_limits<int64_t>::max(), 1});
+        return out;
+      };
+      if (l == 0 && scan) {
+        for (int32_t sweep = 0; sweep < 2; ++sweep)
+          for (size_t i = 0; i < kParameters; ++i) {
+            std::vector<Point> line;
+            for (int32_t k = -kScanSteps; k <= kScanSteps; ++k) {
+              Point p = x;
+              p[i] = kStart[i] + k * kScanSpan[i] / kScanSteps;
+              line.push_back(p);
+            }
+            const std::vector<Agreement> values = cost(line);
+            size_t best = 0;
+            for (size_t k = 1; k < values.size(); ++k)
+              if (values[k].xor_px < values[best].xor_px) best = k;
+            x = line[best];
           }
-          const std::vector<Agreement> values = cost(line);
-          size_t best = 0;
-          for (size_t k = 1; k < values.size(); ++k)
-            if (values[k].xor_px < values[best].xor_px) best = k;
-          x = line[best];
-        }
-    }
-    for (int32_t run = 0; run < plan.runs; ++run) {
-      std::vector<Point> simplex(kParameters + 1, x);
-      for (size_t i = 0; i < kParameters; ++i) simplex[i + 1][i] += plan.first_step * kFirstStep[i];
-      std::vector<Agreement> value = cost(simplex);
-      for (int32_t iteration = 1; iteration <= kMaxIterations; ++iteration) {
-        std::vector<size_t> order(simplex.size());
-        for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-        std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return value[a].xor_px < value[b].xor_px; });
-        std::vector<Point> sorted;
-        std::vector<Agreement> sorted_value;
-        for (size_t i : order) sorted.push_back(simplex[i]), sorted_value.push_back(value[i]);
-        simplex.swap(sorted);
-        value.swap(sorted_value);
-        double size = 0;
-        for (size_t v = 1; v < simplex.size(); ++v)
-          for (size_t i = 0; i < kParameters; ++i)
-            size = std::max(size, std::abs(simplex[v][i] - simplex[0][i]) / kFirstStep[i]);
-        if (options.progress) {
-          const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - level_t0).count();
-          const double rate = elapsed > 0 ? (scorer.evaluations() - evaluations0) / elapsed : 0;
-          const Point& b = simplex[0];
-          std::fprintf(stderr,
-                       "\rfit level %zu/%zu (1/%d, %zu frames) run %d iteration %d: IoU %.4f, height %.3f arms %.3f legs "
-                       "%.3f shoulders %.3f girth %.3f x %.3f z %.3f yaw %.1f, size %.3f, %.0f renders/s   ",
-                       l + 1, std::size(plans), plan.scale, static_cast<size_t>(level.frames), run + 1, iteration, value[0].iou(), b[0], b[1],
-                       b[2], b[3], b[4], b[5], b[6], b[7], size, rate);
-        }
-        if (size < plan.last_step) break;
-        Point centroid{};
-        for (size_t v = 0; v < kParameters; ++v)
-          for (size_t i = 0; i < kParameters; ++i) centroid[i] += simplex[v][i] / kParameters;
-        const Point& worst = simplex[kParameters];
-        const auto along = [&](double t) {
-          Point p;
-          for (size_t i = 0; i < kParameters; ++i) p[i] = centroid[i] + t * (centroid[i] - worst[i]);
-          return p;
-        };
-        // Reflection, expansion and both contractions at once: two threads render them together.
-        const std::vector<Point> tried = {along(kReflect), along(kReflect * kExpand), along(kReflect * kContract),
-                                          along(-kContract)};
-        const std::vector<Agreement> tried_value = cost(tried);
-        std::array<int64_t, 4> c;
-        for (size_t k = 0; k < 4; ++k) c[k] = tried_value[k].xor_px;
-        int32_t accept = -1;
-        if (c[0] < value[0].xor_px) accept = c[1] < c[0] ? 1 : 0;
-        else if (c[0] < value[kParameters - 1].xor_px) accept = 0;
-        else if (c[0] < value[kParameters].xor_px) accept = c[2] <= c[0] ? 2 : -1;
-        else accept = c[3] < value[kParameters].xor_px ? 3 : -1;
-        if (accept >= 0) {
-          simplex[kParameters] = tried[static_cast<size_t>(accept)];
-          value[kParameters] = tried_value[static_cast<size_t>(accept)];
-          continue;
-        }
-        std::vector<Point> shrunk;
-        for (size_t v = 1; v < simplex.size(); ++v) {
-          Point p;
-          for (size_t i = 0; i < kParameters; ++i) p[i] = simplex[0][i] + kShrink * (simplex[v][i] - simplex[0][i]);
-          shrunk.push_back(p);
-        }
-        const std::vector<Agreement> shrunk_value = cost(shrunk);
-        for (size_t v = 1; v < simplex.size(); ++v) simplex[v] = shrunk[v - 1], value[v] = shrunk_value[v - 1];
       }
-      x = simplex[static_cast<size_t>(std::min_element(value.begin(), value.end(), [](const Agreement& a, const Agreement& b) { return a.xor_px < b.xor_px; }) - value.begin())];
-      if (options.progress) std::fprintf(stderr, "\n");
+      for (int32_t run = 0; run < plan.runs; ++run) {
+        std::vector<Point> simplex(kParameters + 1, x);
+        for (size_t i = 0; i < kParameters; ++i) simplex[i + 1][i] += plan.first_step * kFirstStep[i];
+        std::vector<Agreement> value = cost(simplex);
+        for (int32_t iteration = 1; iteration <= kMaxIterations; ++iteration) {
+          std::vector<size_t> order(simplex.size());
+          for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+          std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return value[a].xor_px < value[b].xor_px; });
+          std::vector<Point> sorted;
+          std::vector<Agreement> sorted_value;
+          for (size_t i : order) sorted.push_back(simplex[i]), sorted_value.push_back(value[i]);
+          simplex.swap(sorted);
+          value.swap(sorted_value);
+          double size = 0;
+          for (size_t v = 1; v < simplex.size(); ++v)
+            for (size_t i = 0; i < kParameters; ++i)
+              size = std::max(size, std::abs(simplex[v][i] - simplex[0][i]) / kFirstStep[i]);
+          if (options.progress) {
+            const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - level_t0).count();
+            const double rate = elapsed > 0 ? (scorer.evaluations() - evaluations0) / elapsed : 0;
+            const Point& b = simplex[0];
+            std::fprintf(stderr,
+                         "\rfit level %zu/%zu (1/%d, %zu frames) run %d iteration %d: IoU %.4f, height %.3f arms %.3f legs "
+                         "%.3f shoulders %.3f girth %.3f x %.3f z %.3f yaw %.1f, size %.3f, %.0f renders/s   ",
+                         l + 1, std::size(plans), plan.scale, static_cast<size_t>(level.frames), run + 1, iteration, value[0].iou(), b[0], b[1],
+                         b[2], b[3], b[4], b[5], b[6], b[7], size, rate);
+          }
+          if (size < plan.last_step) break;
+          Point centroid{};
+          for (size_t v = 0; v < kParameters; ++v)
+            for (size_t i = 0; i < kParameters; ++i) centroid[i] += simplex[v][i] / kParameters;
+          const Point& worst = simplex[kParameters];
+          const auto along = [&](double t) {
+            Point p;
+            for (size_t i = 0; i < kParameters; ++i) p[i] = centroid[i] + t * (centroid[i] - worst[i]);
+            return p;
+          };
+          // Reflection, expansion and both contractions at once: two threads render them together.
+          const std::vector<Point> tried = {along(kReflect), along(kReflect * kExpand), along(kReflect * kContract),
+                                            along(-kContract)};
+          const std::vector<Agreement> tried_value = cost(tried);
+          std::array<int64_t, 4> c;
+          for (size_t k = 0; k < 4; ++k) c[k] = tried_value[k].xor_px;
+          int32_t accept = -1;
+          if (c[0] < value[0].xor_px) accept = c[1] < c[0] ? 1 : 0;
+          else if (c[0] < value[kParameters - 1].xor_px) accept = 0;
+          else if (c[0] < value[kParameters].xor_px) accept = c[2] <= c[0] ? 2 : -1;
+          else accept = c[3] < value[kParameters].xor_px ? 3 : -1;
+          if (accept >= 0) {
+            simplex[kParameters] = tried[static_cast<size_t>(accept)];
+            value[kParameters] = tried_value[static_cast<size_t>(accept)];
+            continue;
+          }
+          std::vector<Point> shrunk;
+          for (size_t v = 1; v < simplex.size(); ++v) {
+            Point p;
+            for (size_t i = 0; i < kParameters; ++i) p[i] = simplex[0][i] + kShrink * (simplex[v][i] - simplex[0][i]);
+            shrunk.push_back(p);
+          }
+          const std::vector<Agreement> shrunk_value = cost(shrunk);
+          for (size_t v = 1; v < simplex.size(); ++v) simplex[v] = shrunk[v - 1], value[v] = shrunk_value[v - 1];
+        }
+        x = simplex[static_cast<size_t>(std::min_element(value.begin(), value.end(), [](const Agreement& a, const Agreement& b) { return a.xor_px < b.xor_px; }) - value.begin())];
+        if (options.progress) std::fprintf(stderr, "\n");
+      }
     }
-  }
+    return x;
+  };
+  Point x = search(false);
+  const Point scanned = search(true);
+  if (total(full_agreement(scanned)).xor_px < total(full_agreement(x)).xor_px) x = scanned;
   const std::vector<Agreement> after = full_agreement(x);
   fit.shape = shape_of(x);
   fit.x_m = x[5], fit.z_m = x[6], fit.yaw_deg = x[7];

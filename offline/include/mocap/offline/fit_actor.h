@@ -5,8 +5,8 @@
 //
 // One render of the reference pose per candidate serves every frame: the fit counts its XOR with
 // each frame's captured masks, so the held pose's sway averages out. The search is Nelder-Mead over
-// the 8 parameters, after a scan of each over its plausible span, from a quarter of the resolution
-// to the full one.
+// the 8 parameters from a quarter of the resolution to the full one, twice: from the shipped body
+// and from a scan of each parameter over its plausible span; the better at full resolution wins.
 #pragma once
 
 #include <cstdint>
