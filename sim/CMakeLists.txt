@@ -12,6 +12,8 @@ target_link_libraries(mocap_sim PUBLIC Eigen3::Eigen mocap_warnings)
 target_sources(mocap_sim PRIVATE
   src/rig.cpp src/camera.cpp src/renderer.cpp src/render_frames.cpp src/exr.cpp src/noise.cpp src/key_numbers.cpp src/frame_stream_writer.cpp
   src/placement.cpp)
+# The actor's build: scale factors on the shipped body (--body-shape).
+target_sources(mocap_sim PRIVATE src/body_shape.cpp)
 # mocap_core carries the frame stream wire format (firmware/include/mocap/frame_stream.h).
 target_link_libraries(mocap_sim PUBLIC embree OpenEXR::OpenEXR mocap_core
   PRIVATE tomlplusplus::tomlplusplus)
@@ -28,7 +30,7 @@ target_sources(mocap_sim PRIVATE
 # Pose sets: the spec parser (pose_set.cpp), one file per family of kinds, the self-contact model
 # the samplers keep their arms by, and the elbow prior fitted to clips.
 target_sources(mocap_sim PRIVATE
-  src/pose_set.cpp src/pose_set_left_arm.cpp src/pose_set_upper_body.cpp src/pose_set_clip.cpp
+  src/pose_set.cpp src/pose_set_left_arm.cpp src/pose_set_upper_body.cpp src/pose_set_clip.cpp src/pose_set_reference.cpp
   src/self_contact.cpp src/elbow_prior.cpp)
 target_link_libraries(mocap_sim PRIVATE TinyGLTF::TinyGLTF)
 # The shipped body is the default actor; its path is baked in so the tools work from any directory.

@@ -808,3 +808,63 @@ TEST_SUITE("firmware.blob.format4") {
     CHECK(std::string(st.field) == "root.reserved");
   }
 }
+
+namespace {
+
+size_t body_shape_at(const std::vector<uint8_t>& blob, int32_t factor) {
+  return section_of(blob, BlobSectionId::kMetadata).offset + offsetof(BlobMetadata, body_shape) +
+         sizeof(float) * static_cast<size_t>(factor);
+}
+
+}  // namespace
+
+TEST_SUITE("firmware.blob.format5") {
+  TEST_CASE("a version-5 blob records the body shape it was trained for, and zeros are the shipped body") {
+    BlobContents c = test::two_bar_model(30, 0.1, 1.5, 9);
+    const float shape[kBlobBodyShapeFactors] = {1.05f, 0.95f, 1.0f, 1.1f, 0.9f};
+    std::copy(shape, shape + kBlobBodyShapeFactors, c.metadata.body_shape);
+    const std::vector<uint8_t> blob = write_blob(c);
+    BlobView view;
+    REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
+    CHECK(view.header->format_version == 5);
+    for (int32_t i = 0; i < kBlobBodyShapeFactors; ++i) CHECK(view.metadata->body_shape[i] == shape[i]);
+    BlobView plain;
+    REQUIRE(open_blob(good_blob().data(), good_blob().size(), plain).ok());
+    for (int32_t i = 0; i < kBlobBodyShapeFactors; ++i) CHECK(plain.metadata->body_shape[i] == 0.0f);
+  }
+
+  TEST_CASE("a body-shape factor outside 0.7..1.4 or not finite is refused, and so is one in a version-4 blob") {
+    const struct {
+      const char* what;
+      int32_t factor;
+      float value;
+      StatusCode code;
+      const char* field;
+    } cases[] = {
+        {"too short", 0, 0.5f, StatusCode::kBadValue, "metadata.body_shape.height (per mille)"},
+        {"too broad", 4, 1.5f, StatusCode::kBadValue, "metadata.body_shape.girth (per mille)"},
+        {"negative", 1, -1.0f, StatusCode::kBadValue, "metadata.body_shape.arms (per mille)"},
+        {"not finite", 2, NAN, StatusCode::kNotFinite, "metadata.body_shape"},
+    };
+    for (const auto& c : cases) {
+      CAPTURE(c.what);
+      std::vector<uint8_t> blob = good_blob();
+      put<float>(blob, body_shape_at(blob, c.factor), c.value);
+      reseal_blob(blob);
+      const Status st = open(blob);
+      CHECK(st.code == c.code);
+      CHECK(std::string(st.field) == c.field);
+    }
+    std::vector<uint8_t> blob = good_blob();
+    put<float>(blob, body_shape_at(blob, 1), 2.0f);
+    reseal_blob(blob);
+    CHECK(message(open(blob)) == "metadata.body_shape.arms (per mille) = 2000 is invalid (expected 1400)");
+    blob = good_blob();
+    put<float>(blob, body_shape_at(blob, 3), 1.1f);
+    put<uint32_t>(blob, offsetof(BlobHeader, format_version), 4);
+    reseal_blob(blob);
+    const Status st = open(blob);
+    CHECK(st.code == StatusCode::kNonzeroReserved);
+    CHECK(std::string(st.field) == "metadata.reserved");
+  }
+}

@@ -163,6 +163,15 @@ struct BlobJoint {
 static_assert(sizeof(BlobJoint) == 88, "joint record is 88 bytes on disk");
 
 /// The metadata section.
+inline constexpr int32_t kBlobBodyShapeFactors = 5;
+inline constexpr float kBlobBodyShapeMin = 0.7f;
+inline constexpr float kBlobBodyShapeMax = 1.4f;
+/// Names of BlobMetadata::body_shape's factors, in order; the field names of the reader's errors.
+inline constexpr const char* kBlobBodyShapeNames[kBlobBodyShapeFactors] = {"height", "arms", "legs", "shoulders", "girth"};
+inline constexpr const char* kBlobBodyShapeFields[kBlobBodyShapeFactors] = {
+    "metadata.body_shape.height (per mille)", "metadata.body_shape.arms (per mille)", "metadata.body_shape.legs (per mille)",
+    "metadata.body_shape.shoulders (per mille)", "metadata.body_shape.girth (per mille)"};
+
 struct BlobMetadata {
   char protocol[32];       ///< e.g. "left-arm", NUL-terminated, zero-padded
   char tool_version[32];   ///< the trainer's version string
@@ -171,7 +180,10 @@ struct BlobMetadata {
   uint32_t k_out_chosen;   ///< k_out chosen by validation (equals header k_out)
   uint32_t default_method; ///< EstimateMethod the runtime uses unless told otherwise (version 2;
                            ///< 0 = out-of-sample, all a version-1 blob can say)
-  float body_shape[5];     ///< the shape the model was trained for (h1)
+  /// The body the model was trained for (version 5): height, arms, legs, shoulders, girth, the
+  /// scale factors of sim/body_shape.h, each in 0.7..1.4; zero = 1 (the shipped body, all an
+  /// older blob can say).
+  float body_shape[kBlobBodyShapeFactors];
   /// MaskCleanup preprocessing runs on every mask before the root and the tiles (version 5; 0 =
   /// none, all an older version can say). A value this reader does not know is refused.
   uint32_t mask_cleanup;
