@@ -142,6 +142,9 @@ TEST_SUITE("offline.real_rigs") {
     const std::string check = read_text(s.dir / "out");
     INFO(check);
     CHECK(check.find("body_shape: height=1.05 arms=0.95 legs=1 shoulders=1 girth=1.1\n") != std::string::npos);
+    // (and protocol A's mask clean-up and its root on the centre spot, whose box crops follow nothing)
+    CHECK(check.find("mask_cleanup: dense-box\n") != std::string::npos);
+    CHECK(check.find("root: trained area +-0.000 x +-0.000 m, yaw +-0.0 deg; crops do not follow it\n") != std::string::npos);
     const fs::path bad = s.dir / "bad.blob";
     CHECK(run(quoted(MOCAP_TRAIN_EXE) + " --poses left-arm:200:5 --quiet --body-shape legs=0.5 --out " + quoted(bad.string()),
               s.dir / "out", s.dir / "err") != 0);

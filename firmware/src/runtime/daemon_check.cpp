@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "mocap/blob.h"
+#include "mocap/preprocess.h"
 #include "mocap/estimator.h"
 #include "mocap/method.h"
 #include "mocap/runtime/daemon.h"
@@ -93,6 +94,16 @@ int check_blob(const char* path, std::FILE* out, std::FILE* err) {
     for (uint32_t j = 0; j < part.joint_count; ++j)
       std::fprintf(out, " %s%s", active_joint_name(blob, part.first_joint + j), j + 1 < part.joint_count ? "," : "");
     std::fprintf(out, "\n");
+  }
+  std::fprintf(out, "mask_cleanup: %s\n", mask_cleanup_name(blob.model.mask_cleanup));
+  if (const BlobRoot* root = blob.model.root; root == nullptr) {
+    std::fprintf(out, "root: none\n");
+  } else {
+    std::fprintf(out, "root: trained area +-%.3f x +-%.3f m, yaw +-%.1f deg; crops %s\n", root->area_half_m[0],
+                 root->area_half_m[1], root->yaw_half_rad * 57.29577951308232,
+                 root->crops_follow_root == 2   ? "follow the root and the feet"
+                 : root->crops_follow_root == 1 ? "follow the root"
+                                                : "do not follow it");
   }
   std::fprintf(out, "sections:");
   for (uint32_t s = 0; s < h.section_count; ++s)
