@@ -79,7 +79,9 @@ sim::Pose pose_from_floats(const sim::Skeleton& skeleton, const std::vector<floa
 }  // namespace
 
 TrainingSet load_training_set(const std::string& dir, const sim::Body& body, const sim::PoseSet* poses,
-                              int32_t threads, bool progress, sim::Rig& rig_out) {
+                              int32_t threads, bool progress, sim::Rig& rig_out, uint32_t mask_cleanup) {
+  if (!known_mask_cleanup(mask_cleanup))
+    throw sim::Error("load_training_set: unknown mask clean-up " + std::to_string(mask_cleanup));
   const auto [n, m] = exr_frame_grid(dir);
   if (poses != nullptr && static_cast<int64_t>(poses->poses.size()) != n)
     throw sim::error_at(dir, 0, std::to_string(n) + " frames, but the pose set '" + poses->spec + "' has " +
@@ -96,6 +98,7 @@ TrainingSet load_training_set(const std::string& dir, const sim::Body& body, con
   if (joint_names.empty())
     throw sim::error_at(sim::exr_frame_path(dir, 0, 0), 0, "pose_joints: none (give the poses with --poses)");
   TrainingSet set;
+  set.mask_cleanup = mask_cleanup;
   set.n = n;
   set.cameras = m;
   set.words_per_image = words_per_image(m);
@@ -133,7 +136,8 @@ TrainingSet load_training_set(const std::string& dir, const sim::Body& body, con
               throw sim::error_at(path, 0, "pose differs from camera 0's file of the same frame");
           }
         }
-        const Status status = preprocess_frames(views, m, 1, set.images.data() + static_cast<size_t>(f) * set.words_per_image);
+        const Status status = preprocess_frames(views, m, 1, set.images.data() + static_cast<size_t>(f) * set.words_per_image,
+                                                nullptr, nullptr, static_cast<MaskCleanup>(mask_cleanup));
         if (!status.ok()) {
           char message[160];
           throw sim::error_at(sim::exr_frame_path(dir, f, 0), 0, std::string("preprocessing failed: ") + status.format(message, sizeof message));

@@ -24,4 +24,10 @@ void write_report_file(const std::string& path, const std::string& text) {
   }
 }
 
+void require_writable_report(const std::string& path, const std::string& what) {
+  const std::string probe = path + ".partial";
+  if (!std::ofstream(probe)) throw sim::error_at(path, 0, "cannot write " + what + " here");
+  std::remove(probe.c_str());
+}
+
 }  // namespace mocap::offline

@@ -92,7 +92,7 @@ ResolvedOptions resolve(const TrainOptions& o) {
   r.manifold = o.manifold.value_or(p.manifold || validate);
   if (!r.manifold && validate)
     throw sim::Error("--manifold off with --mu auto or --k-out 0: validation chooses the manifold's mu and k_out");
-  const std::string cleanup = o.mask_cleanup.value_or(frames ? "none" : p.mask_cleanup);
+  const std::string cleanup = o.mask_cleanup.value_or(p.mask_cleanup);
   r.mask_cleanup = 0;
   while (known_mask_cleanup(r.mask_cleanup) && cleanup != mask_cleanup_name(r.mask_cleanup)) ++r.mask_cleanup;
   if (!known_mask_cleanup(r.mask_cleanup))
@@ -103,8 +103,6 @@ ResolvedOptions resolve(const TrainOptions& o) {
   if (frames && !r.train_noise.empty())
     throw sim::Error("--train-noise " + r.train_noise + " with --frames " + o.frames_dir + ": the noise goes on masks rendered here");
   if (!r.train_noise.empty()) (void)training_noise(sim::parse_noise_spec(r.train_noise), r.train_noise_fraction, 1);
-  if (frames && r.mask_cleanup != 0)
-    throw sim::Error("--mask-cleanup " + cleanup + " with --frames " + o.frames_dir + ": the clean-up runs on masks rendered here");
   if (r.crop != "silhouette" && r.crop != "upper-body")
     throw sim::Error("--crop " + r.crop + ": expected silhouette or upper-body");
   if (r.parts != "none" && r.parts != "sides") throw sim::Error("--parts " + r.parts + ": expected none or sides");
@@ -152,14 +150,16 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
   }
   TrainingSet set;
   if (!o.frames_dir.empty()) {
-    set = load_training_set(o.frames_dir, body, r.poses_from_headers ? nullptr : &pose_set, o.threads, o.progress, rig);
+    set = load_training_set(o.frames_dir, body, r.poses_from_headers ? nullptr : &pose_set, o.threads, o.progress, rig,
+                            r.mask_cleanup);
     const std::string clip = heldout_clip_of_poses(set, body);
     if (!clip.empty())
       throw sim::Error("--frames " + o.frames_dir + ": the frames' poses are those of the held-out clip " + clip +
                        " (evaluation-only; train on data/bvh/train/)");
     std::fprintf(log, "mocap-train: %d frames x %d cameras from %s (poses: %s), body %s\n", set.n, set.cameras,
                  o.frames_dir.c_str(), r.poses_from_headers ? "EXR headers" : r.poses.c_str(), o.body_path.c_str());
-    std::fprintf(log, "  read + preprocess: %.2f s (%.2f ms per frame)\n", set.render_s, 1e3 * set.render_s / set.n);
+    std::fprintf(log, "  read + preprocess (mask clean-up %s): %.2f s (%.2f ms per frame)\n", mask_cleanup_name(r.mask_cleanup),
+                 set.render_s, 1e3 * set.render_s / set.n);
     return set;
   }
   rig = sim::load_rig(r.rig_path);

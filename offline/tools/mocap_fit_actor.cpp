@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "mocap/offline/fit_actor.h"
+#include "mocap/offline/report_file.h"
 #include "mocap/offline/refine_rig.h"
 #include "mocap/sim/body.h"
 #include "mocap/sim/body_shape.h"
@@ -43,11 +44,7 @@ int main(int argc, char** argv) {
   options.progress = !quiet;
   try {
     if (frames_dir.empty() && stream_path.empty()) throw sim::Error("give the captured frames: --frames DIR or --stream FILE");
-    {
-      const std::string probe = out_path + ".partial";
-      if (!std::ofstream(probe)) throw sim::error_at(out_path, 0, "cannot write the body shape here");
-      std::remove(probe.c_str());
-    }
+    require_writable_report(out_path, "the body shape");
     const sim::Rig rig = sim::load_rig(rig_path);
     const CapturedFrames frames =
         frames_dir.empty() ? read_frame_stream(stream_path, max_frames) : read_exr_frames(frames_dir, max_frames);

@@ -51,11 +51,7 @@ int main(int argc, char** argv) {
     if (frames_dir.empty() && stream_path.empty()) throw sim::Error("give the captured frames: --frames DIR or --stream FILE");
     // The output must be writable before the work starts; the file itself is written (through a
     // partial file and a rename) only at the end.
-    {
-      const std::string probe = out_path + ".partial";
-      if (!std::ofstream(probe)) throw sim::error_at(out_path, 0, "cannot write the calibration here");
-      std::remove(probe.c_str());
-    }
+    require_writable_report(out_path, "the calibration");
     const sim::Rig rig = sim::load_rig(rig_path);
     MappedFile file;
     const BlobView blob = open_blob_file(blob_path, file);

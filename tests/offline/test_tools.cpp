@@ -269,7 +269,7 @@ TEST_SUITE("offline.tools") {
     fs::remove_all(dir);
   }
 
-  TEST_CASE("mocap-train refuses parts without a fixed crop, crops, parts, clean-ups or training noise with --frames, and unknown values, in one line") {
+  TEST_CASE("mocap-train refuses parts without a fixed crop, crops, parts or training noise with --frames, and unknown values, in one line") {
     const fs::path dir = fs::temp_directory_path() / ("mocap_parts_refused_" + std::to_string(std::random_device{}()));
     fs::create_directories(dir);
     const fs::path blob = dir / "p.blob", log = dir / "train.log";
@@ -279,7 +279,6 @@ TEST_SUITE("offline.tools") {
         {"--protocol B --crop box", "--crop box: expected silhouette or upper-body"},
         {"--frames '" + dir.string() + "' --crop upper-body", "--crop upper-body and --parts need the training poses rendered here"},
         {"--protocol A --parts sides --crop upper-body", "moves joints of fewer than two sides"},
-        {"--frames '" + dir.string() + "' --mask-cleanup dense-box", "the clean-up runs on masks rendered here"},
         {"--frames '" + dir.string() + "' --train-noise erode=1", "the noise goes on masks rendered here"},
         {"--protocol A --train-noise jitter_deg=1", "camera jitter"},
         {"--protocol A --train-noise erode=x", "'erode' needs a number"},

@@ -22,9 +22,9 @@ std::pair<int32_t, int32_t> exr_frame_grid(const std::string& dir);
 /// camera in the header. The rig is the cameras of frame 0 (`rig_out`); every later file must hold
 /// the same camera. The poses are `poses` (frame i of the set = frame N = i; its size must be n)
 /// or, when null, the `pose` / `pose_joints` header attributes that mocap-sim writes. Reads and
-/// preprocesses on `threads` threads. Throws mocap::sim::Error naming the file and field for a
+/// preprocesses on `threads` threads, with the masks' clean-up `mask_cleanup` (MaskCleanup). Throws mocap::sim::Error naming the file and field for a
 /// missing or foreign file, a camera that differs from frame 0's, or a pose count that differs.
 TrainingSet load_training_set(const std::string& dir, const sim::Body& body, const sim::PoseSet* poses,
-                              int32_t threads, bool progress, sim::Rig& rig_out);
+                              int32_t threads, bool progress, sim::Rig& rig_out, uint32_t mask_cleanup);
 
 }  // namespace mocap::offline

@@ -10,4 +10,8 @@ namespace mocap::offline {
 /// when it cannot write or rename; the partial file is removed then.
 void write_report_file(const std::string& path, const std::string& text);
 
+/// Checks, before a long run, that write_report_file can write `path` later (a probe of
+/// `path`.partial, removed again). Throws sim::Error "PATH: cannot write WHAT here".
+void require_writable_report(const std::string& path, const std::string& what);
+
 }  // namespace mocap::offline
