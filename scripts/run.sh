@@ -77,7 +77,6 @@ echo "results in ${out}/: silhouettes/ (EXR per frame and camera), silhouettes.p
 echo "  protocol_a_eval.json, motion.stream, motion_poses.jsonl (mocapd's output), motion_score.json"
 if [ "${view}" = 1 ]; then
   echo "mocap-view keeps serving the last pose (Ctrl-C stops it); replay the run with"
-  echo "  : > "${out}/mocap_view.log"  # emptied before the background start, so no earlier run's URL is read
-  node view/bin/mocap-view --blob ${out}/protocol_a.blob --replay ${out}/motion_poses.jsonl"
+  echo "  node view/bin/mocap-view --blob ${out}/protocol_a.blob --replay ${out}/motion_poses.jsonl"
   wait "${view_pid}"
 fi
