@@ -61,14 +61,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   uint8_t tile[kTileBits];
   PixelBox plain_box;
-  const bool plain_ok = preprocess_tile(frames[0], threshold, tile, &plain_box).ok();
-  if (plain_ok)
+  const Status plain = preprocess_tile(frames[0], threshold, tile, &plain_box);
+  if (plain.ok())
     for (int32_t i = 0; i < kTileBits; ++i)
       if (tile[i] > 1) std::abort();
-  // The dense-box clean-up: its crop lies inside the plain silhouette box, its tile is 0/1.
+  // The dense-box clean-up: its crop lies inside the plain silhouette box (inside the frame where
+  // sparse pixels on every border made the plain box the whole frame), its tile is 0/1.
   PixelBox dense_box;
   if (preprocess_tile(frames[0], threshold, tile, &dense_box, nullptr, MaskCleanup::kDenseBox).ok()) {
-    if (!plain_ok) std::abort();
+    if (!plain.ok() && plain.code != StatusCode::kFullSilhouette) std::abort();
+    if (!plain.ok()) plain_box = PixelBox{0, 0, frames[0].width - 1, frames[0].height - 1};
     if (dense_box.x0 < plain_box.x0 || dense_box.y0 < plain_box.y0 || dense_box.x1 > plain_box.x1 ||
         dense_box.y1 > plain_box.y1 || dense_box.x0 > dense_box.x1 || dense_box.y0 > dense_box.y1)
       std::abort();
