@@ -66,4 +66,9 @@ def evaluate(blob, test, methods, extra=()):
         if done.returncode != 0:
             sys.exit(f"mocap-eval failed ({' '.join(cmd)}):\n{done.stderr}")
     with open(out) as f:
-        return {row["method"]: row for row in json.load(f)}
+        rows = json.load(f)
+    # The arm-direction error under the names the studies use (mocap-eval's JSON nests it).
+    for row in rows:
+        e = row["bone_direction_error_deg"]
+        row.update(mean_deg=e["mean"], p95_deg=e["p95"], max_deg=e["max"])
+    return {row["method"]: row for row in rows}
