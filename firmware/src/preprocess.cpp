@@ -87,8 +87,7 @@ PixelBox dense_box(const FrameView& frame, uint8_t threshold) {
   };
 
   PixelBox box{w, h, -1, -1};
-  uint8_t outside[kMaxFrameWidth];
-  std::memset(outside, 0, static_cast<size_t>(w));
+  static constexpr uint8_t outside[kMaxFrameWidth] = {};  // the rows above and below the frame
   row_counts(0, ring[0]);
   for (int32_t y = 0; y < h; ++y) {
     if (y + 1 < h) row_counts(y + 1, ring[(y + 1) % 3]);

@@ -11,6 +11,8 @@ namespace mocap {
 
 /// Most joints a pose vector can hold (3 floats per joint for unit directions).
 inline constexpr int32_t kMaxActiveJoints = kMaxPoseDim / 3;
+/// Degrees per radian, for every reading of an angle a person sees.
+inline constexpr double kDegreesPerRadian = 57.295779513082320876798154814105;
 
 /// R (row-major 3×3) from a 6-D vector by Gram–Schmidt: b1 = a1/|a1|, b2 = a2 − (b1·a2)b1
 /// normalised, b3 = b1 × b2. Returns false (r_out untouched) when a1 or the orthogonal part of a2

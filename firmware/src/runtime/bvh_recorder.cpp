@@ -4,11 +4,12 @@
 #include <cmath>
 #include <cstring>
 
+#include "mocap/pose.h"
+
 namespace mocap {
 
 namespace {
 
-constexpr double kRadToDeg = 57.295779513082320876798154814105;
 constexpr double kCmPerM = 100.0;
 constexpr double kEndSiteCm = 10.0;
 /// The frame count placeholder: wide enough for any uint64_t, trailing blanks are whitespace.
@@ -82,9 +83,9 @@ void zxy_degrees_from_quaternion(const float* q, double& z_deg, double& x_deg, d
   const double r20 = 2 * (x * z - w * y);
   const double r21 = 2 * (y * z + w * x);
   const double r22 = 1 - 2 * (x * x + y * y);
-  x_deg = std::asin(std::fmax(-1.0, std::fmin(1.0, r21))) * kRadToDeg;
-  y_deg = std::atan2(-r20, r22) * kRadToDeg;
-  z_deg = std::atan2(-r01, r11) * kRadToDeg;
+  x_deg = std::asin(std::fmax(-1.0, std::fmin(1.0, r21))) * kDegreesPerRadian;
+  y_deg = std::atan2(-r20, r22) * kDegreesPerRadian;
+  z_deg = std::atan2(-r01, r11) * kDegreesPerRadian;
 }
 
 BvhRecorder::~BvhRecorder() {

@@ -5,6 +5,7 @@
 #include "mocap/preprocess.h"
 #include "mocap/estimator.h"
 #include "mocap/method.h"
+#include "mocap/pose.h"
 #include "mocap/runtime/daemon.h"
 
 namespace mocap {
@@ -100,7 +101,7 @@ int check_blob(const char* path, std::FILE* out, std::FILE* err) {
     std::fprintf(out, "root: none\n");
   } else {
     std::fprintf(out, "root: trained area +-%.3f x +-%.3f m, yaw +-%.1f deg; crops %s\n", root->area_half_m[0],
-                 root->area_half_m[1], root->yaw_half_rad * 57.29577951308232,
+                 root->area_half_m[1], root->yaw_half_rad * kDegreesPerRadian,
                  root->crops_follow_root == 2   ? "follow the root and the feet"
                  : root->crops_follow_root == 1 ? "follow the root"
                                                 : "do not follow it");

@@ -9,6 +9,8 @@
 #include <cstdio>
 #include <cstring>
 
+#include "mocap/pose.h"
+
 namespace mocap {
 
 bool pose_layout_from_blob(const BlobView& blob, PoseLayout& out) {
@@ -24,8 +26,6 @@ bool pose_layout_from_blob(const BlobView& blob, PoseLayout& out) {
 }
 
 namespace {
-
-constexpr float kDegPerRad = 57.2957795f;
 
 // Appends with snprintf, tracking overflow once so callers can chain without checks.
 class LineBuilder {
@@ -117,7 +117,7 @@ void add_root(LineBuilder& line, const float* position_m, float yaw_rad) {
     line.add_float(position_m[i]);
   }
   line.add("],\"yaw_deg\":");
-  line.add_float(yaw_rad * kDegPerRad);
+  line.add_float(yaw_rad * static_cast<float>(kDegreesPerRadian));
   line.add("},");
 }
 
