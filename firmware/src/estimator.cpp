@@ -61,16 +61,24 @@ Status Estimator::init(const BlobView& blob, const EstimatorConfig& config) {
       j = blob.joints[j].parent;
     limb[p] = j == upper;
   }
-  return init_model(blob.model, config, &rest[0][0], limb);
+  bool turns[kMaxActiveJoints] = {};
+  for (int32_t a = 0; a < active; ++a) {
+    int32_t j = blob.joints[skeleton_index[a]].parent;
+    for (int32_t steps = 0; steps < blob.joint_count && j >= 0 && j < blob.joint_count && blob.joints[j].active == 0; ++steps)
+      j = blob.joints[j].parent;
+    turns[a] = j < 0;
+  }
+  return init_model(blob.model, config, &rest[0][0], limb, turns);
 }
 
 Status Estimator::init(const ModelView& model, const EstimatorConfig& config,
                        const float* rest_bone_directions) {
-  return init_model(model, config, rest_bone_directions, nullptr);
+  return init_model(model, config, rest_bone_directions, nullptr, nullptr);
 }
 
 Status Estimator::init_model(const ModelView& model, const EstimatorConfig& config,
-                             const float* rest_bone_directions, const bool* part_is_limb) {
+                             const float* rest_bone_directions, const bool* part_is_limb,
+                             const bool* turns_with_root) {
   initialised_ = false;
   Status st = validate_model(model);
   if (!st.ok()) return st;
@@ -158,6 +166,7 @@ Status Estimator::init_model(const ModelView& model, const EstimatorConfig& conf
     for (int32_t j = 0; j < joint_count_; ++j)
       for (int c = 0; c < 3; ++c) rest_bone_directions_[j][c] = rest_bone_directions[j * 3 + c];
   }
+  for (int32_t j = 0; j < kMaxActiveJoints; ++j) turns_with_root_[j] = turns_with_root != nullptr && j < joint_count_ && turns_with_root[j];
   for (int32_t p = 0; p < kMaxParts; ++p)
     part_is_limb_[p] = part_is_limb != nullptr && p < model.part_count && has_rest_directions_ && part_is_limb[p];
   build_camera_masks();
@@ -207,6 +216,10 @@ Status Estimator::estimate(const FrameView* frames, int32_t m, uint64_t sequence
   if (!st.ok()) return st;
   for (int32_t c = 0; c < model_.pose_dim; ++c) previous_pose_[c] = out.unfiltered_pose[c];
   has_previous_ = true;
+  if (model_.root != nullptr) {
+    take_out_turn(root, out.unfiltered_pose);
+    for (int32_t c = 0; c < model_.pose_dim; ++c) out.pose[c] = out.unfiltered_pose[c];
+  }
   previous_sequence_ = sequence;
   previous_timestamp_ns_ = timestamp_ns;
   if (config_.filter) {
@@ -332,6 +345,28 @@ Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exc
   score_camera_residuals(packed, out);
   // The joint rotations are filled by the callers, once, from the pose they output.
   return out.status = ok_status();
+}
+
+void Estimator::take_out_turn(const RootEstimate& root, float* pose) const {
+  // The limbs' silhouettes show their direction in the rig, which the body's frame turns back:
+  // the whole turn when the training poses are in the rig's frame too, else the turn beyond the
+  // images' (whose poses are the actor's own).
+  if (model_.root == nullptr) return;
+  const float half = model_.poses_turned ? 0.0f : model_.root->yaw_half_rad;
+  const float excess = root.yaw_rad > half ? root.yaw_rad - half : root.yaw_rad < -half ? root.yaw_rad + half : 0.0f;
+  if (excess == 0.0f) return;
+  // R_y(-excess) applied to each column (rot6d) or to the direction (unit-direction).
+  const float c = std::cos(excess), s = std::sin(excess);
+  const int32_t floats = pose_encoding_floats_per_joint(model_.pose_encoding);
+  for (int32_t j = 0; j < joint_count_; ++j) {
+    if (!turns_with_root_[j]) continue;
+    for (int32_t v = 0; v + 3 <= floats; v += 3) {
+      float* a = pose + j * floats + v;
+      const float x = a[0], z = a[2];
+      a[0] = c * x - s * z;
+      a[2] = s * x + c * z;
+    }
+  }
 }
 
 void Estimator::fill_joints(const float* pose, float (*rotations)[4], float (*directions)[3]) const {

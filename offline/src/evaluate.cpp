@@ -135,6 +135,12 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
   r.n_test = test.n;
   r.joints = joints;
   int32_t failed = 0;
+  // The root first, as the device estimates it: its turn is taken out of the pose.
+  const bool has_root = mv.root != nullptr && !test.root_measurements.empty();
+  std::vector<RootEstimate> roots(has_root ? static_cast<size_t>(test.n) : 0);
+  std::vector<char> root_seen(roots.size(), 0);
+  for (size_t q = 0; q < roots.size(); ++q)
+    root_seen[q] = test.root_status[q].ok() && estimate_root(test.root_measurements[q], *mv.root, roots[q]).ok();
   Estimate est;
   std::vector<float> pose(static_cast<size_t>(mv.pose_dim));
   std::vector<float> previous_pose(static_cast<size_t>(mv.pose_dim));
@@ -154,6 +160,7 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
       std::copy(est.unfiltered_pose, est.unfiltered_pose + mv.pose_dim, previous_pose.begin());
       std::copy(est.pose, est.pose + mv.pose_dim, pose.begin());
     }
+    if (has_root && root_seen[static_cast<size_t>(q)]) estimator.take_out_turn(roots[static_cast<size_t>(q)], pose.data());
     r.confidence.push_back(method == EvalMethod::kResolve ? std::nan("") : static_cast<double>(est.confidence));
     double direction_sum = 0, geodesic_sum = 0;
     bool over = false;
@@ -204,15 +211,14 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
     for (size_t i = 0; i < values.size(); ++i) mean[i % static_cast<size_t>(joints)] += values[i] / test.n;
     return mean;
   };
-  if (mv.root != nullptr && !test.root_measurements.empty()) {
+  if (has_root) {
     r.root_measured = true;
     for (int32_t q = 0; q < test.n; ++q) {
-      RootEstimate root;
-      if (!test.root_status[static_cast<size_t>(q)].ok() ||
-          !estimate_root(test.root_measurements[static_cast<size_t>(q)], *mv.root, root).ok()) {
+      if (!root_seen[static_cast<size_t>(q)]) {
         ++r.root_drops;
         continue;
       }
+      const RootEstimate& root = roots[static_cast<size_t>(q)];
       const sim::PlacementTruth& truth = test.root_truth[static_cast<size_t>(q)];
       const Eigen::Vector3d position(root.position_m[0], root.position_m[1], root.position_m[2]);
       r.root_position_error_mm.push_back(1e3 * (position - truth.root_position_m).norm());

@@ -14,6 +14,7 @@
 #include "mocap/offline/training_parts.h"
 #include "mocap/offline/silhouette_noise.h"
 #include "mocap/offline/training_set.h"
+#include "mocap/pose.h"
 #include "mocap/preprocess.h"
 #include "mocap/root.h"
 #include "mocap/sim/noise.h"
@@ -64,6 +65,38 @@ const BlobRoot& trained_root() {
   return root;
 }
 
+// The estimate of one pose rendered in the paper rig, from its frames (the device's path).
+Status estimate_rendered(Estimator& estimator, sim::Renderer& renderer, const sim::Pose& pose, uint64_t sequence,
+                         Estimate& out) {
+  std::vector<Eigen::Vector3f> positions;
+  std::vector<sim::CameraImage> images;
+  sim::skin(body(), pose, positions);
+  renderer.render(positions, images);
+  FrameView frames[2];
+  frame_views(images, frames);
+  return estimator.estimate(frames, 2, sequence, 1000 * sequence, out);
+}
+
+// An image-knn model of `train` with `root`, bound to an unfiltered estimator.
+struct BoundModel {
+  std::vector<uint8_t> bytes;
+  BlobView blob;
+  std::unique_ptr<Estimator> estimator = std::make_unique<Estimator>();
+};
+std::unique_ptr<BoundModel> image_knn_model(const TrainingSet& train, const BlobRoot& root) {
+  BlobContents contents = make_blob_contents(train, rig(), body(), nullptr, 8, 4, 1e-3, "A", 1, "test",
+                                             EstimateMethod::kImageKnn);
+  contents.root = root;
+  auto model = std::make_unique<BoundModel>();
+  model->bytes = write_blob(contents);
+  REQUIRE(open_blob(model->bytes.data(), model->bytes.size(), model->blob).ok());
+  EstimatorConfig config;
+  config.method = EstimateMethod::kImageKnn;
+  config.filter = false;
+  REQUIRE(model->estimator->init(model->blob, config).ok());
+  return model;
+}
+
 }  // namespace
 
 TEST_SUITE("offline.root") {
@@ -92,33 +125,19 @@ TEST_SUITE("offline.root") {
   TEST_CASE("the estimator's root from the frames is the root the offline stages give, bit for bit") {
     const BlobRoot& root = trained_root();
     TrainingSet train = placed_set("left-arm:40:3", "area=1,yaw=30,seed=5", root);
-    BlobContents contents = make_blob_contents(train, rig(), body(), nullptr, 8, 4, 1e-3, "A", 1, "test",
-                                               EstimateMethod::kImageKnn);
-    contents.root = root;
-    const std::vector<uint8_t> bytes = write_blob(contents);
-    BlobView blob;
-    REQUIRE(open_blob(bytes.data(), bytes.size(), blob).ok());
-    EstimatorConfig config;
-    config.method = EstimateMethod::kImageKnn;
-    config.filter = false;
-    auto estimator = std::make_unique<Estimator>();
-    REQUIRE(estimator->init(blob, config).ok());
+    const auto model = image_knn_model(train, root);
+    const BlobView& blob = model->blob;
+    Estimator* estimator = model->estimator.get();
 
     sim::PoseSet set = sim::make_pose_set("left-arm:5:11", body());
     sim::apply_placement(sim::parse_placement("area=1,yaw=30,seed=12"), body(), set);
     RenderSetOptions options = blob_preprocessing(blob.model);
     const TrainingSet offline = render_training_set(rig(), body(), set, 1, false, nullptr, NoiseTarget::kSilhouetteBox, options);
     sim::Renderer renderer(rig(), body().triangles, static_cast<uint32_t>(body().vertex_count()));
-    std::vector<Eigen::Vector3f> positions;
-    std::vector<sim::CameraImage> images;
     Estimate e;
     for (int32_t q = 0; q < 5; ++q) {
       CAPTURE(q);
-      sim::skin(body(), set.poses[static_cast<size_t>(q)], positions);
-      renderer.render(positions, images);
-      FrameView frames[2];
-      frame_views(images, frames);
-      REQUIRE(estimator->estimate(frames, 2, static_cast<uint64_t>(q), 1000 * static_cast<uint64_t>(q), e).ok());
+      REQUIRE(estimate_rendered(*estimator, renderer, set.poses[static_cast<size_t>(q)], static_cast<uint64_t>(q), e).ok());
       RootEstimate expected;
       REQUIRE(estimate_root(offline.root_measurements[static_cast<size_t>(q)], root, expected).ok());
       CHECK(e.root_valid);
@@ -164,6 +183,78 @@ TEST_SUITE("offline.root") {
     st = estimate_root(m, root, estimate);
     CHECK(st.code == StatusCode::kOutsideTrainedArea);
     CHECK(std::string(st.field) == "root z (mm from the centre)");
+  }
+
+  TEST_CASE("a model trained on the centre spot takes a turned actor's turn out of the pose") {
+    // Given a centre-spot model that accepts turns of up to 15 degrees (and the 5 degree margin)
+    BlobRoot band = root_band(body(), sim::PlacementSpec{});
+    band.turn_half_rad = static_cast<float>(15.0 / kDegPerRad);
+    TrainingSet train = placed_set("left-arm:1500:1", "none", band);
+    const sim::PoseSet unplaced = sim::make_pose_set("left-arm:1500:1", body());
+    const BlobRoot root = fit_root(render_root_set(rig(), body(), unplaced, band, 2), band);
+    const auto model = image_knn_model(train, root);
+    const BlobView& blob = model->blob;
+    Estimator* estimator = model->estimator.get();
+    float rest[3] = {};
+    for (int32_t j = 0; j < blob.joint_count; ++j)
+      if (blob.joints[j].active)
+        for (int c = 0; c < 3; ++c) rest[c] = blob.joints[j].rest_bone_direction[c];
+    const auto direction_error_deg = [&](const float* six, const Eigen::VectorXd& truth) {
+      float r[9], t6[6], rt[9];
+      for (int c = 0; c < 6; ++c) t6[c] = static_cast<float>(truth(c));
+      REQUIRE(rotation_from_rot6d(six, r));
+      REQUIRE(rotation_from_rot6d(t6, rt));
+      double dot = 0;
+      for (int row = 0; row < 3; ++row)
+        dot += double(r[3 * row] * rest[0] + r[3 * row + 1] * rest[1] + r[3 * row + 2] * rest[2]) *
+               double(rt[3 * row] * rest[0] + rt[3 * row + 1] * rest[1] + rt[3 * row + 2] * rest[2]);
+      return std::acos(std::clamp(dot, -1.0, 1.0)) * kDegPerRad;
+    };
+
+    // When actors turned by 12 degrees are estimated from their frames
+    sim::PoseSet set = sim::make_pose_set("left-arm:24:13", body());
+    sim::apply_placement(sim::parse_placement("yaw=12"), body(), set);
+    const TrainingSet offline = render_training_set(rig(), body(), set, 1, false, nullptr, NoiseTarget::kSilhouetteBox,
+                                                    blob_preprocessing(blob.model));
+    sim::Renderer renderer(rig(), body().triangles, static_cast<uint32_t>(body().vertex_count()));
+    Estimate e, found;
+    double turned_sum = 0, found_sum = 0, yaw_error_max = 0;
+    for (int32_t q = 0; q < offline.n; ++q) {
+      CAPTURE(q);
+      REQUIRE(estimate_rendered(*estimator, renderer, set.poses[static_cast<size_t>(q)], static_cast<uint64_t>(q), e).ok());
+      yaw_error_max = std::max(yaw_error_max, std::abs(e.root_yaw_rad * kDegPerRad - 12.0));
+      // The same tiles through the packed path keep the pose in the images' frame
+      const uint64_t* packed = offline.images.data() + static_cast<size_t>(q) * offline.words_per_image;
+      REQUIRE(estimator->estimate_from_packed(packed, offline.words_per_image, EstimateMethod::kImageKnn, -1, found).ok());
+      float turned[6];
+      std::copy(found.pose, found.pose + 6, turned);
+      RootEstimate r;
+      r.yaw_rad = e.root_yaw_rad;
+      estimator->take_out_turn(r, turned);
+      for (int c = 0; c < 6; ++c) CHECK(e.pose[c] == doctest::Approx(turned[c]).epsilon(1e-6));
+      turned_sum += direction_error_deg(e.pose, offline.poses.row(q).transpose());
+      found_sum += direction_error_deg(found.pose, offline.poses.row(q).transpose());
+    }
+    // Then the root sees the turn and the arm's error drops by much of it
+    MESSAGE("yaw error max " << yaw_error_max << " deg; arm direction error " << found_sum / offline.n
+                             << " deg in the images' frame, " << turned_sum / offline.n << " deg with the turn taken out");
+    CHECK(yaw_error_max < 1.0);
+    CHECK(turned_sum / offline.n < found_sum / offline.n - 4.0);
+
+    // And a turn beyond the fitted range is refused, not estimated
+    sim::PoseSet far = sim::make_pose_set("left-arm:1:13", body());
+    sim::apply_placement(sim::parse_placement("yaw=24"), body(), far);
+    const Status st = estimate_rendered(*estimator, renderer, far.poses[0], 100, e);
+    CHECK(st.code == StatusCode::kOutsideTrainedArea);
+    CHECK(std::string(st.field) == "root yaw (0.1 deg)");
+
+    // And a model that accepts no turn still measures one, and refuses the 12 degrees
+    const BlobRoot no_turn_band = root_band(body(), sim::PlacementSpec{});
+    const BlobRoot no_turn = fit_root(render_root_set(rig(), body(), unplaced, no_turn_band, 2), no_turn_band);
+    RootEstimate measured;
+    CHECK(estimate_root(offline.root_measurements[0], no_turn, measured).code == StatusCode::kOutsideTrainedArea);
+    REQUIRE(estimate_root(train.root_measurements[0], no_turn, measured).ok());
+    CHECK(std::abs(measured.yaw_rad) * kDegPerRad < 0.5);
   }
 }
 

@@ -210,6 +210,12 @@ class Estimator {
                                             EstimateMethod method, int32_t exclude_index,
                                             Estimate& out, const float* previous_pose = nullptr);
 
+  /// Takes the actor's turn beyond the images' yaw (root.yaw_rad past ±BlobRoot::yaw_half_rad) out
+  /// of `pose` (pose_dim floats, projected), as estimate() does: the joints whose ancestors are
+  /// all inactive turn back by it about +Y, the others keep their rotation. A model without a
+  /// root or a skeleton (init from a ModelView) leaves the pose as it is.
+  void take_out_turn(const RootEstimate& root, float* pose) const;
+
   /// Forgets the track: the filter's and the continuity prior's previous pose.
   void reset_filter() {
     filter_.reset();
@@ -238,7 +244,9 @@ class Estimator {
 
  private:
   [[nodiscard]] Status init_model(const ModelView& model, const EstimatorConfig& config,
-                                  const float* rest_bone_directions, const bool* part_is_limb);
+                                  const float* rest_bone_directions, const bool* part_is_limb,
+                                  const bool* turns_with_root);
+
   /// part-knn on a limb part: aligns the blended pose's upper joint (align_limb_twist) with the
   /// weighted mean of the neighbours' segment directions.
   void align_limb(int32_t part, const int32_t* index, const float* weights, float* pose) const;
@@ -292,6 +300,9 @@ class Estimator {
   bool has_rest_directions_ = false;
   bool parts_cover_all_ = false;  ///< every active joint is in a part: part-knn needs no whole-image scan
   bool part_is_limb_[kMaxParts] = {};
+  /// Per active joint: its ancestors are all inactive (the rest pose), so its parent's frame is
+  /// the root's and a turn of the actor turns it (from the blob's skeleton; none without one).
+  bool turns_with_root_[kMaxActiveJoints] = {};
   float rest_bone_directions_[kMaxActiveJoints][3] = {};
   TemporalFilter filter_;
   /// The root's filter: pelvis x, y, z (m) and yaw (rad) as one vector, with the pose's settings.
