@@ -344,13 +344,6 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
       if (used && !(std::fabs(root->foot_height_m[c]) <= 10.0f))
         return make_status(StatusCode::kBadValue, "root.foot_height_m (mm)", static_cast<int64_t>(root->foot_height_m[c] * 1e3f), 10000);
     }
-    if (h.format_version < 6 && root->turn_half_rad != 0.0f)
-      return make_status(StatusCode::kNonzeroReserved, "root.reserved",
-                         static_cast<int64_t>(offsets[10] + offsetof(BlobRoot, turn_half_rad)));
-    // A turn the shin band can still tell apart: well short of a quarter turn.
-    if (!std::isfinite(root->turn_half_rad) || !(root->turn_half_rad >= 0.0f) || root->turn_half_rad > 1.0f)
-      return make_status(StatusCode::kBadValue, "root.turn_half_rad (mrad)",
-                         std::isfinite(root->turn_half_rad) ? static_cast<int64_t>(root->turn_half_rad * 1e3f) : -1, 1000);
     if (!all_zero(root->reserved))
       return make_status(StatusCode::kNonzeroReserved, "root.reserved",
                          static_cast<int64_t>(offsets[10] + offsetof(BlobRoot, reserved)));
@@ -365,7 +358,6 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
   view.model.k_out = static_cast<int32_t>(h.k_out);
   view.model.reg = static_cast<float>(h.reg);
   view.model.pose_encoding = h.pose_encoding;
-  view.model.poses_turned = h.format_version >= 6;
   view.model.packed_images = images;
   view.model.kernel_weights = d > 0 ? kernel : nullptr;
   view.model.training_embedding = d > 0 ? embedding : nullptr;

@@ -348,11 +348,10 @@ Status Estimator::run(const uint64_t* packed, EstimateMethod method, int32_t exc
 }
 
 void Estimator::take_out_turn(const RootEstimate& root, float* pose) const {
-  // The limbs' silhouettes show their direction in the rig, which the body's frame turns back:
-  // the whole turn when the training poses are in the rig's frame too, else the turn beyond the
-  // images' (whose poses are the actor's own).
+  // The images show the actor turned by at most yaw_half_rad; the rest of the turn (up to the
+  // margin) the limbs' silhouettes show as their direction in the rig, which the body turns back.
   if (model_.root == nullptr) return;
-  const float half = model_.poses_turned ? 0.0f : model_.root->yaw_half_rad;
+  const float half = model_.root->yaw_half_rad;
   const float excess = root.yaw_rad > half ? root.yaw_rad - half : root.yaw_rad < -half ? root.yaw_rad + half : 0.0f;
   if (excess == 0.0f) return;
   // R_y(-excess) applied to each column (rot6d) or to the direction (unit-direction).

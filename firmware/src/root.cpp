@@ -311,8 +311,7 @@ Status estimate_root(const RootMeasurement& measurement, const BlobRoot& root, R
   const double z = measurement.legs_m[1] - s * ox + c * oz;
   const double dx = x - root.reference_root_m[0], dz = z - root.reference_root_m[2];
   const double bound_x = root.area_half_m[0] + root.area_margin_m, bound_z = root.area_half_m[1] + root.area_margin_m;
-  // A turn beyond the images' yaw is taken out of the pose (Estimator), up to root.turn_half_rad.
-  const double bound_yaw = root.yaw_half_rad + root.turn_half_rad + root.yaw_margin_rad;
+  const double bound_yaw = root.yaw_half_rad + root.yaw_margin_rad;
   if (!std::isfinite(yaw) || !std::isfinite(dx) || !std::isfinite(dz))
     return make_status(StatusCode::kNumericalFailure, "root estimate", measurement.cameras);
   if (!(std::fabs(dx) <= bound_x))

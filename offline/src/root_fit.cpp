@@ -5,7 +5,6 @@
 #include <Eigen/Dense>
 
 #include "blob_writer.h"
-#include "mocap/offline/pose_features.h"
 #include "mocap/root.h"
 #include "mocap/sim/error.h"
 
@@ -89,21 +88,26 @@ BlobRoot fit_root(const TrainingSet& set, const BlobRoot& band) {
   return root;
 }
 
-TrainingSet render_root_set(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& poses, const BlobRoot& band,
-                            int32_t threads) {
-  if (poses.poses.empty()) throw sim::Error("render_root_set: no poses");
+sim::PoseSet root_set_poses(const sim::PoseSet& poses) {
+  if (poses.poses.empty()) throw sim::Error("root_set_poses: no poses");
   sim::PoseSet set;
   set.spec = poses.spec + " (the root's own renders)";
   set.active_joints = poses.active_joints;
   const size_t n = poses.poses.size();
   const int32_t count = root_set_size(static_cast<int32_t>(n < 1000000 ? n : 1000000));
   for (int32_t i = 0; i < count; ++i) set.poses.push_back(poses.poses[(static_cast<size_t>(i) * n) / static_cast<size_t>(count)]);
+  return set;
+}
+
+TrainingSet render_root_set(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& poses, const BlobRoot& band,
+                            int32_t threads) {
+  sim::PoseSet set = poses;
   sim::PlacementSpec spread;
   spread.kind = sim::PlacementSpec::Kind::kRandom;
   const float half = band.area_half_m[0] > band.area_half_m[1] ? band.area_half_m[0] : band.area_half_m[1];
   spread.area_m = 2.0 * (half + band.area_margin_m);
   spread.yaw_range_deg =
-      (band.yaw_half_rad + band.turn_half_rad + band.yaw_margin_rad) * 180.0 / 3.14159265358979323846 + kRootSetYawHeadroomDeg;
+      (band.yaw_half_rad + band.yaw_margin_rad) * 180.0 / 3.14159265358979323846 + kRootSetYawHeadroomDeg;
   spread.seed = 0x726f6f74;  // "root": its own draws, apart from any training placement
   sim::apply_placement(spread, body, set);
   RenderSetOptions options;
@@ -112,32 +116,6 @@ TrainingSet render_root_set(const sim::Rig& rig, const sim::Body& body, const si
   for (float& h : options.root->foot_height_m) h = 0;
   options.root_cameras = blob_cameras(rig.cameras);
   return render_training_set(rig, body, set, threads, false, nullptr, NoiseTarget::kSilhouetteBox, options);
-}
-
-void turn_poses_with_root(TrainingSet& set, const sim::Body& body) {
-  if (set.root_truth.size() != static_cast<size_t>(set.n)) throw sim::Error("turn_poses_with_root: the set has no root truth");
-  const std::vector<int32_t>& parent = body.skeleton.parent;
-  std::vector<char> active(parent.size(), 0);
-  for (int32_t j : set.active_joints) active[static_cast<size_t>(j)] = 1;
-  bool turned = false;
-  for (size_t a = 0; a < set.active_joints.size(); ++a) {
-    int32_t j = parent[static_cast<size_t>(set.active_joints[a])];
-    while (j >= 0 && !active[static_cast<size_t>(j)]) j = parent[static_cast<size_t>(j)];
-    if (j >= 0) continue;
-    for (int32_t i = 0; i < set.n; ++i) {
-      const double yaw = set.root_truth[static_cast<size_t>(i)].root_yaw_rad;
-      if (yaw == 0) continue;
-      const double c = std::cos(yaw), s = std::sin(yaw);
-      for (int32_t column = 0; column < 2; ++column) {
-        const Eigen::Index at = static_cast<Eigen::Index>(6 * a + 3 * column);
-        const double x = set.poses(i, at), z = set.poses(i, at + 2);
-        set.poses(i, at) = c * x + s * z;  // R_y(yaw): +Z turns towards +X
-        set.poses(i, at + 2) = -s * x + c * z;
-      }
-      turned = true;
-    }
-  }
-  if (turned) set.pose_features = segment_end_features(body, set.active_joints, set.poses);
 }
 
 void set_crops_follow_root(BlobRoot& root, const sim::Rig& rig, const sim::Body& body, const sim::Pose& centre_pose,

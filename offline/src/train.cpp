@@ -64,7 +64,6 @@ struct ResolvedOptions {
   uint32_t mask_cleanup = 0;
   std::string train_noise;
   double train_noise_fraction = 0;
-  double turn_range_deg = 0;
   sim::PlacementSpec placement;
   int32_t k = 0, k_pose = 0, dim = 0, k_out = 0;
   bool manifold = true, poses_from_headers = false;
@@ -87,11 +86,6 @@ ResolvedOptions resolve(const TrainOptions& o) {
   r.placement = sim::parse_placement(o.placement);
   if (frames && r.placement.kind != sim::PlacementSpec::Kind::kNone)
     throw sim::Error("--placement with --frames " + o.frames_dir + ": the frames are rendered already");
-  if (frames && o.turn_range_deg && *o.turn_range_deg != 0)
-    throw sim::Error("--turn-range with --frames " + o.frames_dir + ": the root's turned renders are rendered here");
-  r.turn_range_deg = o.turn_range_deg.value_or(frames ? 0.0 : p.turn_range_deg);
-  if (!(r.turn_range_deg >= 0 && r.turn_range_deg <= 45))
-    throw sim::Error("--turn-range " + std::to_string(r.turn_range_deg) + ": expected 0..45 degrees");
   r.crop = o.crop.value_or(frames ? "silhouette" : p.crop);
   r.parts = o.parts.value_or(frames ? "none" : p.parts);
   // Validating mu or k_out needs the manifold; asking for it turns the manifold on unless refused.
@@ -148,7 +142,7 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
   if (follow && turn_only.kind == sim::PlacementSpec::Kind::kFixed) turn_only.x_m = turn_only.z_m = 0;
   // The first pose on the centre spot, facing +Z: the crop anchor's reference.
   const sim::Pose centre_pose = pose_set.poses.empty() ? sim::Pose{} : pose_set.poses.front();
-  const sim::PoseSet unplaced = pose_set;
+  const sim::PoseSet root_poses = pose_set.poses.empty() ? sim::PoseSet{} : root_set_poses(pose_set);
   sim::apply_placement(follow ? turn_only : r.placement, body, pose_set);
   std::vector<TrainingPart> parts;  // checked before any rendering
   if (r.parts == "sides") {
@@ -194,7 +188,6 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
     std::fprintf(log, "  training noise: %s on %.0f %% of the samples\n", r.train_noise.c_str(), 100 * r.train_noise_fraction);
   }
   render_options.root = root_band(body, r.placement);
-  render_options.root->turn_half_rad = static_cast<float>(r.turn_range_deg * 3.14159265358979323846 / 180.0);
   render_options.root_cameras = blob_cameras(rig.cameras);
   if (follow) {
     set_crops_follow_root(*render_options.root, rig, body, centre_pose, o.threads);
@@ -207,8 +200,7 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
   }
   set = render_training_set(rig, body, pose_set, o.threads, o.progress, nullptr, NoiseTarget::kSilhouetteBox, render_options);
   std::fprintf(log, "  render + preprocess: %.2f s (%.2f ms per pose)\n", set.render_s, 1e3 * set.render_s / set.n);
-  turn_poses_with_root(set, body);
-  root_set = render_root_set(rig, body, unplaced, *render_options.root, o.threads);
+  root_set = render_root_set(rig, body, root_poses, *render_options.root, o.threads);
   std::fprintf(log, "  the root's own renders: %d over the accepted area and turn (%.2f s)\n", root_set->n,
                root_set->render_s);
   if (!set.parts.empty()) {
@@ -412,10 +404,9 @@ void train_model(const TrainOptions& options, std::FILE* log) {
   if (!set.root_measurements.empty()) {
     contents.root = fit_root(root_set ? *root_set : set, *set.root);
     const BlobRoot& root = *contents.root;
-    std::fprintf(log, "  root: shin band %.3f..%.3f m, trained area +-%.3f x +-%.3f m, yaw +-%.1f deg, turns taken out "
-                      "to +-%.1f deg, pelvis offset (%.4f, %.4f) m\n", root.band_low_m, root.band_high_m, root.area_half_m[0],
-                 root.area_half_m[1], root.yaw_half_rad * 180.0 / 3.14159265358979323846,
-                 root.turn_half_rad * 180.0 / 3.14159265358979323846, root.offset_body_m[0], root.offset_body_m[1]);
+    std::fprintf(log, "  root: shin band %.3f..%.3f m, trained area +-%.3f x +-%.3f m, yaw +-%.1f deg, pelvis offset "
+                      "(%.4f, %.4f) m\n", root.band_low_m, root.band_high_m, root.area_half_m[0], root.area_half_m[1],
+                 root.yaw_half_rad * 180.0 / 3.14159265358979323846, root.offset_body_m[0], root.offset_body_m[1]);
   }
   save_blob(options.out_path, contents);
   std::fprintf(log, "  blob: %s (%.3f s)\n", options.out_path.c_str(), seconds_since(t0));

@@ -84,11 +84,6 @@ int main(int argc, char** argv) {
   app.add_option("--placement", o.placement, "where the training actor stands and faces: x=0.2,z=-0.1,yaw=15 (every "
                                              "pose) or area=1,yaw=30,seed=3 (per pose, uniform in +-area/2 m and +-yaw "
                                              "deg around the centre spot); default none (the centre, facing +Z)");
-  add_protocol_option(app, "--turn-range", o.turn_range_deg, "how far (deg) the actor may turn beyond the training "
-                                                             "placements' yaw: the root's regression is fitted on renders "
-                                                             "turned that far and the device takes the turn out of the "
-                                                             "pose; 0 = none; default: the protocol's")
-      ->check(CLI::Range(0.0, 45.0));
   app.add_option("--seed", o.seed, "seed of the validation split")->capture_default_str();
   app.add_option("--threads", o.threads, "threads (0 = all cores)")->capture_default_str();
   app.add_option("--out", o.out_path, "model blob to write")->required();

@@ -127,7 +127,7 @@ TEST_SUITE("firmware.blob") {
     const size_t n_at = offsetof(BlobHeader, n);
     const HeaderCorruption cases[] = {
         {"magic", 0, 1, 'X', false, StatusCode::kBadMagic, "magic"},
-        {"newer version", offsetof(BlobHeader, format_version), 4, 7, false, StatusCode::kUnsupportedVersion, "format_version"},
+        {"newer version", offsetof(BlobHeader, format_version), 4, 6, false, StatusCode::kUnsupportedVersion, "format_version"},
         {"version 0", offsetof(BlobHeader, format_version), 4, 0, false, StatusCode::kBelowMinimum, "format_version"},
         {"header size", offsetof(BlobHeader, header_size), 4, 704, false, StatusCode::kSizeMismatch, "header_size"},
         {"total size too big", offsetof(BlobHeader, total_size), 8, -1, false, StatusCode::kTruncated, "total_size"},
@@ -202,7 +202,7 @@ TEST_SUITE("firmware.blob") {
     CHECK(message(open(blob)) == "n = " + std::to_string(kMaxN + 1) + " is above the limit " + std::to_string(kMaxN));
     blob = good_blob();
     put<uint32_t>(blob, offsetof(BlobHeader, format_version), 7);
-    CHECK(message(open(blob)) == "format_version = 7 is newer than the newest supported 6");
+    CHECK(message(open(blob)) == "format_version = 7 is newer than the newest supported 5");
     blob = good_blob();
     blob.resize(blob.size() - 64);
     CHECK(message(open(blob)) == "total_size: truncated, " + std::to_string(blob.size()) +
@@ -785,10 +785,6 @@ TEST_SUITE("firmware.blob.format4") {
         {"foot height without crops that follow the feet", offsetof(BlobRoot, foot_height_m), 0.1f,
          StatusCode::kNonzeroReserved, "root.foot_height_m (unused)"},
         {"foot height not finite", offsetof(BlobRoot, foot_height_m) + 4, NAN, StatusCode::kNotFinite, "root.foot_height_m"},
-        {"turn range past a quarter turn", offsetof(BlobRoot, turn_half_rad), 2.0f, StatusCode::kBadValue,
-         "root.turn_half_rad (mrad)"},
-        {"turn range negative", offsetof(BlobRoot, turn_half_rad), -0.1f, StatusCode::kBadValue, "root.turn_half_rad (mrad)"},
-        {"turn range not finite", offsetof(BlobRoot, turn_half_rad), NAN, StatusCode::kBadValue, "root.turn_half_rad (mrad)"},
     };
     for (const auto& c : cases) {
       CAPTURE(c.what);
@@ -804,15 +800,6 @@ TEST_SUITE("firmware.blob.format4") {
     reseal_blob(blob);
     Status st = open(blob);
     CHECK(message(st) == "root.yaw_feature_count = 10 is invalid (expected 7)");
-    blob = root_blob();  // version 5: the turn range's bytes were reserved
-    put<float>(blob, root_at(blob, offsetof(BlobRoot, turn_half_rad)), 0.3f);
-    reseal_blob(blob);
-    CHECK(open(blob).ok());
-    put<uint32_t>(blob, offsetof(BlobHeader, format_version), 5);
-    reseal_blob(blob);
-    st = open(blob);
-    CHECK(st.code == StatusCode::kNonzeroReserved);
-    CHECK(std::string(st.field) == "root.reserved");
     blob = root_blob();
     put<uint8_t>(blob, root_at(blob, offsetof(BlobRoot, reserved) + 3), 1);
     reseal_blob(blob);
@@ -839,7 +826,7 @@ TEST_SUITE("firmware.blob.format5") {
     const std::vector<uint8_t> blob = write_blob(c);
     BlobView view;
     REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
-    CHECK(view.header->format_version == kBlobFormatVersion);
+    CHECK(view.header->format_version == 5);
     for (int32_t i = 0; i < kBlobBodyShapeFactors; ++i) CHECK(view.metadata->body_shape[i] == shape[i]);
     BlobView plain;
     REQUIRE(open_blob(good_blob().data(), good_blob().size(), plain).ok());

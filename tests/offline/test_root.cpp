@@ -185,13 +185,12 @@ TEST_SUITE("offline.root") {
     CHECK(std::string(st.field) == "root z (mm from the centre)");
   }
 
-  TEST_CASE("a model trained on the centre spot takes a turned actor's turn out of the pose") {
-    // Given a centre-spot model that accepts turns of up to 15 degrees (and the 5 degree margin)
-    BlobRoot band = root_band(body(), sim::PlacementSpec{});
-    band.turn_half_rad = static_cast<float>(15.0 / kDegPerRad);
+  TEST_CASE("a model trained on the centre spot measures a turn: it takes it out of the pose within the margin, refuses it beyond") {
+    // Given a centre-spot model whose root was fitted on its own turned renders
+    const BlobRoot band = root_band(body(), sim::PlacementSpec{});
     TrainingSet train = placed_set("left-arm:1500:1", "none", band);
     const sim::PoseSet unplaced = sim::make_pose_set("left-arm:1500:1", body());
-    const BlobRoot root = fit_root(render_root_set(rig(), body(), unplaced, band, 2), band);
+    const BlobRoot root = fit_root(render_root_set(rig(), body(), root_set_poses(unplaced), band, 2), band);
     const auto model = image_knn_model(train, root);
     const BlobView& blob = model->blob;
     Estimator* estimator = model->estimator.get();
@@ -211,9 +210,9 @@ TEST_SUITE("offline.root") {
       return std::acos(std::clamp(dot, -1.0, 1.0)) * kDegPerRad;
     };
 
-    // When actors turned by 12 degrees are estimated from their frames
+    // When actors turned by 4 degrees (inside the 5 degree margin) are estimated from their frames
     sim::PoseSet set = sim::make_pose_set("left-arm:24:13", body());
-    sim::apply_placement(sim::parse_placement("yaw=12"), body(), set);
+    sim::apply_placement(sim::parse_placement("yaw=4"), body(), set);
     const TrainingSet offline = render_training_set(rig(), body(), set, 1, false, nullptr, NoiseTarget::kSilhouetteBox,
                                                     blob_preprocessing(blob.model));
     sim::Renderer renderer(rig(), body().triangles, static_cast<uint32_t>(body().vertex_count()));
@@ -222,7 +221,7 @@ TEST_SUITE("offline.root") {
     for (int32_t q = 0; q < offline.n; ++q) {
       CAPTURE(q);
       REQUIRE(estimate_rendered(*estimator, renderer, set.poses[static_cast<size_t>(q)], static_cast<uint64_t>(q), e).ok());
-      yaw_error_max = std::max(yaw_error_max, std::abs(e.root_yaw_rad * kDegPerRad - 12.0));
+      yaw_error_max = std::max(yaw_error_max, std::abs(e.root_yaw_rad * kDegPerRad - 4.0));
       // The same tiles through the packed path keep the pose in the images' frame
       const uint64_t* packed = offline.images.data() + static_cast<size_t>(q) * offline.words_per_image;
       REQUIRE(estimator->estimate_from_packed(packed, offline.words_per_image, EstimateMethod::kImageKnn, -1, found).ok());
@@ -238,23 +237,15 @@ TEST_SUITE("offline.root") {
     // Then the root sees the turn and the arm's error drops by much of it
     MESSAGE("yaw error max " << yaw_error_max << " deg; arm direction error " << found_sum / offline.n
                              << " deg in the images' frame, " << turned_sum / offline.n << " deg with the turn taken out");
-    CHECK(yaw_error_max < 1.0);
-    CHECK(turned_sum / offline.n < found_sum / offline.n - 4.0);
+    CHECK(yaw_error_max < 0.5);
+    CHECK(turned_sum / offline.n < found_sum / offline.n - 1.5);
 
-    // And a turn beyond the fitted range is refused, not estimated
+    // And a turn beyond the margin is refused, not estimated
     sim::PoseSet far = sim::make_pose_set("left-arm:1:13", body());
-    sim::apply_placement(sim::parse_placement("yaw=24"), body(), far);
+    sim::apply_placement(sim::parse_placement("yaw=12"), body(), far);
     const Status st = estimate_rendered(*estimator, renderer, far.poses[0], 100, e);
     CHECK(st.code == StatusCode::kOutsideTrainedArea);
     CHECK(std::string(st.field) == "root yaw (0.1 deg)");
-
-    // And a model that accepts no turn still measures one, and refuses the 12 degrees
-    const BlobRoot no_turn_band = root_band(body(), sim::PlacementSpec{});
-    const BlobRoot no_turn = fit_root(render_root_set(rig(), body(), unplaced, no_turn_band, 2), no_turn_band);
-    RootEstimate measured;
-    CHECK(estimate_root(offline.root_measurements[0], no_turn, measured).code == StatusCode::kOutsideTrainedArea);
-    REQUIRE(estimate_root(train.root_measurements[0], no_turn, measured).ok());
-    CHECK(std::abs(measured.yaw_rad) * kDegPerRad < 0.5);
   }
 }
 

@@ -37,10 +37,7 @@
 // training_embedding and eigenvalues are empty), which serves the image methods only. Version 4
 // added the root section (empty in a blob trained without it). Version 5 added BlobMetadata's
 // body_shape and mask_cleanup (the preprocessing's mask clean-up, preprocess.h), and crops that
-// also follow the feet's row (BlobRoot::crops_follow_root 2, BlobRoot::foot_height_m). Version 6
-// added BlobRoot::turn_half_rad (how far the actor may turn beyond the images' yaw) and turned
-// training poses: the joints that turn with the root are stored in the rig's frame about +Y
-// (ModelView::poses_turned), so the estimator takes the estimated turn out of the pose.
+// also follow the feet's row (BlobRoot::crops_follow_root 2, BlobRoot::foot_height_m).
 #pragma once
 
 #include <cstddef>
@@ -53,7 +50,7 @@
 namespace mocap {
 
 inline constexpr char kBlobMagic[8] = {'L', 'L', 'E', 'M', 'O', 'C', 'A', 'P'};
-inline constexpr uint32_t kBlobFormatVersion = 6;
+inline constexpr uint32_t kBlobFormatVersion = 5;
 inline constexpr size_t kBlobAlignment = 64;
 inline constexpr int32_t kBlobMaxSections = 16;
 inline constexpr int32_t kBlobMaxSkeletonJoints = 256;  ///< the skeleton is read in place: no memory cost
@@ -93,7 +90,7 @@ inline constexpr int32_t kBlobSectionCount = 10;  ///< sections of the current f
 constexpr int32_t blob_section_count(uint32_t format_version) {
   return format_version == 1                          ? 8
          : format_version == 2 || format_version == 3 ? 9
-         : format_version >= 4 && format_version <= 6 ? 10
+         : format_version == 4 || format_version == 5 ? 10
                                                       : 0;
 }
 /// "packed_images" etc.; "unknown" for an id outside 1..10.
@@ -233,12 +230,7 @@ struct BlobRoot {
   /// projects onto the feet's lowest row on the training's centre spot (about the floor); unused
   /// entries zero.
   float foot_height_m[kBlobRootMaxCameras];
-  /// Version 6: how much further than yaw_half_rad (before the margin) an actor may turn and still
-  /// be estimated, >= 0. The estimated turn is taken out of the pose (Estimator, ModelView's
-  /// poses_turned): the limbs' silhouettes show their direction in the rig, which the body's frame
-  /// turns back.
-  float turn_half_rad;
-  uint8_t reserved[32];          ///< zero
+  uint8_t reserved[36];          ///< zero
 };
 static_assert(sizeof(BlobRoot) == 192, "root record is 192 bytes on disk");
 
@@ -274,10 +266,6 @@ struct ModelView {
   const BlobCamera* cameras = nullptr;
   /// MaskCleanup run on every mask before the root and the tiles (BlobMetadata::mask_cleanup).
   uint32_t mask_cleanup = 0;
-  /// The training poses of the joints that turn with the root are in the rig's frame: turned about
-  /// +Y by their sample's yaw (format 6), so the estimator takes the whole estimated yaw out. False:
-  /// they are in the actor's frame, and only the turn beyond BlobRoot::yaw_half_rad is.
-  bool poses_turned = false;
 };
 
 /// Checks a ModelView's dimensions against each other and the compiled capacities (not the data).

@@ -210,10 +210,11 @@ class Estimator {
                                             EstimateMethod method, int32_t exclude_index,
                                             Estimate& out, const float* previous_pose = nullptr);
 
-  /// Takes the actor's turn beyond the images' yaw (root.yaw_rad past ±BlobRoot::yaw_half_rad) out
-  /// of `pose` (pose_dim floats, projected), as estimate() does: the joints whose ancestors are
-  /// all inactive turn back by it about +Y, the others keep their rotation. A model without a
-  /// root or a skeleton (init from a ModelView) leaves the pose as it is.
+  /// Takes the actor's turn beyond the images' yaw (root.yaw_rad past ±BlobRoot::yaw_half_rad, at
+  /// most the margin in an accepted estimate) out of `pose` (pose_dim floats, projected), as
+  /// estimate() does: the joints whose ancestors are all inactive turn back by it about +Y, the
+  /// others keep their rotation. A model without a root or a skeleton (init from a ModelView)
+  /// leaves the pose as it is.
   void take_out_turn(const RootEstimate& root, float* pose) const;
 
   /// Forgets the track: the filter's and the continuity prior's previous pose.

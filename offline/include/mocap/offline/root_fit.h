@@ -25,21 +25,19 @@ BlobRoot root_band(const sim::Body& body, const sim::PlacementSpec& placement);
 /// sim::Error naming the sample when a training sample's measurement failed.
 BlobRoot fit_root(const TrainingSet& set, const BlobRoot& band);
 
-/// The root regression's own renders: root_set_size(n) poses spread evenly over `poses` (n of
-/// them, unplaced), each moved at random over the area the estimate accepts (`band`'s trained area
-/// and margin) and turned at random within ±(what it accepts + kRootSetYawHeadroomDeg), so that a
-/// turn past the accepted one is measured as such and refused. Measured as the device measures
-/// them (`band`'s shin band, the rig's cameras); only their root measurements and truths are meant
-/// to be used (their tiles are the silhouette's box).
-inline constexpr double kRootSetYawHeadroomDeg = 10.0;
+/// The poses of the root regression's own renders: root_set_size(n) of the n `poses`, spread evenly.
 constexpr int32_t root_set_size(int32_t n) { return n < 200 ? 200 : n > 800 ? 800 : n; }
+sim::PoseSet root_set_poses(const sim::PoseSet& poses);
+
+/// The root regression's own renders: `poses` (unplaced; root_set_poses) each moved at random over
+/// the area the estimate accepts (`band`'s trained area and margin) and turned at random within
+/// ±(the trained yaw and margin + kRootSetYawHeadroomDeg), so that a model trained without turns
+/// still measures one, and refuses it past the margin. Measured as the device measures them
+/// (`band`'s shin band, the rig's cameras); only their root measurements and truths are meant to
+/// be used (their tiles are the silhouette's box).
+inline constexpr double kRootSetYawHeadroomDeg = 10.0;
 TrainingSet render_root_set(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& poses, const BlobRoot& band,
                             int32_t threads);
-
-/// Turns each training pose's joints that turn with the root (every ancestor inactive) by that
-/// sample's facing yaw about +Y (set.root_truth), into the rig's frame in which the blob keeps them
-/// (ModelView::poses_turned), and recomputes the pose features. A set without turns is unchanged.
-void turn_poses_with_root(TrainingSet& set, const sim::Body& body);
 
 /// Makes `root`'s crops follow the root and the feet (crops_follow_root 2): the crop anchor is where
 /// measure_root puts the legs of `centre_pose` (on the centre spot, facing +Z) rendered in `rig`,

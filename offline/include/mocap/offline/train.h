@@ -30,9 +30,6 @@ struct ProtocolDefaults {
   std::string mask_cleanup = "none"; ///< the preprocessing's mask clean-up (mask_cleanup_name, preprocess.h)
   std::string train_noise;           ///< segmentation noise of the augmented samples (training_noise); "" = none
   double train_noise_fraction = 0.5; ///< the share of the training samples that get it
-  /// The actor's turn (degrees, beyond the training placements' yaw) that the root's regression
-  /// is fitted over and the estimator takes out of the pose (BlobRoot::turn_half_rad); 0 = none.
-  double turn_range_deg = 0;
 };
 
 /// "A" or "B"; throws mocap::sim::Error naming the protocol otherwise.
@@ -49,7 +46,7 @@ struct TrainOptions {
   std::optional<std::string> poses;       ///< with frames_dir: the frames' poses (else their headers)
   std::optional<std::string> rig_path;    ///< not with frames_dir (the cameras come from the files)
   std::optional<std::string> crop, parts, mu, mask_cleanup, train_noise;
-  std::optional<double> train_noise_fraction, turn_range_deg;
+  std::optional<double> train_noise_fraction;
   std::optional<int32_t> k, k_pose, dim, k_out;
   std::optional<bool> manifold;
   std::string placement;                  ///< sim::parse_placement spec of the training poses ("" = the centre spot)
