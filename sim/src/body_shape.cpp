@@ -100,7 +100,8 @@ std::string BodyShape::text() const {
 
 BodyShape parse_body_shape(const std::string& spec_or_path) {
   if (spec_or_path.empty()) return {};
-  if (spec_or_path.find('=') == std::string::npos) return parse_json_file(spec_or_path);
+  const bool json_name = spec_or_path.size() > 5 && spec_or_path.compare(spec_or_path.size() - 5, 5, ".json") == 0;
+  if (json_name || spec_or_path.find('=') == std::string::npos) return parse_json_file(spec_or_path);
   BodyShape shape;
   for (const KeyNumber& item : parse_key_numbers(spec_or_path, "body shape")) {
     set_factor(shape, "body shape '" + spec_or_path + "'", item.key, item.number, item.value);

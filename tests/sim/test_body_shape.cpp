@@ -152,6 +152,9 @@ TEST_SUITE("body shape") {
     const std::string written = (std::filesystem::temp_directory_path() / "mocap_body_shape_written.json").string();
     write_body_shape_json(written, spec);
     CHECK(parse_body_shape(written).text() == spec.text());
+    // A file's name may hold '=' (say, a study's shape_erode=1.json): ".json" makes it a path
+    const std::string with_equals = write_temp("mocap_body_shape_girth=1.1.json", R"({"height": 1.04, "arms": 0.97, "girth": 1.1})");
+    CHECK(parse_body_shape(with_equals).text() == spec.text());
     CHECK(parse_body_shape("").is_default());
   }
 

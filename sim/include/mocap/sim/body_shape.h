@@ -39,7 +39,7 @@ struct BodyShape {
 
 /// Parses "height=1.04,arms=0.97,..." (any subset; the others 1), "" (the shipped body), or the
 /// path of a JSON file holding one object with those keys as numbers (missing keys are 1): a text
-/// without '=' is a path. Throws Error naming the file or spec
+/// ending in ".json" or without '=' is a path. Throws Error naming the file or spec
 /// and the key or value: unknown key, not a number, a value outside [0.7, 1.4], malformed JSON.
 BodyShape parse_body_shape(const std::string& spec_or_path);
 
