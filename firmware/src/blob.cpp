@@ -249,6 +249,11 @@ Status check_content(const uint8_t* data, const BlobHeader& h, const uint64_t* o
         return make_status(StatusCode::kNonzeroReserved, "metadata.reserved",
                            static_cast<int64_t>(offsets[8] + offsetof(BlobMetadata, body_shape) + i));
   }
+  if (h.format_version < 6 && meta->outline_px != 0)
+    return make_status(StatusCode::kNonzeroReserved, "metadata.reserved",
+                       static_cast<int64_t>(offsets[8] + offsetof(BlobMetadata, outline_px)));
+  if (meta->outline_px < -kBlobMaxOutlinePx || meta->outline_px > kBlobMaxOutlinePx)
+    return make_status(StatusCode::kBadValue, "metadata.outline_px", meta->outline_px, kBlobMaxOutlinePx);
   if (!known_mask_cleanup(meta->mask_cleanup))
     return make_status(StatusCode::kBadValue, "metadata.mask_cleanup", meta->mask_cleanup,
                        static_cast<int64_t>(MaskCleanup::kDenseBox));

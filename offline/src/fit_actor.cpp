@@ -10,6 +10,7 @@
 
 #include "mocap/offline/silhouette_agreement.h"
 #include "mocap/sim/error.h"
+#include "mocap/sim/noise.h"
 #include "mocap/sim/placement.h"
 #include "mocap/sim/pose_set.h"
 #include "mocap/sim/renderer.h"
@@ -56,6 +57,14 @@ std::vector<Eigen::Vector3f> posed_vertices(const sim::Body& body, const Point& 
 // The captured masks of some frames at 1/scale, as one vote map per camera: how many of the
 // frames show the person at each pixel. Against a render, the XOR and union summed over the frames
 // are then one pass over the image, however many frames there are.
+// Frames as the levels read them: per frame, per camera, a mask.
+using Frames = std::vector<const std::vector<std::vector<uint8_t>>*>;
+
+// The segmenter's outline offsets tried (pixels either way) and the IoU an offset must gain over
+// the unmorphed fit: above the sway's noise between refits, below a pixel's worth on the arms.
+constexpr int32_t kMaxOutlinePx = 2;
+constexpr double kOutlineGain = 0.002;
+
 struct Level {
   int32_t scale = 1;
   int32_t frames = 0;
@@ -64,7 +73,7 @@ struct Level {
   std::vector<int64_t> votes_total;          // [camera]: sum of its votes
 };
 
-Level make_level(const sim::Rig& rig, const std::vector<const std::vector<std::vector<uint8_t>>*>& frames,
+Level make_level(const sim::Rig& rig, const Frames& frames,
                  const std::vector<int32_t>& chosen, int32_t scale) {
   Level level;
   level.scale = scale;
@@ -153,8 +162,8 @@ Agreement total(const std::vector<Agreement>& cameras) {
 }
 
 // The frames in which every camera sees the person; throws naming the source if there is none.
-std::vector<const std::vector<std::vector<uint8_t>>*> usable_frames(const CapturedFrames& frames) {
-  std::vector<const std::vector<std::vector<uint8_t>>*> usable;
+Frames usable_frames(const CapturedFrames& frames) {
+  Frames usable;
   for (const auto& row : frames.masks) {
     const bool everywhere = std::all_of(row.begin(), row.end(), [](const std::vector<uint8_t>& mask) {
       return std::any_of(mask.begin(), mask.end(), [](uint8_t v) { return v != 0; });
@@ -214,11 +223,12 @@ ActorFit fit_actor(const sim::Rig& rig, const sim::Body& body, const CapturedFra
   // (a factor far from 1 can sit behind a local minimum of the pixel counts, and the scan on the
   // coarsest images can as well land in the wrong valley); the one that agrees best at full
   // resolution wins.
-  const auto search = [&](bool scan) {
-    Point x = kStart;
-    for (size_t l = 0; l < std::size(plans); ++l) {
+  // `frames` are the captured masks the levels are cut from; from `start`, levels first_level on.
+  const auto search = [&](const Point& start, bool scan, size_t first_level, const Frames& frames) {
+    Point x = start;
+    for (size_t l = first_level; l < std::size(plans); ++l) {
       const LevelPlan& plan = plans[l];
-      const Level level = make_level(rig, usable, spread(n, plan.frames), plan.scale);
+      const Level level = make_level(rig, frames, spread(n, plan.frames), plan.scale);
       scorer.set_level(&level);
       const auto level_t0 = std::chrono::steady_clock::now();
       const int32_t evaluations0 = scorer.evaluations();
@@ -318,10 +328,59 @@ ActorFit fit_actor(const sim::Rig& rig, const sim::Body& body, const CapturedFra
     }
     return x;
   };
-  Point x = search(false);
-  const Point scanned = search(true);
+  Point x = search(kStart, false, 0, usable);
+  const Point scanned = search(kStart, true, 0, usable);
   if (total(full_agreement(scanned)).xor_px < total(full_agreement(x)).xor_px) x = scanned;
-  const std::vector<Agreement> after = full_agreement(x);
+  std::vector<Agreement> after = full_agreement(x);
+  // The segmenter's outline: a strict or loose one puts every edge a pixel or two in or out, which
+  // the girth alone cannot explain (a pixel is a larger share of an arm than of the torso). Each
+  // offset's captured masks are grown or shrunk back by it and the body re-fitted at full
+  // resolution from the fit above; an offset is taken when it agrees better by kOutlineGain.
+  const Point unmorphed = x;
+  double best_iou = total(after).iou();
+  std::vector<std::vector<std::vector<uint8_t>>> best_morphed;
+  for (int32_t offset = -kMaxOutlinePx; offset <= kMaxOutlinePx; ++offset) {
+    if (offset == 0) continue;
+    std::vector<std::vector<std::vector<uint8_t>>> morphed;
+    for (const auto* row : usable) {
+      morphed.push_back(*row);
+      for (size_t c = 0; c < morphed.back().size(); ++c) {
+        std::vector<uint8_t>& mask = morphed.back()[c];
+        if (offset < 0) sim::dilate(mask, rig.cameras[c].width_px, rig.cameras[c].height_px, -offset);
+        else sim::erode(mask, rig.cameras[c].width_px, rig.cameras[c].height_px, offset);
+      }
+    }
+    Frames frames_back;
+    for (const auto& row : morphed) frames_back.push_back(&row);
+    const Point candidate = search(unmorphed, false, std::size(plans) - 1, frames_back);
+    const Level level = make_level(rig, frames_back, spread(n, 0), 1);
+    scorer.set_level(&level);
+    const std::vector<Agreement> agreement = scorer.score({candidate})[0];
+    const double iou = total(agreement).iou();
+    if (options.progress) std::fprintf(stderr, "fit: outline %+d px: IoU %.4f\n", offset, iou);
+    if (iou > best_iou + kOutlineGain) {
+      best_iou = iou;
+      x = candidate;
+      after = agreement;
+      fit.outline_px = offset;
+      best_morphed = std::move(morphed);
+    }
+  }
+  if (fit.outline_px != 0) {
+    // The girth took up part of the outline in the first fit: the whole fit again on the masks
+    // with the outline taken back.
+    Frames frames_back;
+    for (const auto& row : best_morphed) frames_back.push_back(&row);
+    const Level level = make_level(rig, frames_back, spread(n, 0), 1);
+    const auto agreement_back = [&](const Point& p) {
+      scorer.set_level(&level);
+      return scorer.score({p})[0];
+    };
+    for (const Point& start : {search(kStart, false, 0, frames_back), search(kStart, true, 0, frames_back)}) {
+      const std::vector<Agreement> a = agreement_back(start);
+      if (total(a).xor_px < total(after).xor_px) x = start, after = a;
+    }
+  }
   fit.shape = shape_of(x);
   fit.x_m = x[5], fit.z_m = x[6], fit.yaw_deg = x[7];
   fit.iou_after = total(after).iou();

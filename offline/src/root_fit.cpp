@@ -100,7 +100,7 @@ sim::PoseSet root_set_poses(const sim::PoseSet& poses) {
 }
 
 TrainingSet render_root_set(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& poses, const BlobRoot& band,
-                            int32_t threads) {
+                            int32_t threads, const sim::NoiseSpec* masks) {
   sim::PoseSet set = poses;
   sim::PlacementSpec spread;
   spread.kind = sim::PlacementSpec::Kind::kRandom;
@@ -115,7 +115,7 @@ TrainingSet render_root_set(const sim::Rig& rig, const sim::Body& body, const si
   options.root->crops_follow_root = 0;  // measured only: the tiles are not used
   for (float& h : options.root->foot_height_m) h = 0;
   options.root_cameras = blob_cameras(rig.cameras);
-  return render_training_set(rig, body, set, threads, false, nullptr, NoiseTarget::kSilhouetteBox, options);
+  return render_training_set(rig, body, set, threads, false, masks, NoiseTarget::kSilhouetteBox, options);
 }
 
 void set_crops_follow_root(BlobRoot& root, const sim::Rig& rig, const sim::Body& body, const sim::Pose& centre_pose,

@@ -21,6 +21,7 @@
 #include "mocap/pose.h"
 #include "mocap/preprocess.h"
 #include "mocap/sim/error.h"
+#include "mocap/sim/noise.h"
 
 namespace mocap::offline {
 
@@ -104,6 +105,12 @@ ResolvedOptions resolve(const TrainOptions& o) {
   if (frames && !r.train_noise.empty())
     throw sim::Error("--train-noise " + r.train_noise + " with --frames " + o.frames_dir + ": the noise goes on masks rendered here");
   if (!r.train_noise.empty()) (void)training_noise(sim::parse_noise_spec(r.train_noise), r.train_noise_fraction, 1);
+  if (o.outline_px < -3 || o.outline_px > 3)
+    throw sim::Error("--outline-px " + std::to_string(o.outline_px) + ": expected -3..3 pixels");
+  if (o.outline_px != 0 && frames)
+    throw sim::Error("--outline-px with --frames " + o.frames_dir + ": the frames' masks are the rig's already");
+  if (o.outline_px != 0 && !r.train_noise.empty())
+    throw sim::Error("--outline-px with --train-noise " + r.train_noise + ": one segmenter per model");
   if (r.crop != "silhouette" && r.crop != "upper-body")
     throw sim::Error("--crop " + r.crop + ": expected silhouette or upper-body");
   if (r.parts != "none" && r.parts != "sides") throw sim::Error("--parts " + r.parts + ": expected none or sides");
@@ -187,6 +194,13 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
                                                  static_cast<int32_t>(pose_set.poses.size()));
     std::fprintf(log, "  training noise: %s on %.0f %% of the samples\n", r.train_noise.c_str(), 100 * r.train_noise_fraction);
   }
+  if (o.outline_px != 0) {
+    // Every mask as the rig's segmenter gives it (the root's own renders too, below).
+    sim::NoiseSpec outline;
+    (o.outline_px < 0 ? outline.erode_px : outline.dilate_px) = std::abs(o.outline_px);
+    render_options.sample_noise.assign(pose_set.poses.size(), outline);
+    std::fprintf(log, "  outline: every mask %s by %d px\n", o.outline_px < 0 ? "eroded" : "dilated", std::abs(o.outline_px));
+  }
   render_options.root = root_band(body, r.placement);
   render_options.root_cameras = blob_cameras(rig.cameras);
   if (follow) {
@@ -200,7 +214,8 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
   }
   set = render_training_set(rig, body, pose_set, o.threads, o.progress, nullptr, NoiseTarget::kSilhouetteBox, render_options);
   std::fprintf(log, "  render + preprocess: %.2f s (%.2f ms per pose)\n", set.render_s, 1e3 * set.render_s / set.n);
-  root_set = render_root_set(rig, body, root_poses, *render_options.root, o.threads);
+  root_set = render_root_set(rig, body, root_poses, *render_options.root, o.threads,
+                             render_options.sample_noise.empty() || !r.train_noise.empty() ? nullptr : &render_options.sample_noise[0]);
   std::fprintf(log, "  the root's own renders: %d over the accepted area and turn (%.2f s)\n", root_set->n,
                root_set->render_s);
   if (!set.parts.empty()) {
@@ -395,6 +410,7 @@ void train_model(const TrainOptions& options, std::FILE* log) {
   BlobContents contents = make_blob_contents(set, rig, body, trained.get(), r.k, k_out, options.reg, options.protocol,
                                              options.seed, kToolVersion);
   set_blob_body_shape(contents.metadata, body_shape);
+  contents.metadata.outline_px = options.outline_px;
   // Without validation: part-knn when there are parts, else out-of-sample (image-knn without a manifold).
   EstimateMethod default_method = !set.parts.empty() ? EstimateMethod::kPartKnn
                                   : trained           ? EstimateMethod::kOutOfSample

@@ -58,6 +58,11 @@ int main(int argc, char** argv) {
                 fit.shape.height, fit.shape.arms, fit.shape.legs, fit.shape.shoulders, fit.shape.girth,
                 sim::body_stature_m(sim::shape_body(body, fit.shape)));
     std::printf("  placement: x=%.3f,z=%.3f,yaw=%.1f\n", fit.x_m, fit.z_m, fit.yaw_deg);
+    std::printf("  outline: %+d px (%s); train with --body-shape %s --outline-px %d\n", fit.outline_px,
+                fit.outline_px < 0   ? "the masks lie inside the body's outline"
+                : fit.outline_px > 0 ? "the masks reach past the body's outline"
+                                     : "the masks follow the body's outline",
+                out_path.c_str(), fit.outline_px);
     std::printf("  IoU %.4f -> %.4f:", fit.iou_before, fit.iou_after);
     for (size_t c = 0; c < fit.camera_iou.size(); ++c) std::printf(" %s %.4f", rig.cameras[c].name.c_str(), fit.camera_iou[c]);
     std::printf("\n");

@@ -84,6 +84,9 @@ int main(int argc, char** argv) {
   app.add_option("--placement", o.placement, "where the training actor stands and faces: x=0.2,z=-0.1,yaw=15 (every "
                                              "pose) or area=1,yaw=30,seed=3 (per pose, uniform in +-area/2 m and +-yaw "
                                              "deg around the centre spot); default none (the centre, facing +Z)");
+  app.add_option("--outline-px", o.outline_px, "the rig's segmenter outline, as mocap-fit-actor reports it: every "
+                                               "training mask eroded (< 0) or dilated (> 0) by that many pixels, -3..3")
+      ->capture_default_str();
   app.add_option("--seed", o.seed, "seed of the validation split")->capture_default_str();
   app.add_option("--threads", o.threads, "threads (0 = all cores)")->capture_default_str();
   app.add_option("--out", o.out_path, "model blob to write")->required();

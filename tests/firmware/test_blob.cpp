@@ -127,7 +127,7 @@ TEST_SUITE("firmware.blob") {
     const size_t n_at = offsetof(BlobHeader, n);
     const HeaderCorruption cases[] = {
         {"magic", 0, 1, 'X', false, StatusCode::kBadMagic, "magic"},
-        {"newer version", offsetof(BlobHeader, format_version), 4, 6, false, StatusCode::kUnsupportedVersion, "format_version"},
+        {"newer version", offsetof(BlobHeader, format_version), 4, 7, false, StatusCode::kUnsupportedVersion, "format_version"},
         {"version 0", offsetof(BlobHeader, format_version), 4, 0, false, StatusCode::kBelowMinimum, "format_version"},
         {"header size", offsetof(BlobHeader, header_size), 4, 704, false, StatusCode::kSizeMismatch, "header_size"},
         {"total size too big", offsetof(BlobHeader, total_size), 8, -1, false, StatusCode::kTruncated, "total_size"},
@@ -202,7 +202,7 @@ TEST_SUITE("firmware.blob") {
     CHECK(message(open(blob)) == "n = " + std::to_string(kMaxN + 1) + " is above the limit " + std::to_string(kMaxN));
     blob = good_blob();
     put<uint32_t>(blob, offsetof(BlobHeader, format_version), 7);
-    CHECK(message(open(blob)) == "format_version = 7 is newer than the newest supported 5");
+    CHECK(message(open(blob)) == "format_version = 7 is newer than the newest supported 6");
     blob = good_blob();
     blob.resize(blob.size() - 64);
     CHECK(message(open(blob)) == "total_size: truncated, " + std::to_string(blob.size()) +
@@ -818,6 +818,28 @@ size_t body_shape_at(const std::vector<uint8_t>& blob, int32_t factor) {
 
 }  // namespace
 
+TEST_SUITE("firmware.blob.format6") {
+  TEST_CASE("a version-6 blob records the segmenter outline it was trained for; out of range or in a version-5 blob it is refused") {
+    BlobContents c = test::two_bar_model(30, 0.1, 1.5, 9);
+    c.metadata.outline_px = -1;
+    std::vector<uint8_t> blob = write_blob(c);
+    BlobView view;
+    REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
+    CHECK(view.metadata->outline_px == -1);
+    const size_t at = section_of(blob, BlobSectionId::kMetadata).offset + offsetof(BlobMetadata, outline_px);
+    put<int32_t>(blob, at, 4);
+    reseal_blob(blob);
+    Status st = open(blob);
+    CHECK(message(st) == "metadata.outline_px = 4 is invalid (expected 3)");
+    put<int32_t>(blob, at, -1);
+    put<uint32_t>(blob, offsetof(BlobHeader, format_version), 5);  // version 5: those bytes were reserved
+    reseal_blob(blob);
+    st = open(blob);
+    CHECK(st.code == StatusCode::kNonzeroReserved);
+    CHECK(std::string(st.field) == "metadata.reserved");
+  }
+}
+
 TEST_SUITE("firmware.blob.format5") {
   TEST_CASE("a version-5 blob records the body shape it was trained for, and zeros are the shipped body") {
     BlobContents c = test::two_bar_model(30, 0.1, 1.5, 9);
@@ -826,7 +848,7 @@ TEST_SUITE("firmware.blob.format5") {
     const std::vector<uint8_t> blob = write_blob(c);
     BlobView view;
     REQUIRE(open_blob(blob.data(), blob.size(), view).ok());
-    CHECK(view.header->format_version == 5);
+    CHECK(view.header->format_version == kBlobFormatVersion);
     for (int32_t i = 0; i < kBlobBodyShapeFactors; ++i) CHECK(view.metadata->body_shape[i] == shape[i]);
     BlobView plain;
     REQUIRE(open_blob(good_blob().data(), good_blob().size(), plain).ok());

@@ -233,7 +233,7 @@ TEST_SUITE("runtime mocapd binary") {
                              "pose_encoding: rot6d", "protocol: synthetic-bar",
                              "joints: 1 active of 2: bar", "cameras: cam_0 200x160, cam_1 200x160",
                              "default_method: oos", "parts: none", "manifold: aligned",
-                             "body_shape: height=1 arms=1 legs=1 shoulders=1 girth=1", "mask_cleanup: none", "root: none"})
+                             "body_shape: height=1 arms=1 legs=1 shoulders=1 girth=1", "mask_cleanup: none", "outline_px: +0", "root: none"})
       CHECK_MESSAGE(r.out.find(std::string(line) + "\n") != std::string::npos, line);
     CHECK(r.out.find("sections: packed_images ") != std::string::npos);
     CHECK(r.out.find("total_size: " + std::to_string(model.bytes.size()) + " bytes") != std::string::npos);

@@ -12,6 +12,7 @@
 #include "mocap/offline/fit_actor.h"
 #include "mocap/offline/silhouette_agreement.h"
 #include "mocap/sim/body_shape.h"
+#include "mocap/sim/noise.h"
 #include "mocap/sim/placement.h"
 #include "mocap/sim/pose_set.h"
 
@@ -57,6 +58,32 @@ TEST_SUITE("fit_actor") {
     CHECK(std::abs(fit.yaw_deg - 5) < 1);
     CHECK(fit.iou_after > fit.iou_before);
     CHECK(fit.iou_after > 0.9);
+    CHECK(fit.outline_px == 0);
+  }
+
+  TEST_CASE("the fit finds a strict segmenter's outline, and the body under it") {
+    // Given frames of a shaped actor whose masks a segmenter gives a pixel inside the outline
+    const sim::Rig rig = small_ring();
+    const sim::Body body = sim::load_body(sim::default_body_path());
+    const sim::BodyShape truth = sim::parse_body_shape("height=0.97,arms=1.03,girth=0.95");
+    const sim::Body shaped = sim::shape_body(body, truth);
+    const sim::PoseSet set = sim::make_pose_set("reference:8:6", shaped);
+    CapturedFrames frames = render_captured_frames(rig, shaped, set, "rendered");
+    for (auto& row : frames.masks)
+      for (size_t c = 0; c < row.size(); ++c) sim::erode(row[c], frames.width_px[c], frames.height_px[c], 1);
+    FitActorOptions options;
+    options.threads = 2;
+    options.progress = false;
+
+    // When the fit runs on them
+    const ActorFit fit = fit_actor(rig, body, frames, options);
+
+    // Then it reports the outline, and the girth is the body's rather than the outline's
+    INFO(fit.shape.text());
+    CHECK(fit.outline_px == -1);
+    CHECK(std::abs(sim::body_stature_m(sim::shape_body(body, fit.shape)) - sim::body_stature_m(shaped)) < 0.01);
+    CHECK(fit.shape.arms == doctest::Approx(truth.arms).epsilon(0.03));
+    CHECK(fit.shape.girth == doctest::Approx(truth.girth).epsilon(0.03));
   }
 
   TEST_CASE("mocap-fit-actor refuses frames without a person and frames of another rig, in one line, and writes nothing") {

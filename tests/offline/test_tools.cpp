@@ -269,7 +269,7 @@ TEST_SUITE("offline.tools") {
     fs::remove_all(dir);
   }
 
-  TEST_CASE("mocap-train refuses parts without a fixed crop, crops, parts or training noise with --frames, and unknown values, in one line") {
+  TEST_CASE("mocap-train refuses parts without a fixed crop, crops, parts, training noise or an outline with --frames, and unknown values, in one line") {
     const fs::path dir = fs::temp_directory_path() / ("mocap_parts_refused_" + std::to_string(std::random_device{}()));
     fs::create_directories(dir);
     const fs::path blob = dir / "p.blob", log = dir / "train.log";
@@ -282,6 +282,9 @@ TEST_SUITE("offline.tools") {
         {"--frames '" + dir.string() + "' --train-noise erode=1", "the noise goes on masks rendered here"},
         {"--protocol A --train-noise jitter_deg=1", "camera jitter"},
         {"--protocol A --train-noise erode=x", "'erode' needs a number"},
+        {"--protocol A --outline-px 4", "--outline-px 4: expected -3..3 pixels"},
+        {"--protocol A --outline-px -1 --train-noise erode=1", "--outline-px with --train-noise erode=1: one segmenter per model"},
+        {"--frames '" + dir.string() + "' --outline-px 1", "--outline-px with --frames"},
     };
     for (const auto& [args, message] : cases) {
       INFO(args);

@@ -8,7 +8,7 @@ const fs = require('fs');
 
 const kMagic = 'LLEMOCAP';
 const kHeaderSize = 640;
-const kMaxFormatVersion = 5;
+const kMaxFormatVersion = 6;
 const kSectionEntrySize = 32;
 const kSectionsOffset = 128;
 const kSectionRig = 5;

@@ -37,7 +37,8 @@
 // training_embedding and eigenvalues are empty), which serves the image methods only. Version 4
 // added the root section (empty in a blob trained without it). Version 5 added BlobMetadata's
 // body_shape and mask_cleanup (the preprocessing's mask clean-up, preprocess.h), and crops that
-// also follow the feet's row (BlobRoot::crops_follow_root 2, BlobRoot::foot_height_m).
+// also follow the feet's row (BlobRoot::crops_follow_root 2, BlobRoot::foot_height_m). Version 6
+// added BlobMetadata::outline_px (the segmenter outline the model was trained for).
 #pragma once
 
 #include <cstddef>
@@ -50,7 +51,7 @@
 namespace mocap {
 
 inline constexpr char kBlobMagic[8] = {'L', 'L', 'E', 'M', 'O', 'C', 'A', 'P'};
-inline constexpr uint32_t kBlobFormatVersion = 5;
+inline constexpr uint32_t kBlobFormatVersion = 6;
 inline constexpr size_t kBlobAlignment = 64;
 inline constexpr int32_t kBlobMaxSections = 16;
 inline constexpr int32_t kBlobMaxSkeletonJoints = 256;  ///< the skeleton is read in place: no memory cost
@@ -90,7 +91,7 @@ inline constexpr int32_t kBlobSectionCount = 10;  ///< sections of the current f
 constexpr int32_t blob_section_count(uint32_t format_version) {
   return format_version == 1                          ? 8
          : format_version == 2 || format_version == 3 ? 9
-         : format_version == 4 || format_version == 5 ? 10
+         : format_version >= 4 && format_version <= 6 ? 10
                                                       : 0;
 }
 /// "packed_images" etc.; "unknown" for an id outside 1..10.
@@ -166,6 +167,8 @@ static_assert(sizeof(BlobJoint) == 88, "joint record is 88 bytes on disk");
 inline constexpr int32_t kBlobBodyShapeFactors = 5;
 inline constexpr float kBlobBodyShapeMin = 0.7f;
 inline constexpr float kBlobBodyShapeMax = 1.4f;
+/// BlobMetadata::outline_px is within ±this many pixels.
+inline constexpr int32_t kBlobMaxOutlinePx = 3;
 /// Names of BlobMetadata::body_shape's factors, in order; the field names of the reader's errors.
 inline constexpr const char* kBlobBodyShapeNames[kBlobBodyShapeFactors] = {"height", "arms", "legs", "shoulders", "girth"};
 inline constexpr const char* kBlobBodyShapeFields[kBlobBodyShapeFactors] = {
@@ -187,7 +190,11 @@ struct BlobMetadata {
   /// MaskCleanup preprocessing runs on every mask before the root and the tiles (version 5; 0 =
   /// none, all an older version can say). A value this reader does not know is refused.
   uint32_t mask_cleanup;
-  uint8_t reserved[16];    ///< zero
+  /// The segmenter outline the model was trained for (version 6; mocap-train --outline-px): the
+  /// training masks eroded (< 0) or dilated (> 0) by that many pixels, -3..3; 0 = the body's own
+  /// outline, all an older version can say.
+  int32_t outline_px;
+  uint8_t reserved[12];    ///< zero
 };
 static_assert(sizeof(BlobMetadata) == 128, "metadata record is 128 bytes on disk");
 

@@ -97,6 +97,10 @@ int check_blob(const char* path, std::FILE* out, std::FILE* err) {
     std::fprintf(out, "\n");
   }
   std::fprintf(out, "mask_cleanup: %s\n", mask_cleanup_name(blob.model.mask_cleanup));
+  std::fprintf(out, "outline_px: %+" PRId32 "%s\n", blob.metadata->outline_px,
+               blob.metadata->outline_px < 0   ? " (trained for masks inside the body's outline)"
+               : blob.metadata->outline_px > 0 ? " (trained for masks past the body's outline)"
+                                               : "");
   if (const BlobRoot* root = blob.model.root; root == nullptr) {
     std::fprintf(out, "root: none\n");
   } else {

@@ -7,6 +7,8 @@
 // each frame's captured masks, so the held pose's sway averages out. The search is Nelder-Mead over
 // the 8 parameters from a quarter of the resolution to the full one, twice: from the shipped body
 // and from a scan of each parameter over its plausible span; the better at full resolution wins.
+// Then the segmenter's outline offset: the captured masks grown or shrunk back by 1 or 2 pixels,
+// the body re-fitted at full resolution for each, the best agreement kept.
 #pragma once
 
 #include <cstdint>
@@ -29,8 +31,11 @@ struct FitActorOptions {
 struct ActorFit {
   sim::BodyShape shape;
   double x_m = 0, z_m = 0, yaw_deg = 0;  ///< the placement (sim::parse_placement's keys)
+  /// The segmenter's outline against the body's, in pixels: -1 = the captured masks lie one pixel
+  /// inside it (a strict segmenter), +1 outside; -2..2. Train for it with mocap-train --outline-px.
+  int32_t outline_px = 0;
   double iou_before = 0;                 ///< the shipped body at the centre spot, full resolution, all frames used
-  double iou_after = 0;                  ///< the fitted body and placement, the same
+  double iou_after = 0;                  ///< the fitted body and placement, against the masks with the outline taken back
   std::vector<double> camera_iou;        ///< per camera, after
   int32_t frames_used = 0;               ///< frames in which every camera sees the person
   int32_t evaluations = 0;               ///< candidates rendered

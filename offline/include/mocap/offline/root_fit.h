@@ -33,11 +33,12 @@ sim::PoseSet root_set_poses(const sim::PoseSet& poses);
 /// the area the estimate accepts (`band`'s trained area and margin) and turned at random within
 /// ±(the trained yaw and margin + kRootSetYawHeadroomDeg), so that a model trained without turns
 /// still measures one, and refuses it past the margin. Measured as the device measures them
-/// (`band`'s shin band, the rig's cameras); only their root measurements and truths are meant to
-/// be used (their tiles are the silhouette's box).
+/// (`band`'s shin band, the rig's cameras; `masks`: the noise every mask gets, the rig's outline);
+/// only their root measurements and truths are meant to be used (their tiles are the silhouette's
+/// box).
 inline constexpr double kRootSetYawHeadroomDeg = 10.0;
 TrainingSet render_root_set(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& poses, const BlobRoot& band,
-                            int32_t threads);
+                            int32_t threads, const sim::NoiseSpec* masks = nullptr);
 
 /// Makes `root`'s crops follow the root and the feet (crops_follow_root 2): the crop anchor is where
 /// measure_root puts the legs of `centre_pose` (on the centre spot, facing +Z) rendered in `rig`,

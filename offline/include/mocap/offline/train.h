@@ -50,6 +50,9 @@ struct TrainOptions {
   std::optional<int32_t> k, k_pose, dim, k_out;
   std::optional<bool> manifold;
   std::string placement;                  ///< sim::parse_placement spec of the training poses ("" = the centre spot)
+  /// The rig's segmenter outline (mocap-fit-actor's outline_px): every training mask eroded (< 0)
+  /// or dilated (> 0) by that many pixels, as the rig's masks are; -3..3, 0 = the body's outline.
+  int32_t outline_px = 0;
   double reg = 1e-3;                      ///< weight regularisation (times the Gram trace)
   uint64_t seed = 1;                      ///< of the validation split
   int32_t threads = 0;                    ///< 0 = every core
