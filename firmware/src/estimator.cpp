@@ -30,6 +30,16 @@ const char* unknown_method_field(EstimateMethod method, const char* field, const
   return method == EstimateMethod::kPartKnn ? no_parts : method == EstimateMethod::kOutOfSample ? no_manifold : field;
 }
 
+// The nearest active ancestor of skeleton joint `j`, through inactive joints (-1: none, up to the
+// root). The walk is bounded by the joint count, whatever the parents say (open_blob checked their
+// range).
+int32_t active_ancestor(const BlobView& blob, int32_t j) {
+  int32_t a = blob.joints[j].parent;
+  for (int32_t steps = 0; steps < blob.joint_count && a >= 0 && a < blob.joint_count && blob.joints[a].active == 0; ++steps)
+    a = blob.joints[a].parent;
+  return a;
+}
+
 }  // namespace
 
 Status Estimator::init(const BlobView& blob, const EstimatorConfig& config) {
@@ -46,28 +56,17 @@ Status Estimator::init(const BlobView& blob, const EstimatorConfig& config) {
     skeleton_index[active] = j;
     ++active;
   }
-  // A limb part: its second joint's ancestors reach its first through inactive joints only. The
-  // walk is bounded by the joint count, whatever the parents say (open_blob checked their range).
+  // A limb part: its second joint's ancestors reach its first through inactive joints only.
   bool limb[kMaxParts] = {};
   const int32_t parts = blob.model.part_count < kMaxParts ? blob.model.part_count : kMaxParts;
   for (int32_t p = 0; p < parts && blob.model.parts != nullptr; ++p) {
     const BlobPart& part = blob.model.parts[p];
     if (part.joint_count != 2 || part.first_joint + 1 >= static_cast<uint32_t>(active)) continue;
-    const int32_t upper = skeleton_index[part.first_joint], lower = skeleton_index[part.first_joint + 1];
-    int32_t j = blob.joints[lower].parent;
-    for (int32_t steps = 0; steps < blob.joint_count && j >= 0 && j < blob.joint_count && j != upper &&
-                            blob.joints[j].active == 0;
-         ++steps)
-      j = blob.joints[j].parent;
-    limb[p] = j == upper;
+    limb[p] = active_ancestor(blob, skeleton_index[part.first_joint + 1]) == skeleton_index[part.first_joint];
   }
+  // A joint that turns with the root: no active joint above it.
   bool turns[kMaxActiveJoints] = {};
-  for (int32_t a = 0; a < active; ++a) {
-    int32_t j = blob.joints[skeleton_index[a]].parent;
-    for (int32_t steps = 0; steps < blob.joint_count && j >= 0 && j < blob.joint_count && blob.joints[j].active == 0; ++steps)
-      j = blob.joints[j].parent;
-    turns[a] = j < 0;
-  }
+  for (int32_t a = 0; a < active; ++a) turns[a] = active_ancestor(blob, skeleton_index[a]) < 0;
   return init_model(blob.model, config, &rest[0][0], limb, turns);
 }
 

@@ -196,10 +196,11 @@ ActorFit fit_actor(const sim::Rig& rig, const sim::Body& body, const CapturedFra
   const int32_t n = static_cast<int32_t>(usable.size());
   Scorer scorer(body, threads);
   const Level full = make_level(rig, usable, spread(n, 0), 1);
-  const auto full_agreement = [&](const Point& p) {
-    scorer.set_level(&full);
+  const auto agreement_on = [&](const Level& level, const Point& p) {
+    scorer.set_level(&level);
     return scorer.score({p})[0];
   };
+  const auto full_agreement = [&](const Point& p) { return agreement_on(full, p); };
   ActorFit fit;
   fit.frames_used = n;
   fit.iou_before = total(full_agreement(kStart)).iou();
@@ -336,6 +337,11 @@ ActorFit fit_actor(const sim::Rig& rig, const sim::Body& body, const CapturedFra
   // the girth alone cannot explain (a pixel is a larger share of an arm than of the torso). Each
   // offset's captured masks are grown or shrunk back by it and the body re-fitted at full
   // resolution from the fit above; an offset is taken when it agrees better by kOutlineGain.
+  const auto frames_of = [](const std::vector<std::vector<std::vector<uint8_t>>>& masks) {
+    Frames frames;
+    for (const auto& row : masks) frames.push_back(&row);
+    return frames;
+  };
   const Point unmorphed = x;
   double best_iou = total(after).iou();
   std::vector<std::vector<std::vector<uint8_t>>> best_morphed;
@@ -350,12 +356,10 @@ ActorFit fit_actor(const sim::Rig& rig, const sim::Body& body, const CapturedFra
         else sim::erode(mask, rig.cameras[c].width_px, rig.cameras[c].height_px, offset);
       }
     }
-    Frames frames_back;
-    for (const auto& row : morphed) frames_back.push_back(&row);
+    const Frames frames_back = frames_of(morphed);
     const Point candidate = search(unmorphed, false, std::size(plans) - 1, frames_back);
     const Level level = make_level(rig, frames_back, spread(n, 0), 1);
-    scorer.set_level(&level);
-    const std::vector<Agreement> agreement = scorer.score({candidate})[0];
+    const std::vector<Agreement> agreement = agreement_on(level, candidate);
     const double iou = total(agreement).iou();
     if (options.progress) std::fprintf(stderr, "fit: outline %+d px: IoU %.4f\n", offset, iou);
     if (iou > best_iou + kOutlineGain) {
@@ -369,15 +373,10 @@ ActorFit fit_actor(const sim::Rig& rig, const sim::Body& body, const CapturedFra
   if (fit.outline_px != 0) {
     // The girth took up part of the outline in the first fit: the whole fit again on the masks
     // with the outline taken back.
-    Frames frames_back;
-    for (const auto& row : best_morphed) frames_back.push_back(&row);
+    const Frames frames_back = frames_of(best_morphed);
     const Level level = make_level(rig, frames_back, spread(n, 0), 1);
-    const auto agreement_back = [&](const Point& p) {
-      scorer.set_level(&level);
-      return scorer.score({p})[0];
-    };
     for (const Point& start : {search(kStart, false, 0, frames_back), search(kStart, true, 0, frames_back)}) {
-      const std::vector<Agreement> a = agreement_back(start);
+      const std::vector<Agreement> a = agreement_on(level, start);
       if (total(a).xor_px < total(after).xor_px) x = start, after = a;
     }
   }

@@ -1,10 +1,12 @@
 #include "mocap/offline/root_fit.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Dense>
 
 #include "blob_writer.h"
+#include "mocap/pose.h"
 #include "mocap/root.h"
 #include "mocap/sim/error.h"
 
@@ -94,8 +96,8 @@ sim::PoseSet root_set_poses(const sim::PoseSet& poses) {
   set.spec = poses.spec + " (the root's own renders)";
   set.active_joints = poses.active_joints;
   const size_t n = poses.poses.size();
-  const int32_t count = root_set_size(static_cast<int32_t>(n < 1000000 ? n : 1000000));
-  for (int32_t i = 0; i < count; ++i) set.poses.push_back(poses.poses[(static_cast<size_t>(i) * n) / static_cast<size_t>(count)]);
+  const size_t count = std::clamp<size_t>(n, kRootSetMinPoses, kRootSetMaxPoses);
+  for (size_t i = 0; i < count; ++i) set.poses.push_back(poses.poses[(i * n) / count]);
   return set;
 }
 
@@ -106,14 +108,12 @@ TrainingSet render_root_set(const sim::Rig& rig, const sim::Body& body, const si
   spread.kind = sim::PlacementSpec::Kind::kRandom;
   const float half = band.area_half_m[0] > band.area_half_m[1] ? band.area_half_m[0] : band.area_half_m[1];
   spread.area_m = 2.0 * (half + band.area_margin_m);
-  spread.yaw_range_deg =
-      (band.yaw_half_rad + band.yaw_margin_rad) * 180.0 / 3.14159265358979323846 + kRootSetYawHeadroomDeg;
+  spread.yaw_range_deg = (band.yaw_half_rad + band.yaw_margin_rad) * kDegreesPerRadian + kRootSetYawHeadroomDeg;
   spread.seed = 0x726f6f74;  // "root": its own draws, apart from any training placement
   sim::apply_placement(spread, body, set);
   RenderSetOptions options;
   options.root = band;
   options.root->crops_follow_root = 0;  // measured only: the tiles are not used
-  for (float& h : options.root->foot_height_m) h = 0;
   options.root_cameras = blob_cameras(rig.cameras);
   return render_training_set(rig, body, set, threads, false, masks, NoiseTarget::kSilhouetteBox, options);
 }

@@ -194,11 +194,11 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
                                                  static_cast<int32_t>(pose_set.poses.size()));
     std::fprintf(log, "  training noise: %s on %.0f %% of the samples\n", r.train_noise.c_str(), 100 * r.train_noise_fraction);
   }
+  std::optional<sim::NoiseSpec> outline;  // every mask as the rig's segmenter gives it, the root's own renders too
   if (o.outline_px != 0) {
-    // Every mask as the rig's segmenter gives it (the root's own renders too, below).
-    sim::NoiseSpec outline;
-    (o.outline_px < 0 ? outline.erode_px : outline.dilate_px) = std::abs(o.outline_px);
-    render_options.sample_noise.assign(pose_set.poses.size(), outline);
+    outline.emplace();
+    (o.outline_px < 0 ? outline->erode_px : outline->dilate_px) = std::abs(o.outline_px);
+    render_options.sample_noise.assign(pose_set.poses.size(), *outline);
     std::fprintf(log, "  outline: every mask %s by %d px\n", o.outline_px < 0 ? "eroded" : "dilated", std::abs(o.outline_px));
   }
   render_options.root = root_band(body, r.placement);
@@ -214,8 +214,7 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
   }
   set = render_training_set(rig, body, pose_set, o.threads, o.progress, nullptr, NoiseTarget::kSilhouetteBox, render_options);
   std::fprintf(log, "  render + preprocess: %.2f s (%.2f ms per pose)\n", set.render_s, 1e3 * set.render_s / set.n);
-  root_set = render_root_set(rig, body, root_poses, *render_options.root, o.threads,
-                             render_options.sample_noise.empty() || !r.train_noise.empty() ? nullptr : &render_options.sample_noise[0]);
+  root_set = render_root_set(rig, body, root_poses, *render_options.root, o.threads, outline ? &*outline : nullptr);
   std::fprintf(log, "  the root's own renders: %d over the accepted area and turn (%.2f s)\n", root_set->n,
                root_set->render_s);
   if (!set.parts.empty()) {

@@ -25,8 +25,9 @@ BlobRoot root_band(const sim::Body& body, const sim::PlacementSpec& placement);
 /// sim::Error naming the sample when a training sample's measurement failed.
 BlobRoot fit_root(const TrainingSet& set, const BlobRoot& band);
 
-/// The poses of the root regression's own renders: root_set_size(n) of the n `poses`, spread evenly.
-constexpr int32_t root_set_size(int32_t n) { return n < 200 ? 200 : n > 800 ? 800 : n; }
+/// The poses of the root regression's own renders: n of the n `poses`, clamped to
+/// kRootSetMinPoses..kRootSetMaxPoses, spread evenly (repeated when there are fewer).
+inline constexpr size_t kRootSetMinPoses = 200, kRootSetMaxPoses = 800;
 sim::PoseSet root_set_poses(const sim::PoseSet& poses);
 
 /// The root regression's own renders: `poses` (unplaced; root_set_poses) each moved at random over
