@@ -87,8 +87,10 @@ constexpr Kind k_kinds[] = {
     {"upper-body", ":N[:seed]", upper_body_set, nullptr, 0},
     {"bvh", ":FILE[:stride]", nullptr, bvh_set, 0},
     {"bvh-upper-body", ":FILE[:stride]", nullptr, bvh_upper_body_set, 0},
+    {"bvh-upper-body-mirrored", ":FILE[:stride]", nullptr, bvh_upper_body_mirrored_set, 0},
     {"upper-body-elbow", ":N:seed:FILE[:stride]", nullptr, upper_body_elbow_set, 0},
     {"upper-body-elbow-near", ":N:seed:JITTER_DEG:FILE[:stride]", nullptr, upper_body_elbow_near_set, 0},
+    {"upper-body-sweep", ":N:seed:FILE[:stride]", nullptr, upper_body_sweep_set, 0},
     {"reference", "[:N[:seed]]", reference_set, nullptr, k_reference_default_frames},
 };
 

@@ -1,4 +1,5 @@
-// The clip sets: BVH clips retargeted onto the body, their upper body, and the joint selection.
+// The clip sets: BVH clips retargeted onto the body, their upper body (also mirrored), and the
+// joint selection.
 #include "pose_set_kinds.h"
 
 #include <mocap/sim/error.h>
@@ -74,6 +75,25 @@ PoseSet bvh_set(const std::string& spec, const std::string& rest, const Body& bo
 PoseSet bvh_upper_body_set(const std::string& spec, const std::string& rest, const Body& body) {
   PoseSet set = select_joints(bvh_set(spec, rest, body), upper_body_joints(), body);
   set.spec = spec;
+  return set;
+}
+
+PoseSet bvh_upper_body_mirrored_set(const std::string& spec, const std::string& rest, const Body& body) {
+  PoseSet set = bvh_upper_body_set(spec, rest, body);
+  // At rest the joint frames are world-aligned and +X is the body's left, so the mirror image of a
+  // rotation in the x = 0 plane is M R M with M = diag(-1, 1, 1): its axis (a pseudovector) keeps
+  // x and flips y and z. Each side takes the other's reflected rotation.
+  const auto reflected = [](const Eigen::Quaterniond& q) { return Eigen::Quaterniond(q.w(), q.x(), -q.y(), -q.z()); };
+  const std::string context = "spec '" + spec + "': body " + body.source_path;
+  for (const char* joint : {"upperarm01.", "lowerarm01."}) {
+    const size_t left = static_cast<size_t>(body.skeleton.require(std::string(joint) + "L", context));
+    const size_t right = static_cast<size_t>(body.skeleton.require(std::string(joint) + "R", context));
+    for (Pose& pose : set.poses) {
+      const Eigen::Quaterniond l = pose.local_rotation[left];
+      pose.local_rotation[left] = reflected(pose.local_rotation[right]);
+      pose.local_rotation[right] = reflected(l);
+    }
+  }
   return set;
 }
 

@@ -64,8 +64,10 @@ PoseSet left_arm_motion_set(const std::string& spec, const SizeAndSeed& size, co
 PoseSet upper_body_set(const std::string& spec, const SizeAndSeed& size, const Body& body);
 PoseSet upper_body_elbow_set(const std::string& spec, const std::string& rest, const Body& body);
 PoseSet upper_body_elbow_near_set(const std::string& spec, const std::string& rest, const Body& body);
+PoseSet upper_body_sweep_set(const std::string& spec, const std::string& rest, const Body& body);
 PoseSet bvh_set(const std::string& spec, const std::string& rest, const Body& body);
 PoseSet bvh_upper_body_set(const std::string& spec, const std::string& rest, const Body& body);
+PoseSet bvh_upper_body_mirrored_set(const std::string& spec, const std::string& rest, const Body& body);
 PoseSet reference_set(const std::string& spec, const SizeAndSeed& size, const Body& body);
 
 }  // namespace mocap::sim

@@ -242,8 +242,9 @@ TEST_SUITE("pose_set") {
     const Body& body = default_body();
     CHECK(error_message([&] { make_pose_set("full-body:10", body); }) ==
           "spec 'full-body:10': unknown kind 'full-body' (expected left-arm:N[:seed], left-arm-motion:N[:seed], "
-          "upper-body:N[:seed], bvh:FILE[:stride], bvh-upper-body:FILE[:stride], upper-body-elbow:N:seed:FILE[:stride], "
-          "upper-body-elbow-near:N:seed:JITTER_DEG:FILE[:stride], reference[:N[:seed]], or SPEC+SPEC+...)");
+          "upper-body:N[:seed], bvh:FILE[:stride], bvh-upper-body:FILE[:stride], bvh-upper-body-mirrored:FILE[:stride], "
+          "upper-body-elbow:N:seed:FILE[:stride], upper-body-elbow-near:N:seed:JITTER_DEG:FILE[:stride], "
+          "upper-body-sweep:N:seed:FILE[:stride], reference[:N[:seed]], or SPEC+SPEC+...)");
     CHECK(error_message([&] { make_pose_set("left-arm:abc", body); }) ==
           "spec 'left-arm:abc': N must be an integer in 1..10000000, got 'abc'");
     CHECK(error_message([&] { make_pose_set("left-arm:0", body); }) == "spec 'left-arm:0': N must be an integer in 1..10000000, got '0'");

@@ -1,5 +1,6 @@
-// Pose sets for protocol B: the upper-body poses of clips, clip patterns, joined specs
-// and the joint selection that evaluates any clip on a model's joints.
+// Pose sets for protocol B: the upper-body poses of clips (also mirrored), clip patterns, joined
+// specs, the joint selection that evaluates any clip on a model's joints, and the sampled arms
+// (drawn, and swept as a motion).
 #include <mocap/sim/bvh.h>
 #include <mocap/sim/error.h>
 #include <mocap/sim/pose_set.h>
@@ -362,6 +363,162 @@ TEST_SUITE("pose_set") {
     MESSAGE("cmu_02_05: " << clip_near << " of " << clip.poses.size() << " frames within 4.5 cm, " << clip_deep << " deeper than 2.5 cm");
     CHECK(clip_near > static_cast<int32_t>(clip.poses.size()) / 2);
     CHECK(clip_deep == 0);
+  }
+
+  TEST_CASE("bvh-upper-body-mirrored poses give each arm the other's clip motion, reflected in the body's x = 0 plane") {
+    // Given a train clip's upper body and its mirror image
+    const Body& body = default_body();
+    const PoseSet clip = make_pose_set("bvh-upper-body:" + k_clip_02_01 + ":4", body);
+    const PoseSet mirrored = make_pose_set("bvh-upper-body-mirrored:" + k_clip_02_01 + ":4", body);
+    REQUIRE(mirrored.poses.size() == clip.poses.size());
+    CHECK(mirrored.active_joints == clip.active_joints);
+    CHECK(mirrored.frame_time_s == clip.frame_time_s);
+    const Eigen::Vector3d reflect(-1, 1, 1);
+    // (the rest skeleton's x-asymmetry: how far a left joint head is from its right one's mirror image)
+    const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
+    double rest_asymmetry_m = 0;
+    for (int32_t j = 0; j < body.skeleton.joint_count(); ++j) {
+      const std::string& name = body.skeleton.names[static_cast<size_t>(j)];
+      if (name.size() < 2 || name.compare(name.size() - 2, 2, ".L") != 0) continue;
+      const int32_t r = body.skeleton.find(name.substr(0, name.size() - 2) + ".R");
+      REQUIRE(r >= 0);
+      rest_asymmetry_m = std::max(rest_asymmetry_m, (heads[j] - heads[r].cwiseProduct(reflect)).norm());
+    }
+    // Then each side's elbow and wrist lie where the clip's other side's lie, reflected, ...
+    double worst_m = 0, moved_m = 0;
+    for (size_t f = 0; f < clip.poses.size(); ++f) {
+      const std::vector<Eigen::Isometry3d> a = world_from_joint(body.skeleton, clip.poses[f]);
+      const std::vector<Eigen::Isometry3d> b = world_from_joint(body.skeleton, mirrored.poses[f]);
+      for (const char* joint : {"lowerarm01", "wrist"}) {
+        const int32_t left = body.skeleton.find(std::string(joint) + ".L"), right = body.skeleton.find(std::string(joint) + ".R");
+        for (const auto& [mine, theirs] : {std::pair{left, right}, std::pair{right, left}}) {
+          worst_m = std::max(worst_m, (b[mine].translation() - a[theirs].translation().cwiseProduct(reflect)).norm());
+          moved_m = std::max(moved_m, (b[mine].translation() - a[mine].translation()).norm());
+        }
+      }
+      // ... as the spec says: the other side's local rotation (w, x, -y, -z), every other joint as the clip's
+      for (int32_t j = 0; j < body.skeleton.joint_count(); ++j) {
+        const std::string& name = body.skeleton.names[static_cast<size_t>(j)];
+        const Eigen::Quaterniond& q = mirrored.poses[f].local_rotation[static_cast<size_t>(j)];
+        if (!is_upper_body_joint(name)) {
+          CHECK(q.coeffs() == clip.poses[f].local_rotation[static_cast<size_t>(j)].coeffs());
+          continue;
+        }
+        const std::string other = name.substr(0, name.size() - 1) + (name.back() == 'L' ? "R" : "L");
+        const Eigen::Quaterniond& o = clip.poses[f].local_rotation[static_cast<size_t>(body.skeleton.find(other))];
+        CHECK(q.coeffs() == Eigen::Quaterniond(o.w(), o.x(), -o.y(), -o.z()).coeffs());
+      }
+    }
+    // (the shipped skeleton is mirror-symmetric to the bit, so the images agree to rounding; and the
+    // clip is no mirror image of itself: the mirrored arms are elsewhere)
+    MESSAGE("rest skeleton asymmetry " << rest_asymmetry_m << " m; mirrored elbows and wrists within " << worst_m
+                                       << " m of the reflected other side; moved by up to " << moved_m << " m");
+    CHECK(rest_asymmetry_m <= 1e-9);
+    CHECK(worst_m <= 1e-9);
+    CHECK(moved_m > 0.1);
+  }
+
+  TEST_CASE("upper-body-sweep moves both arms smoothly through upper-body-elbow's poses: overhead, across, behind the head") {
+    // Given a sweep, the same again, one of another seed, and the sampler whose poses it sweeps through
+    const Body& body = default_body();
+    const std::string file = k_clip_02_01 + ":4";
+    const PoseSet sweep = make_pose_set("upper-body-sweep:1500:1:" + file, body);
+    const PoseSet again = make_pose_set("upper-body-sweep:1500:1:" + file, body);
+    const PoseSet other = make_pose_set("upper-body-sweep:1500:2:" + file, body);
+    const PoseSet sampled = make_pose_set("upper-body-elbow:300:1:" + file, body);
+    REQUIRE(sweep.poses.size() == 1500);
+    CHECK(sweep.frame_time_s == doctest::Approx(1.0 / 30.0));
+    CHECK(sweep.active_joints == upper_body_joints());
+    bool same = true, differs = false;
+    for (size_t i = 0; i < sweep.poses.size(); ++i) {
+      same = same && same_pose(sweep.poses[i], again.poses[i]);
+      differs = differs || !same_pose(sweep.poses[i], other.poses[i]);
+    }
+    CHECK(same);
+    CHECK(differs);
+
+    // The sampler's rule, with the 3 mm of slack of the contact test above (this tests other points
+    // along the axes than the sampler)
+    const ClearanceGrid grid(test::body_without_arms(body), k_arm_clearance_m, ArmContact{true, 0.025 + 0.003, 0.03});
+    const std::vector<Eigen::Vector3d> heads = rest_heads_m(body.skeleton);
+    const Eigen::Vector3d head = heads[body.skeleton.find("head")];
+    RestArm arms[2] = {rest_arm_of(body, "L"), rest_arm_of(body, "R")};
+    Eigen::Vector3d hinge[2];  // the sampled set's hinge: the normal of its forearms' plane
+    for (int side = 0; side < 2; ++side) {
+      Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+      for (const Pose& p : sampled.poses) {
+        const Eigen::Vector3d v = p.local_rotation[arms[side].elbow] * arms[side].fore;
+        scatter += v * v.transpose();
+      }
+      hinge[side] = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors().col(0);
+    }
+    int32_t broken = 0, overhead = 0, across = 0, behind_head = 0, slow = 0, fast_run = 0, longest_fast_run = 0;
+    double largest_step_deg = 0;
+    for (size_t f = 0; f < sweep.poses.size(); ++f) {
+      CAPTURE(f);
+      const Pose& pose = sweep.poses[f];
+      const std::vector<Eigen::Isometry3d> world = world_from_joint(body.skeleton, pose);
+      bool ok = true;
+      std::vector<Eigen::Vector3d> axis[2];
+      for (int side = 0; side < 2; ++side) {
+        const std::string x = side == 0 ? "L" : "R";
+        const auto& [shoulder, elbow, upper, fore] = arms[side];
+        const Eigen::Vector3d shoulder_m = world[shoulder].translation();
+        const Eigen::Vector3d wrist_m = world[body.skeleton.find("wrist." + x)].translation();
+        const Eigen::Vector3d direction = (world[elbow].translation() - shoulder_m).normalized();
+        // Every frame keeps the sampler's rules: the swing cone, the twist range (mirrored on the
+        // right), the clips' hinge, the flexion limit and the body's clearance ...
+        ok = ok && test::angle_deg(direction, Eigen::Vector3d(side == 0 ? 1.0 : -1.0, 0.0, 1.0)) <= 120.0 + 1e-6;
+        const double twist_deg = (side == 0 ? 1.0 : -1.0) * reference_twist(pose.local_rotation[shoulder], upper) * 180 / M_PI;
+        ok = ok && twist_deg >= -60.0 - 1e-6 && twist_deg <= 90.0 + 1e-6;
+        const Eigen::Vector3d v = pose.local_rotation[elbow] * fore;
+        ok = ok && std::abs(v.dot(hinge[side])) < 1e-6 && std::acos(std::clamp(v.dot(upper), -1.0, 1.0)) <= 145.0 * M_PI / 180 + 1e-9;
+        for (const Eigen::Vector3d& q : test::arm_axis_points(body, pose, x, 0.12, 0.01)) ok = ok && grid.clear(q);
+        axis[side] = test::arm_axis_points(body, pose, x, 0.0, 0.005);
+        // (where it goes: an elbow above its shoulder, the upper arm over 30° above the horizontal;
+        // a wrist across the body's midline; a hand behind the head: a wrist above the shoulders,
+        // behind the head joint and within 20 cm of it sideways and upwards)
+        overhead += direction.y() > std::sin(30.0 * M_PI / 180) ? 1 : 0;
+        across += (side == 0 ? wrist_m.x() < 0 : wrist_m.x() > 0) ? 1 : 0;
+        behind_head += wrist_m.y() > shoulder_m.y() && wrist_m.z() < head.z() && std::abs(wrist_m.x() - head.x()) < 0.2 &&
+                               wrist_m.y() < head.y() + 0.2
+                           ? 1
+                           : 0;
+      }
+      // ... and the arms' axes keep 3 cm apart (points 5 mm apart: at least the axes' distance)
+      for (const Eigen::Vector3d& a : axis[0])
+        for (const Eigen::Vector3d& b : axis[1]) ok = ok && (a - b).norm() >= 0.03 - 1e-9;
+      broken += ok ? 0 : 1;
+      if (f == 0) continue;
+      // No joint turns more than 240°/s allows in a frame (8°, with a margin); some move fast
+      // (150°/s, for a while), some slowly (under 30°/s)
+      double step_deg = 0;
+      for (size_t j = 0; j < pose.local_rotation.size(); ++j)
+        step_deg = std::max(step_deg, pose.local_rotation[j].angularDistance(sweep.poses[f - 1].local_rotation[j]) * 180 / M_PI);
+      largest_step_deg = std::max(largest_step_deg, step_deg);
+      fast_run = step_deg >= 150.0 / 30 ? fast_run + 1 : 0;
+      longest_fast_run = std::max(longest_fast_run, fast_run);
+      slow += step_deg > 0 && step_deg < 30.0 / 30 ? 1 : 0;
+    }
+    MESSAGE("upper-body-sweep: of 3000 arm frames " << overhead << " overhead, " << across << " across, " << behind_head
+                                                    << " behind the head; largest step " << largest_step_deg << "°, "
+                                                    << longest_fast_run << " frames in a row at 150°/s or more, " << slow
+                                                    << " frames under 30°/s");
+    CHECK(broken == 0);
+    CHECK(largest_step_deg <= 9.0);
+    CHECK(overhead > 0);
+    CHECK(across > 0);
+    CHECK(behind_head > 0);
+    CHECK(longest_fast_run >= 5);
+    CHECK(slow > 30);
+
+    // A malformed spec names the spec and what is wrong
+    CHECK(error_message([&] { (void)make_pose_set("upper-body-sweep:0:1:" + file, body); }) ==
+          "spec 'upper-body-sweep:0:1:" + file + "': N must be an integer in 1..10000000, got '0'");
+    CHECK(error_message([&] { (void)make_pose_set("upper-body-sweep:10:1", body); }) ==
+          "spec 'upper-body-sweep:10:1': expected upper-body-sweep:N:seed:FILE[:stride], no FILE");
+    CHECK(error_message([&] { (void)make_pose_set("upper-body-sweep:10:1:" + k_clip_02_01 + ":0", body); }) ==
+          "spec 'upper-body-sweep:10:1:" + k_clip_02_01 + ":0': stride must be a positive integer, got '0'");
   }
 }
 

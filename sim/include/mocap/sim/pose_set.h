@@ -50,6 +50,19 @@ struct PoseSet {
 ///    hinge and roll line, the swing cone and the contact rule as "upper-body-elbow". Protocol B
 ///    draws a quarter of its sampled arms this way: denser where people's arms go, while the rest
 ///    keeps the uniform coverage.
+///  - "upper-body-sweep:N:seed:FILE[:stride]": N frames at 30 Hz of a smooth random motion of
+///    both arms through exactly the poses of "upper-body-elbow:N:seed:FILE[:stride]" (its arm
+///    terms, the clips' elbow from FILE, its twist range, swing cone and contact rule, every frame
+///    tested like its poses), unlike the clips' motions: a development and test set that goes
+///    overhead, across the body and the other arm, behind the head, forward and back, fast and slow.
+///    Each arm moves on its own from keypose to keypose, each drawn uniformly like the sampler's
+///    arms (kept if the arm alone clears the body): its direction along the great circle, twist and
+///    flexion linearly, eased in and out (smoothstep), at a speed per segment log-uniform in
+///    20..240°/s (the largest of the three angles' mean rate), no joint turning more than 8° a
+///    frame; a hold of up to 0.5 s at a keypose. A step that would break a rule ends the segment
+///    where the arm last was valid; the arm heads for its keypose again by up to three random
+///    waypoints, then for a new one. The first frame is a pose drawn like the sampler's. Active
+///    joints: those of "upper-body".
 ///  - "bvh:FILE[:stride]": every stride-th frame of a clip retargeted onto the body (Retargeter),
 ///    root pinned: zero translation and identity rotation, so the body faces +Z as the rigs expect.
 ///    Active joints: every mapped body joint but the root. Held-out clips are accepted here; the
@@ -57,6 +70,12 @@ struct PoseSet {
 ///  - "bvh-upper-body:FILE[:stride]": the upper-body poses of a clip (protocol B): as "bvh", but
 ///    only the shoulders and elbows keep the clip's local rotations; every other joint is at rest
 ///    (root fixed). Active joints: those of "upper-body", in its order.
+///  - "bvh-upper-body-mirrored:FILE[:stride]": "bvh-upper-body" mirrored left to right: each
+///    side's shoulder and elbow take the other side's local rotation reflected in the body's x = 0
+///    plane, (w, x, y, z) -> (w, x, -y, -z) (the joint frames are world-aligned at rest, +X the
+///    body's left; the shipped skeleton is mirror-symmetric, so each mirrored elbow and wrist lies
+///    exactly at the reflection of the other side's). Active joints and frame time as
+///    "bvh-upper-body".
 ///    For every clip kind, a '*' in the last path component of FILE names every matching file,
 ///    in name order (e.g. "bvh-upper-body:data/bvh/train/*.bvh:4"); no match is an error.
 ///  - "reference[:N[:seed]]": the pose a user holds at bring-up (mocap-fit-actor fits the body to
