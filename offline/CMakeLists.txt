@@ -6,7 +6,7 @@ find_package(CLI11 CONFIG REQUIRED)
 add_library(mocap_offline STATIC
   src/align.cpp src/eigensolver.cpp src/kernel_weights.cpp src/knn_graph.cpp src/lle.cpp src/npy.cpp
   src/progress.cpp src/report_file.cpp src/resolve.cpp src/synthetic.cpp src/training_set.cpp src/pose_features.cpp
-  src/silhouette_noise.cpp src/training_parts.cpp src/exr_frames.cpp src/heldout.cpp src/train.cpp src/evaluate.cpp src/model_blob.cpp src/root_fit.cpp src/temporal.cpp
+  src/silhouette_noise.cpp src/training_parts.cpp src/error_breakdown.cpp src/coverage.cpp src/exr_frames.cpp src/heldout.cpp src/train.cpp src/evaluate.cpp src/model_blob.cpp src/root_fit.cpp src/temporal.cpp
   src/noise_sweep.cpp src/refine_rig.cpp src/silhouette_agreement.cpp src/fit_actor.cpp)
 target_include_directories(mocap_offline PUBLIC include)
 # The held-out guard knows where the shipped held-out clips are; the protocols name the shipped rigs and clips.
@@ -40,6 +40,10 @@ target_link_libraries(mocap-train PRIVATE mocap_offline CLI11::CLI11 mocap_warni
 add_executable(mocap-eval tools/mocap_eval.cpp)
 target_link_libraries(mocap-eval PRIVATE mocap_offline CLI11::CLI11 mocap_warnings)
 target_compile_definitions(mocap-eval PRIVATE MOCAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Coverage: each limb's nearest training pose over a pose set (no rendering).
+add_executable(mocap-coverage tools/mocap_coverage.cpp)
+target_link_libraries(mocap-coverage PRIVATE mocap_offline CLI11::CLI11 mocap_warnings)
 
 # The protocol A study by stage (mu, projection k, k_out; leave-one-out and test; JSON lines).
 add_executable(mocap-study tools/mocap_study.cpp)

@@ -21,6 +21,14 @@
       per joint, METHOD's mean geodesic error beside the nearest training pose per part (the
       JSON's nearest_training_part_pose_geodesic_error_deg.per_joint_mean): below it, the blend places poses between the
       samples; above it, the images led the search away from poses the training set has.
+  plot_protocol_b.py breakdown OUT.png LABEL=CSV [LABEL=CSV ...]
+      where part-knn's error comes from (CSV from mocap-eval --breakdown): per set and limb, the
+      share of the error above the bound that each cause carries (bound, blend, search, image),
+      and the mean error against the number of views that show the limb's end.
+  plot_protocol_b.py coverage OUT.png CSV
+      where the training poses are sparse (CSV from mocap-coverage --csv): per limb, the median
+      distance to the nearest training pose over the upper arm's direction (azimuth, elevation),
+      and its p50 / p95 against the elbow's bend and the upper arm's twist.
   plot_protocol_b.py table LABEL=JSON[,JSON...] [...]
       prints the docs/protocol_b.md table rows (markdown); several files under one label are
       pooled the same way (means weighted by frames).
@@ -221,6 +229,93 @@ def table(pairs):
 BEND_BINS = [0, 10, 25, 45, 90, 180]
 
 
+CAUSES = ("bound", "blend", "search", "image")
+
+
+def breakdown(out_path, pairs):
+    sets = [(p.split("=", 1)[0], list(csv.DictReader(open(p.split("=", 1)[1])))) for p in pairs]
+    fig, (ax_cause, ax_views) = plt.subplots(1, 2, figsize=(12, 4.2))
+    labels, bottoms = [], []
+    bars_at = []
+    for label, rows in sets:
+        for part in sorted({r["part"] for r in rows}):
+            mine = [r for r in rows if r["part"] == part]
+            excess = {c: 0.0 for c in CAUSES}
+            for r in mine:
+                bound = max(1.5 * float(r["nearest_deg"]), 2.0)
+                excess[r["cause"]] += max(0.0, float(r["error_deg"]) - bound) / len(mine)
+            labels.append(f"{label}\n{part}")
+            bars_at.append(excess)
+    x = range(len(labels))
+    bottoms = [0.0] * len(labels)
+    for cause in CAUSES[1:]:
+        heights = [b[cause] for b in bars_at]
+        ax_cause.bar(x, heights, bottom=bottoms, label=cause)
+        bottoms = [a + h for a, h in zip(bottoms, heights)]
+    ax_cause.set_xticks(list(x))
+    ax_cause.set_xticklabels(labels, fontsize=7, rotation=30, ha="right")
+    ax_cause.set_ylabel("mean error above the bound per limb (deg)")
+    ax_cause.set_title("what carries the error above max(1.5 x nearest, 2 deg)", fontsize=9)
+    ax_cause.legend(fontsize=8)
+    ax_cause.grid(alpha=0.3, axis="y")
+    for label, rows in sets:
+        views = sorted({int(r["views_out"]) for r in rows})
+        ax_views.plot(views, [sum(float(r["error_deg"]) for r in rows if int(r["views_out"]) == v) /
+                              max(1, sum(1 for r in rows if int(r["views_out"]) == v)) for v in views], "o-", label=label)
+    label_axes(ax_views, "views in which the forearm and hand stand out of the rest of the silhouette",
+               "mean limb error (deg)", 8)
+    fig.tight_layout()
+    fig.savefig(out_path, dpi=110)
+
+
+def label_axes(ax, xlabel, ylabel, legend_size):
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=legend_size)
+
+
+def coverage(out_path, csv_path):
+    import numpy as np
+
+    rows = list(csv.DictReader(open(csv_path)))
+    parts = sorted({r["part"] for r in rows})
+    fig, axes = plt.subplots(2, len(parts), figsize=(6.5 * len(parts), 8), squeeze=False)
+    for col, part in enumerate(parts):
+        mine = [r for r in rows if r["part"] == part]
+        az = np.array([float(r["azimuth_deg"]) for r in mine])
+        el = np.array([float(r["elevation_deg"]) for r in mine])
+        near = np.array([float(r["nearest_deg"]) for r in mine])
+        az_edges, el_edges = np.linspace(-180, 180, 37), np.linspace(-90, 90, 19)
+        grid = np.full((len(el_edges) - 1, len(az_edges) - 1), np.nan)
+        ia, ie = np.digitize(az, az_edges) - 1, np.digitize(el, el_edges) - 1
+        for a in range(grid.shape[1]):
+            for e in range(grid.shape[0]):
+                cell = near[(ia == a) & (ie == e)]
+                if len(cell) >= 3:
+                    grid[e, a] = np.median(cell)
+        ax = axes[0, col]
+        im = ax.pcolormesh(az_edges, el_edges, grid, cmap="magma_r", vmin=0, vmax=max(6.0, np.nanmax(grid)))
+        fig.colorbar(im, ax=ax, label="median distance to the nearest training pose (deg)")
+        ax.set_xlabel("upper arm azimuth (deg; 0 = forward, +90 = the body's left)")
+        ax.set_ylabel("upper arm elevation (deg)")
+        p50, p95 = np.percentile(near, 50), np.percentile(near, 95)
+        ax.set_title(f"{part}: p50 {p50:.2f}, p95 {p95:.2f}, max {near.max():.2f} deg ({len(mine)} poses)", fontsize=9)
+        ax = axes[1, col]
+        for key, name in (("bend_deg", "elbow bend"), ("twist_deg", "upper-arm twist")):
+            v = np.array([float(r[key]) for r in mine])
+            edges = np.linspace(v.min(), v.max(), 16)
+            centres = 0.5 * (edges[1:] + edges[:-1])
+            idx = np.clip(np.digitize(v, edges) - 1, 0, len(centres) - 1)
+            for q, style in ((50, "-"), (95, "--")):
+                ax.plot(centres, [np.percentile(near[idx == i], q) if np.any(idx == i) else np.nan
+                                  for i in range(len(centres))], style, label=f"{name} p{q}")
+        ax.axhline(5.0, color="k", lw=0.7, ls=":", label="5 deg")
+        label_axes(ax, "elbow bend / upper-arm twist (deg)", "distance to the nearest training pose (deg)", 7)
+    fig.tight_layout()
+    fig.savefig(out_path, dpi=100)
+
+
 def bend(out_path, method, pairs):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     print("| set | side | elbow bend (°) | share of frames | twist error (°) | direction error (°) |")
@@ -269,6 +364,10 @@ if __name__ == "__main__":
         bound(sys.argv[2], sys.argv[3], sys.argv[4:])
     elif len(sys.argv) >= 5 and sys.argv[1] == "bend":
         bend(sys.argv[2], sys.argv[3], sys.argv[4:])
+    elif len(sys.argv) >= 4 and sys.argv[1] == "breakdown":
+        breakdown(sys.argv[2], sys.argv[3:])
+    elif len(sys.argv) == 4 and sys.argv[1] == "coverage":
+        coverage(sys.argv[2], sys.argv[3])
     elif len(sys.argv) >= 4 and sys.argv[1] == "bars":
         bars(sys.argv[2], sys.argv[3:])
     else:

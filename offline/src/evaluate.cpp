@@ -193,6 +193,15 @@ EvaluationResult evaluate_blob(const BlobView& blob, const TrainingSet& test, Ev
       limb_directions(truth_rotations[a], truth_rotations[a + 1], rest[a].data(), rest[a + 1].data(), bone, child);
       r.limb_bend_deg[static_cast<size_t>(q * joints + a)] = direction_angle_rad(bone, child) * kDegPerRad;
     }
+    if (method == EvalMethod::kPartKnn) {
+      r.part_count = est.part_count;
+      r.part_k = est.part_k;
+      for (int32_t p = 0; p < est.part_count; ++p) {
+        r.part_neighbours.insert(r.part_neighbours.end(), est.part_neighbours[p], est.part_neighbours[p] + est.part_k);
+        r.part_neighbour_bits.insert(r.part_neighbour_bits.end(), est.part_neighbour_hamming[p],
+                                     est.part_neighbour_hamming[p] + est.part_k);
+      }
+    }
     failed += over ? 1 : 0;
     r.estimates.insert(r.estimates.end(), pose.begin(), pose.end());
     r.direction_error_deg.push_back(direction_sum / joints);
@@ -278,10 +287,11 @@ double mpjpe_mm(const sim::Body& body, const std::vector<sim::Pose>& truth, cons
 namespace {
 
 // Per test pose and joint, the geodesic error (deg) of the training pose nearest on the joints of
-// the group the joint is in (groups: [first joint, end joint) ranges covering every joint once).
+// the group the joint is in (groups: [first joint, end joint) ranges covering every joint once);
+// with `nearest`, also that pose's index per test pose and group (q · groups + g).
 std::vector<double> nearest_training_group_error_deg(const ModelView& mv, const TrainingSet& test,
                                                      const std::vector<std::array<int32_t, 2>>& groups,
-                                                     const char* context) {
+                                                     const char* context, std::vector<int32_t>* nearest_index = nullptr) {
   if (test.poses.cols() != mv.pose_dim) throw sim::Error(std::string(context) + ": pose dimensions differ");
   const int32_t joints = mv.pose_dim / 6;
   std::vector<double> out(static_cast<size_t>(test.n) * static_cast<size_t>(joints), 0.0);
@@ -301,6 +311,7 @@ std::vector<double> nearest_training_group_error_deg(const ModelView& mv, const 
       EuclideanNeighbour nearest[1];
       if (knn_euclidean(query.data() + 6 * g[0], columns[gi].data(), mv.n, 6 * (g[1] - g[0]), 1, -1, nearest) != 1)
         throw sim::Error(std::string(context) + ": no training pose");
+      if (nearest_index) nearest_index->push_back(nearest[0].index);
       const float* train = mv.training_poses + static_cast<size_t>(nearest[0].index) * mv.pose_dim;
       for (int32_t j = g[0]; j < g[1]; ++j) {
         float r_train[9], r_true[9];
@@ -328,7 +339,10 @@ std::vector<double> nearest_training_pose_error_deg(const ModelView& mv, const T
                           joints);
 }
 
-std::vector<double> nearest_training_part_pose_error_deg(const ModelView& mv, const TrainingSet& test) {
+namespace {
+
+// The parts' joint ranges, then a group for each joint outside every part.
+std::vector<std::array<int32_t, 2>> part_groups(const ModelView& mv) {
   const int32_t joints = mv.pose_dim / 6;
   std::vector<std::array<int32_t, 2>> groups;
   std::vector<bool> in_part(static_cast<size_t>(joints), false);
@@ -342,7 +356,24 @@ std::vector<double> nearest_training_part_pose_error_deg(const ModelView& mv, co
   // Joints outside every part come from image-knn's whole-image neighbours: one group of their own.
   for (int32_t j = 0; j < joints; ++j)
     if (!in_part[static_cast<size_t>(j)]) groups.push_back({j, j + 1});
-  return nearest_training_group_error_deg(mv, test, groups, "nearest_training_part_pose_error_deg");
+  return groups;
+}
+
+}  // namespace
+
+std::vector<double> nearest_training_part_pose_error_deg(const ModelView& mv, const TrainingSet& test) {
+  return nearest_training_group_error_deg(mv, test, part_groups(mv), "nearest_training_part_pose_error_deg");
+}
+
+std::vector<int32_t> nearest_training_part_index(const ModelView& mv, const TrainingSet& test) {
+  const std::vector<std::array<int32_t, 2>> groups = part_groups(mv);
+  std::vector<int32_t> index;
+  nearest_training_group_error_deg(mv, test, groups, "nearest_training_part_index", &index);
+  // The parts come first in each pose's groups: keep theirs.
+  std::vector<int32_t> out;
+  for (int32_t q = 0; q < test.n; ++q)
+    for (int32_t p = 0; p < mv.part_count; ++p) out.push_back(index[static_cast<size_t>(q) * groups.size() + p]);
+  return out;
 }
 
 NeighbourPrecision neighbour_precision(const ModelView& mv, int32_t queries, int32_t found, int32_t truth,

@@ -23,6 +23,7 @@
 #include "mocap/method.h"
 #include "mocap/knn.h"
 #include "mocap/offline/align.h"
+#include "mocap/offline/error_breakdown.h"
 #include "mocap/offline/evaluate.h"
 #include "mocap/offline/heldout.h"
 #include "mocap/offline/noise_sweep.h"
@@ -144,7 +145,7 @@ constexpr const char* kTuningOptions[] = {"--k", "--k-out", "--image-reg", "--po
 
 int main(int argc, char** argv) {
   CLI::App app{"mocap-eval: estimate a rendered test set with a trained blob and report the pose error"};
-  std::string per_pose_csv_path;
+  std::string per_pose_csv_path, breakdown_path;
   std::string blob_path, test_spec, rig_path, body_path = sim::default_body_path(), json_path, plots_dir, noise_text;
   std::string placement_text, estimator_rig_path, body_shape_text;
   std::vector<std::string> methods;
@@ -200,6 +201,9 @@ int main(int argc, char** argv) {
   app.add_option("--per-pose-csv", per_pose_csv_path, "multi-joint sets: write every test pose's per-joint geodesic "
                                                       "error (deg), segment-end distance (mm), bone direction error "
                                                       "and twist about the bone (deg), per method, to FILE");
+  app.add_option("--breakdown", breakdown_path, "with --method part-knn: where each limb's error comes from (the nearest "
+                 "training pose, the chosen neighbours, the views that show the limb's end), one CSV row per test pose "
+                 "and limb to FILE, a summary on stdout and in --json");
   app.add_option("--threads", threads, "render threads (0 = all cores)")->capture_default_str();
   app.add_option("--plots", plots_dir, "write the paper's figures (PNG, with their CSV data) to DIR");
   app.add_option("--noise", noise_text, "noise on the test images/cameras, e.g. flips=0.05,seed=3 (sim/noise.h); "
@@ -264,6 +268,12 @@ int main(int argc, char** argv) {
                                                 ": the blob was trained without the aligned manifold (--manifold off)");
       if (!plots_dir.empty())
         throw sim::error_at(blob_path, 0, "--plots: the blob was trained without the aligned manifold (--manifold off)");
+    }
+    if (!breakdown_path.empty()) {
+      if (blob.model.part_count == 0) throw sim::error_at(blob_path, 0, "--breakdown: the blob has no parts (part-knn)");
+      if (std::find(eval_methods.begin(), eval_methods.end(), EvalMethod::kPartKnn) == eval_methods.end())
+        throw sim::Error("--breakdown: needs --method part-knn");
+      require_writable_report(breakdown_path, "the breakdown");
     }
     if (noise_on != "box" && noise_on != "tile") throw sim::Error("--noise-on: '" + noise_on + "' (box or tile)");
     sim::Rig rig = rig_path.empty() ? rig_from_blob(blob, blob_path) : sim::load_rig(rig_path);
@@ -486,6 +496,12 @@ int main(int argc, char** argv) {
             for (int32_t a = 0; a < r.joints; ++a) *per_pose_csv << "," << nearest_part[static_cast<size_t>(q * r.joints + a)];
           *per_pose_csv << "\n";
         }
+      }
+      if (!breakdown_path.empty() && r.method == EvalMethod::kPartKnn) {
+        const ErrorBreakdown breakdown = error_breakdown(blob, test, r, body, rig, pose_set, threads, !quiet);
+        std::printf("%s", error_breakdown_table(breakdown).c_str());
+        write_error_breakdown_csv(breakdown, breakdown_path);
+        json += ", \"error_breakdown\": " + error_breakdown_json(breakdown);
       }
       // With --filter on: the same estimates through the temporal filter (temporal.h).
       if (filter_on) {

@@ -42,6 +42,10 @@ add_executable(test_protocol_b test_protocol_b.cpp $<TARGET_OBJECTS:mocap_doctes
 target_link_libraries(test_protocol_b PRIVATE mocap_offline mocap_offline_test_support doctest::doctest mocap_warnings)
 target_compile_definitions(test_protocol_b PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
 doctest_discover_tests(test_protocol_b)
+add_executable(test_error_breakdown test_error_breakdown.cpp $<TARGET_OBJECTS:mocap_doctest_main>)
+target_link_libraries(test_error_breakdown PRIVATE mocap_offline mocap_offline_test_support doctest::doctest mocap_warnings)
+target_compile_definitions(test_error_breakdown PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}")
+doctest_discover_tests(test_error_breakdown)
 
 # The temporal filter's tools end to end: mocap-eval --filter (JSON fields) and mocap-tune-filter
 # (a grid on a train clip, refusal of a held-out one).

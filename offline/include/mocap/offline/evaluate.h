@@ -53,6 +53,11 @@ struct EvaluationResult {
                                             ///< above kJointErrorThresholdDeg
   double seconds_per_query = 0;
   std::vector<float> estimates;             ///< n_test × pose_dim: the shipped pose vectors
+  /// part-knn: each part's chosen neighbours (Estimate::part_neighbours, nearest first) and their
+  /// H_M bits, n_test × part_count × part_k; empty for the other methods.
+  int32_t part_count = 0, part_k = 0;
+  std::vector<int32_t> part_neighbours;
+  std::vector<uint32_t> part_neighbour_bits;
   /// The root (a blob with a root section and a test set measured with it): per test pose whose
   /// root the firmware gives, the distance of the estimated pelvis from the true one (3-D, mm)
   /// and the yaw's error (deg); root_drops counts the poses it refuses (a status: the band not
@@ -112,6 +117,9 @@ std::vector<double> nearest_training_pose_error_deg(const ModelView& model, cons
 /// part's joints from one training pose does better; the gap to part-knn's error is what the
 /// images leave ambiguous or the blend misses.
 std::vector<double> nearest_training_part_pose_error_deg(const ModelView& model, const TrainingSet& test);
+/// Which training pose that is: per test pose and part of the model (q · part_count + p), the index
+/// of the training pose nearest on the part's joints (6-D pose space, as above).
+std::vector<int32_t> nearest_training_part_index(const ModelView& model, const TrainingSet& test);
 
 /// Neighbour precision: for `queries` random training points (seeded), the
 /// fraction of their `found` nearest neighbours on the manifold (the blob's training embedding), and
