@@ -9,6 +9,7 @@
 #include "mocap/offline/report_file.h"
 #include "mocap/offline/training_parts.h"
 #include "mocap/pose.h"
+#include "mocap/preprocess.h"
 #include "mocap/sim/error.h"
 #include "mocap/sim/renderer.h"
 #include "mocap/sim/skinning.h"
@@ -140,6 +141,21 @@ ErrorBreakdown error_breakdown(const BlobView& blob, const TrainingSet& test, co
            parts[static_cast<size_t>(p)].joint_count == static_cast<int32_t>(mv.parts[p].joint_count);
   if (!same) throw sim::Error("error breakdown: the blob's parts are not the body's sides (--parts sides)");
   const int32_t m = test.cameras, joints = r.joints, k = r.part_k;
+  // Each part's mask cut per camera (packed order; a tile bit's camera is its column block).
+  std::vector<uint64_t> view_masks(static_cast<size_t>(mv.part_count) * m * mv.words_per_image, 0);
+  for (int32_t p = 0; p < mv.part_count; ++p)
+    for (int32_t b = 0; b < m * kTileBits; ++b) {
+      const int32_t packed = mv.bit_order != nullptr ? mv.bit_order[b] : b;
+      const int32_t c = (b / kTileSide) % m;
+      if ((mv.part_masks[static_cast<size_t>(p) * mv.words_per_image + packed / 64] >> (packed % 64)) & 1u)
+        view_masks[(static_cast<size_t>(p) * m + c) * mv.words_per_image + packed / 64] |= uint64_t{1} << (packed % 64);
+    }
+  const auto view_bits = [&](const uint64_t* image, int32_t training, int32_t p, std::array<uint32_t, kMaxCameras>& out) {
+    for (int32_t c = 0; c < m && c < kMaxCameras; ++c)
+      out[static_cast<size_t>(c)] = hamming_masked(image, mv.packed_images + static_cast<size_t>(training) * mv.words_per_image,
+                                                   view_masks.data() + (static_cast<size_t>(p) * m + c) * mv.words_per_image,
+                                                   mv.words_per_image);
+  };
   const std::vector<int32_t> oracle = nearest_training_part_index(mv, test);
   const std::vector<float> outside = limb_end_outside_shares(rig, body, poses, test.active_joints, parts, threads, progress);
 
@@ -170,14 +186,22 @@ ErrorBreakdown error_breakdown(const BlobView& blob, const TrainingSet& test, co
                                      mv.words_per_image);
       b.best_neighbour_deg = HUGE_VAL;
       bool oracle_chosen = false;
+      int32_t best = -1;
       const size_t at = (static_cast<size_t>(q) * mv.part_count + p) * k;
       for (int32_t j = 0; j < k; ++j) {
         const int32_t i = r.part_neighbours[at + j];
         oracle_chosen = oracle_chosen || i == o;
         b.farthest_chosen_bits = std::max(b.farthest_chosen_bits, r.part_neighbour_bits[at + j]);
-        b.best_neighbour_deg = std::min(
-            b.best_neighbour_deg, part_geodesic_deg(mv.training_poses + static_cast<size_t>(i) * mv.pose_dim, row.data(), first, end));
+        const double deg = part_geodesic_deg(mv.training_poses + static_cast<size_t>(i) * mv.pose_dim, row.data(), first, end);
+        if (j == 0) b.first_neighbour_deg = deg;
+        if (deg < b.best_neighbour_deg) {
+          b.best_neighbour_deg = deg;
+          best = i;
+        }
       }
+      view_bits(image, o, p, b.nearest_view_bits);
+      view_bits(image, r.part_neighbours[at], p, b.first_view_bits);
+      view_bits(image, best, p, b.best_view_bits);
       for (int32_t c = 0; c < m && c < kMaxCameras; ++c) {
         const float share = outside[(static_cast<size_t>(q) * mv.part_count + p) * m + c];
         b.end_outside[static_cast<size_t>(c)] = share;
@@ -310,20 +334,23 @@ std::string error_breakdown_json(const ErrorBreakdown& e) {
 
 void write_error_breakdown_csv(const ErrorBreakdown& e, const std::string& path) {
   std::string text = "pose,part,error_deg,upper_direction_deg,upper_twist_deg,end_direction_deg,nearest_deg,"
-                     "best_neighbour_deg,nearest_bits,farthest_chosen_bits,views_out,cause";
-  for (int32_t c = 0; c < e.cameras; ++c) text += ",end_outside_" + std::to_string(c);
+                     "best_neighbour_deg,first_neighbour_deg,nearest_bits,farthest_chosen_bits,views_out,cause";
+  for (const char* column : {"end_outside_", "nearest_bits_", "first_bits_", "best_bits_"})
+    for (int32_t c = 0; c < e.cameras; ++c) text += "," + std::string(column) + std::to_string(c);
   text += "\n";
   char buf[400];
   for (const LimbBreakdown& b : e.rows) {
-    std::snprintf(buf, sizeof buf, "%d,%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%u,%u,%d,%s", b.pose,
+    std::snprintf(buf, sizeof buf, "%d,%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%u,%u,%d,%s", b.pose,
                   e.part_names[static_cast<size_t>(b.part)].c_str(), b.error_deg, b.upper_direction_deg, b.upper_twist_deg,
-                  b.end_direction_deg, b.oracle_deg, b.best_neighbour_deg, b.oracle_bits, b.farthest_chosen_bits, b.views_out,
-                  error_cause_name(b.cause));
+                  b.end_direction_deg, b.oracle_deg, b.best_neighbour_deg, b.first_neighbour_deg, b.oracle_bits,
+                  b.farthest_chosen_bits, b.views_out, error_cause_name(b.cause));
     text += buf;
     for (int32_t c = 0; c < e.cameras; ++c) {
       std::snprintf(buf, sizeof buf, ",%.4f", static_cast<double>(b.end_outside[static_cast<size_t>(c)]));
       text += buf;
     }
+    for (const std::array<uint32_t, kMaxCameras>* bits : {&b.nearest_view_bits, &b.first_view_bits, &b.best_view_bits})
+      for (int32_t c = 0; c < e.cameras; ++c) text += "," + std::to_string((*bits)[static_cast<size_t>(c)]);
     text += "\n";
   }
   write_report_file(path, text);

@@ -113,8 +113,8 @@ ResolvedOptions resolve(const TrainOptions& o) {
     throw sim::Error("--outline-px with --train-noise " + r.train_noise + ": one segmenter per model");
   if (r.crop != "silhouette" && r.crop != "upper-body")
     throw sim::Error("--crop " + r.crop + ": expected silhouette or upper-body");
-  if (r.parts != "none" && r.parts != "sides" && r.parts != "sides-reached") throw sim::Error("--parts " + r.parts + ": expected none or sides");
-  if (r.parts != "none" && r.crop == "silhouette")
+  if (r.parts != "none" && r.parts != "sides") throw sim::Error("--parts " + r.parts + ": expected none or sides");
+  if (r.parts == "sides" && r.crop == "silhouette")
     throw sim::Error("--parts sides needs a fixed crop (--crop upper-body): a part's tile bits must see the same rays in every frame");
   if (frames && (r.crop != "silhouette" || r.parts != "none"))
     throw sim::Error("--frames " + o.frames_dir + ": --crop upper-body and --parts need the training poses rendered here");
@@ -152,7 +152,7 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
   const sim::PoseSet root_poses = pose_set.poses.empty() ? sim::PoseSet{} : root_set_poses(pose_set);
   sim::apply_placement(follow ? turn_only : r.placement, body, pose_set);
   std::vector<TrainingPart> parts;  // checked before any rendering
-  if (r.parts != "none") {
+  if (r.parts == "sides") {
     std::vector<int32_t> active;
     for (const std::string& name : pose_set.active_joints) active.push_back(body.skeleton.require(name, r.poses));
     parts = side_parts(body, active);
@@ -218,7 +218,7 @@ TrainingSet make_training_set(const TrainOptions& o, const ResolvedOptions& r, c
   std::fprintf(log, "  the root's own renders: %d over the accepted area and turn (%.2f s)\n", root_set->n,
                root_set->render_s);
   if (!set.parts.empty()) {
-    part_masks_from_coverage(set, 0.002, r.parts == "sides-reached" ? PartMaskRule::kReached : PartMaskRule::kDominant);
+    part_masks_from_coverage(set);
     order_bits_by_part(set);
     for (size_t p = 0; p < set.parts.size(); ++p) {
       int32_t bits = 0;

@@ -14,27 +14,18 @@ void order_bits_by_part(TrainingSet& set) {
   const size_t bits = static_cast<size_t>(set.cameras) * kTileBits, words = static_cast<size_t>(set.words_per_image);
   const auto bit = [](const uint64_t* v, size_t b) { return (v[b >> 6] >> (b & 63)) & 1u; };
   if (!set.bit_order.empty()) throw sim::Error("order_bits_by_part: the set is already reordered");
-  // Each bit's run: part p's own bits are run 2p, the bits of parts p and p + 1 both run 2p + 1,
-  // bits of no part last; each run in tile order. Disjoint masks give part 0's, part 1's, ... runs.
-  const size_t parts = set.parts.size();
-  std::vector<size_t> run(bits, 2 * parts);
-  for (size_t b = 0; b < bits; ++b) {
-    int32_t first = -1, count = 0;
-    for (size_t g = 0; g < parts; ++g)
-      if (bit(set.parts[g].mask.data(), b)) {
-        if (first < 0) first = static_cast<int32_t>(g);
-        ++count;
-      }
-    if (count > 2 || (count == 2 && !bit(set.parts[static_cast<size_t>(first) + 1].mask.data(), b)))
-      throw sim::Error("order_bits_by_part: a tile bit in parts other than two neighbours cannot keep every mask one run");
-    if (count > 0) run[b] = 2 * static_cast<size_t>(first) + (count == 2 ? 1 : 0);
-  }
-  // Tile order -> new position.
+  // Tile order -> new position: each part's mask bits in turn, then every bit of no part.
   std::vector<uint16_t> order(bits, 0);
+  std::vector<uint8_t> placed(bits, 0);
   size_t next = 0;
-  for (size_t r = 0; r <= 2 * parts; ++r)
+  for (const TrainingPart& part : set.parts)
     for (size_t b = 0; b < bits; ++b)
-      if (run[b] == r) order[b] = static_cast<uint16_t>(next++);
+      if (!placed[b] && bit(part.mask.data(), b)) {
+        order[b] = static_cast<uint16_t>(next++);
+        placed[b] = 1;
+      }
+  for (size_t b = 0; b < bits; ++b)
+    if (!placed[b]) order[b] = static_cast<uint16_t>(next++);
   const auto permute = [&](uint64_t* v) {
     std::vector<uint64_t> out(words, 0);
     for (size_t b = 0; b < bits; ++b)
@@ -136,7 +127,7 @@ std::vector<TrainingPart> side_parts(const sim::Body& body, const std::vector<in
   return parts;
 }
 
-void part_masks_from_coverage(TrainingSet& set, double min_share, PartMaskRule rule) {
+void part_masks_from_coverage(TrainingSet& set, double min_share) {
   const size_t bits = static_cast<size_t>(set.cameras) * kTileBits;
   if (set.part_coverage.size() != set.parts.size() * bits)
     throw sim::Error("part_masks_from_coverage: the set was rendered without part coverage");
@@ -148,7 +139,7 @@ void part_masks_from_coverage(TrainingSet& set, double min_share, PartMaskRule r
       const uint32_t own = set.part_coverage[g * bits + b];
       bool dominant = static_cast<double>(own) >= min_share * set.n && own > 0;
       // Each bit to one part only (a tie to the first), so that ordering by part makes every mask one run.
-      for (size_t o = 0; o < set.parts.size() && dominant && rule == PartMaskRule::kDominant; ++o) {
+      for (size_t o = 0; o < set.parts.size() && dominant; ++o) {
         const uint32_t other = set.part_coverage[o * bits + b];
         if (o != g && (other > own || (other == own && o < g))) dominant = false;
       }

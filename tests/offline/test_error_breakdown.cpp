@@ -32,8 +32,8 @@ struct SmallModel {
   mocap::BlobView blob;
 };
 
-// upper-body:600:5 with the side parts, masks by `rule`, trained without the manifold.
-void train_small(SmallModel& m, PartMaskRule rule, TrainingSet* train_out = nullptr) {
+// upper-body:600:5 with the side parts, trained without the manifold.
+void train_small(SmallModel& m) {
   m.train_poses = sim::make_pose_set("upper-body:600:5", m.body);
   RenderSetOptions options;
   options.crops = upper_body_crops(m.rig, m.body, m.train_poses, 2);
@@ -41,7 +41,7 @@ void train_small(SmallModel& m, PartMaskRule rule, TrainingSet* train_out = null
   for (const std::string& name : m.train_poses.active_joints) active.push_back(m.body.skeleton.require(name, "test"));
   options.coverage_parts = side_parts(m.body, active);
   TrainingSet train = render_training_set(m.rig, m.body, m.train_poses, 2, false, nullptr, NoiseTarget::kSilhouetteBox, options);
-  part_masks_from_coverage(train, 0.002, rule);
+  part_masks_from_coverage(train);
   order_bits_by_part(train);
   test::TestModelOptions model;
   model.protocol = "B";
@@ -49,7 +49,6 @@ void train_small(SmallModel& m, PartMaskRule rule, TrainingSet* train_out = null
   m.bytes = test::train_test_blob(train, m.rig, m.body, model);
   REQUIRE(mocap::open_blob(m.bytes.data(), m.bytes.size(), m.blob).ok());
   REQUIRE(m.blob.model.part_count == 2);
-  if (train_out) *train_out = std::move(train);
 }
 
 // The rest pose with the left arm's upper bone turned onto `upper` and its forearm onto `fore`
@@ -98,7 +97,7 @@ TEST_SUITE("offline.error_breakdown") {
   TEST_CASE("the breakdown sorts every limb into one cause by the bound, the neighbours and the bits") {
     // Given a small model and unseen upper-body poses estimated by part-knn
     SmallModel m;
-    train_small(m, PartMaskRule::kDominant);
+    train_small(m);
     const sim::PoseSet test_poses = sim::make_pose_set("upper-body:60:77", m.body);
     const TrainingSet test = render_training_set(m.rig, m.body, test_poses, 2, false, nullptr, NoiseTarget::kSilhouetteBox,
                                                  blob_preprocessing(m.blob.model));
@@ -152,7 +151,7 @@ TEST_SUITE("offline.error_breakdown") {
 
   TEST_CASE("coverage: the training poses cover themselves exactly, unseen poses at a distance, and an arm overhead is at 90 deg") {
     SmallModel m;
-    train_small(m, PartMaskRule::kDominant);
+    train_small(m);
     // Given the training poses themselves, then unseen ones
     const CoverageReport self = limb_coverage(coverage_training(m.blob), m.body, m.train_poses);
     const CoverageReport unseen = limb_coverage(coverage_training(m.blob), m.body, sim::make_pose_set("upper-body:200:77", m.body));
@@ -173,37 +172,5 @@ TEST_SUITE("offline.error_breakdown") {
     REQUIRE(one.rows.size() == 2);
     CHECK(one.rows[0].elevation_deg > 87.5);
     CHECK(one.rows[0].bend_deg < 2.5);
-  }
-
-  TEST_CASE("masks that give a bit to every arm reaching it still make each mask one run of bits") {
-    // Given the training set with both rules
-    SmallModel a, b;
-    TrainingSet dominant, reached;
-    train_small(a, PartMaskRule::kDominant, &dominant);
-    train_small(b, PartMaskRule::kReached, &reached);
-    const auto count = [](const std::vector<uint64_t>& v) {
-      int32_t n = 0;
-      for (uint64_t w : v) n += __builtin_popcountll(w);
-      return n;
-    };
-    // Then the reached masks hold the dominant ones' bits and more, and overlap
-    int32_t shared = 0;
-    for (size_t w = 0; w < reached.parts[0].mask.size(); ++w) shared += __builtin_popcountll(reached.parts[0].mask[w] & reached.parts[1].mask[w]);
-    MESSAGE("bits: dominant " << count(dominant.parts[0].mask) << " + " << count(dominant.parts[1].mask) << ", reached "
-                              << count(reached.parts[0].mask) << " + " << count(reached.parts[1].mask) << ", shared " << shared);
-    CHECK(count(reached.parts[0].mask) + count(reached.parts[1].mask) == count(dominant.parts[0].mask) + count(dominant.parts[1].mask) + shared);
-    CHECK(shared > 0);
-    // And each mask is one run in the reordered bits
-    const size_t bits = static_cast<size_t>(reached.cameras) * mocap::kTileBits;
-    for (const TrainingPart& part : reached.parts) {
-      int32_t runs = 0;
-      bool inside = false;
-      for (size_t i = 0; i < bits; ++i) {
-        const bool on = (part.mask[i / 64] >> (i % 64)) & 1u;
-        runs += on && !inside ? 1 : 0;
-        inside = on;
-      }
-      CHECK(runs == 1);
-    }
   }
 }

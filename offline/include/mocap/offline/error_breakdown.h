@@ -45,11 +45,15 @@ struct LimbBreakdown {
   double end_direction_deg = 0;    ///< its last joint (elbow): the forearm's direction
   double oracle_deg = 0;           ///< mean geodesic of the training pose nearest on the part's joints
   double best_neighbour_deg = 0;   ///< of the chosen neighbours, the one nearest the truth (same measure)
+  double first_neighbour_deg = 0;  ///< the first chosen neighbour's (the least ranking cost)
   uint32_t oracle_bits = 0;        ///< H_M(test image, nearest training pose's image) on the part's mask
   uint32_t farthest_chosen_bits = 0;  ///< H_M of the farthest of the k chosen neighbours
   /// Per camera, the share of the limb end's (the last joint's segment and below: forearm and
   /// hand) projected pixels outside the silhouette of the body without the limb.
   std::array<float, kMaxCameras> end_outside{};
+  /// Per camera, the H_M bits of the nearest training pose, the first chosen neighbour and the
+  /// chosen neighbour nearest the truth: which views hold the evidence the search missed.
+  std::array<uint32_t, kMaxCameras> nearest_view_bits{}, first_view_bits{}, best_view_bits{};
   int32_t views_out = 0;           ///< cameras with end_outside >= kBreakdownOutsideShare
   ErrorCause cause = ErrorCause::kBound;
 };

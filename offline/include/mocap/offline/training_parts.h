@@ -32,11 +32,7 @@ std::vector<TrainingPart> side_parts(const sim::Body& body, const std::vector<in
 /// both arms reach belongs to the one that is there more often (on protocol B's training folds
 /// this beat giving it to both), and each bit belongs to one part, so order_bits_by_part makes
 /// every mask one run. Throws when a mask comes out empty.
-enum class PartMaskRule {
-  kDominant,  ///< a bit to the part there most often
-  kReached,   ///< a bit to every part that reaches it (in min_share of the frames)
-};
-void part_masks_from_coverage(TrainingSet& set, double min_share = 0.002, PartMaskRule rule = PartMaskRule::kDominant);
+void part_masks_from_coverage(TrainingSet& set, double min_share = 0.002);
 
 /// Reorders the bits of every image and mask so that each part's mask is one run of bits (part 0's
 /// bits first, then part 1's, ..., then the rest, each in tile order) and records the order in
