@@ -19,9 +19,9 @@ using namespace mocap::offline;
 int main(int argc, char** argv) {
   CLI::App app{"mocap-coverage: the distance from each pose's limbs to the nearest training pose of a part-knn blob"};
   std::string blob_path, train_spec, poses_spec, body_path = sim::default_body_path(), csv_path, json_path;
-  CLI::Option* blob_option = app.add_option("--blob", blob_path, "model blob from mocap-train (with parts)");
+  app.add_option("--blob", blob_path, "model blob from mocap-train (with parts)");
   app.add_option("--train-poses", train_spec, "instead of --blob: a training pose set (mocap-train --poses), before "
-                 "anything is rendered, with the side parts")->excludes(blob_option);
+                 "anything is rendered, with the side parts");
   app.add_option("--poses", poses_spec, "pose set, e.g. upper-body-elbow:20000:77:data/bvh/train/*.bvh:4 (uniform over "
                  "the reachable space, a seed of its own)")->required();
   app.add_option("--body", body_path, "skinned glTF 2.0 body")->capture_default_str();
@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   try {
     if (!csv_path.empty()) require_writable_report(csv_path, "the coverage CSV");
     if (!json_path.empty()) require_writable_report(json_path, "the coverage JSON");
-    if (blob_path.empty() == train_spec.empty()) throw sim::Error("give --blob or --train-poses");
+    if (blob_path.empty() == train_spec.empty()) throw sim::Error("give one of --blob and --train-poses");
     const sim::Body body = sim::load_body(body_path);
     CoverageTraining training;
     if (!blob_path.empty()) {

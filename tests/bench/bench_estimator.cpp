@@ -21,6 +21,8 @@
 //                       drawn masks, timed through the run-time path Estimator::estimate (the root's
 //                       measurement, crops that follow it, preprocessing, the scans) per method; beside
 //                       it, on the same frames, the root stage alone and the scans alone
+//     --peer-candidates P4 P2  with --stream: part-knn once more with P4 4×4 and P2 2×2 candidates,
+//                       side by side with the defaults
 //
 // Training images are random bits: without pruning the scan's cost does not depend on their
 // content. One more configuration (n = 20k, m = 2, "bars") trains on drawn bar silhouettes, where
@@ -279,7 +281,8 @@ bool read_stream(const std::string& path, StreamFrames& out) {
 // The stream's frame sets through the run-time path, per method the blob allows, each frame
 // `repeats` times; beside it the root stage (measure_root + estimate_root) and the scans
 // (estimate_from_packed of the image the run-time path packed) alone. Prints one JSON object.
-int run_stream(const std::string& blob_path, const BlobView& view, const std::string& stream_path, int32_t frames) {
+int run_stream(const std::string& blob_path, const BlobView& view, const std::string& stream_path, int32_t frames,
+               int32_t peer_pool2, int32_t peer_pool4) {
   StreamFrames stream;
   if (!read_stream(stream_path, stream)) return 1;
   const ModelView& mv = view.model;
@@ -291,12 +294,25 @@ int run_stream(const std::string& blob_path, const BlobView& view, const std::st
   const int32_t sets = static_cast<int32_t>(stream.masks.size());
   std::string methods_json;
   int32_t failures = 0;
-  for (const EstimateMethod method : {EstimateMethod::kOutOfSample, EstimateMethod::kImageKnn, EstimateMethod::kPartKnn}) {
+  // Every method at the defaults; with peer candidate counts, part-knn once more with those.
+  struct StreamRun {
+    EstimateMethod method;
+    int32_t pool2, pool4;
+  };
+  const EstimatorConfig defaults;
+  std::vector<StreamRun> runs = {{EstimateMethod::kOutOfSample, defaults.pool2_candidates, defaults.pool4_candidates},
+                                 {EstimateMethod::kImageKnn, defaults.pool2_candidates, defaults.pool4_candidates},
+                                 {EstimateMethod::kPartKnn, defaults.pool2_candidates, defaults.pool4_candidates}};
+  if (peer_pool2 > 0) runs.push_back({EstimateMethod::kPartKnn, peer_pool2, peer_pool4});
+  for (const StreamRun& run : runs) {
+    const EstimateMethod method = run.method;
     if (method == EstimateMethod::kPartKnn && mv.part_count == 0) continue;
     if (method == EstimateMethod::kOutOfSample && mv.d == 0) continue;
     EstimatorConfig config;
     config.filter = false;
     config.method = method;
+    config.pool2_candidates = run.pool2;
+    config.pool4_candidates = run.pool4;
     if (!g_estimator.init(view, config).ok()) return 1;
     std::vector<double> total_us, root_us, scan_us;
     for (int32_t f = -20; f < frames; ++f) {  // 20 warm-up frames
@@ -332,9 +348,10 @@ int run_stream(const std::string& blob_path, const BlobView& view, const std::st
     const double max_us = *std::max_element(total_us.begin(), total_us.end());
     char entry[384];
     std::snprintf(entry, sizeof entry,
-                  "%s{\"method\": \"%s\", \"p50_us\": %.1f, \"p99_us\": %.1f, \"max_us\": %.1f, "
-                  "\"root_p50_us\": %.1f, \"root_p99_us\": %.1f, \"scan_p50_us\": %.1f, \"scan_p99_us\": %.1f}",
-                  methods_json.empty() ? "" : ", ", estimate_method_name(method), percentile_of(total_us, 0.5),
+                  "%s{\"method\": \"%s\", \"pool2_candidates\": %d, \"pool4_candidates\": %d, \"p50_us\": %.1f, "
+                  "\"p99_us\": %.1f, \"max_us\": %.1f, \"root_p50_us\": %.1f, \"root_p99_us\": %.1f, \"scan_p50_us\": %.1f, "
+                  "\"scan_p99_us\": %.1f}",
+                  methods_json.empty() ? "" : ", ", estimate_method_name(method), run.pool2, run.pool4, percentile_of(total_us, 0.5),
                   percentile_of(total_us, 0.99), max_us, mv.root ? percentile_of(root_us, 0.5) : 0.0,
                   mv.root ? percentile_of(root_us, 0.99) : 0.0, percentile_of(scan_us, 0.5), percentile_of(scan_us, 0.99));
     methods_json += entry;
@@ -355,6 +372,7 @@ int main(int argc, char** argv) {
   int32_t count_frames = -1;
   std::string blob_path, stream_path;
   int32_t pool4_candidates = EstimatorConfig{}.pool4_candidates;  // --blob runs: the default part-knn run's 4x4 count
+  int32_t peer_pool2 = 0, peer_pool4 = 0;  // --stream runs: part-knn once more with these candidate counts
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--frames" && i + 1 < argc) frames = std::atoi(argv[++i]);
@@ -363,8 +381,12 @@ int main(int argc, char** argv) {
     else if (arg == "--blob" && i + 1 < argc) blob_path = argv[++i];
     else if (arg == "--stream" && i + 1 < argc) stream_path = argv[++i];
     else if (arg == "--pool4-candidates" && i + 1 < argc) pool4_candidates = std::atoi(argv[++i]);
-    else {
-      std::fprintf(stderr, "usage: %s [--frames N] [--quick] [--count-frames N] [--blob FILE [--pool4-candidates N] [--stream FILE]]\n", argv[0]);
+    else if (arg == "--peer-candidates" && i + 2 < argc) {
+      peer_pool4 = std::atoi(argv[++i]);
+      peer_pool2 = std::atoi(argv[++i]);
+    } else {
+      std::fprintf(stderr, "usage: %s [--frames N] [--quick] [--count-frames N] [--blob FILE [--pool4-candidates N] [--stream FILE "
+                   "[--peer-candidates POOL4 POOL2]]]\n", argv[0]);
       return 2;
     }
   }
@@ -381,7 +403,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "bench_estimator: %s: %s\n", blob_path.c_str(), st.format(msg, sizeof msg));
       return 1;
     }
-    if (!stream_path.empty()) return run_stream(blob_path, view, stream_path, frames);
+    if (!stream_path.empty()) return run_stream(blob_path, view, stream_path, frames, peer_pool2, peer_pool4);
     EstimatorConfig config;
     config.filter = false;
     config.method = Estimator::default_method(view);

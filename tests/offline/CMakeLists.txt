@@ -18,8 +18,9 @@ add_executable(test_offline_tools test_tools.cpp $<TARGET_OBJECTS:mocap_doctest_
 target_link_libraries(test_offline_tools PRIVATE mocap_offline doctest::doctest mocap_warnings)
 target_compile_definitions(test_offline_tools PRIVATE MOCAP_DATA_DIR="${MOCAP_DATA_DIR}" MOCAP_TRAIN_EXE="$<TARGET_FILE:mocap-train>"
                                                       MOCAP_EVAL_EXE="$<TARGET_FILE:mocap-eval>"
-                                                      MOCAP_SIM_EXE="$<TARGET_FILE:mocap-sim>")
-add_dependencies(test_offline_tools mocap-train mocap-eval mocap-sim)
+                                                      MOCAP_SIM_EXE="$<TARGET_FILE:mocap-sim>"
+                                                      MOCAP_COVERAGE_EXE="$<TARGET_FILE:mocap-coverage>")
+add_dependencies(test_offline_tools mocap-train mocap-eval mocap-sim mocap-coverage)
 doctest_discover_tests(test_offline_tools)
 
 # The robustness sweep (noise_sweep.h): ROC arithmetic, level lists, a small sweep on rendered

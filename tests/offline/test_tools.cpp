@@ -266,6 +266,48 @@ TEST_SUITE("offline.tools") {
     CHECK(std::system(oos.c_str()) != 0);
     CHECK(read_text(dir / "oos.err") ==
           "mocap-eval: " + blob + ": --method oos: the blob was trained without the aligned manifold (--manifold off)\n");
+    // mocap-eval --breakdown writes a row per test pose and arm, prints the summary and puts it in the JSON
+    const std::string csv = (dir / "b.csv").string();
+    const std::string breakdown = std::string("'") + MOCAP_EVAL_EXE + "' --blob '" + blob +
+                                  "' --test upper-body:12:9 --method part-knn --threads 2 --quiet --breakdown '" + csv +
+                                  "' --json '" + (dir / "bd.json").string() + "' > '" + (dir / "bd.log").string() + "' 2>&1";
+    REQUIRE(std::system(breakdown.c_str()) == 0);
+    const std::string rows = read_text(csv);
+    CHECK(std::count(rows.begin(), rows.end(), '\n') == 1 + 2 * 12);
+    CHECK(rows.rfind("pose,part,error_deg,", 0) == 0);
+    CHECK(read_text(dir / "bd.log").find("error breakdown (part-knn") != std::string::npos);
+    CHECK(read_text(dir / "bd.json").find("\"error_breakdown\": {\"bound_ratio\": 1.5") != std::string::npos);
+    // ... and refuses to break down another method, in one line, before rendering anything
+    const std::string other = std::string("'") + MOCAP_EVAL_EXE + "' --blob '" + blob +
+                              "' --test upper-body:12:9 --method image-knn --breakdown '" + csv + "' 2> '" +
+                              (dir / "bd.err").string() + "'";
+    CHECK(std::system(other.c_str()) != 0);
+    CHECK(read_text(dir / "bd.err") == "mocap-eval: --breakdown: needs --method part-knn\n");
+    // mocap-coverage gives each arm's nearest training pose over a pose set, from the blob or from
+    // the same training spec before rendering, alike
+    const std::string coverage = std::string("'") + MOCAP_COVERAGE_EXE + "' --blob '" + blob +
+                                 "' --poses upper-body:50:9 --json '" + (dir / "c1.json").string() + "' > /dev/null 2>&1";
+    REQUIRE(std::system(coverage.c_str()) == 0);
+    const std::string from_spec = std::string("'") + MOCAP_COVERAGE_EXE +
+                                  "' --train-poses upper-body:300:3 --poses upper-body:50:9 --csv '" + (dir / "c.csv").string() +
+                                  "' --json '" + (dir / "c2.json").string() + "' > /dev/null 2>&1";
+    REQUIRE(std::system(from_spec.c_str()) == 0);
+    const std::string c1 = read_text(dir / "c1.json");
+    INFO(c1);
+    CHECK(c1.find("{\"poses\": 50, \"nearest_deg\": [{\"part\": \"upperarm01.L\", \"p50\": ") == 0);
+    CHECK(c1 == read_text(dir / "c2.json"));
+    const std::string coverage_rows = read_text(dir / "c.csv");
+    CHECK(std::count(coverage_rows.begin(), coverage_rows.end(), '\n') == 1 + 2 * 50);
+    // ... and refuses both sources, none, or a bad pose spec in one line
+    for (const std::string& args : {"--blob '" + blob + "' --train-poses upper-body:300:3 --poses upper-body:5:9",
+                                    std::string("--poses upper-body:5:9"),
+                                    "--blob '" + blob + "' --poses upper-body:0:9"}) {
+      const std::string bad = std::string("'") + MOCAP_COVERAGE_EXE + "' " + args + " 2> '" + (dir / "c.err").string() + "' > /dev/null";
+      CHECK(std::system(bad.c_str()) != 0);
+      const std::string err = read_text(dir / "c.err");
+      INFO(args << ": " << err);
+      CHECK(std::count(err.begin(), err.end(), '\n') == 1);
+    }
     fs::remove_all(dir);
   }
 
