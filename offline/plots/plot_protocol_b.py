@@ -21,14 +21,19 @@
       per joint, METHOD's mean geodesic error beside the nearest training pose per part (the
       JSON's nearest_training_part_pose_geodesic_error_deg.per_joint_mean): below it, the blend places poses between the
       samples; above it, the images led the search away from poses the training set has.
-  plot_protocol_b.py breakdown OUT.png LABEL=CSV [LABEL=CSV ...]
-      where part-knn's error comes from (CSV from mocap-eval --breakdown): per set and limb, the
+  plot_protocol_b.py breakdown OUT.png LABEL=CSV[,CSV...] [LABEL=CSV[,CSV...] ...]
+      where part-knn's error comes from (CSV from mocap-eval --breakdown; several under one label
+      pool their rows): per set and limb, the
       share of the error above the bound that each cause carries (bound, blend, search, image),
       and the mean error against the number of views that show the limb's end.
   plot_protocol_b.py coverage OUT.png CSV
       where the training poses are sparse (CSV from mocap-coverage --csv): per limb, the median
       distance to the nearest training pose over the upper arm's direction (azimuth, elevation),
       and its p50 / p95 against the elbow's bend and the upper arm's twist.
+  plot_protocol_b.py clips LABEL=JSON [LABEL=JSON ...]
+      prints one markdown row per file: geodesic, MPJPE, frames over 15 deg, the nearest training
+      pose per part, and per arm the median of error / nearest (JSON from mocap-eval --json
+      --breakdown).
   plot_protocol_b.py table LABEL=JSON[,JSON...] [...]
       prints the docs/protocol_b.md table rows (markdown); several files under one label are
       pooled the same way (means weighted by frames).
@@ -226,6 +231,21 @@ def table(pairs):
                   f"{e['nearest_pose']:.2f} |")
 
 
+def clips(pairs):
+    print("| set | frames | geodesic (deg) | MPJPE (mm) | frames with a joint > 15 deg | nearest training pose "
+          "per part (deg) | error / nearest, median (L / R) |")
+    print("|---|---|---|---|---|---|---|")
+    for pair in pairs:
+        label, path = pair.split("=", 1)
+        for e in json.load(open(path)):
+            if e["method"] != "part-knn":
+                continue
+            ratios = " / ".join(f"{p['median_ratio']:.2f}" for p in e.get("error_breakdown", {}).get("parts", []))
+            print(f"| {label} | {e['n_test']} | {e['geodesic_error_deg']['mean']:.2f} | "
+                  f"{e['segment_end_error_mm']['mean']:.1f} | {100 * e['geodesic_error_deg']['frac_poses_over_15deg']:.1f} % | "
+                  f"{e['nearest_training_part_pose_geodesic_error_deg']['mean']:.2f} | {ratios or '-'} |")
+
+
 BEND_BINS = [0, 10, 25, 45, 90, 180]
 
 
@@ -233,10 +253,12 @@ CAUSES = ("bound", "blend", "search", "image")
 
 
 def breakdown(out_path, pairs):
-    sets = [(p.split("=", 1)[0], list(csv.DictReader(open(p.split("=", 1)[1])))) for p in pairs]
+    sets = [(p.split("=", 1)[0], [r for f in p.split("=", 1)[1].split(",") for r in csv.DictReader(open(f))]) for p in pairs]
     fig, (ax_cause, ax_views) = plt.subplots(1, 2, figsize=(12, 4.2))
-    labels, bottoms = [], []
-    bars_at = []
+    labels, bars_at = [], []
+    print("| set | arm | limbs | error (deg) | nearest (deg) | error / nearest, median | within the bound | "
+          "excess: blend / search / image |")
+    print("|---|---|---|---|---|---|---|---|")
     for label, rows in sets:
         for part in sorted({r["part"] for r in rows}):
             mine = [r for r in rows if r["part"] == part]
@@ -246,8 +268,14 @@ def breakdown(out_path, pairs):
                 excess[r["cause"]] += max(0.0, float(r["error_deg"]) - bound) / len(mine)
             labels.append(f"{label}\n{part}")
             bars_at.append(excess)
+            ratios = sorted(float(r["error_deg"]) / max(float(r["nearest_deg"]), 2.0 / 1.5) for r in mine)
+            total = sum(excess.values())
+            shares = " / ".join(f"{100 * excess[c] / total:.0f} %" if total > 0 else "-" for c in CAUSES[1:])
+            print(f"| {label} | {part} | {len(mine)} | {sum(float(r['error_deg']) for r in mine) / len(mine):.2f} | "
+                  f"{sum(float(r['nearest_deg']) for r in mine) / len(mine):.2f} | {ratios[len(ratios) // 2]:.2f} | "
+                  f"{100 * sum(r['cause'] == 'bound' for r in mine) / len(mine):.0f} % | {shares} |")
     x = range(len(labels))
-    bottoms = [0.0] * len(labels)
+    bottoms = [0.0] * len(labels)  # stacked: the bound carries no excess
     for cause in CAUSES[1:]:
         heights = [b[cause] for b in bars_at]
         ax_cause.bar(x, heights, bottom=bottoms, label=cause)
@@ -364,6 +392,8 @@ if __name__ == "__main__":
         bound(sys.argv[2], sys.argv[3], sys.argv[4:])
     elif len(sys.argv) >= 5 and sys.argv[1] == "bend":
         bend(sys.argv[2], sys.argv[3], sys.argv[4:])
+    elif len(sys.argv) >= 3 and sys.argv[1] == "clips":
+        clips(sys.argv[2:])
     elif len(sys.argv) >= 4 and sys.argv[1] == "breakdown":
         breakdown(sys.argv[2], sys.argv[3:])
     elif len(sys.argv) == 4 and sys.argv[1] == "coverage":
