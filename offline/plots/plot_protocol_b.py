@@ -290,6 +290,7 @@ def breakdown(out_path, pairs):
         views = sorted({int(r["views_out"]) for r in rows})
         ax_views.plot(views, [sum(float(r["error_deg"]) for r in rows if int(r["views_out"]) == v) /
                               max(1, sum(1 for r in rows if int(r["views_out"]) == v)) for v in views], "o-", label=label)
+    ax_views.set_xticks(range(0, 1 + max(int(r["views_out"]) for _, rows in sets for r in rows)))
     label_axes(ax_views, "views in which the forearm and hand stand out of the rest of the silhouette",
                "mean limb error (deg)", 8)
     fig.tight_layout()
