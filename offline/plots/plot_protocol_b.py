@@ -218,10 +218,14 @@ def k_n(out_path, pairs):
     fig.savefig(out_path, dpi=110)
 
 
+def markdown_header(*columns):
+    print("| " + " | ".join(columns) + " |")
+    print("|" + "---|" * len(columns))
+
+
 def table(pairs):
-    print("| set | method | n_test | geodesic mean (deg) | bone direction mean (deg) | MPJPE (mm) | "
-          "frames any joint > 15 deg | per joint (deg) | nearest training pose (deg) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    markdown_header("set", "method", "n_test", "geodesic mean (deg)", "bone direction mean (deg)", "MPJPE (mm)",
+                    "frames any joint > 15 deg", "per joint (deg)", "nearest training pose (deg)")
     for pair in pairs:
         label, paths = pair.split("=", 1)
         for e in pooled(paths):
@@ -232,9 +236,8 @@ def table(pairs):
 
 
 def clips(pairs):
-    print("| set | frames | geodesic (deg) | MPJPE (mm) | frames with a joint > 15 deg | nearest training pose "
-          "per part (deg) | error / nearest, median (L / R) |")
-    print("|---|---|---|---|---|---|---|")
+    markdown_header("set", "frames", "geodesic (deg)", "MPJPE (mm)", "frames with a joint > 15 deg",
+                    "nearest training pose per part (deg)", "error / nearest, median (L / R)")
     for pair in pairs:
         label, path = pair.split("=", 1)
         for e in json.load(open(path)):
@@ -256,9 +259,8 @@ def breakdown(out_path, pairs):
     sets = [(p.split("=", 1)[0], [r for f in p.split("=", 1)[1].split(",") for r in csv.DictReader(open(f))]) for p in pairs]
     fig, (ax_cause, ax_views) = plt.subplots(1, 2, figsize=(12, 4.2))
     labels, bars_at = [], []
-    print("| set | arm | limbs | error (deg) | nearest (deg) | error / nearest, median | within the bound | "
-          "excess: blend / search / image |")
-    print("|---|---|---|---|---|---|---|---|")
+    markdown_header("set", "arm", "limbs", "error (deg)", "nearest (deg)", "error / nearest, median", "within the bound",
+                    "excess: blend / search / image")
     for label, rows in sets:
         for part in sorted({r["part"] for r in rows}):
             mine = [r for r in rows if r["part"] == part]
