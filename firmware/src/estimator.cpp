@@ -132,7 +132,7 @@ Status Estimator::init_model(const ModelView& model, const EstimatorConfig& conf
     if (!st.ok()) return st;
   }
   if (pool4_) {
-    st = pool4_parts_.build(model, "pool4 words (n x the parts' 4x4-pooled words)");
+    st = pool4_parts_.build(model, "pool4 words (n x the parts' 4x4-pooled words)", kPool4RareShare);
     if (!st.ok()) return st;
   }
   static_assert(Pooled4Parts::kMaxPartWords <= kMaxSelectWords, "select_hamming takes any part's 4x4 rows");

@@ -8,7 +8,7 @@ inline uint32_t bit_at(const uint64_t* v, uint32_t b) { return static_cast<uint3
 }  // namespace
 
 template <int32_t Side, int32_t Levels, int32_t MaxWords>
-Status PooledParts<Side, Levels, MaxWords>::build(const ModelView& model, const char* capacity_name) {
+Status PooledParts<Side, Levels, MaxWords>::build(const ModelView& model, const char* capacity_name, float rare) {
   part_count_ = 0;
   const int32_t row_bits = model.m * kTileSide;  // tile order: row-major over the m tiles side by side
   const int32_t words = model.words_per_image;
@@ -33,7 +33,25 @@ Status PooledParts<Side, Levels, MaxWords>::build(const ModelView& model, const 
         if (in_mask != 0) ++cells;  // otherwise the next cell overwrites these pixels
       }
     cells_[p] = cells;
-    words_[p] = (Levels * cells + 63) / 64;
+    // The code bits to keep: every one, or those on which more than a share `rare` of the
+    // training images differ from the rest.
+    const int32_t code_bits = Levels * cells;
+    for (int32_t b = 0; b < code_bits; ++b) differing_[b] = 0;
+    if (rare > 0.0f)
+      for (int32_t j = 0; j < model.n; ++j) {
+        uint64_t code[kMaxPartWords];
+        pool_all(model.packed_images + int64_t(j) * words, p, code);
+        for (int32_t b = 0; b < code_bits; ++b) differing_[b] += bit_at(code, static_cast<uint32_t>(b));
+      }
+    const double limit = static_cast<double>(rare) * model.n;
+    kept_count_[p] = 0;
+    for (int32_t b = 0; b < code_bits; ++b) {
+      const uint32_t set = differing_[b], clear = static_cast<uint32_t>(model.n) - set;
+      if (rare > 0.0f && static_cast<double>(set < clear ? set : clear) <= limit) continue;
+      kept_[p][kept_count_[p]++] = static_cast<uint16_t>(b);
+    }
+    every_bit_[p] = kept_count_[p] == code_bits;
+    words_[p] = (kept_count_[p] + 63) / 64;
     offset_[p] = total_words * model.n;
     total_words += words_[p];
   }
@@ -47,8 +65,8 @@ Status PooledParts<Side, Levels, MaxWords>::build(const ModelView& model, const 
 }
 
 template <int32_t Side, int32_t Levels, int32_t MaxWords>
-void PooledParts<Side, Levels, MaxWords>::pool(const uint64_t* packed, int32_t part, uint64_t* out) const {
-  for (int32_t w = 0; w < words_[part]; ++w) out[w] = 0;
+void PooledParts<Side, Levels, MaxWords>::pool_all(const uint64_t* packed, int32_t part, uint64_t* out) const {
+  for (int32_t w = 0; w < (Levels * cells_[part] + 63) / 64; ++w) out[w] = 0;
   for (int32_t cell = 0; cell < cells_[part]; ++cell) {
     const uint16_t* at = pixels_[part] + int64_t(cell) * kCellPixels;
     uint32_t set = 0;
@@ -59,6 +77,19 @@ void PooledParts<Side, Levels, MaxWords>::pool(const uint64_t* packed, int32_t p
       out[bit >> 6] |= uint64_t{1} << (bit & 63);
     }
   }
+}
+
+template <int32_t Side, int32_t Levels, int32_t MaxWords>
+void PooledParts<Side, Levels, MaxWords>::pool(const uint64_t* packed, int32_t part, uint64_t* out) const {
+  if (every_bit_[part]) {
+    pool_all(packed, part, out);
+    return;
+  }
+  uint64_t code[kMaxPartWords];
+  pool_all(packed, part, code);
+  for (int32_t w = 0; w < words_[part]; ++w) out[w] = 0;
+  for (int32_t k = 0; k < kept_count_[part]; ++k)
+    out[k >> 6] |= static_cast<uint64_t>(bit_at(code, kept_[part][k])) << (k & 63);
 }
 
 template class PooledParts<2, 1, kMaxPool2Words>;

@@ -173,4 +173,43 @@ TEST_SUITE("firmware.pooled") {
     view.n = n - 1;  // one sample fewer fits
     CHECK(pooled->build(view, "pool2 words").ok());
   }
+
+  TEST_CASE("the 4x4 level leaves out the code bits on which too few training images differ, for the training images and the queries alike") {
+    // Given random images of low density, so that the 11-of-16 level is rarely set in a cell
+    auto all = std::make_unique<Pooled4Parts>(), kept = std::make_unique<Pooled4Parts>();
+    const int32_t n = 400, m = 2;
+    RandomPartModel model(n, m, 2, true, 31);
+    model.images = test::random_images(n, m, 32, 0.3);
+    model.view.packed_images = model.images.data();
+    REQUIRE(all->build(model.view, "pool4").ok());
+    const float rare = 0.01f;  // about 4 images of 400
+    REQUIRE(kept->build(model.view, "pool4", rare).ok());
+    for (int32_t p = 0; p < 2; ++p) {
+      CAPTURE(p);
+      // Then a bit stays when more than a share `rare` of the images differ from the rest on it,
+      // in the same order
+      std::vector<int32_t> expect;
+      for (int32_t b = 0; b < all->kept_bits(p); ++b) {
+        int32_t set = 0;
+        for (int32_t j = 0; j < n; ++j) set += static_cast<int32_t>(bit_of(all->images(p) + int64_t(j) * all->words(p), b));
+        if (std::min(set, n - set) > static_cast<double>(rare) * n) expect.push_back(b);
+      }
+      MESSAGE("part " << p << ": " << expect.size() << " of " << all->kept_bits(p) << " code bits kept");
+      REQUIRE(kept->kept_bits(p) == static_cast<int32_t>(expect.size()));
+      CHECK(kept->kept_bits(p) < all->kept_bits(p));  // some are left out: the test says something
+      CHECK(kept->kept_bits(p) > 0);
+      CHECK(kept->words(p) == (kept->kept_bits(p) + 63) / 64);
+      // And every training image's and query's code is the full code's kept bits, pad bits zero
+      const std::vector<uint64_t> queries = test::random_images(20, m, 33, 0.3);
+      std::vector<uint64_t> full(static_cast<size_t>(all->words(p))), compact(static_cast<size_t>(kept->words(p)));
+      for (int32_t j = 0; j < n + 20; ++j) {
+        const uint64_t* packed = j < n ? model.images.data() + int64_t(j) * model.words : queries.data() + int64_t(j - n) * model.words;
+        all->pool(packed, p, full.data());
+        kept->pool(packed, p, compact.data());
+        if (j < n) CHECK(std::equal(compact.begin(), compact.end(), kept->images(p) + int64_t(j) * kept->words(p)));
+        for (int32_t k = 0; k < kept->words(p) * 64; ++k)
+          CHECK(bit_of(compact.data(), k) == (k < kept->kept_bits(p) ? bit_of(full.data(), expect[static_cast<size_t>(k)]) : 0u));
+      }
+    }
+  }
 }

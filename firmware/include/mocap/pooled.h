@@ -38,24 +38,38 @@ class PooledParts {
   static constexpr int32_t kMaxCells = kMaxCameras * kCellsAcross * kCellsAcross;  ///< per part
   static constexpr int32_t kMaxPartWords = (Levels * kMaxCells + 63) / 64;
 
-  /// Pools every training image of `model` for each of its parts. kAboveCapacity naming
-  /// `capacity_name` when n × the parts' words exceed kMaxN × MaxWords. A model without parts
-  /// builds an empty index (part_count() 0).
-  [[nodiscard]] Status build(const ModelView& model, const char* capacity_name);
+  static constexpr int32_t kMaxCodeBits = Levels * kMaxCells;
+
+  /// Pools every training image of `model` for each of its parts. With `rare` > 0 a code bit on
+  /// which at most a share `rare` of the training images differ from the rest is left out of
+  /// every pooled image, the queries' too: it adds nearly the same to every image's distance, so
+  /// it hardly ranks them, and the scan reads fewer words. kAboveCapacity naming `capacity_name`
+  /// when n × the parts' words exceed kMaxN × MaxWords. A model without parts builds an empty
+  /// index (part_count() 0).
+  [[nodiscard]] Status build(const ModelView& model, const char* capacity_name, float rare = 0.0f);
   /// Forgets the parts (part_count() 0); the storage stays.
   void clear() { part_count_ = 0; }
   int32_t part_count() const { return part_count_; }
-  /// Words of part p's pooled image (Levels × its cells / 64, rounded up; pad bits zero).
+  /// Words of part p's pooled image (its kept code bits / 64, rounded up; pad bits zero).
   int32_t words(int32_t part) const { return words_[part]; }
+  /// Part p's code bits kept (Levels × its cells unless build left rare ones out).
+  int32_t kept_bits(int32_t part) const { return kept_count_[part]; }
   /// Part p's pooled training images, n rows of words(p), contiguous.
   const uint64_t* images(int32_t part) const { return images_ + offset_[part]; }
   /// Pools one packed image (words_per_image of the model) into part p's cells: `out` gets words(p).
   void pool(const uint64_t* packed, int32_t part, uint64_t* out) const;
 
  private:
+  /// Every code bit of part p (bit l·cells + cell), before any is left out: Levels × cells bits.
+  void pool_all(const uint64_t* packed, int32_t part, uint64_t* out) const;
+
   int32_t part_count_ = 0;
   int32_t words_[kMaxParts] = {};
   int32_t cells_[kMaxParts] = {};
+  int32_t kept_count_[kMaxParts] = {};
+  bool every_bit_[kMaxParts] = {};     ///< no bit left out: pool_all is the pooled image
+  uint16_t kept_[kMaxParts][kMaxCodeBits] = {};  ///< the kept code bits, in order
+  uint32_t differing_[kMaxCodeBits] = {};        ///< build's scratch: per code bit, images that have it
   int64_t offset_[kMaxParts] = {};
   /// Per part and cell, where its kCellPixels pixels sit in the packed image (the model's bit order).
   uint16_t pixels_[kMaxParts][kMaxCells * kCellPixels] = {};
@@ -68,6 +82,9 @@ using Pooled2Parts = PooledParts<2, 1, kMaxPool2Words>;
 /// The 4×4 level, two bits a cell (6 and 11 of 16 pixels): its candidates are measured on
 /// Pooled2Parts' rows (rerank_hamming). Two levels, because one majority bit of 16 pixels drops
 /// too many of the exact neighbours from the candidates (docs/protocol_b.md).
+/// The 4×4 level, which every frame scans over all n, leaves out the code bits on which at most
+/// one training image in a thousand differs from the rest (PooledParts::build's `rare`).
+inline constexpr float kPool4RareShare = 0.001f;
 using Pooled4Parts = PooledParts<4, 2, kMaxPool4Words>;
 
 extern template class PooledParts<2, 1, kMaxPool2Words>;
