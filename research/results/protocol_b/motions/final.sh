@@ -3,7 +3,7 @@
 # on the held-out clips and their mirror images (nothing tuned), the coverage, the stream bench.
 cd /work/main
 B=/work/exp22/final/B.blob
-O=/work/exp22/final
+O=/work/exp22/final_c
 C="data/bvh/train/*.bvh:4"
 for s in 1 2 3; do
   build/release/offline/mocap-eval --blob $B --test "upper-body-sweep:900:$s:$C" --method part-knn --breakdown $O/sweep$s.csv --json $O/sweep$s.json --quiet > $O/sweep$s.txt 2>&1
