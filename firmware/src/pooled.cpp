@@ -36,21 +36,20 @@ Status PooledParts<Side, Levels, MaxWords>::build(const ModelView& model, const 
     // The code bits to keep: every one, or those on which more than a share `rare` of the
     // training images differ from the rest.
     const int32_t code_bits = Levels * cells;
-    for (int32_t b = 0; b < code_bits; ++b) differing_[b] = 0;
+    for (int32_t b = 0; b < code_bits; ++b) set_count_[b] = 0;
     if (rare > 0.0f)
       for (int32_t j = 0; j < model.n; ++j) {
         uint64_t code[kMaxPartWords];
         pool_all(model.packed_images + int64_t(j) * words, p, code);
-        for (int32_t b = 0; b < code_bits; ++b) differing_[b] += bit_at(code, static_cast<uint32_t>(b));
+        for (int32_t b = 0; b < code_bits; ++b) set_count_[b] += bit_at(code, static_cast<uint32_t>(b));
       }
     const double limit = static_cast<double>(rare) * model.n;
     kept_count_[p] = 0;
     for (int32_t b = 0; b < code_bits; ++b) {
-      const uint32_t set = differing_[b], clear = static_cast<uint32_t>(model.n) - set;
+      const uint32_t set = set_count_[b], clear = static_cast<uint32_t>(model.n) - set;
       if (rare > 0.0f && static_cast<double>(set < clear ? set : clear) <= limit) continue;
       kept_[p][kept_count_[p]++] = static_cast<uint16_t>(b);
     }
-    every_bit_[p] = kept_count_[p] == code_bits;
     words_[p] = (kept_count_[p] + 63) / 64;
     offset_[p] = total_words * model.n;
     total_words += words_[p];
@@ -81,7 +80,7 @@ void PooledParts<Side, Levels, MaxWords>::pool_all(const uint64_t* packed, int32
 
 template <int32_t Side, int32_t Levels, int32_t MaxWords>
 void PooledParts<Side, Levels, MaxWords>::pool(const uint64_t* packed, int32_t part, uint64_t* out) const {
-  if (every_bit_[part]) {
+  if (kept_count_[part] == Levels * cells_[part]) {  // no bit left out
     pool_all(packed, part, out);
     return;
   }

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <mutex>
 
 #include "mocap/knn.h"
 #include "mocap/offline/report_file.h"
@@ -19,21 +18,6 @@ namespace {
 
 constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
 
-// Body part ids of joint `joint` (a skeleton index) and of every joint below it.
-std::vector<uint8_t> parts_below(const sim::Body& body, int32_t joint) {
-  const sim::Skeleton& sk = body.skeleton;
-  std::vector<uint8_t> below(static_cast<size_t>(sk.joint_count()), 0), ids;
-  below[static_cast<size_t>(joint)] = 1;
-  for (int32_t j = joint + 1; j < sk.joint_count(); ++j)  // parents come before children
-    if (sk.parent[static_cast<size_t>(j)] >= 0 && below[static_cast<size_t>(sk.parent[static_cast<size_t>(j)])])
-      below[static_cast<size_t>(j)] = 1;
-  for (int32_t j = 0; j < sk.joint_count(); ++j) {
-    const uint8_t id = body.joint_part_id[static_cast<size_t>(j)];
-    if (below[static_cast<size_t>(j)] && std::find(ids.begin(), ids.end(), id) == ids.end()) ids.push_back(id);
-  }
-  return ids;
-}
-
 // Mean geodesic (deg) between two pose vectors over joints [first, end).
 double part_geodesic_deg(const float* a, const double* b, int32_t first, int32_t end) {
   double sum = 0;
@@ -45,6 +29,9 @@ double part_geodesic_deg(const float* a, const double* b, int32_t first, int32_t
   }
   return sum / (end - first);
 }
+
+// The error a limb's estimate may have and count as what the training set allows.
+double bound_deg(double oracle_deg) { return std::max(kBreakdownBoundRatio * oracle_deg, kBreakdownFloorDeg); }
 
 }  // namespace
 
@@ -73,7 +60,7 @@ std::vector<float> limb_end_outside_shares(const sim::Rig& rig, const sim::Body&
   for (size_t g = 0; g < parts.size(); ++g) {
     const TrainingPart& part = parts[g];
     const int32_t last = active_joints.at(static_cast<size_t>(part.first_joint + part.joint_count - 1));
-    const std::vector<uint8_t> end = parts_below(body, last);
+    const std::vector<uint8_t> end = body_parts_below(body, last);
     std::vector<std::array<uint32_t, 3>> limb_triangles, rest_triangles;
     std::vector<uint8_t> limb_triangle_part;
     for (size_t t = 0; t < body.triangles.size(); ++t) {
@@ -171,7 +158,6 @@ ErrorBreakdown error_breakdown(const BlobView& blob, const TrainingSet& test, co
     for (int32_t p = 0; p < mv.part_count; ++p) {
       const int32_t first = static_cast<int32_t>(mv.parts[p].first_joint);
       const int32_t end = first + static_cast<int32_t>(mv.parts[p].joint_count);
-      const uint64_t* mask = mv.part_masks + static_cast<size_t>(p) * mv.words_per_image;
       LimbBreakdown b;
       b.pose = q;
       b.part = p;
@@ -182,8 +168,6 @@ ErrorBreakdown error_breakdown(const BlobView& blob, const TrainingSet& test, co
       b.end_direction_deg = r.joint_direction_error_deg[static_cast<size_t>(q * joints + end - 1)];
       const int32_t o = oracle[static_cast<size_t>(q) * mv.part_count + p];
       b.oracle_deg = part_geodesic_deg(mv.training_poses + static_cast<size_t>(o) * mv.pose_dim, row.data(), first, end);
-      b.oracle_bits = hamming_masked(image, mv.packed_images + static_cast<size_t>(o) * mv.words_per_image, mask,
-                                     mv.words_per_image);
       b.best_neighbour_deg = HUGE_VAL;
       bool oracle_chosen = false;
       int32_t best = -1;
@@ -200,6 +184,7 @@ ErrorBreakdown error_breakdown(const BlobView& blob, const TrainingSet& test, co
         }
       }
       view_bits(image, o, p, b.nearest_view_bits);
+      for (int32_t c = 0; c < m && c < kMaxCameras; ++c) b.oracle_bits += b.nearest_view_bits[static_cast<size_t>(c)];  // the views cut the mask
       view_bits(image, r.part_neighbours[at], p, b.first_view_bits);
       view_bits(image, best, p, b.best_view_bits);
       for (int32_t c = 0; c < m && c < kMaxCameras; ++c) {
@@ -207,7 +192,7 @@ ErrorBreakdown error_breakdown(const BlobView& blob, const TrainingSet& test, co
         b.end_outside[static_cast<size_t>(c)] = share;
         b.views_out += share >= kBreakdownOutsideShare ? 1 : 0;
       }
-      const double bound = std::max(kBreakdownBoundRatio * b.oracle_deg, kBreakdownFloorDeg);
+      const double bound = bound_deg(b.oracle_deg);
       if (b.error_deg <= bound) b.cause = ErrorCause::kBound;
       else if (b.best_neighbour_deg <= bound) b.cause = ErrorCause::kBlend;
       else if (!oracle_chosen && b.oracle_bits <= b.farthest_chosen_bits) b.cause = ErrorCause::kSearch;
@@ -228,12 +213,8 @@ double bound_ratio(const LimbBreakdown& b) {
 
 // The error above the bound (deg): what the cause carries.
 double excess_deg(const LimbBreakdown& b) {
-  return std::max(0.0, b.error_deg - std::max(kBreakdownBoundRatio * b.oracle_deg, kBreakdownFloorDeg));
+  return std::max(0.0, b.error_deg - bound_deg(b.oracle_deg));
 }
-
-}  // namespace
-
-namespace {
 
 // One part's rows summed up: mean error, mean nearest, median error / nearest, mean excess, and
 // per cause the share of the rows and of the excess.

@@ -105,8 +105,9 @@ ResolvedOptions resolve(const TrainOptions& o) {
   if (frames && !r.train_noise.empty())
     throw sim::Error("--train-noise " + r.train_noise + " with --frames " + o.frames_dir + ": the noise goes on masks rendered here");
   if (!r.train_noise.empty()) (void)training_noise(sim::parse_noise_spec(r.train_noise), r.train_noise_fraction, 1);
-  if (o.outline_px < -3 || o.outline_px > 3)
-    throw sim::Error("--outline-px " + std::to_string(o.outline_px) + ": expected -3..3 pixels");
+  if (o.outline_px < -kBlobMaxOutlinePx || o.outline_px > kBlobMaxOutlinePx)
+    throw sim::Error("--outline-px " + std::to_string(o.outline_px) + ": expected -" + std::to_string(kBlobMaxOutlinePx) +
+                     ".." + std::to_string(kBlobMaxOutlinePx) + " pixels");
   if (o.outline_px != 0 && frames)
     throw sim::Error("--outline-px with --frames " + o.frames_dir + ": the frames' masks are the rig's already");
   if (o.outline_px != 0 && !r.train_noise.empty())

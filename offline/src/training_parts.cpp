@@ -88,6 +88,20 @@ std::vector<PixelBox> upper_body_crops(const sim::Rig& rig, const sim::Body& bod
   return crops;
 }
 
+std::vector<uint8_t> body_parts_below(const sim::Body& body, int32_t joint) {
+  const sim::Skeleton& sk = body.skeleton;
+  std::vector<uint8_t> below(static_cast<size_t>(sk.joint_count()), 0), ids;
+  below[static_cast<size_t>(joint)] = 1;
+  for (int32_t j = joint + 1; j < sk.joint_count(); ++j)  // parents come before children
+    if (sk.parent[static_cast<size_t>(j)] >= 0 && below[static_cast<size_t>(sk.parent[static_cast<size_t>(j)])])
+      below[static_cast<size_t>(j)] = 1;
+  for (int32_t j = 0; j < sk.joint_count(); ++j) {
+    const uint8_t id = body.joint_part_id[static_cast<size_t>(j)];
+    if (below[static_cast<size_t>(j)] && std::find(ids.begin(), ids.end(), id) == ids.end()) ids.push_back(id);
+  }
+  return ids;
+}
+
 std::vector<TrainingPart> side_parts(const sim::Body& body, const std::vector<int32_t>& active_joints) {
   const sim::Skeleton& sk = body.skeleton;
   const auto side_of = [&](int32_t j) {
@@ -112,16 +126,8 @@ std::vector<TrainingPart> side_parts(const sim::Body& body, const std::vector<in
       throw sim::Error("--parts sides: the active joints of side " + std::string(side == 0 ? ".L" : ".R") +
                        " are not consecutive in the pose vector (joint '" + sk.names[static_cast<size_t>(active_joints[a])] + "')");
     ++p.joint_count;
-    // The joint and every joint below it (parents come before children).
-    std::vector<uint8_t> below(static_cast<size_t>(sk.joint_count()), 0);
-    below[static_cast<size_t>(active_joints[a])] = 1;
-    for (int32_t j = active_joints[a] + 1; j < sk.joint_count(); ++j)
-      if (sk.parent[static_cast<size_t>(j)] >= 0 && below[static_cast<size_t>(sk.parent[static_cast<size_t>(j)])]) below[static_cast<size_t>(j)] = 1;
-    for (int32_t j = 0; j < sk.joint_count(); ++j) {
-      const uint8_t id = body.joint_part_id[static_cast<size_t>(j)];
-      if (below[static_cast<size_t>(j)] && std::find(p.body_parts.begin(), p.body_parts.end(), id) == p.body_parts.end())
-        p.body_parts.push_back(id);
-    }
+    for (const uint8_t id : body_parts_below(body, active_joints[a]))
+      if (std::find(p.body_parts.begin(), p.body_parts.end(), id) == p.body_parts.end()) p.body_parts.push_back(id);
   }
   if (parts.size() < 2) return {};
   return parts;

@@ -67,9 +67,8 @@ class PooledParts {
   int32_t words_[kMaxParts] = {};
   int32_t cells_[kMaxParts] = {};
   int32_t kept_count_[kMaxParts] = {};
-  bool every_bit_[kMaxParts] = {};     ///< no bit left out: pool_all is the pooled image
   uint16_t kept_[kMaxParts][kMaxCodeBits] = {};  ///< the kept code bits, in order
-  uint32_t differing_[kMaxCodeBits] = {};        ///< build's scratch: per code bit, images that have it
+  uint32_t set_count_[kMaxCodeBits] = {};        ///< build's scratch: per code bit, the images that have it
   int64_t offset_[kMaxParts] = {};
   /// Per part and cell, where its kCellPixels pixels sit in the packed image (the model's bit order).
   uint16_t pixels_[kMaxParts][kMaxCells * kCellPixels] = {};
@@ -82,10 +81,10 @@ using Pooled2Parts = PooledParts<2, 1, kMaxPool2Words>;
 /// The 4×4 level, two bits a cell (6 and 11 of 16 pixels): its candidates are measured on
 /// Pooled2Parts' rows (rerank_hamming). Two levels, because one majority bit of 16 pixels drops
 /// too many of the exact neighbours from the candidates (docs/protocol_b.md).
+using Pooled4Parts = PooledParts<4, 2, kMaxPool4Words>;
 /// The 4×4 level, which every frame scans over all n, leaves out the code bits on which at most
 /// one training image in a thousand differs from the rest (PooledParts::build's `rare`).
 inline constexpr float kPool4RareShare = 0.001f;
-using Pooled4Parts = PooledParts<4, 2, kMaxPool4Words>;
 
 extern template class PooledParts<2, 1, kMaxPool2Words>;
 extern template class PooledParts<4, 2, kMaxPool4Words>;

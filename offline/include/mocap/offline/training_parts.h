@@ -21,6 +21,9 @@ namespace mocap::offline {
 std::vector<PixelBox> upper_body_crops(const sim::Rig& rig, const sim::Body& body, const sim::PoseSet& pose_set,
                                        int32_t threads);
 
+/// The body part ids of skeleton joint `joint` and of every joint below it, in skeleton order, each once.
+std::vector<uint8_t> body_parts_below(const sim::Body& body, int32_t joint);
+
 /// The parts of `--parts sides`: the active joints grouped by their name's side (".L", ".R"),
 /// each group a run of consecutive active joints, its body parts those of the joints and of every
 /// joint below them. Empty when fewer than two sides have active joints. Throws sim::Error when a
